@@ -1,0 +1,66 @@
+"""``pyco run``: one scenario -> timeseries.csv, summary.json, plot.png."""
+from __future__ import annotations
+
+import datetime
+import json
+import sys
+from pathlib import Path
+
+from .errors import PycoError
+
+
+def default_out_dir(name: str) -> Path:
+    """A new folder ``results/<name>-<timestamp>`` (git-ignored)."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = Path("results") / f"{name}-{stamp}"
+    out, k = base, 1
+    while out.exists():
+        k += 1
+        out = Path(f"{base}-{k}")
+    return out
+
+
+def write_run(result, out: Path, plot: bool = True) -> dict:
+    """Write a result's files into ``out`` (each atomically) and return the summary."""
+    out.mkdir(parents=True, exist_ok=True)
+    result.to_csv(out / "timeseries.csv")
+    summary = result.write_summary(out / "summary.json")
+    if plot:
+        result.plot(out / "plot.png")
+    return summary
+
+
+def format_summary(s: dict) -> str:
+    lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
+    if "error" in s:
+        lines.append(f"error: {s['error']['message']}")
+    if "detection_time" in s:
+        lines.append(f"oscillation detected at t = {s['detection_time']:.3f} s, "
+                     f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}")
+    if "converged_time" in s:
+        lines.append(f"converged at t = {s['converged_time']:.3f} s, z = {s['converged_height']:.3f} m, "
+                     f"gain = {s['converged_gain']:.3f}")
+    for ph in s.get("phases", []):
+        lines.append(f"phase {ph['phase']} at t = {ph['time']:.3f} s, z = {ph['height']:.3f} m, "
+                     f"gain = {ph['gain']:.3f}")
+    fin = [f"{k[6:]} = {s[k]:.4g}" for k in ("final_height", "final_vz", "final_gain", "final_cov") if k in s
+           and s[k] is not None]
+    if fin:
+        lines.append("final: " + ", ".join(fin))
+    return "\n".join(lines)
+
+
+def cmd_run(args) -> int:
+    from . import scenario as sc
+
+    scn = sc.load(args.scenario, args.overrides)
+    out = Path(args.out) if args.out else default_out_dir(Path(args.scenario).stem)
+    if out.exists() and not out.is_dir():
+        raise PycoError(f"--out {out}: exists and is not a folder")
+    result = sc.run(scn)
+    summary = write_run(result, out, plot=not args.no_plot)
+    print(format_summary(summary))
+    print(f"results in {out}/ (timeseries.csv, summary.json{'' if args.no_plot else ', plot.png'})")
+    if result.stop_reason == "error":
+        return 1
+    return 0

@@ -1,0 +1,61 @@
+"""Adaptive gain: keep the loop on the edge of oscillation.
+
+The paper's outer loop (Section "Distance Estimation in Hover", Eqs. for K_z
+and K_z')::
+
+    e_cov(t) = cov_ref - cov(t)
+    K(t)     = K'(t) + P K'(t) e_cov(t)          (gain used by the inner loop)
+    K'(t+T)  = K'(t) + I K'(t) e_cov(t)          (gain state)
+
+P and I are relative to the current gain state, so that the gain changes faster
+at large heights.  Options beyond the paper, off by default: ``error_clip``
+limits |e_cov| (onboard implementations clip it to |cov_ref|), and
+``gain_min``/``gain_max`` bound K'.
+"""
+from __future__ import annotations
+
+import math
+
+from .base import Component
+
+
+class AdaptiveGain(Component):
+    """Inputs ``cov`` (and ``cov_ref`` with ``cov_ref_input``); outputs ``gain, gain_state, cov_error``."""
+
+    outputs = ("gain", "gain_state", "cov_error")
+    units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
+
+    def __init__(self, name, period, *, gain0, p, i, cov_ref=0.05, cov_ref_input=False,
+                 error_clip=None, gain_min=0.0, gain_max=math.inf, offset=0.0):
+        super().__init__(name, period, offset)
+        if not gain0 > 0:
+            raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
+        if error_clip is not None and not error_clip > 0:
+            raise ValueError(f"{name}: error_clip must be > 0, got {error_clip!r}")
+        self.gain0 = float(gain0)
+        self.p = float(p)
+        self.i = float(i)
+        self.cov_ref = float(cov_ref)
+        self.cov_ref_input = bool(cov_ref_input)
+        self.error_clip = None if error_clip is None else float(error_clip)
+        self.gain_min = float(gain_min)
+        self.gain_max = float(gain_max)
+        self.inputs = ("cov", "cov_ref") if cov_ref_input else ("cov",)
+        self.reset()
+
+    def reset(self):
+        super().reset()
+        self._state = self.gain0
+
+    def initial_outputs(self):
+        return (self.gain0, self.gain0, 0.0)
+
+    def step(self, t, u):
+        ref = u[1] if self.cov_ref_input else self.cov_ref
+        e = ref - u[0]
+        if self.error_clip is not None:
+            e = min(max(e, -self.error_clip), self.error_clip)
+        k_state = self._state
+        gain = k_state + self.p * k_state * e
+        self._state = min(max(k_state + self.i * k_state * e, self.gain_min), self.gain_max)
+        return (gain, k_state, e)

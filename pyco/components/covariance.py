@@ -1,0 +1,123 @@
+"""Covariance monitor: cov(thrust, theta) over the last N samples.
+
+The paper (Section "Detection of Self-Induced Oscillations") detects the onset of
+self-induced oscillations with the covariance of the efference copy u_z' (thrust)
+and theta_z over the previous 20 time steps.  Which thrust is paired with which
+theta matters, and three methods are offered:
+
+``aligned`` (default)
+    Each thrust is paired with the measurement of the *same physical instant*:
+    the thrust applied at t with the theta captured at t, which arrives one
+    transport delay later (the receiver knows the capture time from the
+    observer's ``stamp``).  While the loop tracks its set point, thrust reacts
+    to old measurements and the covariance is a small negative number; at the
+    onset of oscillation the delayed reaction is in phase with theta and the
+    covariance turns positive -- the paper's detection signal.
+``current``
+    Each thrust with the measurement it was computed from (the latest one the
+    controller saw).  With a P controller ``thrust = m (g + K (theta_ref -
+    theta))``, so this covariance is ``-m K var(theta)`` -- never positive; it
+    measures the excitation, not the phase.
+``theta_past``
+    cov(theta[k - lag], theta[k]) of the measurements the controller sees, as
+    some onboard implementations do (no thrust needed); ``lag`` defaults to one
+    sample.
+
+The covariance is the sample covariance (1/(N-1), as ``numpy.cov`` and
+Matlab's ``cov``) of the last ``window`` pairs; it is 0 until ``window`` pairs
+exist.  The thrust reaches the monitor through a connection delayed by one
+control period (the monitor uses past thrusts only), which breaks the loop
+thrust -> covariance -> adaptive gain -> thrust.
+"""
+from __future__ import annotations
+
+from collections import deque
+
+from .base import Component
+
+METHODS = ("aligned", "current", "theta_past")
+
+
+def sample_cov(xs, ys) -> float:
+    """Sample covariance (1/(n-1)) of two equal-length sequences."""
+    n = len(xs)
+    mx = sum(xs) / n
+    my = sum(ys) / n
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / (n - 1)
+
+
+class CovarianceMonitor(Component):
+    """cov(thrust, theta) over the last ``window`` pairs.
+
+    Inputs (``aligned`` and ``current``): ``thrust``, ``thrust_stamp`` (when the
+    thrust was computed), ``theta`` (the delayed measurement) and, for
+    ``aligned``, ``theta_stamp`` (when it was captured).  ``theta_past`` has
+    input ``theta`` only.  Outputs ``cov`` and ``pairs`` (pairs in the window).
+    """
+
+    outputs = ("cov", "pairs")
+    units = {"cov": "N/s", "pairs": "1"}
+
+    def __init__(self, name, period, *, window=20, method="aligned", lag=1, offset=0.0):
+        super().__init__(name, period, offset)
+        if method not in METHODS:
+            raise ValueError(f"{name}: method must be one of {', '.join(METHODS)}, got {method!r}")
+        if not (isinstance(window, int) and window >= 2):
+            raise ValueError(f"{name}: window must be an integer >= 2, got {window!r}")
+        if not (isinstance(lag, int) and lag >= 1):
+            raise ValueError(f"{name}: lag must be an integer >= 1, got {lag!r}")
+        self.window = window
+        self.method = method
+        self.lag = lag
+        if method == "aligned":
+            self.inputs = ("thrust", "thrust_stamp", "theta", "theta_stamp")
+        elif method == "current":
+            self.inputs = ("thrust", "thrust_stamp", "theta")
+        else:
+            self.inputs = ("theta",)
+            self.units = {"cov": "1/s2", "pairs": "1"}
+        self.reset()
+
+    def reset(self):
+        super().reset()
+        self._xs = deque(maxlen=self.window)
+        self._ys = deque(maxlen=self.window)
+        self._thrusts = deque(maxlen=4096)  # (stamp, thrust)
+        self._pending = deque()  # (stamp, theta) waiting for the thrust of that instant
+        self._last_theta_stamp = None
+        self._hist = deque(maxlen=self.lag + 1)
+
+    def _pair(self):
+        th = self._thrusts
+        pend = self._pending
+        while pend and th and th[-1][0] >= pend[0][0]:
+            s, theta = pend.popleft()
+            # the thrust applied at instant s: the latest one computed at or before s
+            thrust = None
+            for stamp, value in reversed(th):
+                if stamp <= s:
+                    thrust = value
+                    break
+            if thrust is not None:
+                self._xs.append(thrust)
+                self._ys.append(theta)
+
+    def step(self, t, u):
+        if self.method == "theta_past":
+            self._hist.append(u[0])
+            if len(self._hist) > self.lag:
+                self._xs.append(self._hist[0])
+                self._ys.append(u[0])
+        else:
+            thrust, tstamp, theta = u[0], u[1], u[2]
+            if not self._thrusts or tstamp > self._thrusts[-1][0]:
+                self._thrusts.append((tstamp, thrust))
+            stamp = u[3] if self.method == "aligned" else t
+            if self._last_theta_stamp is None or stamp > self._last_theta_stamp:
+                self._pending.append((stamp, theta))
+                self._last_theta_stamp = stamp
+            self._pair()
+        n = len(self._xs)
+        if n < self.window:
+            return (0.0, float(n))
+        return (sample_cov(self._xs, self._ys), float(n))

@@ -1,0 +1,64 @@
+"""Height estimators compared in the paper.
+
+``ThrustHeightEstimator`` -- van Breugel's thrust-based estimate (Eq. 6): in a
+perfect constant-divergence landing (theta = -c^2, d theta/dt = 0) the
+acceleration command is proportional to the height::
+
+    z_hat = u_z / c^4,   u_z = thrust / m - g
+
+It is undefined in hover (c = 0): the estimate is then held (0 before the
+first valid value) and ``valid`` is 0.
+
+``GainHeightEstimator`` -- the stability-based estimate: on the edge of
+oscillation the gain is proportional to the height, ``z_hat = a K + b`` with
+``a, b`` from a calibration fit (the paper's simulated landings give
+``z = 0.1 K + 0.1``).
+"""
+from __future__ import annotations
+
+from .base import Component
+
+
+class ThrustHeightEstimator(Component):
+    """Inputs ``thrust, theta_ref``; outputs ``z_hat, valid``."""
+
+    inputs = ("thrust", "theta_ref")
+    outputs = ("z_hat", "valid")
+    units = {"z_hat": "m", "valid": "1"}
+
+    def __init__(self, name, period, *, mass=1.0, g=9.81, min_c2=1e-6, offset=0.0):
+        super().__init__(name, period, offset)
+        if not mass > 0:
+            raise ValueError(f"{name}: mass must be > 0 kg, got {mass!r}")
+        self.mass = float(mass)
+        self.g = float(g)
+        self.min_c2 = float(min_c2)
+        self.reset()
+
+    def reset(self):
+        super().reset()
+        self._z = 0.0
+
+    def step(self, t, u):
+        thrust, theta_ref = u
+        c2 = -theta_ref
+        if c2 <= self.min_c2:
+            return (self._z, 0.0)
+        self._z = (thrust / self.mass - self.g) / (c2 * c2)
+        return (self._z, 1.0)
+
+
+class GainHeightEstimator(Component):
+    """Input ``gain``; output ``z_hat = a gain + b``."""
+
+    inputs = ("gain",)
+    outputs = ("z_hat",)
+    units = {"z_hat": "m"}
+
+    def __init__(self, name, period, *, a=0.1, b=0.1, offset=0.0):
+        super().__init__(name, period, offset)
+        self.a = float(a)
+        self.b = float(b)
+
+    def step(self, t, u):
+        return (self.a * u[0] + self.b,)
