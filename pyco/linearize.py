@@ -421,7 +421,8 @@ def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, w
     v = x[names.index(spec.velocity)]
     C[0, names.index("z")] = -v / z**2
     C[0, names.index(spec.velocity)] += 1.0 / z
-    op = OperatingPoint(states=dict(zip(names, map(float, x))), inputs=inputs,
+    op = OperatingPoint(states=dict(zip(names, map(float, x))),
+                        inputs={k: float(v) for k, v in inputs.items()},
                         parameters=params, mass=float(mass))
     return LinearPlant(A=A, B=b_thrust * mass, C=C, D=np.zeros((1, 1)), state_names=names,
                        input_name="u_" + axis, output_name=spec.output, operating_point=op,

@@ -58,8 +58,9 @@ def plot_root_locus(loci, title="", ax=None):
             ax.plot(poles.real, poles.imag, marker, color=mcol, ms=7)
             k = int(np.argmax(poles.imag)) if poles.size else 0
             if poles.size:
-                ax.annotate(f"K={gain:.4g}", (poles[k].real, poles[k].imag),
-                            textcoords="offset points", xytext=(6, 6), fontsize=8, color=mcol)
+                ax.annotate(f"{lc.label}: K={gain:.4g}", (poles[k].real, poles[k].imag),
+                            textcoords="offset points", xytext=(6, 6 + 11 * i), fontsize=8,
+                            color=col)
     if discrete:
         ax.set_xlabel("Re(w)")
         ax.set_ylabel("Im(w)")

@@ -505,8 +505,9 @@ class DiscreteStability:
     integral_gain : float
     critical_gain : float or None
         Smallest gain at which the spectral radius of the loop reaches 1 (relative
-        accuracy 1e-9); None when the loop is unstable at every gain > 0 (e.g. a
-        climbing operating point, ``v > 0``).
+        accuracy 1e-9); 0.0 when the loop is unstable at every gain > 0 (e.g. a
+        climbing operating point, ``v > 0``: a real pole > 1), None when it stays
+        stable up to ``k_max``.
     flip_gain : float or None
         Gain putting a pole at ``w = -1`` exactly (``-1/L(-1)``).
     analytic_gain : float or None
@@ -615,7 +616,7 @@ def critical_gain_discrete(z, period, vz=0.0, drag=0.0, delay_samples=0, *, vx=0
         plant = plant_at(z, vx if axis == "x" else vz, drag, wind, axis, fmu, parameters, method)
     loop = discrete_loop(plant, T, delay_samples, integral_gain)
     k_lo = 1e-6 * loop.scale()
-    crit = _first_instability(loop, k_lo, k_max) if loop.is_stable(k_lo) else None
+    crit = _first_instability(loop, k_lo, k_max) if loop.is_stable(k_lo) else 0.0
     v = vx if axis == "x" else vz
     p = 2.0 * drag * abs(wind - v)
     analytic = approx = None
@@ -691,12 +692,14 @@ class ContinuousStability:
     onset_gain : float or None
         Gain at which the dominant pole pair leaves the real axis (start of
         oscillation): the last breakaway point of the root locus below the
-        instability gain.  None if the poles never become complex.
+        instability gain (the first one if there is no instability gain).
+        None if the poles never become complex.
     onset_pole : float or None
         The breakaway point (1/s).
     instability_gain : float or None
         Gain at which a pole pair crosses the imaginary axis (1e-9 relative);
-        None if stable up to ``k_max``.
+        None if stable up to ``k_max``; 0.0 if unstable at every gain > 0
+        (climbing operating point, ``theta_ref > 0``).
     crossing_frequency : float or None
         Angular frequency of the crossing (rad/s).
     loop : FeedbackLoop
@@ -773,17 +776,17 @@ def continuous_gains(z, delay, pade_order=2, drag=0.5, theta_ref=-0.01, *, wind=
         plant = plant_at(z, theta_ref * z, drag, wind, axis, fmu, parameters, method)
     loop = continuous_loop(plant, delay, pade_order, integral_gain)
     k_lo = 1e-6 * loop.scale() / max(float(delay), 1e-3)
-    k_u = _first_instability(loop, k_lo, k_max) if loop.is_stable(k_lo) else None
+    k_u = _first_instability(loop, k_lo, k_max) if loop.is_stable(k_lo) else 0.0
     freq = None
-    if k_u is not None:
+    if k_u:
         p = loop.poles(k_u)
         freq = float(abs(p[np.argmax(p.real)].imag))
     breaks = _breakaways(loop)
     onset = None
     if breaks:
-        below = [b for b in breaks if k_u is None or b[1] < k_u]
+        below = [b for b in breaks if not k_u or b[1] < k_u]
         if below:
-            onset = below[-1] if k_u is not None else below[0]
+            onset = below[-1] if k_u else below[0]
     return ContinuousStability(z=z, delay=float(delay), pade_order=int(pade_order),
                                drag=float(drag), theta_ref=float(theta_ref), wind=float(wind),
                                axis=axis, onset_gain=onset[1] if onset else None,
@@ -849,9 +852,26 @@ def root_locus_map(loop: FeedbackLoop, gains, label="", markers=None) -> RootLoc
             p = p[j]
         rows.append(p)
     poles = np.array(rows) if rows else np.zeros((0, loop.order), complex)
-    marks = {name: (float(k), loop.poles(k)) for name, k in (markers or {}).items() if k}
+    marks = {name: (float(k), _marked_poles(loop, name, k))
+             for name, k in (markers or {}).items() if k}
     return RootLocus(gains=gains, poles=poles, open_loop_poles=loop.poles(0.0), zeros=loop.zeros(),
                      fixed_poles=loop.fixed_poles, domain=loop.domain, label=label, markers=marks)
+
+
+def _marked_poles(loop, name, gain):
+    """The poles a marker is about: the least stable ones for "unstable", the
+    coalescing pair for "oscillation", all of them otherwise."""
+    p = loop.poles(gain)
+    if p.size < 2:
+        return p
+    if name == "unstable":
+        m = np.abs(p) - 1.0 if loop.domain == "discrete" else p.real
+        return p[m >= m.max() - 1e-6 * max(1.0, float(np.max(np.abs(p))))]
+    if name == "oscillation":
+        d = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
+        i, j = np.unravel_index(np.argmin(d), d.shape)
+        return p[[i, j]]
+    return p
 
 
 # ----------------------------------------------------------------------------- CLI
@@ -885,7 +905,10 @@ def _number_list(flag, text, allow_zero=False):
 
 
 def _fmt(v, spec=".6g"):
-    return "-" if v is None else format(v, spec)
+    if v is None:
+        width = "".join(ch for ch in spec.split(".")[0] if ch.isdigit())
+        return "-".rjust(int(width) if width else 1)
+    return format(v, spec)
 
 
 def _write_atomic_png(fig, path):
@@ -979,8 +1002,8 @@ def cmd_stability(args) -> int:
         w(f"{r.z:8.4g} {r.period:7.4g} {r.vz if axis == 'z' else r.vx:10.4g} {r.p:9.4g} "
           f"{_fmt(r.analytic_gain, '12.6g')} {_fmt(r.critical_gain, '12.6g')} "
           f"{_fmt(rd, '10.2e')} {2 * r.z / r.period:10.6g}\n")
-    if any(r.critical_gain is None for r in discrete):
-        w("  - : unstable at every gain > 0 (climbing operating point: the height drifts)\n")
+    if any(r.critical_gain == 0 for r in discrete) or any(r.instability_gain == 0 for r in continuous):
+        w("  0 : unstable at every gain > 0 (climbing operating point: the height drifts)\n")
     w(f"\nContinuous loop with delay (Pade order {order})\n")
     w(f"{'z [m]':>8} {'delay [s]':>9} {'K onset':>12} {'K unstable':>12} {'w [rad/s]':>10} "
       f"{'z/(e tau)':>10} {'z pi/(2tau)':>11}\n")

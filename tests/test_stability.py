@@ -92,7 +92,7 @@ def test_vacuum_climbing_is_unstable_for_every_gain():
     z, T, vz = 10.0, 0.03, 0.5
     assert jury_critical_gain(z, T, vz) == 0.0
     r = critical_gain_discrete(z, T, vz=vz, plant=vertical(z, vz))
-    assert r.critical_gain is None
+    assert r.critical_gain == 0.0
     assert_allclose(r.flip_gain, 2 * z / T, rtol=1e-12)
     assert not r.loop.is_stable(1e-3)
 
