@@ -32,14 +32,14 @@ def test_fmu_vacuum_critical_gain(z, T, vz):
 
 
 @needs_vertical
-@pytest.mark.parametrize("z, T, vz", [(10.0, 0.03, -0.1), (3.0, 0.03, -1.0), (10.0, 0.1, -2.0)])
+@pytest.mark.parametrize("z, T, vz", [(10.0, 0.03, -0.1), (3.0, 0.03, -1.0), (10.0, 0.1, -0.5)])
 def test_fmu_drag_critical_gain(z, T, vz):
     drag = 0.5
     r = critical_gain_discrete(z, T, vz=vz, drag=drag)
     p = 2 * drag * abs(vz)
     assert_allclose(r.p_fmu, p, rtol=1e-6)
     assert_allclose(r.critical_gain, paper_drag_gain(z, T, vz, p), rtol=1e-6)
-    assert abs(r.critical_gain / (2 * z / T) - 1) < 1e-3
+    assert abs(r.critical_gain / (2 * z / T) - 1) < 1e-3      # pT <= 0.1 here
 
 
 @needs_vertical
