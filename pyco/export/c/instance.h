@@ -1,0 +1,116 @@
+/* pyco FMI glue: the instance shared by the FMI 2 and FMI 3 layers.
+ *
+ * It holds the model data, the Co-Simulation integrator, the state of the
+ * FMI state machine and the logger.  The FMI layers (fmi2.c, fmi3.c) map
+ * their API onto these functions; every API function first checks that it
+ * is allowed in the current state and logs an error otherwise.
+ */
+#ifndef PYCO_INSTANCE_H
+#define PYCO_INSTANCE_H
+
+#include <stddef.h>
+#include "model.h"
+#include "solver.h"
+
+typedef enum { STATUS_OK = 0, STATUS_WARNING, STATUS_DISCARD, STATUS_ERROR, STATUS_FATAL } Status;
+
+typedef enum { INTERFACE_ME, INTERFACE_CS } InterfaceType;
+
+/* states of the FMI state machine (as bit masks, to test membership) */
+typedef enum {
+    ST_INSTANTIATED = 1 << 0,
+    ST_INITIALIZATION = 1 << 1,
+    ST_EVENT = 1 << 2,          /* Model Exchange event mode */
+    ST_CONTINUOUS = 1 << 3,     /* Model Exchange continuous-time mode */
+    ST_STEP = 1 << 4,           /* Co-Simulation step mode / step complete */
+    ST_TERMINATED = 1 << 5,
+    ST_ERROR = 1 << 6,
+    ST_CONFIGURATION = 1 << 7   /* FMI 3 configuration mode (unused: no structural parameters) */
+} MachineState;
+
+#define ST_ANY (ST_INSTANTIATED | ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS | ST_STEP \
+                | ST_TERMINATED | ST_ERROR)
+#define ST_INITIALIZED (ST_EVENT | ST_CONTINUOUS | ST_STEP | ST_TERMINATED | ST_ERROR)
+
+/* log categories: bit masks */
+#define LOG_ERROR 1u
+#define LOG_WARNING 2u
+#define LOG_CALLS 4u
+#define LOG_ALL (LOG_ERROR | LOG_WARNING | LOG_CALLS)
+
+struct Instance;
+typedef void (*LogFunction)(struct Instance *inst, Status status, const char *category,
+                            const char *message);
+
+typedef struct Instance {
+    char *name;
+    InterfaceType type;
+    MachineState state;
+    LogFunction log;
+    unsigned log_categories;   /* enabled debug categories */
+    int logging_on;
+    ModelData m;
+    Solver solver;
+    double tolerance;          /* relative = absolute tolerance of the CS integrator */
+    double start_time;
+    int stop_time_defined;
+    double stop_time;
+} Instance;
+
+/* the part of an instance an FMU state (fmiGetFMUstate) saves */
+typedef struct {
+    unsigned magic;
+    MachineState state;
+    ModelData m;
+    Solver solver;
+    double tolerance;
+    double start_time;
+    int stop_time_defined;
+    double stop_time;
+} Snapshot;
+
+#define SNAPSHOT_MAGIC 0x70796330u /* "pyc0" */
+
+int instance_init(Instance *inst, const char *name, InterfaceType type, LogFunction log,
+                  int logging_on);
+void instance_free(Instance *inst);
+void instance_reset(Instance *inst);
+
+void logf_status(Instance *inst, Status status, const char *category, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+#define log_error(inst, ...) logf_status((inst), STATUS_ERROR, "logStatusError", __VA_ARGS__)
+#define log_warning(inst, ...) logf_status((inst), STATUS_WARNING, "logStatusWarning", __VA_ARGS__)
+#define log_call(inst, ...) \
+    do { if ((inst)->logging_on && ((inst)->log_categories & LOG_CALLS)) \
+        logf_status((inst), STATUS_OK, "logCalls", __VA_ARGS__); } while (0)
+
+/* 1 if the call is allowed in the current state, else logs an error and returns 0 */
+int instance_allowed(Instance *inst, const char *function, unsigned allowed_states);
+/* set the enabled categories; returns STATUS_ERROR on an unknown category */
+Status instance_set_logging(Instance *inst, int logging_on, size_t n, const char *const *categories);
+
+Status instance_get_real(Instance *inst, const char *function, const unsigned *vr, size_t n,
+                         double *value);
+Status instance_set_real(Instance *inst, const char *function, const unsigned *vr, size_t n,
+                         const double *value);
+Status instance_enter_initialization(Instance *inst, int tolerance_defined, double tolerance,
+                                     double start_time, int stop_time_defined, double stop_time);
+Status instance_exit_initialization(Instance *inst);
+Status instance_do_step(Instance *inst, double current, double step);
+Status instance_set_time(Instance *inst, double time);
+Status instance_set_states(Instance *inst, const double *x, size_t n);
+Status instance_get_states(Instance *inst, double *x, size_t n);
+Status instance_get_derivatives(Instance *inst, double *dx, size_t n);
+Status instance_get_nominals(Instance *inst, double *nominals, size_t n);
+Status instance_directional(Instance *inst, const char *function, const unsigned *unknowns,
+                            size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
+                            const double *seed, double *sensitivity);
+
+Snapshot *snapshot_new(const Instance *inst);
+void snapshot_update(Snapshot *s, const Instance *inst);
+Status snapshot_restore(Instance *inst, const Snapshot *s);
+
+#endif

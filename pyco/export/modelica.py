@@ -1,0 +1,547 @@
+"""Modelica → explicit ODE: load a Modelica package with pymoca and solve it.
+
+pymoca flattens a composed model into implicit residuals (``m*der(vz) - (...)``)
+over the derivatives and the algebraic variables of every component.  This
+module loads the package (one ``.mo`` file at a time, so that an error names
+its file and line), flattens the requested model, sorts and solves the
+residuals for ``der(x)`` and the algebraic variables, and returns an
+:class:`ExplicitModel`: the public interface (top-level parameters, inputs,
+states, outputs with units and descriptions) plus a CasADi function
+``ode(t, x, u, p) -> (xdot, y)``.
+
+Only the subset needed by the plant is accepted: continuous-time equations
+that can be solved one at a time, each linear in the unknown it determines.
+Everything else (algebraic loops, ``when``, initial equations, dependent
+top-level parameters) raises :class:`pyco.errors.BuildError` naming the
+construct and, where it can be found, the file and line.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import BuildError
+
+__all__ = ["Variable", "ExplicitModel", "ModelicaLibrary", "load_library"]
+
+#: Variable kinds of the exported interface, in value-reference order.
+KINDS = ("parameter", "input", "state", "derivative", "output")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One variable of the exported interface.
+
+    ``kind`` is one of :data:`KINDS`; ``start`` is the default of a parameter
+    or input (``None`` for states, derivatives and outputs, whose values are
+    calculated); ``state`` names the state of a derivative.
+    """
+
+    name: str
+    kind: str
+    unit: str | None
+    description: str
+    start: float | None = None
+    state: str | None = None
+
+
+@dataclass
+class ExplicitModel:
+    """An exported model: its interface and its equations as CasADi functions.
+
+    ``ode(t, x, u, p) -> (xdot, y)`` evaluates the derivatives and the outputs
+    that are not states; ``start(p) -> x0`` the initial states.  The order of
+    ``x``, ``u``, ``p`` and ``y`` is that of :attr:`states`, :attr:`inputs`,
+    :attr:`parameters` and :attr:`outputs`.
+    """
+
+    name: str
+    qualified_name: str
+    description: str
+    source_file: Path
+    parameters: list[Variable]
+    inputs: list[Variable]
+    states: list[Variable]
+    derivatives: list[Variable]
+    outputs: list[Variable]
+    ode: object
+    start: object
+    experiment: dict = field(default_factory=dict)
+
+    @property
+    def variables(self) -> list[Variable]:
+        """All interface variables in value-reference order (time excluded)."""
+        return self.parameters + self.inputs + self.states + self.derivatives + self.outputs
+
+
+@dataclass
+class ModelicaLibrary:
+    """Parsed Modelica sources: the merged pymoca tree and where each class lives."""
+
+    root: Path
+    tree: object
+    class_files: dict[str, Path]
+    class_types: dict[str, tuple[str, bool]]  # full name -> (restriction, partial)
+
+    def exported_models(self) -> list[str]:
+        """Non-partial ``model`` classes directly inside a top-level package."""
+        names = []
+        for full, (kind, partial) in self.class_types.items():
+            parts = full.split(".")
+            if kind == "model" and not partial and len(parts) == 2 \
+                    and self.class_types.get(parts[0], ("",))[0] == "package":
+                names.append(full)
+        return names
+
+    def resolve(self, name: str) -> str:
+        """Full class name of ``name`` (a short exported name or a qualified one)."""
+        if name in self.class_types:
+            kind, partial = self.class_types[name]
+            if kind not in ("model", "block") or partial:
+                raise BuildError(f"{name} is a {'partial ' if partial else ''}{kind}, "
+                                 "not a model that can be exported")
+            return name
+        matches = [full for full in self.exported_models() if full.split(".")[-1] == name]
+        if len(matches) == 1:
+            return matches[0]
+        short = ", ".join(full.split(".")[-1] for full in self.exported_models())
+        raise BuildError(f"unknown model {name!r} in {self.root} (exported models: {short})")
+
+    def file_of(self, full_name: str) -> Path:
+        """File defining ``full_name`` (or its closest enclosing class)."""
+        parts = full_name.split(".")
+        while parts:
+            f = self.class_files.get(".".join(parts))
+            if f is not None:
+                return f
+            parts.pop()
+        return self.root
+
+
+def _display(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def load_library(root: str | Path) -> ModelicaLibrary:
+    """Parse every ``.mo`` file under ``root`` and merge them into one tree.
+
+    Raises
+    ------
+    BuildError
+        If ``root`` holds no Modelica file or a file has a syntax error
+        (the message names the file, line and column).
+    """
+    from pymoca import parser  # lazy: antlr import is slow
+
+    logging.getLogger("pymoca").setLevel(logging.ERROR)
+    root = Path(root)
+    if not root.is_dir():
+        raise BuildError(f"Modelica folder {root} does not exist")
+    files = sorted(root.rglob("*.mo"))
+    if not files:
+        raise BuildError(f"no Modelica (.mo) files in {root}")
+    tree = None
+    class_files: dict[str, Path] = {}
+    class_types: dict[str, tuple[str, bool]] = {}
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        try:
+            parsed = parser.parse(text, bypass_cache=True)
+        except parser.ModelicaSyntaxError as exc:
+            _, line, col, *_ = exc.args[1]
+            raise BuildError(f"{_display(path)}:{line}:{col}: Modelica syntax error: {exc.args[0]}") \
+                from None
+        except Exception as exc:  # pymoca rejects a construct while building its AST
+            raise BuildError(f"{_display(path)}: pymoca cannot parse this file: {exc}") from None
+        _index_file(parsed, text, path, class_files, class_types)
+        if tree is None:
+            tree = parsed
+        else:
+            tree.extend(parsed)
+    return ModelicaLibrary(root, tree, class_files, class_types)
+
+
+_WITHIN = re.compile(r"^\s*within\s*([\w.]*)\s*;", re.MULTILINE)
+
+
+_BUILTIN_CLASSES = {"Real", "Integer", "Boolean", "String", "StateSelect", "Clock",
+                    "AssertionLevel"}
+
+
+def _index_file(parsed, text: str, path: Path, class_files, class_types):
+    """Record the classes ``path`` defines (below its ``within`` prefix)."""
+    m = _WITHIN.search(text)
+    prefix = [p for p in (m.group(1).split(".") if m else []) if p]
+    node, full = parsed, ""
+    for part in prefix:
+        node = node.classes[part]
+        full = f"{full}{part}."
+        class_types.setdefault(full[:-1], ("package", False))
+    _index_classes(node, full, path, class_files, class_types)
+
+
+def _index_classes(node, prefix, path, class_files, class_types):
+    for name, cls in node.classes.items():
+        full = f"{prefix}{name}"
+        if not prefix and name in _BUILTIN_CLASSES:
+            continue
+        class_files.setdefault(full, path)
+        class_types[full] = (cls.type, bool(cls.partial))
+        _index_classes(cls, f"{full}.", path, class_files, class_types)
+
+
+def declaration_order(lib: ModelicaLibrary, full_name: str) -> list[str]:
+    """Names of the components of a class, inherited ones first (as declared)."""
+    cls = _find_class(lib, full_name)
+    names: list[str] = []
+    for ext in cls.extends:
+        base = _resolve_class_name(lib, full_name, ext.component.name if hasattr(ext.component, "name")
+                                   else str(ext.component))
+        if base:
+            names += [n for n in declaration_order(lib, base) if n not in names]
+    names += [n for n in cls.symbols if n not in names]
+    return names
+
+
+def _resolve_class_name(lib: ModelicaLibrary, scope: str, name: str) -> str | None:
+    parts = scope.split(".")
+    while parts:
+        candidate = ".".join(parts[:-1] + [name]) if len(parts) > 1 else name
+        if candidate in lib.class_types:
+            return candidate
+        parts.pop()
+    return name if name in lib.class_types else None
+
+
+# --------------------------------------------------------------------------- errors
+_KNOWN_FUNCTIONS = r"(?:der|abs|max|min|sin|cos|tan|exp|log|sqrt|sign)"
+
+
+def _locate(lib: ModelicaLibrary, full_name: str, pattern: str) -> str:
+    """``file:line`` of the first match of ``pattern`` in the model's files."""
+    candidates = [lib.file_of(full_name)] + sorted(set(lib.class_files.values()))
+    for path in candidates:
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            code = line.split("//")[0]
+            code = re.sub(r'"[^"]*"', '""', code)
+            if re.search(pattern, code):
+                return f"{_display(path)}:{number}"
+    return _display(lib.file_of(full_name))
+
+
+def _translation_error(lib: ModelicaLibrary, full_name: str, exc: Exception) -> BuildError:
+    msg = str(exc.args[0]) if exc.args else type(exc).__name__
+    m = re.match(r"Unknown function (\S+)", msg)
+    if m:
+        func = m.group(1)
+        where = _locate(lib, full_name, rf"\b{re.escape(func)}\s*\(")
+        return BuildError(f"{where}: function {func}() is outside the Modelica subset pymoca "
+                          f"translates (model {full_name})")
+    if isinstance(exc, KeyError):
+        name = msg.split(".")[-1]
+        where = _locate(lib, full_name, rf"(?<![\w.]){re.escape(msg)}\b|\b{re.escape(name)}\b")
+        return BuildError(f"{where}: unknown or unresolved name {msg!r} in model {full_name} "
+                          "(note: pymoca does not resolve short-class connectors such as "
+                          "'connector RealInput = input Real'; declare input/output Real)")
+    for construct in ("when", "algorithm", "connect", "initial equation"):
+        pattern = rf"^\s*{construct}\b" if construct != "connect" else r"\bconnect\s*\("
+        where = _locate(lib, full_name, pattern)
+        if re.match(r"^.*:\d+$", where):
+            return BuildError(f"{where}: pymoca cannot translate model {full_name} "
+                              f"(construct '{construct}' is outside the supported subset): {msg}")
+    return BuildError(f"{_display(lib.file_of(full_name))}: pymoca cannot translate model "
+                      f"{full_name}: {msg}")
+
+
+# --------------------------------------------------------------------------- translation
+def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
+    """Flatten model ``name`` of ``lib`` and solve it into an :class:`ExplicitModel`.
+
+    Raises
+    ------
+    BuildError
+        Unknown model, a name or function pymoca cannot resolve, or equations
+        outside the supported subset.
+    """
+    import casadi as ca
+    from pymoca import tree as pmtree
+    from pymoca.backends.casadi import generator
+
+    full_name = lib.resolve(name)
+    src = _display(lib.file_of(full_name))
+    try:
+        flat = pmtree.flatten(lib.tree, full_name)
+        model = generator.generate(lib.tree, full_name)
+    except BuildError:
+        raise
+    except Exception as exc:
+        raise _translation_error(lib, full_name, exc) from None
+    flat_class = next(iter(flat.classes.values()))
+    meta = flat_class.symbols  # name -> ast.Symbol, in declaration order
+
+    def unit_of(n):
+        sym = meta.get(n)
+        value = getattr(getattr(sym, "unit", None), "value", None)
+        return value if isinstance(value, str) and value else None
+
+    def description_of(n):
+        sym = meta.get(n)
+        return (sym.comment or "").strip() if sym is not None else ""
+
+    def public(n):
+        return "." not in n and "[" not in n
+
+    if model.initial_equations:
+        raise BuildError(f"{src}: model {full_name}: initial equations are not supported; "
+                         "give states a start value (fixed=true) from a parameter")
+    for attr in ("delay_states", "discrete_states"):
+        if getattr(model, attr, None):
+            raise BuildError(f"{src}: model {full_name}: {attr.replace('_', ' ')} are not supported")
+    for v in list(model.states) + list(model.alg_states) + list(model.inputs):
+        if v.python_type is not float or v.symbol.numel() != 1:
+            raise BuildError(f"{src}: model {full_name}: variable {v.symbol.name()} is not a "
+                             "scalar Real (only scalar Real variables are supported)")
+
+    t = model.time
+    states = [v.symbol for v in model.states]
+    ders = [v.symbol for v in model.der_states]
+    algs = [v.symbol for v in model.alg_states]
+    inputs = [v for v in model.inputs if public(v.symbol.name())]
+    if len(inputs) != len(model.inputs):
+        hidden = [v.symbol.name() for v in model.inputs if not public(v.symbol.name())]
+        raise BuildError(f"{src}: model {full_name}: inputs of components are not connected: "
+                         + ", ".join(hidden))
+
+    # ---- parameters: top-level ones are free, component ones bound to them
+    free_params, bound = [], {}
+    for v in model.parameters:
+        pname = v.symbol.name()
+        value = v.value
+        if isinstance(value, ca.MX):
+            if ca.depends_on(value, v.symbol):
+                short = pname.split(".")[-1]
+                where = _locate(lib, full_name, rf"\b{re.escape(short)}\s*=\s*{re.escape(short)}\b")
+                raise BuildError(
+                    f"{where}: parameter {pname} is bound to itself (pymoca resolves the "
+                    f"modifier '{short}={short}' inside the component): give the component "
+                    "parameter a different name")
+            if public(pname):
+                raise BuildError(f"{src}: model {full_name}: parameter {pname} is bound to an "
+                                 "expression of other parameters; exported parameters must have "
+                                 "literal values")
+            bound[pname] = (v.symbol, value)
+        else:
+            value = float(value)
+            if math.isnan(value):
+                raise BuildError(f"{src}: model {full_name}: parameter {pname} has no value")
+            if public(pname):
+                free_params.append((v.symbol, value))
+            else:
+                bound[pname] = (v.symbol, ca.MX(value))
+    # substitute bound parameters until only free ones remain
+    bound_syms = [s for s, _ in bound.values()]
+    bound_vals = [e for _, e in bound.values()]
+    for _ in range(len(bound) + 1):
+        if not bound_syms or not ca.depends_on(ca.vertcat(*bound_vals), ca.vertcat(*bound_syms)):
+            break
+        bound_vals = ca.substitute(bound_vals, bound_syms, bound_vals)
+    else:
+        raise BuildError(f"{src}: model {full_name}: cyclic parameter bindings")
+
+    # ---- sort and solve the residuals, one equation and one unknown at a time
+    residuals = [ca.substitute(e, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals))
+                 if bound_syms else e for e in model.equations]
+    unknowns = ders + algs
+    if len(residuals) != len(unknowns):
+        missing = ", ".join(u.name() for u in unknowns)
+        raise BuildError(f"{src}: model {full_name} is not balanced: {len(residuals)} equations "
+                         f"for {len(unknowns)} unknowns ({missing})")
+    solution = _solve_triangular(residuals, unknowns, full_name, src)
+
+    # ---- public names: a state aliased by a top-level variable takes its name
+    alg_names = [s.name() for s in algs]
+    alias = {}
+    for x in states:
+        for s, n in zip(algs, alg_names):
+            if public(n) and n not in alias.values() and ca.is_equal(solution[n], x, 2):
+                alias[x.name()] = n
+                break
+    declared = declaration_order(lib, full_name)
+    declared = [n for n in declared if n in meta] + [n for n in meta if n not in declared]
+    state_vars = []
+    for x in states:
+        n = alias.get(x.name(), x.name())
+        state_vars.append(Variable(n, "state", unit_of(n) or unit_of(x.name()),
+                                   description_of(n) or description_of(x.name())))
+    order = sorted(range(len(states)), key=lambda i: declared.index(state_vars[i].name)
+                   if state_vars[i].name in declared else len(declared) + i)
+    states = [states[i] for i in order]
+    ders = [ders[i] for i in order]
+    state_vars = [state_vars[i] for i in order]
+    x0_exprs = []
+    for v in (model.states[i] for i in order):
+        start = v.start
+        if isinstance(start, ca.MX):
+            start = ca.substitute(start, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) \
+                if bound_syms else start
+        else:
+            start = ca.MX(float(getattr(start, "value", start)))
+        x0_exprs.append(start)
+
+    der_vars = [Variable(f"der({sv.name})", "derivative", _derivative_unit(sv.unit),
+                         f"Time derivative of {sv.name}", state=sv.name) for sv in state_vars]
+    state_names = {sv.name for sv in state_vars}
+    outputs = []
+    for n in declared:
+        sym = meta[n]
+        if public(n) and "output" in sym.prefixes and n not in state_names:
+            outputs.append(n)
+    out_syms = {s.name(): s for s in algs}
+    for n in outputs:
+        if n not in out_syms:
+            raise BuildError(f"{src}: model {full_name}: output {n} is not determined by an equation")
+
+    param_vars = [Variable(s.name(), "parameter", unit_of(s.name()), description_of(s.name()),
+                           start=val) for s, val in free_params]
+    param_vars.sort(key=lambda v: declared.index(v.name))
+    psym = {s.name(): s for s, _ in free_params}
+    input_vars = [Variable(v.symbol.name(), "input", unit_of(v.symbol.name()),
+                           description_of(v.symbol.name()),
+                           start=_start_value(v.start)) for v in inputs]
+    input_vars.sort(key=lambda v: declared.index(v.name))
+    output_vars = [Variable(n, "output", unit_of(n), description_of(n)) for n in outputs]
+    for v in param_vars + input_vars + state_vars + output_vars:
+        if not v.description:
+            where = _locate(lib, full_name, rf"\b{re.escape(v.name)}\b")
+            raise BuildError(f"{where}: variable {v.name} of {full_name} has no description string")
+
+    p = ca.vertcat(*[psym[v.name] for v in param_vars]) if param_vars else ca.MX(0, 1)
+    u = ca.vertcat(*[next(i.symbol for i in inputs if i.symbol.name() == v.name)
+                     for v in input_vars]) if input_vars else ca.MX(0, 1)
+    x = ca.vertcat(*states)
+    xdot = ca.vertcat(*[solution[d.name()] for d in ders])
+    y = ca.vertcat(*[solution[n] for n in outputs]) if outputs else ca.MX(0, 1)
+    ode_mx = ca.Function(f"{full_name.split('.')[-1]}_ode", [t, x, u, p], [xdot, y],
+                         ["t", "x", "u", "p"], ["xdot", "y"])
+    start_mx = ca.Function(f"{full_name.split('.')[-1]}_start", [p], [ca.vertcat(*x0_exprs)],
+                           ["p"], ["x0"])
+    try:
+        ode = ode_mx.expand()
+        start_fn = start_mx.expand()
+    except Exception as exc:  # pragma: no cover - defensive
+        raise BuildError(f"{src}: model {full_name}: CasADi cannot expand the equations: {exc}") \
+            from None
+    free = ode.free_sx() if hasattr(ode, "free_sx") else []
+    if len(free):
+        raise BuildError(f"{src}: model {full_name}: equations depend on unknown symbols "
+                         + ", ".join(str(f) for f in free))
+    return ExplicitModel(
+        name=full_name.split(".")[-1],
+        qualified_name=full_name,
+        description=(flat_class.comment or "").strip() or _class_comment(lib, full_name),
+        source_file=lib.file_of(full_name),
+        parameters=param_vars,
+        inputs=input_vars,
+        states=state_vars,
+        derivatives=der_vars,
+        outputs=output_vars,
+        ode=ode,
+        start=start_fn,
+        experiment=_experiment(lib, full_name),
+    )
+
+
+def _solve_triangular(residuals, unknowns, full_name, src):
+    """Solve ``residuals == 0`` for ``unknowns``, one equation at a time.
+
+    Each step takes an equation in which exactly one unknown is still unsolved
+    and which is linear in it.  Returns ``{name: expression}`` in terms of
+    time, states, inputs and parameters.
+    """
+    import casadi as ca
+
+    eqs = dict(enumerate(residuals))
+    unsolved = {u.name(): u for u in unknowns}
+    solution = {}
+    while eqs:
+        progress = False
+        for i in list(eqs):
+            deps = [n for n, v in unsolved.items() if ca.depends_on(eqs[i], v)]
+            if len(deps) > 1:
+                continue
+            if not deps:
+                raise BuildError(f"{src}: model {full_name}: equation 0 = {residuals[i]} "
+                                 "determines no unknown (redundant or over-determined equations)")
+            name = deps[0]
+            v = unsolved.pop(name)
+            jac = ca.jacobian(eqs[i], v)
+            if ca.depends_on(jac, v):
+                raise BuildError(f"{src}: model {full_name}: equation 0 = {residuals[i]} is "
+                                 f"nonlinear in {name}; only equations linear in the "
+                                 "variable they determine are supported")
+            value = ca.simplify(-ca.substitute(eqs[i], v, ca.MX(0)) / jac)
+            del eqs[i]
+            for j in eqs:
+                eqs[j] = ca.substitute(eqs[j], v, value)
+            for n in solution:
+                solution[n] = ca.substitute(solution[n], v, value)
+            solution[name] = value
+            progress = True
+        if not progress:
+            names = ", ".join(unsolved)
+            raise BuildError(f"{src}: model {full_name}: algebraic loop among {names}; only "
+                             "equations that can be solved one at a time are supported")
+    return solution
+
+
+def _start_value(start) -> float:
+    value = getattr(start, "value", start)
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        value = 0.0
+    return 0.0 if math.isnan(value) else value
+
+
+def _derivative_unit(unit: str | None) -> str | None:
+    if not unit:
+        return None
+    m = re.fullmatch(r"(.*)/s(\d*)", unit)
+    if m:
+        return f"{m.group(1)}/s{int(m.group(2) or 1) + 1}"
+    return f"{unit}/s"
+
+
+def _find_class(lib: ModelicaLibrary, full_name: str):
+    node = lib.tree
+    for part in full_name.split("."):
+        node = node.classes[part]
+    return node
+
+
+def _class_comment(lib: ModelicaLibrary, full_name: str) -> str:
+    return (_find_class(lib, full_name).comment or "").strip()
+
+
+def _experiment(lib: ModelicaLibrary, full_name: str) -> dict:
+    """The ``experiment`` annotation of the class (or of a base class) as a dict."""
+    cls = _find_class(lib, full_name)
+    ann = cls.annotation
+    result = {}
+    for arg in getattr(ann, "arguments", []) or []:
+        mod = arg.value
+        if getattr(mod.component, "name", None) != "experiment":
+            continue
+        for sub in mod.modifications:
+            for a in getattr(sub, "arguments", []):
+                key = a.value.component.name
+                val = getattr(a.value.modifications[0], "value", None)
+                if isinstance(val, (int, float)):
+                    result[key] = float(val)
+    return result
