@@ -264,8 +264,12 @@ def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple,
     Fits ``p1 - p0 = A + B (p0 - center)`` (``A`` 2-vector, ``B`` 2 x 2; the
     model ``u = a + b x + c y``, ``v = d + e x + f y``) by least squares,
     then drops corners whose residual exceeds ``outlier_k`` robust sigmas
-    (sigma from the median residual norm; never below ``outlier_floor``
-    pixels) and refits, until the inlier set no longer changes.
+    and refits the rest, until the inlier set no longer changes.  The robust
+    sigma is the median residual norm of *all* corners divided by
+    ``sqrt(2 ln 2)`` (the median of the norm of a 2-D Gaussian residual), so
+    that up to half the corners may be outliers and the inliers are not
+    trimmed away iteration after iteration; the threshold is never below
+    ``outlier_floor`` pixels.
 
     Parameters
     ----------
@@ -306,9 +310,8 @@ def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple,
         res = X @ coef
         res -= Y
         r2 = np.einsum("ij,ij->i", res, res)
-        ri = np.sort(r2[inl])
-        m = len(ri)
-        med = math.sqrt(0.5 * (ri[(m - 1) // 2] + ri[m // 2]))   # median residual norm (monotone in r2)
+        ri = np.sort(r2)                         # all corners: no shrinking by trimming
+        med = math.sqrt(0.5 * (ri[(n - 1) // 2] + ri[n // 2]))   # median residual norm
         thr = max(options.outlier_k * med / _RAYLEIGH_MEDIAN, options.outlier_floor)
         new = r2 <= thr * thr
         if np.array_equal(new, inl):
