@@ -146,12 +146,11 @@ def _check_value(kind, value, where, base_dir):
 
     is_num = isinstance(value, (int, float)) and not isinstance(value, bool)
     if kind in ("number", "positive", "nonneg"):
+        expected = {"number": "a number", "positive": "a positive number", "nonneg": "a number >= 0"}[kind]
         if not is_num or not math.isfinite(value):
-            raise bad("a number")
-        if kind == "positive" and not value > 0:
-            raise bad("a positive number")
-        if kind == "nonneg" and not value >= 0:
-            raise bad("a number >= 0")
+            raise bad(expected)
+        if (kind == "positive" and not value > 0) or (kind == "nonneg" and not value >= 0):
+            raise bad(expected)
         return float(value)
     if kind in ("int", "posint"):
         if not isinstance(value, int) or isinstance(value, bool):
@@ -434,6 +433,7 @@ def build(scn: Scenario):
                                   cov_ref_input=sup, error_clip=ad["error_clip"], gain_min=ad["gain_min"],
                                   gain_max=ad["gain_max"] if ad["gain_max"] is not None else math.inf))
         cons += [C("adaptive.cov", "cov.cov"), C("controller.gain", "adaptive.gain")]
+        # (the supervisor sees the gain one period late: it decides from the previous sample)
         aliases.update({"gain": "adaptive.gain", "gain_state": "adaptive.gain_state",
                         "cov_error": "adaptive.cov_error"})
     if "detector" in d:
@@ -456,7 +456,7 @@ def build(scn: Scenario):
                                 else ad["cov_ref"],
                                 ramp_time=su["ramp_time"], gain_min=su["gain_min"],
                                 min_hover_time=su["min_hover_time"], detected_input="detector" in d))
-        cons += [C("supervisor.cov", "cov.cov"), C("supervisor.gain", gain_sig), C("supervisor.z", "plant.z"),
+        cons += [C("supervisor.cov", "cov.cov"), C("supervisor.gain", gain_sig, T), C("supervisor.z", "plant.z"),
                  C("controller.theta_ref", "supervisor.theta_ref"), C("adaptive.cov_ref", "supervisor.cov_ref")]
         if "detector" in d:
             cons.append(C("supervisor.detected", "detector.detected"))
