@@ -68,6 +68,20 @@ def test_seeded_runs_are_byte_identical():
     assert c.last_image.tobytes() != a.last_image.tobytes()
 
 
+def test_motion_blur_still_tracks_theta():
+    # a 10 ms exposure smears the image by ~1 px; the frame then shows the scene at mid-exposure,
+    # where vz/z differs from the value at the frame instant by theta_z**2 * 5 ms = 2e-4 1/s
+    cam = CameraObserver("cam", 1 / FPS, exposure=0.01)
+    sharp = CameraObserver("sharp", 1 / FPS)
+    out = _run(cam, 10)
+    _run(sharp, 10)
+    assert cam.last_image.tobytes() != sharp.last_image.tobytes()
+    for t, (x, z, vx, vz), y in out[1:]:
+        assert y[5] == 1.0
+        assert y[0] == pytest.approx(vz / z, abs=0.01)
+        assert y[1] == pytest.approx(vx / z, abs=0.01)
+
+
 def test_no_ground_holds_the_last_estimate():
     cam = CameraObserver("cam", 1 / FPS)
     out = _run(cam, 5)

@@ -16,9 +16,17 @@ so ``d x_n/dt = -v_x/z - x_n v_z/z = -theta_x - x_n theta_z``: the image
 expands (divergence ``D = -theta_z > 0``) when the camera descends.
 
 Rendering samples every texture layer with ``cv2.warpAffine`` (bilinear,
-periodic border) at the mip level chosen by the ground-sample distance
-``g = z/f`` (trilinear: a linear blend of the two nearest levels), which is
-the anti-aliasing.  Motion blur averages sub-frames over the exposure window
+on a periodically padded tile) at the mip level chosen by the ground-sample
+distance ``g = z/f``: level of detail ``log2(g/texel) + lod_bias``, blending
+the two nearest levels linearly (trilinear mipmapping), which is the
+anti-aliasing.  The default ``lod_bias`` of one octave makes the finer of the
+two blended levels have texels of at least one pixel (a prefilter about the
+size of the pixel footprint, like a lens PSF); sharper images alias and make
+the Lucas-Kanade interpolation bias larger (without corner dithering, the
+theta_z gain bias measured 2.6 % with ``lod_bias=0`` against 1.6 % with 1 at
+160 x 120).  The geometry is exact to float32 precision: OpenCV 5's
+``warpAffine`` interpolates float32 images at unquantized coordinates (OpenCV
+4 rounds them to 1/32 texel).  Motion blur averages sub-frames over the exposure window
 ending at the frame instant; pixel noise is Gaussian, added before the
 8-bit quantization.
 """
