@@ -78,6 +78,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "window": ("posint", 20, "number of samples N"),
         "method": (("aligned", "current", "theta_past"), "aligned", "pairing of thrust and theta"),
         "lag": ("posint", 1, "theta_past: lag in samples"),
+        "pairing_offset": ("int", 1, "aligned: pair each thrust with the theta captured this many periods later"),
     },
     "detector": {
         "cov_threshold": ("number", 0.01, "covariance threshold"),
@@ -417,7 +418,8 @@ def build(scn: Scenario):
 
     if "covariance" in d:
         cv = d["covariance"]
-        cov = CovarianceMonitor("cov", T, window=cv["window"], method=cv["method"], lag=cv["lag"])
+        cov = CovarianceMonitor("cov", T, window=cv["window"], method=cv["method"], lag=cv["lag"],
+                                pairing_offset=cv["pairing_offset"])
         comps.append(cov)
         if cv["method"] == "theta_past":
             cons.append(C("cov.theta", meas, delay))

@@ -105,19 +105,21 @@ def _feed_cov(mon, thrusts, thetas, stamps, thrust_lag, theta_lag, T):
     return np.array(out)
 
 
-def test_covariance_aligned_pairs_thrust_with_theta_of_the_same_instant():
+@pytest.mark.parametrize("offset", [0, 1, 3])
+def test_covariance_aligned_pairs_thrust_with_theta_captured_offset_periods_later(offset):
     rng = np.random.default_rng(0)
     T, n, d, N = 0.03, 200, 5, 20
     stamps = np.arange(n) * T
     thrust = rng.normal(10, 1, n)
     theta = rng.normal(0, 0.1, n)
-    mon = CovarianceMonitor("c", T, window=N, method="aligned")
+    mon = CovarianceMonitor("c", T, window=N, method="aligned", pairing_offset=offset)
     cov = _feed_cov(mon, thrust, theta, stamps, 1, d, T)
-    # at step k the newest complete pair is instant k - d (theta of k - d arrived at k)
-    for k in range(d + N, n):
-        idx = np.arange(k - d - N + 1, k - d + 1)
-        assert_allclose(cov[k], np.cov(thrust[idx], theta[idx])[0, 1], rtol=1e-10)
-    assert np.all(cov[: d + N - 1] == 0.0)
+    # at step k the newest measurement is theta of k - d; it pairs with the thrust of k - d - offset
+    first = d + N - 1 + offset
+    for k in range(first, n):
+        j = np.arange(k - d - N + 1, k - d + 1)
+        assert_allclose(cov[k], np.cov(thrust[j - offset], theta[j])[0, 1], rtol=1e-10)
+    assert np.all(cov[:first] == 0.0)
 
 
 def test_covariance_current_pairs_thrust_with_the_measurement_it_used():

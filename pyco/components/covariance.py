@@ -6,13 +6,19 @@ and theta_z over the previous 20 time steps.  Which thrust is paired with which
 theta matters, and three methods are offered:
 
 ``aligned`` (default)
-    Each thrust is paired with the measurement of the *same physical instant*:
-    the thrust applied at t with the theta captured at t, which arrives one
-    transport delay later (the receiver knows the capture time from the
-    observer's ``stamp``).  While the loop tracks its set point, thrust reacts
-    to old measurements and the covariance is a small negative number; at the
-    onset of oscillation the delayed reaction is in phase with theta and the
-    covariance turns positive -- the paper's detection signal.
+    Each thrust is paired with the measurement of the physical instant it acts
+    on, which reaches the robot one transport delay later (the receiver knows
+    the capture time from the observer's ``stamp``): the thrust held over
+    ``[t, t + T)`` with the theta captured ``offset`` periods after ``t`` --
+    by default ``offset = 1``, the end of its hold interval, the first
+    measurement that reflects it.  While the loop tracks its set point, thrust
+    reacts to old measurements and the covariance is a small negative number;
+    at the onset of oscillation the delayed reaction is in phase with theta and
+    the covariance turns positive -- the paper's detection signal.  (With
+    ``offset = 0``, the thrust and theta of the same instant, the covariance
+    stays about zero at the edge of oscillation: theta integrates the thrust,
+    which puts the two 90 degrees apart, and the hold's half-sample lag makes
+    it slightly negative.)
 ``current``
     Each thrust with the measurement it was computed from (the latest one the
     controller saw).  With a P controller ``thrust = m (g + K (theta_ref -
@@ -51,15 +57,20 @@ class CovarianceMonitor(Component):
 
     Inputs (``aligned`` and ``current``): ``thrust``, ``thrust_stamp`` (when the
     thrust was computed), ``theta`` (the delayed measurement) and, for
-    ``aligned``, ``theta_stamp`` (when it was captured).  ``theta_past`` has
+    ``aligned``, ``theta_stamp`` (when it was captured).  ``pairing_offset``
+    (aligned): the theta captured this many periods after the thrust.  ``theta_past`` has
     input ``theta`` only.  Outputs ``cov`` and ``pairs`` (pairs in the window).
     """
 
     outputs = ("cov", "pairs")
     units = {"cov": "N/s", "pairs": "1"}
 
-    def __init__(self, name, period, *, window=20, method="aligned", lag=1, offset=0.0):
+    def __init__(self, name, period, *, window=20, method="aligned", lag=1, pairing_offset=1, offset=0.0):
         super().__init__(name, period, offset)
+        if not (isinstance(pairing_offset, int) and pairing_offset >= 0):
+            raise ValueError(f"{name}: pairing_offset must be an integer >= 0, got {pairing_offset!r}")
+        self.pairing_offset = pairing_offset
+        self._shift = pairing_offset * self.period if method == "aligned" else 0.0
         if method not in METHODS:
             raise ValueError(f"{name}: method must be one of {', '.join(METHODS)}, got {method!r}")
         if not (isinstance(window, int) and window >= 2):
@@ -90,12 +101,13 @@ class CovarianceMonitor(Component):
     def _pair(self):
         th = self._thrusts
         pend = self._pending
-        while pend and th and th[-1][0] >= pend[0][0]:
+        while pend and th and th[-1][0] >= pend[0][0] - self._shift - 1e-9:
             s, theta = pend.popleft()
-            # the thrust applied at instant s: the latest one computed at or before s
+            # the thrust applied at s - shift: the latest one computed at or before it
+            s_thrust = s - self._shift + 1e-9
             thrust = None
             for stamp, value in reversed(th):
-                if stamp <= s:
+                if stamp <= s_thrust:
                     thrust = value
                     break
             if thrust is not None:
