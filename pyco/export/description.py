@@ -2,9 +2,11 @@
 
 Value references: 0 is ``time`` (the independent variable), then the
 parameters, inputs, states, state derivatives and outputs, in that order —
-the layout of the glue's value array (``pyco/export/c/model.h``).  In the
-FMI 2 description the variables are listed in value-reference order, so a
-variable's 1-based index is its value reference + 1.
+the layout of the glue's value array (``pyco/export/c/model.h``).  The
+variables are listed in value-reference order.  FMI 3 requires the
+independent variable; the FMI 2 description leaves it out (it is optional
+there, and the FMI Library used by libcosim rejects an independent variable
+without a start value), so an FMI 2 index is the value reference.
 """
 from __future__ import annotations
 
@@ -136,7 +138,7 @@ def _variable_rows(model: ExplicitModel):
             rows.append((vr, v, "parameter", "fixed", "exact"))
         elif v.kind == "input":
             rows.append((vr, v, "input", "continuous", None))
-        elif v.kind in ("state", "output"):
+        elif v.kind == "output" or (v.kind == "state" and "." not in v.name):
             rows.append((vr, v, "output", "continuous", "calculated"))
         else:
             rows.append((vr, v, "local", "continuous", "calculated"))
@@ -147,7 +149,10 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
                       source_files: list[str]) -> str:
     """The ``modelDescription.xml`` text of ``model`` for FMI ``fmi_version`` (2 or 3)."""
     rows = _variable_rows(model)
+    if fmi_version == 2:
+        rows = [r for r in rows if r[2] != "independent"]
     vr_of = {v.name: vr for vr, v, *_ in rows}
+    index_of = {v.name: i for i, (_, v, *_) in enumerate(rows, start=1)}
     deps = dependencies(model)
     description = model.description.rstrip(".") + "." + _solver_note()
     tool = _generation_tool()
@@ -197,12 +202,12 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         if v.unit:
             type_attrs.append(f"unit={quoteattr(v.unit)}")
         if v.state:
-            ref = vr_of[v.state] + 1 if fmi_version == 2 else vr_of[v.state]
+            ref = index_of[v.state] if fmi_version == 2 else vr_of[v.state]
             type_attrs.append(f'derivative="{ref}"')
         if v.start is not None:
             type_attrs.append(f'start="{v.start!r}"')
         if fmi_version == 2:
-            out.append(f"    <!-- index {vr + 1} -->")
+            out.append(f"    <!-- index {index_of[v.name]} -->")
             out.append(f"    <ScalarVariable {' '.join(attrs)}>")
             out.append(f"      <Real {' '.join(type_attrs)}/>".replace("<Real />", "<Real/>"))
             out.append("    </ScalarVariable>")
@@ -211,10 +216,10 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
     out.append("  </ModelVariables>")
 
     def ref(name):
-        return str(vr_of[name] + 1 if fmi_version == 2 else vr_of[name])
+        return str(index_of[name] if fmi_version == 2 else vr_of[name])
 
     def dep(name):
-        return " ".join(sorted((ref(k) for k in deps[name]), key=int))
+        return " ".join(sorted((ref(k) for k in deps[name] if k in vr_of), key=int))
 
     outputs = [v for _, v, causality, *_ in rows if causality == "output"]
     initial_unknowns = [v for _, v, causality, _, initial in rows if initial == "calculated"]

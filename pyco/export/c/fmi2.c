@@ -9,12 +9,28 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
 } Fmi2Instance;
 
+/* The FMI 2 logger is printf-like, but many environments (FMPy among them)
+   print the format without expanding it: pass the message itself as the
+   format, with every '%' doubled. */
 static void log_fmi2(Instance *inst, Status status, const char *category, const char *message) {
     Fmi2Instance *i2 = (Fmi2Instance *)inst;
-    if (i2->callbacks.logger) {
-        i2->callbacks.logger(i2->callbacks.componentEnvironment, inst->name, (fmi2Status)status,
-                             category, "%s", message);
+    char escaped[2048];
+    size_t i = 0;
+    if (!i2->callbacks.logger) return;
+    for (; *message && i + 2 < sizeof(escaped); message++) {
+        if (*message == '%') escaped[i++] = '%';
+        escaped[i++] = *message;
     }
+    escaped[i] = '\0';
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-security"
+#endif
+    i2->callbacks.logger(i2->callbacks.componentEnvironment, inst->name, (fmi2Status)status,
+                         category, escaped);
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
 }
 
 #define INSTANCE(c) ((Instance *)(c))
