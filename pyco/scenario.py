@@ -56,6 +56,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "pixel_noise_std": ("nonneg", 0.0, "camera: std of the pixel noise in grey levels"),
         "exposure": ("nonneg", 0.0, "camera: motion-blur window in s"),
         "texture": ("path", _OPTIONAL, "camera: ground texture image (default: procedural, seeded)"),
+        "texture_extent": ("positive", 10.0, "camera: ground width covered by the texture image in m"),
     },
     "controller": {
         "kind": (("P", "PI"), "P", "proportional or proportional-integral"),
@@ -373,6 +374,7 @@ def build(scn: Scenario):
                                  fov_deg=ob["fov_deg"], max_corners=ob["max_corners"],
                                  min_corners=ob["min_corners"], pixel_noise_std=ob["pixel_noise_std"],
                                  exposure=ob["exposure"], texture=ob["texture"],
+                                 texture_extent=ob["texture_extent"],
                                  texture_seed=_seed(seed, 2), seed=_seed(seed, 3))
         except ValueError as exc:
             raise ScenarioError(f"{_where(scn.path, 'observer')}: {exc}") from None

@@ -33,11 +33,14 @@ def test_interface():
     assert tuple(cam.initial_outputs()) == (0.0,) * 6
 
 
-def test_tracks_theta_along_a_descent():
-    cam = CameraObserver("cam", 1 / FPS)
+@pytest.mark.parametrize("prime", [False, True])
+def test_tracks_theta_along_a_descent(prime):
+    cam = CameraObserver("cam", 1 / FPS, prime=prime)
     out = _run(cam, 45)
-    assert out[0][2] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)   # first frame: no estimate
-    for t, (x, z, vx, vz), y in out[1:]:
+    if not prime:
+        assert out[0][2] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)   # first frame: no estimate
+    # primed: the first frame is compared with one rendered a period earlier
+    for t, (x, z, vx, vz), y in out[0 if prime else 1:]:
         assert y[5] == 1.0
         # truth at the frame instant; tolerance: the constant-velocity relation is exact and
         # the exponential descent changes vz/z by theta_z**2 dt = 0.0013 1/s over a frame

@@ -91,6 +91,12 @@ class CameraObserver(Component):
         in every frame).
     lod_bias : float
         Mip level-of-detail bias of the renderer (default 1).
+    prime : bool
+        At the very first frame, also render the frame of one period earlier
+        from the state extrapolated back at constant velocity, so that the
+        first frame already gives an estimate -- as if the camera had been
+        running before the simulation started (default True).  Without it the
+        first estimate comes one frame late and theta reads 0 until then.
     **flow_options
         Any other field of :class:`~pyco.vision.flow.FlowOptions`
         (``win_size``, ``max_level``, ``fb_max``, ``quality_level``,
@@ -113,7 +119,7 @@ class CameraObserver(Component):
     def __init__(self, name, period, offset=0.0, *, resolution=(160, 120), fov_deg=60.0,
                  max_corners=40, min_corners=8, pixel_noise_std=0.0, exposure=0.0,
                  texture=None, texture_extent=TEXTURE_EXTENT, texture_seed=0, seed=0,
-                 redetect_below=None, lod_bias=LOD_BIAS, **flow_options):
+                 redetect_below=None, lod_bias=LOD_BIAS, prime=True, **flow_options):
         super().__init__(name, period, offset)
         unknown = sorted(set(flow_options) - set(_FLOW_KEYS))
         if unknown:
@@ -144,6 +150,7 @@ class CameraObserver(Component):
         self.texture_path = texture
         self.seed = int(seed)
         self.redetect_below = redetect_below
+        self.prime = bool(prime)
         self.renderer = Renderer(self.camera, tex, lod_bias=lod_bias)
         self.reset()
 
@@ -167,6 +174,11 @@ class CameraObserver(Component):
             self._prev_img = None               # no ground in view: the next frame starts afresh
             self._points = None
             return self._none()
+        if self.prime and self._prev_t is None:
+            zp = z - vz * self.period
+            if zp > MIN_HEIGHT:
+                self._prev_img = self.renderer.render(x - vx * self.period, zp, vx=vx, vz=vz, rng=self._rng)
+                self._prev_t = t - self.period
         img = self.renderer.render(x, z, vx=vx, vz=vz, rng=self._rng)
         self.last_image = img
         prev, prev_t = self._prev_img, self._prev_t
