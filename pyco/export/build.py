@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-import time
 import uuid
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
@@ -114,6 +113,12 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
     -------
     >>> built = build_fmus("modelica", "/tmp/fmus", ["VerticalQuadrotor"])  # doctest: +SKIP
     """
+    try:
+        import casadi  # noqa: F401
+        import pymoca  # noqa: F401
+    except ImportError as exc:
+        raise BuildError(f"pyco build needs pymoca and CasADi ({exc.name} is missing): "
+                         "pip install 'pyco[export]'") from None
     from .compiler import compile_sources, find_compiler, platform_folder, shared_library_suffix
     from .modelica import load_library, translate
 
@@ -161,10 +166,3 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
             if progress:
                 progress(f"wrote {target}")
     return results
-
-
-def timed_build(*args, **kwargs) -> tuple[list[BuiltFMU], float]:
-    """:func:`build_fmus` and its wall-clock duration in seconds."""
-    t0 = time.perf_counter()
-    built = build_fmus(*args, **kwargs)
-    return built, time.perf_counter() - t0

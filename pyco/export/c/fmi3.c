@@ -468,7 +468,7 @@ fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-    CHECK(instance, "fmi3SetContinuousStates", ST_CONTINUOUS);
+    CHECK(instance, "fmi3SetContinuousStates", ST_EVENT | ST_CONTINUOUS);
     ME_ONLY(instance, "fmi3SetContinuousStates");
     return (fmi3Status)instance_set_states(INSTANCE(instance), continuousStates,
                                            nContinuousStates);
