@@ -79,6 +79,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "window": ("posint", 20, "number of samples N"),
         "method": (("aligned", "current", "theta_past"), "aligned", "pairing of thrust and theta"),
         "lag": ("posint", 1, "theta_past: lag in samples"),
+        "axis": (("z", "x"), "z", "loop monitored: z (theta_z, thrust) or x (theta_x, thrust_x; planar plant)"),
         "pairing_offset": ("int", 1, "aligned: pair each thrust with the theta captured this many periods later"),
     },
     "detector": {
@@ -395,13 +396,17 @@ def build(scn: Scenario):
         meas = "filter.y"
     stamp = "observer.stamp" if ob["kind"] == "ideal" else "frame_clock.stamp"
 
-    # controller
+    # controller; the covariance, adaptive gain and supervisor act on the loop of `axis`
     adaptive = "adaptive" in d
     sup = "supervisor" in d
+    axis = d["covariance"]["axis"] if "covariance" in d else "z"
+    if axis == "x" and not planar:
+        raise ScenarioError(f"{_where(scn.path, 'covariance', 'axis')}: \"x\" needs a [horizontal] table "
+                            f"and the planar plant")
     ctrl = DivergenceController("controller", T, kind=ct["kind"], gain=ct["gain"],
                                 integral_gain=ct["integral_gain"], theta_ref=ct["theta_ref"],
                                 mass=mass, g=g, thrust_min=ct["thrust_min"], thrust_max=ct["thrust_max"],
-                                gain_input=adaptive, theta_ref_input=sup)
+                                gain_input=adaptive and axis == "z", theta_ref_input=sup and axis == "z")
     comps.append(ctrl)
     cons += [C("controller.theta", meas, delay), C("plant.thrust", "controller.thrust", ct["actuator_delay"])]
     gain_sig = "adaptive.gain" if adaptive else None
@@ -412,31 +417,35 @@ def build(scn: Scenario):
         hz = d["horizontal"]
         hctrl = DivergenceController("horizontal", T, kind=hz["kind"], gain=hz["gain"],
                                      integral_gain=hz["integral_gain"], theta_ref=hz["theta_ref"],
-                                     mass=mass, g=g, axis="x")
+                                     mass=mass, g=g, axis="x", gain_input=adaptive and axis == "x",
+                                     theta_ref_input=sup and axis == "x")
         comps.append(hctrl)
         cons += [C("horizontal.theta", obs_tx, delay), C("plant.thrust_x", "horizontal.thrust")]
         aliases.update({"x": "plant.x", "vx": "plant.vx", "theta_x_measured": "horizontal.theta",
                         "thrust_x": "horizontal.thrust"})
 
+    loop = "controller" if axis == "z" else "horizontal"
+    loop_meas = meas if axis == "z" else obs_tx
+    loop_gain = ct["gain"] if axis == "z" else d["horizontal"]["gain"]
     if "covariance" in d:
         cv = d["covariance"]
         cov = CovarianceMonitor("cov", T, window=cv["window"], method=cv["method"], lag=cv["lag"],
                                 pairing_offset=cv["pairing_offset"])
         comps.append(cov)
         if cv["method"] == "theta_past":
-            cons.append(C("cov.theta", meas, delay))
+            cons.append(C("cov.theta", loop_meas, delay))
         else:
-            cons += [C("cov.thrust", "controller.thrust", T), C("cov.thrust_stamp", "controller.stamp", T),
-                     C("cov.theta", meas, delay)]
+            cons += [C("cov.thrust", f"{loop}.thrust", T), C("cov.thrust_stamp", f"{loop}.stamp", T),
+                     C("cov.theta", loop_meas, delay)]
             if cv["method"] == "aligned":
                 cons.append(C("cov.theta_stamp", stamp, delay))
         aliases["cov"] = "cov.cov"
     if adaptive:
         ad = d["adaptive"]
-        comps.append(AdaptiveGain("adaptive", T, gain0=ct["gain"], p=ad["p"], i=ad["i"], cov_ref=ad["cov_ref"],
+        comps.append(AdaptiveGain("adaptive", T, gain0=loop_gain, p=ad["p"], i=ad["i"], cov_ref=ad["cov_ref"],
                                   cov_ref_input=sup, error_clip=ad["error_clip"], gain_min=ad["gain_min"],
                                   gain_max=ad["gain_max"] if ad["gain_max"] is not None else math.inf))
-        cons += [C("adaptive.cov", "cov.cov"), C("controller.gain", "adaptive.gain")]
+        cons += [C("adaptive.cov", "cov.cov"), C(f"{loop}.gain", "adaptive.gain")]
         # (the supervisor sees the gain one period late: it decides from the previous sample)
         aliases.update({"gain": "adaptive.gain", "gain_state": "adaptive.gain_state",
                         "cov_error": "adaptive.cov_error"})
@@ -444,8 +453,8 @@ def build(scn: Scenario):
         de = d["detector"]
         comps.append(OscillationDetector("detector", T, cov_threshold=de["cov_threshold"],
                                          theta_threshold=de["theta_threshold"], stop=de["stop"],
-                                         gain_input=adaptive, gain=ct["gain"]))
-        cons += [C("detector.cov", "cov.cov"), C("detector.theta", meas, delay), C("detector.z", "plant.z")]
+                                         gain_input=adaptive, gain=loop_gain))
+        cons += [C("detector.cov", "cov.cov"), C("detector.theta", loop_meas, delay), C("detector.z", "plant.z")]
         if adaptive:
             cons.append(C("detector.gain", gain_sig))
         aliases["detected"] = "detector.detected"
@@ -461,7 +470,7 @@ def build(scn: Scenario):
                                 ramp_time=su["ramp_time"], gain_min=su["gain_min"],
                                 min_hover_time=su["min_hover_time"], detected_input="detector" in d))
         cons += [C("supervisor.cov", "cov.cov"), C("supervisor.gain", gain_sig, T), C("supervisor.z", "plant.z"),
-                 C("controller.theta_ref", "supervisor.theta_ref"), C("adaptive.cov_ref", "supervisor.cov_ref")]
+                 C(f"{loop}.theta_ref", "supervisor.theta_ref"), C("adaptive.cov_ref", "supervisor.cov_ref")]
         if "detector" in d:
             cons.append(C("supervisor.detected", "detector.detected"))
         aliases.update({"theta_ref": "supervisor.theta_ref", "phase": "supervisor.phase"})
