@@ -1,6 +1,6 @@
 """Linearization of the plant FMUs (Model Exchange) against Jacobians written here.
 
-Skipped while the FMUs have not been built (``pyco build``).
+The FMUs in ``fmus/`` are part of the repository: a missing one is a failure.
 """
 import math
 
@@ -13,8 +13,6 @@ from pyco.linearize import default_fmu, drag_parameters, linearize
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")
-needs_vertical = pytest.mark.skipif(not VERTICAL.is_file(), reason=f"{VERTICAL} not built")
-needs_planar = pytest.mark.skipif(not PLANAR.is_file(), reason=f"{PLANAR} not built")
 
 # an operating point with drag on both signs of v_air, no efficiency loss, no gusts
 PARAMS = {"m": 1.3, "rho": 1.204, "C_D": 0.25, "A": 0.25, "gust_amplitude": 0.0,
@@ -31,7 +29,6 @@ def analytic_vertical(z, vz, wind, m, rho, C_D, A, **_):
     return A_, B, C
 
 
-@needs_vertical
 @pytest.mark.parametrize("z, vz, wind", [(10.0, -0.5, 0.3), (1.0, -0.01, 0.0), (4.0, 1.0, -2.0)])
 def test_vertical_matches_analytic_jacobian(z, vz, wind):
     plant = linearize(VERTICAL, z, vz, wind=wind, parameters=PARAMS)
@@ -48,12 +45,10 @@ def test_vertical_matches_analytic_jacobian(z, vz, wind):
     assert_allclose(plant.operating_point.inputs["thrust"], PARAMS["m"] * g - f_d, rtol=1e-9)
 
 
-@needs_vertical
 def test_finite_differences_match_directional_derivatives():
     from fmpy import read_model_description
-    md = read_model_description(str(VERTICAL))
-    if not md.modelExchange.providesDirectionalDerivative:
-        pytest.skip("the FMU does not provide directional derivatives")
+    for fmu in (VERTICAL, PLANAR):       # both FMUs export fmi2GetDirectionalDerivative
+        assert read_model_description(str(fmu)).modelExchange.providesDirectionalDerivative, fmu
     a = linearize(VERTICAL, 10.0, -0.5, wind=0.3, parameters=PARAMS, method="directional")
     b = linearize(VERTICAL, 10.0, -0.5, wind=0.3, parameters=PARAMS, method="finite-difference")
     assert (a.method, b.method) == ("directional", "finite-difference")
@@ -61,7 +56,6 @@ def test_finite_differences_match_directional_derivatives():
     assert_allclose(a.B, b.B, atol=1e-7)
 
 
-@needs_vertical
 def test_drag_mapping_uses_model_defaults():
     from fmpy import read_model_description
     md = read_model_description(str(VERTICAL))
@@ -75,7 +69,6 @@ def test_drag_mapping_uses_model_defaults():
     assert_allclose(plant.drag_pole(), 2 * 0.5 * 0.1, rtol=1e-7)
 
 
-@needs_planar
 @pytest.mark.parametrize("vx, wind_x", [(0.5, 0.0), (-1.0, 2.0)])
 def test_planar_matches_analytic_jacobian(vx, wind_x):
     z, vz, wind = 5.0, -0.2, 0.0
@@ -96,7 +89,6 @@ def test_planar_matches_analytic_jacobian(vx, wind_x):
                     rtol=1e-9, atol=1e-12)
 
 
-@needs_vertical
 def test_unknown_parameter_is_an_error():
     with pytest.raises(PycoError, match="unknown parameter.*rh0"):
         linearize(VERTICAL, 10.0, 0.0, parameters={"rh0": 1.0})

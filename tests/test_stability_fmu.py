@@ -1,5 +1,6 @@
 """Critical gains with the plant linearized from the FMUs, and ``pyco stability``
-through a subprocess.  FMU-dependent tests are skipped until ``pyco build`` ran."""
+through a subprocess.  The FMUs in ``fmus/`` are part of the repository: a missing
+one is a failure."""
 import json
 import math
 import subprocess
@@ -13,8 +14,11 @@ from pyco.stability import continuous_gains, critical_gain_discrete
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")
-needs_vertical = pytest.mark.skipif(not VERTICAL.is_file(), reason=f"{VERTICAL} not built")
-needs_planar = pytest.mark.skipif(not PLANAR.is_file(), reason=f"{PLANAR} not built")
+
+
+def test_fmus_are_in_the_repository():
+    assert VERTICAL.is_file(), VERTICAL
+    assert PLANAR.is_file(), PLANAR
 
 
 def paper_drag_gain(z, T, vz, p):
@@ -23,7 +27,6 @@ def paper_drag_gain(z, T, vz, p):
                                                  + (2 * p * E - 2 * p) * z)
 
 
-@needs_vertical
 @pytest.mark.parametrize("z, T, vz", [(1.0, 0.03, 0.0), (10.0, 0.03, -0.1), (5.0, 0.1, -2.0),
                                       (2.0, 0.01, -0.02)])
 def test_fmu_vacuum_critical_gain(z, T, vz):
@@ -31,7 +34,6 @@ def test_fmu_vacuum_critical_gain(z, T, vz):
     assert_allclose(r.critical_gain, 2 * z / T, rtol=1e-6)
 
 
-@needs_vertical
 @pytest.mark.parametrize("z, T, vz", [(10.0, 0.03, -0.1), (3.0, 0.03, -1.0), (10.0, 0.1, -0.5)])
 def test_fmu_drag_critical_gain(z, T, vz):
     drag = 0.5
@@ -42,7 +44,6 @@ def test_fmu_drag_critical_gain(z, T, vz):
     assert abs(r.critical_gain / (2 * z / T) - 1) < 1e-3      # pT <= 0.1 here
 
 
-@needs_vertical
 def test_fmu_continuous_gains():
     g = {z: continuous_gains(z, 0.15, 2, drag=0.5, theta_ref=-0.01) for z in (1.0, 10.0)}
     assert g[10.0].onset_gain == pytest.approx(24.3, abs=0.1)        # the paper's figure
@@ -51,7 +52,6 @@ def test_fmu_continuous_gains():
     assert continuous_gains(10.0, 0.0, drag=0.5, theta_ref=-0.01).instability_gain is None
 
 
-@needs_planar
 @pytest.mark.parametrize("z, T, vx", [(1.0, 0.03, 0.0), (10.0, 0.03, 0.5), (4.0, 0.01, -1.0)])
 def test_fmu_horizontal_critical_gain(z, T, vx):
     r = critical_gain_discrete(z, T, vx=vx, axis="x", drag=0.0)
@@ -77,7 +77,6 @@ def test_cli_bad_input(args, message):
     assert "Traceback" not in res.stderr
 
 
-@needs_vertical
 def test_cli_json(tmp_path):
     res = run_cli("--z", "1,10", "--period", "0.03", "--delay", "0.15", "--json",
                   "--out", str(tmp_path))
@@ -96,7 +95,6 @@ def test_cli_json(tmp_path):
     assert pngs == ["root_locus_continuous_z_tau0.15.png", "root_locus_discrete_z_T0.03.png"]
 
 
-@needs_vertical
 def test_cli_table():
     res = run_cli("--z", "10")
     assert res.returncode == 0, res.stderr
