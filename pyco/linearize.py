@@ -27,6 +27,7 @@ from .errors import PycoError
 __all__ = [
     "AXES",
     "LinearPlant",
+    "ModelExchange",
     "OperatingPoint",
     "default_fmu",
     "drag_parameters",
@@ -293,6 +294,10 @@ class _ModelExchange:
             self.fmu = None
             if getattr(self, "_dir", None):
                 shutil.rmtree(self._dir, ignore_errors=True)
+
+
+#: public name of the Model Exchange session (evaluate the plant's right-hand side)
+ModelExchange = _ModelExchange
 
 
 def _jacobian(session, x, inputs, names, method, step):

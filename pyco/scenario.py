@@ -258,6 +258,8 @@ def apply_overrides(raw: dict, overrides) -> dict:
     raw = copy.deepcopy(raw)
     for ov in overrides:
         keys, value = parse_override(ov) if isinstance(ov, str) else ov
+        if keys[0] == "sweep" and len(keys) > 2 and keys[1] not in ("fit",):
+            keys = ["sweep", ".".join(keys[1:])]  # sweep axes are dotted scenario keys
         node = raw
         for k in keys[:-1]:
             nxt = node.setdefault(k, {})

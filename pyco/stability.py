@@ -921,7 +921,7 @@ def _write_atomic_png(fig, path):
             os.remove(tmp)
 
 
-def _plots(out, axis, discrete, continuous):
+def write_root_locus_plots(out, axis, discrete, continuous):
     from .plots_stability import plot_root_locus
 
     os.makedirs(out, exist_ok=True)
@@ -984,7 +984,7 @@ def cmd_stability(args) -> int:
         for tau in delays:
             continuous.append(continuous_gains(z, tau, order, drag=drag, theta_ref=theta_ref,
                                                axis=axis, plant=plant))
-    written = _plots(args.out, axis, discrete, continuous) if args.out else []
+    written = write_root_locus_plots(args.out, axis, discrete, continuous) if args.out else []
 
     if args.json:
         print(json.dumps({"axis": axis, "theta_ref": theta_ref,
