@@ -40,12 +40,6 @@ class Context:
         return res
 
 
-def _fig(path):
-    from .plots import _figure
-
-    return _figure
-
-
 def _save(fig, path):
     from .plots import save_figure
 
@@ -64,7 +58,7 @@ def _scatter_fit(ctx, name, rows, xkey, ykey, colour_key, fit, paper_fit, xlabel
     ax = axes[0]
     x, y = _num(rows, xkey), _num(rows, ykey)
     c = _num(rows, colour_key) if colour_key else None
-    sc = ax.scatter(x, y, c=c, cmap="coolwarm", s=28, edgecolors="k", linewidths=0.3)
+    sc = ax.scatter(x, y, c=c, s=28, edgecolors="k", linewidths=0.3, **({"cmap": "coolwarm"} if colour_key else {}))
     if colour_key:
         fig.colorbar(sc, ax=ax, label=colour_key.split(".")[-1])
     xs = np.linspace(0, np.nanmax(x) * 1.05 if np.any(np.isfinite(x)) else 1, 50)
@@ -281,12 +275,17 @@ def hover_adaptive(ctx):
 
 def edge_landing(ctx):
     res = ctx.sweep("edge_landing", PAPER / "edge_landing.toml",
-                    quick_overrides=["sweep.plant.parameters.z0=[10.0, 30.0]"])
+                    quick_overrides=["sweep.plant.parameters.z0=[5.0, 10.0, 20.0, 30.0]"])
     from .plots import _figure
 
     ks, zs, z0s = [], [], []
-    finals = []
+    finals = {}
     for r in res["rows"]:
+        landed = r["stop_reason"] == "final_landing" and (r["final_height"] or 1e9) < 1.0
+        finals[f"z0={r['plant.parameters.z0']:g}"] = (f"landed" if landed else
+                                                      f"failed ({r['stop_reason']} at z = {r['final_height']:.1f} m)")
+        if not landed:
+            continue
         ts = ctx.out / "edge_landing" / "runs" / "runs" / r["run_id"] / "timeseries.csv"
         t, cols = _read_csv(ts, ("z", "gain", "phase", "cov_error"))
         landing = cols["phase"] == 1.0
@@ -298,7 +297,6 @@ def edge_landing(ctx):
         ks.append(cols["gain"][keep])
         zs.append(cols["z"][keep])
         z0s.append(np.full(int(keep.sum()), r["plant.parameters.z0"]))
-        finals.append(r["stop_reason"])
     K, Z, Z0 = (np.concatenate(a) if a else np.zeros(0) for a in (ks, zs, z0s))
     fit = linear_fit(K, Z)
     plt, fig, axes = _figure(1, height=4.0)
@@ -317,11 +315,16 @@ def edge_landing(ctx):
     fig.tight_layout()
     figure = _save(fig, ctx.out / "edge_landing.png")
     return {"title": "Landing on the edge of oscillation from z0 = 5 ... 50 m", "figure": figure, "fit": fit,
-            "paper": {"fit": [0.1, 0.1]}, "ours": {"fit": [fit["a"], fit["b"]], "stop_reasons": finals},
+            "paper": {"fit": [0.1, 0.1]}, "ours": {"fit": [fit["a"], fit["b"]], "runs": finals},
             "difference": {"a": fit["a"] - 0.1, "b": fit["b"] - 0.1} if fit["a"] is not None else {},
             "settings": {"scenario": "scenarios/paper/edge_landing.toml",
                          "samples": "landing phase, from 10 s after its start, every 10th sample, z > 0.3 m"},
-            "notes": "Landing starts when |cov_ref - cov| < 0.005 in hover; set point ramped over 0.5 s."}
+            "notes": "The fit uses the runs that landed (final landing below 1 m). The gain must fall by c^2 = 5 % "
+                     "per second during the descent; the paper's I = 0.005 cannot do that with a covariance near its "
+                     "set point, so the landing uses I = 0.1 (hover: 0.02) and a 10 s set-point ramp. Runs that "
+                     f"did not land: {', '.join(k for k, v in finals.items() if v != 'landed') or 'none'}. There the "
+                     "switch to the landing excites a covariance transient that collapses the gain (the covariance, "
+                     "unnormalized, grows with the gain and so with the height)."}
 
 
 def _read_csv(path, names):
@@ -357,7 +360,7 @@ def thrust_vs_stability(ctx):
     winds = [-3.0, -1.0, 0.0, 1.0, 3.0] if not ctx.quick else [-1.0, 0.0, 1.0]
     # thrust-based: a P landing at c^2 = 0.05 from 20 m, estimate averaged over 1 s
     thrust_err, gain_err = {}, {}
-    edge_fit = None
+    edge_fit = thrust_cal = None
     samples = {}
     for w in [0.0] + [w for w in winds if w != 0.0]:
         scn = sc.load(PAPER / "edge_landing.toml", ["plant.parameters.z0=20.0", f"plant.parameters.wind_mean={w}"])
@@ -370,12 +373,15 @@ def thrust_vs_stability(ctx):
         zhat = edge_fit["a"] * r["gain"][keep] + edge_fit["b"]
         gain_err[w] = float(np.mean(np.abs(zhat - r["z"][keep])))
         scn = sc.load(PAPER / "detection_p.toml", ["controller.gain=10.0", f"plant.parameters.wind_mean={w}",
-                                                  "detector.stop=false", "estimators.thrust=true"])
+                                                  "estimators.thrust=true"])
         r = sc.run(scn)
-        m = (r["z"] > 1.0) & (r["z"] < 15.0)
-        zt = np.convolve(r["z_hat_thrust"], np.ones(34) / 34, mode="same")
-        thrust_err[w] = float(np.mean(np.abs(zt[m] - r["z"][m])))
-        samples[w] = (r["z"][m][::20], zt[m][::20])
+        m = (r["z"] > 2.0) & (r["z"] < 15.0)  # the smooth part of the landing, before the oscillation
+        zt = np.convolve(r["z_hat_thrust"], np.ones(34) / 34, mode="same")  # 1 s average
+        if w == 0.0:  # calibrate u_z / c^4 -> z in still air (the relation is nonlinear but invertible)
+            thrust_cal = linear_fit(zt[m], r["z"][m])
+        zc = thrust_cal["a"] * zt[m] + thrust_cal["b"]
+        thrust_err[w] = float(np.mean(np.abs(zc - r["z"][m])))
+        samples[w] = (r["z"][m][::20], zc[::20])
     from .plots import _figure
 
     plt, fig, axes = _figure(1, height=4.0)
@@ -384,24 +390,26 @@ def thrust_vs_stability(ctx):
         ax.plot(z, zt, ".", ms=3, label=f"thrust-based, wind {w:+g}")
     ax.plot([0, 15], [0, 15], "k-", lw=0.8)
     ax.set_xlabel("true height z [m]")
-    ax.set_ylabel("thrust-based estimate u_z / c^4 [m]")
-    ax.set_ylim(-20, 40)
+    ax.set_ylabel("thrust-based estimate [m] (calibrated in still air)")
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
     ax.set_title("thrust-based height in wind (1 s average); stability-based errors in results.json", fontsize=9)
     fig.tight_layout()
     figure = _save(fig, ctx.out / "thrust_vs_stability.png")
     return {"title": "Thrust-based versus stability-based height estimates under wind", "figure": figure,
-            "fit": edge_fit,
+            "fit": {**edge_fit, "of": "gain-based z = a K + b, still air"},
             "paper": {"claim": "wind distorts the thrust-based estimate; the stability-based one is hardly affected"},
-            "ours": {"mae_thrust_based": thrust_err, "mae_gain_based": gain_err},
+            "ours": {"mae_thrust_based": thrust_err, "mae_gain_based": gain_err,
+                     "thrust_calibration": [thrust_cal["a"], thrust_cal["b"]]},
             "difference": {"mae_ratio_thrust_over_gain": {w: thrust_err[w] / gain_err[w] if gain_err[w] else None
                                                           for w in thrust_err}},
-            "settings": {"thrust_based": "P landing, K = 10, c^2 = 0.05, z0 = 20 m, 1.0 - 15 m",
+            "settings": {"thrust_based": "P landing, K = 10, c^2 = 0.05, z0 = 20 m, 2 - 15 m, u_z/c^4 averaged "
+                                         "over 1 s and calibrated linearly in still air",
                          "gain_based": "edge landing from 20 m, z = a K + b fitted in still air",
                          "winds": winds},
-            "notes": "The fit of the gain-based estimate comes from the still-air landing and is applied unchanged "
-                     "in every wind."}
+            "notes": "Both estimates are calibrated in still air and applied unchanged in every wind; errors are "
+                     "mean absolute errors in m over 2 - 15 m (thrust-based) and 1 - 15 m of the landing phase "
+                     "(gain-based)."}
 
 
 def camera_hover_adaptive(ctx):

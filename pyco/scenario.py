@@ -104,6 +104,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "landing_cov_ref": ("number", _OPTIONAL, "cov_ref of the landing (default: [adaptive] cov_ref)"),
         "ramp_time": ("nonneg", 0.0, "ramp of the set point change in s"),
         "gain_min": ("nonneg", 0.0, "final landing when the gain drops to this value"),
+        "landing_i": ("nonneg", _OPTIONAL, "I of the outer loop during the landing (default: [adaptive] i)"),
     },
     "estimators": {
         "thrust": ("bool", True, "thrust-based height z = u_z / c^4"),
@@ -446,7 +447,8 @@ def build(scn: Scenario):
         ad = d["adaptive"]
         comps.append(AdaptiveGain("adaptive", T, gain0=loop_gain, p=ad["p"], i=ad["i"], cov_ref=ad["cov_ref"],
                                   cov_ref_input=sup, error_clip=ad["error_clip"], gain_min=ad["gain_min"],
-                                  gain_max=ad["gain_max"] if ad["gain_max"] is not None else math.inf))
+                                  gain_max=ad["gain_max"] if ad["gain_max"] is not None else math.inf,
+                                  i_input=sup))
         cons += [C("adaptive.cov", "cov.cov"), C(f"{loop}.gain", "adaptive.gain")]
         # (the supervisor sees the gain one period late: it decides from the previous sample)
         aliases.update({"gain": "adaptive.gain", "gain_state": "adaptive.gain_state",
@@ -470,9 +472,10 @@ def build(scn: Scenario):
                                 landing_cov_ref=su["landing_cov_ref"] if su["landing_cov_ref"] is not None
                                 else ad["cov_ref"],
                                 ramp_time=su["ramp_time"], gain_min=su["gain_min"],
-                                min_hover_time=su["min_hover_time"], detected_input="detector" in d))
+                                min_hover_time=su["min_hover_time"], detected_input="detector" in d,
+                                hover_i=ad["i"], landing_i=su["landing_i"]))
         cons += [C("supervisor.cov", "cov.cov"), C("supervisor.gain", gain_sig, T), C("supervisor.z", "plant.z"),
-                 C(f"{loop}.theta_ref", "supervisor.theta_ref"), C("adaptive.cov_ref", "supervisor.cov_ref")]
+                 C(f"{loop}.theta_ref", "supervisor.theta_ref"), C("adaptive.cov_ref", "supervisor.cov_ref"), C("adaptive.i", "supervisor.i")]
         if "detector" in d:
             cons.append(C("supervisor.detected", "detector.detected"))
         aliases.update({"theta_ref": "supervisor.theta_ref", "phase": "supervisor.phase"})

@@ -175,6 +175,13 @@ def test_adaptive_gain_follows_the_papers_law():
         Kp = Kp + I * Kp * e
 
 
+def test_adaptive_gain_takes_its_i_from_an_input():
+    ag = AdaptiveGain("a", 0.03, gain0=10.0, p=0.0, i=0.5, cov_ref=0.05, i_input=True)
+    assert ag.inputs == ("cov", "i")
+    ag.step(0.0, [0.0, 0.1])
+    assert ag.step(0.03, [0.0, 0.1])[1] == pytest.approx(10.0 * (1 + 0.1 * 0.05))
+
+
 def test_adaptive_gain_error_clip():
     ag = AdaptiveGain("a", 0.03, gain0=10.0, p=1.0, i=0.0, cov_ref=0.05, error_clip=0.05)
     assert ag.step(0.0, [1.0])[0] == pytest.approx(10.0 * (1 - 0.05))
@@ -182,12 +189,12 @@ def test_adaptive_gain_error_clip():
 
 def test_supervisor_hover_landing_final():
     s = Supervisor("s", 0.1, hover_cov_ref=0.05, epsilon=0.005, landing_theta_ref=-0.05,
-                   landing_cov_ref=0.04, ramp_time=1.0, gain_min=2.0)
-    assert s.step(0.0, [0.0, 50.0, 10.0]) == (0.0, 0.05, 0.0)
+                   landing_cov_ref=0.04, ramp_time=1.0, gain_min=2.0, hover_i=0.02, landing_i=0.1)
+    assert s.step(0.0, [0.0, 50.0, 10.0]) == (0.0, 0.05, 0.0, 0.02)
     # enters the landing at this sample; the set point ramps from 0
-    assert s.step(0.1, [0.052, 60.0, 10.0]) == (0.0, 0.04, 1.0)
+    assert s.step(0.1, [0.052, 60.0, 10.0]) == (0.0, 0.04, 1.0, 0.1)
     assert s.events[0][1] == "phase" and s.events[0][2]["phase"] == "landing"
-    ref, cov_ref, phase = s.step(0.6, [0.04, 55.0, 9.0])
+    ref, cov_ref, phase, i = s.step(0.6, [0.04, 55.0, 9.0])
     assert_allclose(ref, -0.05 * 0.5)  # half-way through the ramp
     assert (cov_ref, phase) == (0.04, 1.0)
     assert s.step(1.5, [0.04, 40.0, 8.0])[0] == -0.05

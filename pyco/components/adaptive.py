@@ -20,13 +20,14 @@ from .base import Component
 
 
 class AdaptiveGain(Component):
-    """Inputs ``cov`` (and ``cov_ref`` with ``cov_ref_input``); outputs ``gain, gain_state, cov_error``."""
+    """Inputs ``cov`` (and ``cov_ref`` with ``cov_ref_input``, then ``i`` with ``i_input``);
+    outputs ``gain, gain_state, cov_error``."""
 
     outputs = ("gain", "gain_state", "cov_error")
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 
     def __init__(self, name, period, *, gain0, p, i, cov_ref=0.05, cov_ref_input=False,
-                 error_clip=None, gain_min=0.0, gain_max=math.inf, offset=0.0):
+                 error_clip=None, gain_min=0.0, gain_max=math.inf, i_input=False, offset=0.0):
         super().__init__(name, period, offset)
         if not gain0 > 0:
             raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
@@ -40,7 +41,8 @@ class AdaptiveGain(Component):
         self.error_clip = None if error_clip is None else float(error_clip)
         self.gain_min = float(gain_min)
         self.gain_max = float(gain_max)
-        self.inputs = ("cov", "cov_ref") if cov_ref_input else ("cov",)
+        self.i_input = bool(i_input)
+        self.inputs = ("cov",) + (("cov_ref",) if cov_ref_input else ()) + (("i",) if i_input else ())
         self.reset()
 
     def reset(self):
@@ -52,10 +54,11 @@ class AdaptiveGain(Component):
 
     def step(self, t, u):
         ref = u[1] if self.cov_ref_input else self.cov_ref
+        i = u[-1] if self.i_input else self.i
         e = ref - u[0]
         if self.error_clip is not None:
             e = min(max(e, -self.error_clip), self.error_clip)
         k_state = self._state
         gain = k_state + self.p * k_state * e
-        self._state = min(max(k_state + self.i * k_state * e, self.gain_min), self.gain_max)
+        self._state = min(max(k_state + i * k_state * e, self.gain_min), self.gain_max)
         return (gain, k_state, e)

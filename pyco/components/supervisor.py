@@ -14,14 +14,17 @@ Estimation During Landing"):
     ``theta_ref = landing_theta_ref`` (= -c^2) and ``cov_ref = landing_cov_ref``.
     The set point is ramped linearly over ``ramp_time`` seconds (onboard
     implementations do this: a step excites a transient while the gain sits
-    near its critical value).
+    near its critical value).  The outer loop's integral gain can be raised
+    for the landing (``landing_i``): to follow a descent at theta = -c^2 the
+    gain must fall by c^2 per second, which the adaptive law can only do with
+    ``I |e_cov| >= c^2 T``.
 ``final_landing`` (phase 2)
     Entered when the gain drops to ``gain_min`` or an oscillation is detected
     (input ``detected``); the run stops with ``stop_reason = "final_landing"``.
 
 Every phase change is an event ``phase`` with the time, the true height and
 the gain.  Inputs ``cov, gain, z, detected``; outputs ``theta_ref, cov_ref,
-phase``; input ``detected`` with ``detected_input=True``.
+phase, i`` (the outer loop's I for the adaptive gain: ``hover_i``, then ``landing_i``); input ``detected`` with ``detected_input=True``.
 """
 from __future__ import annotations
 
@@ -32,12 +35,13 @@ PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}
 
 
 class Supervisor(Component):
-    outputs = ("theta_ref", "cov_ref", "phase")
-    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1"}
+    outputs = ("theta_ref", "cov_ref", "phase", "i")
+    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "1"}
 
     def __init__(self, name, period, *, hover_cov_ref=0.05, epsilon=0.005, start_cov=None,
                  landing=True, landing_theta_ref=-0.05, landing_cov_ref=0.05, ramp_time=0.0,
-                 gain_min=0.0, min_hover_time=0.0, detected_input=False, offset=0.0):
+                 gain_min=0.0, min_hover_time=0.0, detected_input=False, hover_i=0.0, landing_i=None,
+                 offset=0.0):
         super().__init__(name, period, offset)
         self.inputs = ("cov", "gain", "z", "detected") if detected_input else ("cov", "gain", "z")
         if not epsilon > 0:
@@ -53,6 +57,8 @@ class Supervisor(Component):
         self.ramp_time = float(ramp_time)
         self.gain_min = float(gain_min)
         self.min_hover_time = float(min_hover_time)
+        self.hover_i = float(hover_i)
+        self.landing_i = self.hover_i if landing_i is None else float(landing_i)
         self.reset()
 
     def reset(self):
@@ -61,7 +67,7 @@ class Supervisor(Component):
         self._t_landing = None
 
     def initial_outputs(self):
-        return (0.0, self.hover_cov_ref, float(HOVER))
+        return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i)
 
     def _enter(self, phase, t, z, gain):
         self._phase = phase
@@ -87,8 +93,8 @@ class Supervisor(Component):
                 self._enter(FINAL, t, z, gain)
                 self.stop_request = "final_landing"
         if self._phase == HOVER:
-            return (0.0, self.hover_cov_ref, float(HOVER))
+            return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i)
         ref = self.landing_theta_ref
         if self.ramp_time > 0 and self._t_landing is not None:
             ref *= min((t - self._t_landing) / self.ramp_time, 1.0)
-        return (ref, self.landing_cov_ref, float(self._phase))
+        return (ref, self.landing_cov_ref, float(self._phase), self.landing_i)
