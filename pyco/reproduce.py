@@ -416,7 +416,7 @@ def camera_hover_adaptive(ctx):
     from . import scenario as sc
     from .commands import write_run
 
-    heights = [2.0, 3.0, 4.0, 6.0, 8.0] if not ctx.quick else [3.0, 6.0]
+    heights = [3.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [3.0, 6.0]
     rows = []
     for z0 in heights:
         scn = sc.load(SCENARIOS / "camera_hover_adaptive.toml", [f"plant.parameters.z0={z0}"])
