@@ -321,10 +321,10 @@ def edge_landing(ctx):
                          "samples": "landing phase, from 10 s after its start, every 10th sample, z > 0.3 m"},
             "notes": "The fit uses the runs that landed (final landing below 1 m). The gain must fall by c^2 = 5 % "
                      "per second during the descent; the paper's I = 0.005 cannot do that with a covariance near its "
-                     "set point, so the landing uses I = 0.1 (hover: 0.02) and a 10 s set-point ramp. Runs that "
-                     f"did not land: {', '.join(k for k, v in finals.items() if v != 'landed') or 'none'}. There the "
-                     "switch to the landing excites a covariance transient that collapses the gain (the covariance, "
-                     "unnormalized, grows with the gain and so with the height)."}
+                     "set point, so the landing uses I = 0.1 (hover: 0.02) and a 10 s set-point ramp; a negative "
+                     "covariance counts as zero (far beyond the edge the oscillation changes mode and the covariance "
+                     "changes sign, which would otherwise drive the gain up). Runs that did not land: "
+                     f"{', '.join(k for k, v in finals.items() if v != 'landed') or 'none'}."}
 
 
 def _read_csv(path, names):

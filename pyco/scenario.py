@@ -92,6 +92,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "p": ("nonneg", REQUIRED, "P of the outer loop (relative to the gain)"),
         "i": ("nonneg", REQUIRED, "I of the outer loop (relative to the gain)"),
         "error_clip": ("positive", _OPTIONAL, "clip |cov_ref - cov| to this value"),
+        "error_max": ("number", _OPTIONAL, "upper bound of cov_ref - cov (= cov_ref: a negative cov counts as 0)"),
         "gain_min": ("nonneg", 0.0, "lower bound of the gain state"),
         "gain_max": ("positive", _OPTIONAL, "upper bound of the gain state"),
     },
@@ -446,7 +447,8 @@ def build(scn: Scenario):
     if adaptive:
         ad = d["adaptive"]
         comps.append(AdaptiveGain("adaptive", T, gain0=loop_gain, p=ad["p"], i=ad["i"], cov_ref=ad["cov_ref"],
-                                  cov_ref_input=sup, error_clip=ad["error_clip"], gain_min=ad["gain_min"],
+                                  cov_ref_input=sup, error_clip=ad["error_clip"], error_max=ad["error_max"],
+                                  gain_min=ad["gain_min"],
                                   gain_max=ad["gain_max"] if ad["gain_max"] is not None else math.inf,
                                   i_input=sup))
         cons += [C("adaptive.cov", "cov.cov"), C(f"{loop}.gain", "adaptive.gain")]

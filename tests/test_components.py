@@ -182,6 +182,12 @@ def test_adaptive_gain_takes_its_i_from_an_input():
     assert ag.step(0.03, [0.0, 0.1])[1] == pytest.approx(10.0 * (1 + 0.1 * 0.05))
 
 
+def test_adaptive_gain_error_max_counts_negative_covariance_as_zero():
+    ag = AdaptiveGain("a", 0.03, gain0=10.0, p=1.0, i=0.0, cov_ref=0.05, error_max=0.05)
+    assert ag.step(0.0, [-3.0])[0] == pytest.approx(10.0 * (1 + 0.05))
+    assert ag.step(0.0, [0.5])[0] == pytest.approx(10.0 * (1 - 0.45))
+
+
 def test_adaptive_gain_error_clip():
     ag = AdaptiveGain("a", 0.03, gain0=10.0, p=1.0, i=0.0, cov_ref=0.05, error_clip=0.05)
     assert ag.step(0.0, [1.0])[0] == pytest.approx(10.0 * (1 - 0.05))

@@ -9,8 +9,11 @@ and K_z')::
 
 P and I are relative to the current gain state, so that the gain changes faster
 at large heights.  Options beyond the paper, off by default: ``error_clip``
-limits |e_cov| (onboard implementations clip it to |cov_ref|), and
-``gain_min``/``gain_max`` bound K'.
+limits |e_cov| (onboard implementations clip it to |cov_ref|); ``error_max``
+bounds e_cov from above only -- ``error_max = cov_ref`` counts a negative
+covariance as zero (no oscillation), which keeps the gain from running away
+when, far beyond the edge, the oscillation changes mode and the covariance
+changes sign; ``gain_min``/``gain_max`` bound K'.
 """
 from __future__ import annotations
 
@@ -27,7 +30,8 @@ class AdaptiveGain(Component):
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 
     def __init__(self, name, period, *, gain0, p, i, cov_ref=0.05, cov_ref_input=False,
-                 error_clip=None, gain_min=0.0, gain_max=math.inf, i_input=False, offset=0.0):
+                 error_clip=None, error_max=None, gain_min=0.0, gain_max=math.inf, i_input=False,
+                 offset=0.0):
         super().__init__(name, period, offset)
         if not gain0 > 0:
             raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
@@ -39,6 +43,7 @@ class AdaptiveGain(Component):
         self.cov_ref = float(cov_ref)
         self.cov_ref_input = bool(cov_ref_input)
         self.error_clip = None if error_clip is None else float(error_clip)
+        self.error_max = math.inf if error_max is None else float(error_max)
         self.gain_min = float(gain_min)
         self.gain_max = float(gain_max)
         self.i_input = bool(i_input)
@@ -58,6 +63,8 @@ class AdaptiveGain(Component):
         e = ref - u[0]
         if self.error_clip is not None:
             e = min(max(e, -self.error_clip), self.error_clip)
+        if e > self.error_max:
+            e = self.error_max
         k_state = self._state
         gain = k_state + self.p * k_state * e
         self._state = min(max(k_state + i * k_state * e, self.gain_min), self.gain_max)
