@@ -489,8 +489,9 @@ def write_report(out: Path, records: dict, quick: bool, total: float) -> None:
                 lines += [f"![{name}]({fig})", ""]
         fit = rec.get("fit") or {}
         if fit.get("a") is not None:
-            lines += [f"- fit: z = {fit['a']:.4f} K {fit['b']:+.3f} (mae {_fmt(fit.get('mae'))} m, "
-                      f"median {_fmt(fit.get('median_ae'))} m, n = {fit.get('n')})"]
+            of = fit.get("of", "z = a K + b")
+            lines += [f"- fit ({of}): a = {fit['a']:.4f}, b = {fit['b']:+.3f} (mae {_fmt(fit.get('mae'))}, "
+                      f"median {_fmt(fit.get('median_ae'))}, n = {fit.get('n')})"]
         lines += [f"- paper: {_fmt(rec.get('paper'))}", f"- ours: {_fmt(rec.get('ours'))}",
                   f"- difference: {_fmt(rec.get('difference'))}", f"- settings: {_fmt(rec.get('settings'))}",
                   f"- time: {rec['seconds']:.1f} s", "", rec.get("notes", ""), ""]
