@@ -65,3 +65,54 @@ def test_metadata_has_token_seed_and_version():
     r = sc.run(vacuum_loop(0.0, end=0.3))
     md = r.metadata
     assert md["seed"] == 0 and md["package_version"] and len(md["fmu_token"]) >= 8
+
+
+class _Interrupt(Exception):
+    pass
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, _Interrupt])
+def test_fmu_is_terminated_and_freed_on_interrupt_and_error(exc, monkeypatch):
+    import os
+
+    from pyco.components.controller import DivergenceController
+
+    system, _, _ = sc.build(vacuum_loop(0.0))
+    plant = system.plant
+    calls = []
+    real_close = type(plant).close
+
+    def close(self):
+        calls.append(self._tmp)
+        real_close(self)
+
+    monkeypatch.setattr(type(plant), "close", close)
+    step = DivergenceController.step
+
+    def boom(self, t, u):
+        if t >= 0.3:
+            raise exc()
+        return step(self, t, u)
+
+    monkeypatch.setattr(DivergenceController, "step", boom)
+    from pyco.master import Master
+
+    with pytest.raises(exc):
+        Master(system).run(6.0)
+    assert len(calls) == 1 and calls[0] is not None
+    assert not os.path.exists(calls[0])  # unzipped FMU removed
+    assert plant._fmu is None
+
+
+def test_fmu_status_error_is_reported_with_time():
+    # a negative communication step is refused by the FMU: the master reports it as an error stop
+    from pyco.errors import SimulationError
+    from pyco.fmu import FmuPlant
+
+    plant = FmuPlant(sc.resolve_fmu(vacuum_loop(0.0)))
+    plant.start(0.0)
+    try:
+        with pytest.raises(SimulationError, match="doStep returned (Error|Discard|Fatal) at t = 0"):
+            plant.do_step(0.0, -1.0)
+    finally:
+        plant.close()
