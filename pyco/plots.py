@@ -51,6 +51,10 @@ def plot_result(result, path=None, title=None):
             if "theta_ref" in result:
                 ax.plot(t, result["theta_ref"], color="0.5", lw=0.8, ls=":", label="set point")
             ax.legend(loc="best", fontsize=7)
+        elif key == "z" and "z_hat_gain" in result:
+            ax.plot(t, result["z"], lw=1.0, label="true height")
+            ax.plot(t, result["z_hat_gain"], lw=0.8, ls="--", color="tab:orange", label="from the gain: a K + b")
+            ax.legend(loc="best", fontsize=7)
         else:
             ax.plot(t, result[key], lw=1.0)
         ax.set_ylabel(label, fontsize=8)
