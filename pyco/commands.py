@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import datetime
-import json
-import sys
 from pathlib import Path
 
 from .errors import PycoError

@@ -282,7 +282,7 @@ def edge_landing(ctx):
     finals = {}
     for r in res["rows"]:
         landed = r["stop_reason"] == "final_landing" and (r["final_height"] or 1e9) < 1.0
-        finals[f"z0={r['plant.parameters.z0']:g}"] = (f"landed" if landed else
+        finals[f"z0={r['plant.parameters.z0']:g}"] = ("landed" if landed else
                                                       f"failed ({r['stop_reason']} at z = {r['final_height']:.1f} m)")
         if not landed:
             continue

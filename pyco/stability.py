@@ -911,17 +911,8 @@ def _fmt(v, spec=".6g"):
     return format(v, spec)
 
 
-def _write_atomic_png(fig, path):
-    tmp = f"{path}.tmp{os.getpid()}.png"
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
 def write_root_locus_plots(out, axis, discrete, continuous):
+    from .plots import save_figure as _write_atomic_png
     from .plots_stability import plot_root_locus
 
     os.makedirs(out, exist_ok=True)

@@ -10,7 +10,6 @@ import shutil
 import subprocess
 import time
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -41,7 +40,7 @@ def params_for(model):
 
 def paper_rhs(t, s, thrust, thrust_x, p, planar):
     """m dvz/dt = thrust_eff + f_D - m g; m dvx/dt = thrust_x + f_Dx (paper + appendix)."""
-    z, vz = s[0], s[1]
+    vz = s[1]
     wind = p["wind_mean"] + p["gust_amplitude"] * np.sin(p["gust_frequency"] * t)
     v_air = wind - vz
     f_d = 0.5 * p["rho"] * p["C_D"] * p["A"] * v_air * abs(v_air)

@@ -11,7 +11,7 @@ import pytest
 from pyco.components.base import Component
 from pyco.components.controller import DivergenceController
 from pyco.components.observer import IdealObserver
-from pyco.errors import SimulationError, SystemBuildError
+from pyco.errors import SystemBuildError
 from pyco.master import Connection as C
 from pyco.master import Master, System
 
