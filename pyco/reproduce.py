@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import time
 from pathlib import Path
 
@@ -22,7 +21,7 @@ import numpy as np
 
 from .errors import PycoError
 from .fmu import repo_root
-from .results import write_atomic
+from .results import jsonable, write_atomic
 from .sweep import linear_fit, run_sweep
 
 SCENARIOS = repo_root() / "scenarios"
@@ -455,19 +454,6 @@ EXPERIMENTS = [
 ]
 
 
-def _clean(v):
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
-
-
 def _fmt(v):
     if isinstance(v, float):
         return f"{v:.4g}"
@@ -510,7 +496,7 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print) -> dict:
         t0 = time.perf_counter()
         rec = fn(ctx)
         rec["seconds"] = time.perf_counter() - t0
-        records[name] = _clean(rec)
+        records[name] = jsonable(rec)
         log(f"{name}: {rec['seconds']:.1f} s")
         total = time.perf_counter() - t_all
         write_atomic(out / "results.json", json.dumps({"quick": quick, "seconds": total,

@@ -39,16 +39,17 @@ def write_atomic(path, data: str | bytes) -> None:
         raise
 
 
-def _jsonable(v):
+def jsonable(v):
+    """``v`` with numpy scalars made Python numbers, non-finite floats ``None`` and keys strings."""
     if isinstance(v, (np.floating, float)):
         v = float(v)
         return v if math.isfinite(v) else None
     if isinstance(v, (np.integer,)):
         return int(v)
     if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
+        return {str(k): jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
+        return [jsonable(x) for x in v]
     return v
 
 
@@ -169,7 +170,7 @@ class Result:
         s["events"] = len(self.events)
         s["samples"] = len(self)
         s["metadata"] = self.metadata
-        return _jsonable(s)
+        return jsonable(s)
 
     def write_summary(self, path) -> dict:
         s = self.summary()

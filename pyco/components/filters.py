@@ -42,19 +42,3 @@ class LowPassFilter(Component):
         self._y = y
         return (y,)
 
-
-class SampleHold(Component):
-    """Samples its inputs and holds them (a pass-through at its own period).
-
-    Used to carry a stamp along a filter path, or to sample a plant signal that
-    should reach another component with a transport delay.
-    """
-
-    def __init__(self, name, period, *, signals=("x",), units=None, offset=0.0):
-        super().__init__(name, period, offset)
-        self.inputs = tuple(signals)
-        self.outputs = tuple(signals)
-        self.units = dict(units or {})
-
-    def step(self, t, u):
-        return tuple(u)
