@@ -62,20 +62,3 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
     t_fmpy = _best(run_fmpy, repeats)
     return {"steps": steps, "pyco_us_per_step": 1e6 * t_pyco / steps, "fmpy_us_per_step": 1e6 * t_fmpy / steps,
             "ratio": t_pyco / t_fmpy, "events": n_events[-1]}
-
-
-def cmd_bench_master(args) -> int:
-    steps = args.steps or 20000
-    if steps < 100:
-        from .errors import PycoError
-        raise PycoError(f"--steps: expected at least 100, got {steps}")
-    r = bench_master(steps)
-    if args.json:
-        print(json.dumps({k: round(r[k], 3) for k in ("pyco_us_per_step", "fmpy_us_per_step", "ratio")}))
-    else:
-        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3):")
-        print(f"  pyco master      {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
-              f" adaptive gain, plant FMU)")
-        print(f"  fmpy.simulate_fmu{r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
-        print(f"  ratio            {r['ratio']:8.2f}   (target <= 2)")
-    return 0

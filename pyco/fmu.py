@@ -113,6 +113,7 @@ class FmuPlant:
         import fmpy
 
         self._tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        cwd = os.getcwd()  # FMPy changes into the binary's folder to load it, and not back on failure
         try:
             fmpy.extract(str(self.path), self._tmp)
             ident = self.md.coSimulation.modelIdentifier
@@ -143,11 +144,18 @@ class FmuPlant:
                 f = fmu._functions
                 self._c_set, self._c_get, self._c_step = f["fmi3SetFloat64"], f["fmi3GetFloat64"], f["fmi3DoStep"]
         except SimulationError:
+            os.chdir(cwd)
             self.close()
             raise
         except Exception as exc:
+            os.chdir(cwd)
             self.close()
-            raise SimulationError(f"{self.path.name}: initialization failed: {exc}") from exc
+            msg = " ".join(str(exc).split())
+            if len(msg) > 300:
+                msg = msg[:300] + "..."
+            raise SimulationError(f"{self.path.name}: initialization failed: {msg}") from exc
+        if os.getcwd() != cwd:
+            os.chdir(cwd)
         self._comp = fmu.component
         nin, nout = len(self.inputs), len(self.outputs)
         self._vr_in = (ctypes.c_uint32 * nin)(*[self.variables[n].valueReference for n in self.inputs])

@@ -19,10 +19,19 @@ and the :class:`Connection` s between their signals.  :class:`Master` runs it:
   plant breaks every feedback loop; a loop among components with no delay on
   it is rejected when the system is built.
 
-Stops: ``end_time``, ``touchdown`` (plant output ``z <= 0``), a component's
-``stop_request`` (e.g. ``detector``, ``final_landing``) or ``error`` (an FMU
-status above warning, NaN or inf in any signal), reported with time, component
-and signal.  The plant is always terminated and freed.
+Stops: ``end_time``; the stop conditions passed to :meth:`Master.run` (for
+example :func:`touchdown`, the plant output ``z <= 0``, which a scenario
+declares); a component's ``stop_request`` (e.g. ``detector``,
+``final_landing``); or ``error`` (an FMU status above warning, NaN or inf in
+any signal), reported with time, component and signal.  The plant is always
+terminated and freed.
+
+Every connection target is a signal of the run: a delayed one has its own
+recorded value, a zero-delay one is another name of its source.  An input that
+a component declares with a default (:attr:`Component.input_defaults`) and that
+is not connected is wired to a constant holding that default.  The system
+declares its main signals (``z``, ``theta_measured``, ``thrust`` ...), so a
+:class:`~pyco.results.Result` knows what to summarise and plot.
 """
 from __future__ import annotations
 
@@ -33,6 +42,7 @@ from typing import Sequence
 
 from .components.base import Component
 from .errors import SimulationError, SystemBuildError
+from .recorder import Recorder
 from .results import Result
 from .timebase import check_all, choose_ticks_per_second, to_ticks
 
@@ -47,6 +57,20 @@ class Connection:
     target: str
     source: str
     delay: float = 0.0
+
+
+@dataclass(frozen=True)
+class StopBelow:
+    """Stop the run after a plant step when ``signal <= threshold``, with ``reason``."""
+
+    signal: str
+    threshold: float = 0.0
+    reason: str = "touchdown"
+
+
+def touchdown(signal: str = "plant.z") -> StopBelow:
+    """The touchdown stop: the height ``signal`` reaches 0."""
+    return StopBelow(signal, 0.0, "touchdown")
 
 
 def _split(ref: str, what: str) -> tuple[str, str]:
@@ -71,10 +95,16 @@ class System:
     ticks_per_second : int, optional
         The tick; by default the coarsest one that represents every period,
         offset and delay exactly.
+    main : dict, optional
+        Short names of the main signals, e.g. ``{"z": "plant.z", "thrust":
+        "controller.thrust"}``; by default the plant outputs under their own names.
+    parameters : dict, optional
+        The main settings of the system (``{"gain": 20.0, ...}``), kept in the result.
     """
 
     def __init__(self, plant, components: Sequence[Component], connections: Sequence[Connection],
-                 ticks_per_second: int | None = None):
+                 ticks_per_second: int | None = None, *, main: dict | None = None,
+                 parameters: dict | None = None):
         self.plant = plant
         self.components = list(components)
         self.connections = list(connections)
@@ -122,11 +152,30 @@ class System:
                 raise SystemBuildError(f"{con.target}: a delay on a continuous plant output is not "
                                        f"defined; sample it with a component first")
             targets[con.target] = con
+        #: unconnected inputs wired to their declared default value
+        self.input_constants: dict[str, float] = {}
         for c in self.components:
+            defaults = getattr(c, "input_defaults", {}) or {}
             for i in c.inputs:
-                if f"{c.name}.{i}" not in targets:
-                    raise SystemBuildError(f"input {c.name}.{i} is not connected")
+                tgt = f"{c.name}.{i}"
+                if tgt not in targets:
+                    if i not in defaults:
+                        raise SystemBuildError(f"input {tgt} is not connected")
+                    self.input_constants[tgt] = float(defaults[i])
+        for tgt in list(targets) + list(self.input_constants):
+            if tgt in index:
+                raise SystemBuildError(f"{tgt} is both an input and an output name; rename one")
         self.targets = targets
+        #: every connection target -> the signal it reads (itself when delayed)
+        self.target_source = {t: (t if con.delay > 0 else con.source) for t, con in targets.items()}
+        self.parameters = dict(parameters or {})
+        known = set(self.signals) | set(self.targets) | set(self.input_constants)
+        if main is None:
+            main = {o: f"{PLANT}.{o}" for o in plant.outputs}
+        for alias, sig in main.items():
+            if sig not in known:
+                raise SystemBuildError(f"main signal {alias!r}: {sig!r} is not a signal of the system")
+        self.main = dict(main)
 
         # ticks
         times = {}
@@ -153,7 +202,7 @@ class System:
         for con in self.connections:
             tc, _ = con.target.split(".")
             sc, _ = con.source.split(".")
-            if tc == PLANT or sc == PLANT or tc == sc and con.delay > 0:
+            if tc == PLANT or sc == PLANT or (tc == sc and con.delay > 0):
                 continue
             if tc == sc:
                 raise SystemBuildError(f"algebraic loop: {con.source} -> {con.target} without delay")
@@ -180,22 +229,51 @@ class System:
         return path[path.index(node):] + [node]
 
 
+class _Fire:
+    """A component's schedule and wiring in the hot loop."""
+
+    __slots__ = ("comp", "next_tick", "period", "inputs", "base", "n", "delayed")
+
+    def __init__(self, comp, next_tick, period, inputs, base, n, delayed):
+        self.comp = comp
+        self.next_tick = next_tick
+        self.period = period
+        self.inputs = inputs      # value indices of the inputs, in order
+        self.base = base          # value index of the first output
+        self.n = n                # number of outputs
+        self.delayed = delayed    # [(output k, [_DelayLine, ...]), ...]
+
+
+class _DelayLine:
+    """A delayed connection: values in flight and the slot the receiver reads."""
+
+    __slots__ = ("queue", "slot", "ticks", "source")
+
+    def __init__(self, slot, ticks, source):
+        self.queue: deque = deque()  # (release tick, value)
+        self.slot = slot
+        self.ticks = ticks
+        self.source = source
+
+
 class Master:
     """Runs a :class:`System` (see the module docstring for the semantics)."""
 
     def __init__(self, system: System):
         self.system = system
 
-    def run(self, end_time: float, *, stop_on_touchdown: bool = True, metadata: dict | None = None,
-            progress=None) -> Result:
+    def run(self, end_time: float, *, stops: Sequence[StopBelow] = (), recorder: Recorder | None = None,
+            metadata: dict | None = None, progress=None) -> Result:
         """Simulate from 0 to ``end_time`` seconds (or an earlier stop).
 
         Parameters
         ----------
         end_time : float
             Seconds; must be a whole number of ticks.
-        stop_on_touchdown : bool
-            Stop when the plant output ``z`` is <= 0.
+        stops : sequence of StopBelow
+            Stop conditions checked after every plant step (e.g. ``[touchdown()]``).
+        recorder : Recorder, optional
+            Where the values at every event go (default: a new :class:`~pyco.recorder.Recorder`).
         metadata : dict, optional
             Stored in the result (scenario, seed, ...).
         progress : callable, optional
@@ -204,7 +282,7 @@ class Master:
         Returns
         -------
         Result
-            Every signal at every event; ``stop_reason`` and, on error, ``error``.
+            Every signal at every event, the main signals, ``stop_reason`` and, on error, ``error``.
         """
         sysm = self.system
         plant = sysm.plant
@@ -212,6 +290,7 @@ class Master:
         if not (isinstance(end_time, (int, float)) and math.isfinite(end_time) and end_time > 0):
             raise SystemBuildError(f"end_time must be a positive number of seconds, got {end_time!r}")
         end_tick = to_ticks(end_time, N, "end_time")
+        recorder = Recorder() if recorder is None else recorder
 
         n_plant = len(plant.outputs)
         vals = [0.0] * len(sysm.signals)
@@ -219,8 +298,8 @@ class Master:
         units = dict(sysm.units)
         index = {s: i for i, s in enumerate(names)}
 
-        # delayed connections get their own slot, named after the target
-        delayed = []  # [queue, slot, delay_ticks, source_index]
+        # delayed connections and unconnected inputs with defaults get their own slots
+        lines: list[_DelayLine] = []
         slot_of_target = {}
         for con in sysm.connections:
             if con.delay > 0:
@@ -228,16 +307,20 @@ class Master:
                 vals.append(0.0)
                 names.append(con.target)
                 units[con.target] = units.get(con.source, "")
-                delayed.append([deque(), slot, to_ticks(con.delay, N, con.target), index[con.source]])
+                lines.append(_DelayLine(slot, to_ticks(con.delay, N, con.target), index[con.source]))
                 slot_of_target[con.target] = slot
             else:
                 slot_of_target[con.target] = index[con.source]
-        # outgoing delayed connections per source signal
-        out_delayed: dict[int, list] = {}
-        for d in delayed:
-            out_delayed.setdefault(d[3], []).append(d)
+        for tgt, value in sysm.input_constants.items():
+            slot_of_target[tgt] = len(vals)
+            vals.append(value)
+            names.append(tgt)
+            units[tgt] = ""
+        out_lines: dict[int, list] = {}
+        for line in lines:
+            out_lines.setdefault(line.source, []).append(line)
 
-        comps = []
+        fires: list[_Fire] = []
         for c in sysm.order:
             c.reset()
             out0 = list(c.initial_outputs())
@@ -247,64 +330,67 @@ class Master:
             base = index[f"{c.name}.{c.outputs[0]}"] if c.outputs else 0
             vals[base:base + len(out0)] = out0
             in_idx = [slot_of_target[f"{c.name}.{i}"] for i in c.inputs]
-            period = sysm.ticks[f"{c.name}.period"]
-            offset = sysm.ticks.get(f"{c.name}.offset", 0)
-            dly = [(k, out_delayed[base + k]) for k in range(len(c.outputs)) if base + k in out_delayed]
-            comps.append([c, offset, period, in_idx, base, len(c.outputs), dly])
-        for q, slot, _, src in delayed:
-            vals[slot] = vals[src]
+            dly = [(k, out_lines[base + k]) for k in range(len(c.outputs)) if base + k in out_lines]
+            fires.append(_Fire(c, sysm.ticks.get(f"{c.name}.offset", 0), sysm.ticks[f"{c.name}.period"],
+                               in_idx, base, len(c.outputs), dly))
+        for line in lines:
+            vals[line.slot] = vals[line.source]
         plant_in_idx = []
         plant_in_default = []
         for name in plant.inputs:
-            tgt = f"{PLANT}.{name}"
-            plant_in_idx.append(slot_of_target.get(tgt))
+            plant_in_idx.append(slot_of_target.get(f"{PLANT}.{name}"))
             plant_in_default.append(plant.start_value(name) if hasattr(plant, "start_value") else 0.0)
-        z_index = index.get(f"{PLANT}.z") if stop_on_touchdown else None
+        stop_checks = []
+        for s in stops:
+            if s.signal not in index:
+                raise SystemBuildError(f"stop condition {s.reason!r}: {s.signal!r} is not a signal of the system")
+            if index[s.signal] >= n_plant:
+                raise SystemBuildError(f"stop condition {s.reason!r}: {s.signal!r} is not a plant output")
+            stop_checks.append((index[s.signal], float(s.threshold), s.reason))
 
-        rows: list[list] = []
-        times: list[int] = []
-        events: list[tuple] = []
+        recorder.start(names)
+        record = recorder.record
         stop_reason = None
         error = None
         tick = 0
         next_progress = N
-        plant.start(0.0)
         try:
             try:
+                plant.start(0.0)
                 vals[:n_plant] = plant.get_outputs(0.0)
                 self._check_finite(vals, names, 0, n_plant, 0.0, PLANT)
                 while True:
                     t = tick / N
                     # 1. release delayed values due now
-                    for q, slot, _, _ in delayed:
+                    for line in lines:
+                        q = line.queue
                         while q and q[0][0] <= tick:
-                            vals[slot] = q.popleft()[1]
+                            vals[line.slot] = q.popleft()[1]
                     # 2. fire due components in dependency order
-                    for entry in comps:
-                        c, nxt = entry[0], entry[1]
-                        if nxt != tick:
+                    for f in fires:
+                        if f.next_tick != tick:
                             continue
-                        out = c.step(t, [vals[i] for i in entry[3]])
-                        base, n = entry[4], entry[5]
+                        c = f.comp
+                        out = c.step(t, [vals[i] for i in f.inputs])
+                        base, n = f.base, f.n
                         if len(out) != n:
                             raise SimulationError(f"{c.name}.step returned {len(out)} values for {n} outputs",
                                                   time=t, component=c.name)
                         vals[base:base + n] = out
                         self._check_finite(vals, names, base, base + n, t, c.name)
-                        for k, lst in entry[6]:
+                        for k, lst in f.delayed:
                             v = out[k]
-                            for d in lst:
-                                d[0].append((tick + d[2], v))
+                            for line in lst:
+                                line.queue.append((tick + line.ticks, v))
                                 if tick == 0:  # the source's value at t = 0 until the first release
-                                    vals[d[1]] = v
-                        entry[1] = nxt + entry[2]
+                                    vals[line.slot] = v
+                        f.next_tick = tick + f.period
                         if c.stop_request and stop_reason is None:
                             stop_reason = c.stop_request
                     # 3. hold the plant inputs until the next event
                     u = [plant_in_default[i] if j is None else vals[j] for i, j in enumerate(plant_in_idx)]
                     plant.set_inputs(u, t)
-                    rows.append(vals[:])
-                    times.append(tick)
+                    record(tick, vals)
                     if stop_reason is not None:
                         break
                     if tick >= end_tick:
@@ -312,12 +398,12 @@ class Master:
                         break
                     # 4. step the plant exactly to the next event
                     nxt = end_tick
-                    for entry in comps:
-                        if entry[1] < nxt:
-                            nxt = entry[1]
-                    for q, _, _, _ in delayed:
-                        if q and q[0][0] < nxt:
-                            nxt = q[0][0]
+                    for f in fires:
+                        if f.next_tick < nxt:
+                            nxt = f.next_tick
+                    for line in lines:
+                        if line.queue and line.queue[0][0] < nxt:
+                            nxt = line.queue[0][0]
                     plant.do_step(t, (nxt - tick) / N)
                     tick = nxt
                     t = tick / N
@@ -326,10 +412,12 @@ class Master:
                     if progress is not None and tick >= next_progress:
                         progress(t)
                         next_progress = (tick // N + 1) * N
-                    if z_index is not None and vals[z_index] <= 0.0:
-                        rows.append(vals[:])
-                        times.append(tick)
-                        stop_reason = "touchdown"
+                    for i, threshold, reason in stop_checks:
+                        if vals[i] <= threshold:
+                            stop_reason = reason
+                            break
+                    if stop_reason is not None:
+                        record(tick, vals)
                         break
             except SimulationError as exc:
                 stop_reason = "error"
@@ -337,18 +425,19 @@ class Master:
                          "signal": exc.signal}
         finally:
             plant.close()
-            for c in sysm.components:
-                for (te, kind, details) in c.events:
-                    events.append((te, c.name, kind, details))
-        events.sort(key=lambda e: e[0])
+        events = sorted(((te, c.name, kind, details) for c in sysm.components for (te, kind, details) in c.events),
+                        key=lambda e: e[0])
         meta = dict(metadata or {})
         meta.setdefault("ticks_per_second", N)
         if hasattr(plant, "token"):
             meta.setdefault("fmu_token", plant.token)
         if hasattr(plant, "path"):
             meta.setdefault("fmu", str(plant.path))
-        return Result.from_rows(times, N, rows, names, units, events=events, stop_reason=stop_reason,
-                                error=error, metadata=meta)
+        ticks, data = recorder.arrays()
+        aliases = {t: s for t, s in sysm.target_source.items() if t != s}
+        return Result(ticks, N, {n: data[:, i] for i, n in enumerate(names)}, units, events=events,
+                      stop_reason=stop_reason, error=error, metadata=meta, main=sysm.main, aliases=aliases,
+                      parameters=sysm.parameters)
 
     @staticmethod
     def _check_finite(vals, names, lo, hi, t, component):

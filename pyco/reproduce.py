@@ -187,7 +187,7 @@ def fixed_gain_landing(ctx):
         "paper": {"detection_height": 0.7},
         "ours": {"detection_height": h, "detection_time": s.get("detection_time"), "stop_reason": s["stop_reason"]},
         "difference": {"detection_height": None if h is None else h - 0.7},
-        "settings": {k: scn[k] for k in ("plant", "observer", "controller", "covariance", "detector")},
+        "settings": {k: scn[k] for k in ("plant", "observer", "controller", "covariance", "detector") if scn.has(k)},
         "notes": "The paper reads the onset at about 0.7 m from its figure; noise-free, our detection "
                  "fires at the first sample where cov and theta both exceed 0.01.",
     }
@@ -413,7 +413,6 @@ def thrust_vs_stability(ctx):
 
 def camera_hover_adaptive(ctx):
     from . import scenario as sc
-    from .commands import write_run
 
     heights = [3.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [3.0, 6.0]
     rows = []
@@ -421,7 +420,7 @@ def camera_hover_adaptive(ctx):
         scn = sc.load(SCENARIOS / "camera_hover_adaptive.toml", [f"plant.parameters.z0={z0}"])
         r = sc.run(scn)
         s = r.summary()
-        write_run(r, ctx.out / "camera_hover_adaptive" / f"z0_{z0:g}", plot=False)
+        r.write(ctx.out / "camera_hover_adaptive" / f"z0_{z0:g}", plot=False)
         rows.append({"z0": z0, "converged_gain": s.get("converged_gain"), "converged_height": s.get("converged_height"),
                      "stop_reason": s["stop_reason"]})
     fit = linear_fit(_num(rows, "converged_gain"), _num(rows, "converged_height"))
@@ -503,13 +502,3 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print) -> dict:
                                                        "experiments": records}, indent=2) + "\n")
         write_report(out, records, quick, total)
     return records
-
-
-def cmd_reproduce(args) -> int:
-    out = Path(args.out) if args.out else Path("results") / ("reproduce-quick" if args.quick else "reproduce")
-    if args.jobs is not None and args.jobs < 1:
-        raise PycoError(f"--jobs: expected a positive integer, got {args.jobs}")
-    t0 = time.perf_counter()
-    reproduce(out, quick=args.quick, jobs=args.jobs)
-    print(f"report: {out / 'report.md'} ({time.perf_counter() - t0:.1f} s)")
-    return 0

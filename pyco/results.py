@@ -2,14 +2,15 @@
 
 A :class:`Result` holds the time of every event and the value of every signal
 at that event (``result["plant.z"]``), the discrete events reported by the
-components (detections, phase changes), why the run stopped, and metadata
-(scenario, seed, FMU instantiation token, package version).  Short names
-(``result["z"]``) are available through :attr:`Result.aliases`.
+components (detections, phase changes, convergence), why the run stopped, the
+system's main signals under short names (``result["z"]``,
+``result["thrust"]``), the main settings, and metadata (scenario, seed,
+overrides, FMU instantiation token, package version).  What a result contains
+is declared by the system that produced it, so :meth:`Result.summary` and
+:meth:`Result.plot` work for any system and show what it has.
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
@@ -30,6 +31,7 @@ def write_atomic(path, data: str | bytes) -> None:
     try:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"newline": "", "encoding": "utf-8"})) as f:
             f.write(data)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -53,6 +55,13 @@ def jsonable(v):
     return v
 
 
+#: derived main signals: name -> (numerator, denominator, unit); the paper's observables
+DERIVED = {"theta_z": ("vz", "z", "1/s"), "theta_x": ("vx", "z", "1/s")}
+#: main signals whose final value the summary reports, and the key it uses
+FINAL = {"z": "final_height", "vz": "final_vz", "gain": "final_gain", "cov": "final_cov",
+         "thrust": "final_thrust", "theta_z": "final_theta_z", "x": "final_x", "vx": "final_vx"}
+
+
 class Result:
     """The recording of one run.
 
@@ -70,13 +79,17 @@ class Result:
         ``end_time``, ``touchdown``, ``detector``, ``final_landing``, ``converged`` or ``error``.
     error : dict or None
         ``message, time, component, signal`` when ``stop_reason == "error"``.
-    metadata : dict
+    main : dict[str, str]
+        The main signals: short name -> full signal name (``{"z": "plant.z"}``).
     aliases : dict[str, str]
-        Short name -> full signal name, e.g. ``{"z": "plant.z"}``.
+        Other names of signals (a zero-delay connection target -> its source).
+    parameters : dict
+        The main settings of the system (effective values).
+    metadata : dict
     """
 
     def __init__(self, ticks, ticks_per_second, signals, units, *, events=(), stop_reason=None,
-                 error=None, metadata=None, aliases=None):
+                 error=None, metadata=None, main=None, aliases=None, parameters=None):
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self.ticks_per_second = int(ticks_per_second)
         self.time = self.ticks / self.ticks_per_second
@@ -87,35 +100,49 @@ class Result:
         self.error = error
         self.metadata = {"package_version": __version__, **(metadata or {})}
         self.aliases = dict(aliases or {})
+        self.parameters = dict(parameters or {})
+        main = dict(main) if main is not None else {}
+        ordered: dict[str, str] = {}
+        for alias, sig in main.items():
+            ordered[alias] = sig
+            for name, (num, den, unit) in DERIVED.items():
+                if num == alias and den in main and name not in main:
+                    derived = f"derived.{name}"
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        self.signals[derived] = self._full(main[num]) / self._full(main[den])
+                    self.units[derived] = unit
+                    ordered[name] = derived
+        self.main = ordered
 
-    @classmethod
-    def from_rows(cls, ticks, ticks_per_second, rows, names, units, **kw):
-        data = np.array(rows, dtype=float).reshape(len(rows), len(names))
-        signals = {n: data[:, i] for i, n in enumerate(names)}
-        return cls(ticks, ticks_per_second, signals, units, **kw)
+    def _full(self, name: str) -> np.ndarray:
+        name = self.aliases.get(name, name)
+        return self.signals[name]
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
             return self.time
+        if name in self.main:
+            return self._full(self.main[name])
         if name in self.signals:
             return self.signals[name]
         if name in self.aliases:
             return self.signals[self.aliases[name]]
         raise KeyError(f"no signal {name!r}; known: {', '.join(self.columns())}")
 
-    def __contains__(self, name):
-        return name == "time" or name in self.signals or name in self.aliases
+    def __contains__(self, name) -> bool:
+        return name == "time" or name in self.main or name in self.signals or name in self.aliases
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.time)
 
     def columns(self) -> list[str]:
-        """Column names of :meth:`to_csv`: aliases first, then every other signal."""
-        aliased = set(self.aliases.values())
-        return list(self.aliases) + [n for n in self.signals if n not in aliased]
+        """Column names of :meth:`to_csv`: the main signals, then every other signal."""
+        shown = {self.aliases.get(s, s) for s in self.main.values()}
+        return list(self.main) + [n for n in self.signals if n not in shown]
 
     def unit(self, name: str) -> str:
-        return self.units.get(self.aliases.get(name, name), "")
+        full = self.main.get(name, name)
+        return self.units.get(self.aliases.get(full, full), self.units.get(full, ""))
 
     def at_samples(self, name: str, period: float, offset: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Times and values of ``name`` at the instants ``offset + k period``."""
@@ -128,38 +155,74 @@ class Result:
         return self.time[mask][keep], self[name][mask][keep]
 
     # -- export ---------------------------------------------------------------------
-    def to_csv(self, path=None) -> str:
-        """Write (atomically) or return the time series: ``time`` first, then :meth:`columns`."""
+    def to_csv(self, path=None, *, chunk_rows: int = 4096) -> str | None:
+        """The time series as CSV: one header row (``time`` and :meth:`columns`), then floats.
+
+        With ``path``, the file is written atomically in chunks (the text is never
+        held whole) and None is returned; without, the text is returned.
+        Units are in :attr:`units` and the summary, not in the file.
+        """
         cols = self.columns()
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["time"] + cols)
-        w.writerow(["s"] + [self.unit(c) for c in cols])
         arrays = [self.time] + [self[c] for c in cols]
-        for row in zip(*arrays):
-            w.writerow([repr(float(v)) for v in row])
-        text = buf.getvalue()
-        if path is not None:
-            write_atomic(path, text)
-        return text
+        header = ",".join(["time"] + [_csv_name(c) for c in cols]) + "\n"
+
+        def chunks():
+            yield header
+            n = len(self)
+            for lo in range(0, n, chunk_rows):
+                block = [a[lo:lo + chunk_rows].tolist() for a in arrays]
+                yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block))
+
+        if path is None:
+            return "".join(chunks())
+        write_chunks_atomic(path, chunks())
+        return None
 
     def event_times(self, kind: str) -> list:
         return [e for e in self.events if e[2] == kind]
 
+    def warnings(self) -> list[str]:
+        """Conditions that make the result meaningless or suspect, in words."""
+        out = []
+        n = len(self)
+        if n == 0:
+            return ["the run recorded no sample"]
+        for name in self.main:
+            if name.endswith("valid") and not np.any(self[name] > 0.5):
+                what = {"flow_valid": "no camera frame gave a valid flow estimate: the controller never "
+                                      "received a measurement",
+                        "z_hat_thrust_valid": "the thrust-based height estimate never became valid"}.get(
+                    name, f"{name} was never valid")
+                out.append(what)
+        if "gain" in self.main:
+            gain = self["gain"]
+            lo = self.parameters.get("gain_min")
+            hi = self.parameters.get("gain_max")
+            bad = gain <= 0
+            if np.any(bad):
+                out.append(f"the gain was <= 0 at {int(bad.sum())} of {n} samples (min {float(gain.min()):.4g})")
+            if hi is not None and np.any(gain > hi * (1 + 1e-12)):
+                out.append(f"the gain exceeded gain_max = {hi:g} (max {float(gain.max()):.4g})")
+            if lo is not None and lo > 0 and np.any(gain < lo * (1 - 1e-12)):
+                out.append(f"the gain fell below gain_min = {lo:g} (min {float(gain.min()):.4g})")
+        return out
+
     def summary(self) -> dict:
-        """Stop reason, end time, detection (time, height, gain) and final values."""
-        s = {"stop_reason": self.stop_reason, "end_time": float(self.time[-1]) if len(self) else 0.0}
+        """Stop reason, end time, detection, convergence, phases, final values, warnings, settings."""
+        n = len(self)
+        s: dict = {"stop_reason": self.stop_reason, "end_time": float(self.time[-1]) if n else 0.0}
         if self.error:
             s["error"] = self.error
         det = self.event_times("detection")
         if det:
-            t, comp, kind, d = det[0]
+            t, _comp, _kind, d = det[0]
             s["detection_time"] = t
             s["detection_height"] = d.get("height")
             s["detection_gain"] = d.get("gain")
-        for key in ("z", "vz", "gain", "cov", "thrust", "theta_z", "x", "vx"):
-            if key in self:
-                s[f"final_{'height' if key == 'z' else key}"] = float(self[key][-1])
+        if n:
+            for key, name in FINAL.items():
+                if key in self.main:
+                    s[name] = float(self[key][-1])
         phases = [{"time": e[0], **e[3]} for e in self.events if e[2] == "phase"]
         if phases:
             s["phases"] = phases
@@ -167,8 +230,14 @@ class Result:
         if conv:
             s["converged_time"] = conv[0][0]
             s.update({f"converged_{k}": v for k, v in conv[0][3].items()})
+        nconv = self.event_times("not_converged")
+        if nconv:
+            s["not_converged"] = {"time": nconv[0][0], **nconv[0][3]}
+        s["warnings"] = self.warnings()
         s["events"] = len(self.events)
-        s["samples"] = len(self)
+        s["samples"] = n
+        s["settings"] = self.parameters
+        s["units"] = {"time": "s", **{c: self.unit(c) for c in self.columns()}}
         s["metadata"] = self.metadata
         return jsonable(s)
 
@@ -177,8 +246,42 @@ class Result:
         write_atomic(path, json.dumps(s, indent=2, sort_keys=False) + "\n")
         return s
 
+    def write(self, out, *, plot: bool = True) -> dict:
+        """Write ``timeseries.csv``, ``summary.json`` and (with ``plot``) ``plot.png`` into
+        the folder ``out``, each atomically; return the summary."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        self.to_csv(out / "timeseries.csv")
+        summary = self.write_summary(out / "summary.json")
+        if plot:
+            self.plot(out / "plot.png")
+        return summary
+
     def plot(self, path=None, **kw):
-        """Height, theta (true and measured), thrust, covariance and gain over time."""
+        """The main signals over time (see :func:`pyco.plots.plot_result`)."""
         from .plots import plot_result
 
         return plot_result(self, path, **kw)
+
+
+def _csv_name(name: str) -> str:
+    return name if not any(c in name for c in ',"\n') else '"' + name.replace('"', '""') + '"'
+
+
+def write_chunks_atomic(path, chunks) -> None:
+    """Write text ``chunks`` to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
+            for c in chunks:
+                f.write(c)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise

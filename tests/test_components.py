@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import fire
 from numpy.testing import assert_allclose
 
 from pyco.components.adaptive import AdaptiveGain
@@ -52,7 +53,7 @@ def test_low_pass_rejects_negative_tau():
 
 def test_p_controller_efference_copy():
     c = DivergenceController("c", 0.03, gain=20.0, theta_ref=-0.2, mass=1.5, g=9.81)
-    u, thrust, e, stamp = c.step(0.3, [-0.1])
+    u, thrust, e, stamp = fire(c, 0.3, theta=-0.1)
     assert_allclose(e, -0.1)
     assert_allclose(u, 20.0 * -0.1)
     assert_allclose(thrust, 1.5 * (9.81 - 2.0))
@@ -62,7 +63,7 @@ def test_p_controller_efference_copy():
 def test_pi_controller_integrates_constant_error_linearly():
     T, K, I = 0.05, 2.0, 0.5
     c = DivergenceController("c", T, kind="PI", gain=K, integral_gain=I, theta_ref=0.1, mass=1.0, g=0.0)
-    us = [c.step(k * T, [0.0])[0] for k in range(100)]
+    us = [fire(c, k * T, theta=0.0)[0] for k in range(100)]
     k = np.arange(1, 101)
     assert_allclose(us, K * 0.1 + I * 0.1 * T * k, rtol=1e-12)
 
@@ -71,23 +72,23 @@ def test_controller_saturation_and_anti_windup():
     c = DivergenceController("c", 0.1, kind="PI", gain=100.0, integral_gain=10.0, theta_ref=1.0,
                              mass=1.0, g=9.81, thrust_max=12.0, thrust_min=0.0)
     for k in range(50):
-        _, thrust, _, _ = c.step(0.1 * k, [0.0])
+        _, thrust, _, _ = fire(c, 0.1 * k, theta=0.0)
         assert thrust == 12.0
     # the integral did not wind up while saturated: the first unsaturated output is K e + I T e
-    _, thrust, _, _ = c.step(5.0, [1.0 - 1e-3])
+    _, thrust, _, _ = fire(c, 5.0, theta=1.0 - 1e-3)
     assert_allclose(thrust, 9.81 + 100 * 1e-3 + 10 * 0.1 * 1e-3, rtol=1e-12)
 
 
 def test_horizontal_controller_has_no_gravity():
     c = DivergenceController("c", 0.03, gain=3.0, theta_ref=0.0, mass=2.0, axis="x")
-    assert c.step(0.0, [0.5])[1] == pytest.approx(2.0 * 3.0 * -0.5)
+    assert fire(c, 0.0, theta=0.5)[1] == pytest.approx(2.0 * 3.0 * -0.5)
 
 
 @pytest.mark.parametrize("bad, match", [({"kind": "PID"}, "kind"), ({"mass": 0}, "mass"),
                                         ({"axis": "y"}, "axis")])
 def test_controller_rejects_bad_options(bad, match):
     with pytest.raises(ValueError, match=match):
-        DivergenceController("c", 0.03, **bad)
+        DivergenceController("c", 0.03, gain=5.0, **bad)
 
 
 def _feed_cov(mon, thrusts, thetas, stamps, thrust_lag, theta_lag, T):
@@ -98,9 +99,7 @@ def _feed_cov(mon, thrusts, thetas, stamps, thrust_lag, theta_lag, T):
     for k in range(n):
         kt = max(k - thrust_lag, 0)
         km = max(k - theta_lag, 0)
-        u = [thrusts[kt], stamps[kt], thetas[km]]
-        if mon.method == "aligned":
-            u.append(stamps[km])
+        u = [thrusts[kt], stamps[kt], thetas[km], stamps[km] if mon.method == "aligned" else 0.0]
         out.append(mon.step(stamps[k], u)[0])
     return np.array(out)
 
@@ -143,7 +142,7 @@ def test_covariance_theta_past():
     rng = np.random.default_rng(2)
     x = rng.normal(size=100)
     mon = CovarianceMonitor("c", 0.03, window=10, method="theta_past", lag=3)
-    cov = [mon.step(0.03 * k, [x[k]])[0] for k in range(100)]
+    cov = [fire(mon, 0.03 * k, theta=x[k])[0] for k in range(100)]
     k = 60
     assert_allclose(cov[k], np.cov(x[k - 12:k - 2], x[k - 9:k + 1])[0, 1], rtol=1e-12)
 
@@ -170,50 +169,50 @@ def test_adaptive_gain_follows_the_papers_law():
     Kp = K0
     for c in covs:
         e = ref - c
-        gain, state, err = ag.step(0.0, [c])
+        gain, state, err = fire(ag, 0.0, cov=c)
         assert_allclose([gain, state, err], [Kp + P * Kp * e, Kp, e], rtol=1e-13)
         Kp = Kp + I * Kp * e
 
 
 def test_adaptive_gain_takes_its_i_from_an_input():
-    ag = AdaptiveGain("a", 0.03, gain0=10.0, p=0.0, i=0.5, cov_ref=0.05, i_input=True)
-    assert ag.inputs == ("cov", "i")
-    ag.step(0.0, [0.0, 0.1])
-    assert ag.step(0.03, [0.0, 0.1])[1] == pytest.approx(10.0 * (1 + 0.1 * 0.05))
+    ag = AdaptiveGain("a", 0.03, gain0=10.0, p=0.0, i=0.5, cov_ref=0.05)
+    assert ag.inputs == ("cov", "cov_ref", "i") and ag.input_defaults == {"cov_ref": 0.05, "i": 0.5}
+    fire(ag, 0.0, cov=0.0, i=0.1)
+    assert fire(ag, 0.03, cov=0.0, i=0.1)[1] == pytest.approx(10.0 * (1 + 0.1 * 0.05))
 
 
 def test_adaptive_gain_error_max_counts_negative_covariance_as_zero():
     ag = AdaptiveGain("a", 0.03, gain0=10.0, p=1.0, i=0.0, cov_ref=0.05, error_max=0.05)
-    assert ag.step(0.0, [-3.0])[0] == pytest.approx(10.0 * (1 + 0.05))
-    assert ag.step(0.0, [0.5])[0] == pytest.approx(10.0 * (1 - 0.45))
+    assert fire(ag, 0.0, cov=-3.0)[0] == pytest.approx(10.0 * (1 + 0.05))
+    assert fire(ag, 0.0, cov=0.5)[0] == pytest.approx(10.0 * (1 - 0.45))
 
 
 def test_adaptive_gain_error_clip():
     ag = AdaptiveGain("a", 0.03, gain0=10.0, p=1.0, i=0.0, cov_ref=0.05, error_clip=0.05)
-    assert ag.step(0.0, [1.0])[0] == pytest.approx(10.0 * (1 - 0.05))
+    assert fire(ag, 0.0, cov=1.0)[0] == pytest.approx(10.0 * (1 - 0.05))
 
 
 def test_supervisor_hover_landing_final():
     s = Supervisor("s", 0.1, hover_cov_ref=0.05, epsilon=0.005, landing_theta_ref=-0.05,
                    landing_cov_ref=0.04, ramp_time=1.0, gain_min=2.0, hover_i=0.02, landing_i=0.1)
-    assert s.step(0.0, [0.0, 50.0, 10.0]) == (0.0, 0.05, 0.0, 0.02)
+    assert fire(s, 0.0, cov=0.0, gain=50.0, z=10.0) == (0.0, 0.05, 0.0, 0.02)
     # enters the landing at this sample; the set point ramps from 0
-    assert s.step(0.1, [0.052, 60.0, 10.0]) == (0.0, 0.04, 1.0, 0.1)
+    assert fire(s, 0.1, cov=0.052, gain=60.0, z=10.0) == (0.0, 0.04, 1.0, 0.1)
     assert s.events[0][1] == "phase" and s.events[0][2]["phase"] == "landing"
-    ref, cov_ref, phase, i = s.step(0.6, [0.04, 55.0, 9.0])
+    ref, cov_ref, phase, i = fire(s, 0.6, cov=0.04, gain=55.0, z=9.0)
     assert_allclose(ref, -0.05 * 0.5)  # half-way through the ramp
     assert (cov_ref, phase) == (0.04, 1.0)
-    assert s.step(1.5, [0.04, 40.0, 8.0])[0] == -0.05
-    s.step(2.0, [0.04, 1.9, 0.3])
+    assert fire(s, 1.5, cov=0.04, gain=40.0, z=8.0)[0] == -0.05
+    fire(s, 2.0, cov=0.04, gain=1.9, z=0.3)
     assert s.stop_request == "final_landing"
     assert s.events[-1][2] == {"phase": "final_landing", "height": 0.3, "gain": 1.9}
 
 
 def test_supervisor_hover_only_converges():
     s = Supervisor("s", 0.1, hover_cov_ref=0.05, epsilon=0.005, landing=False)
-    s.step(0.0, [0.03, 50.0, 10.0])
+    fire(s, 0.0, cov=0.03, gain=50.0, z=10.0)
     assert s.stop_request is None
-    s.step(0.1, [0.047, 70.0, 10.0])
+    fire(s, 0.1, cov=0.047, gain=70.0, z=10.0)
     assert s.stop_request == "converged"
     assert s.events == [(0.1, "converged", {"height": 10.0, "gain": 70.0, "cov": 0.047})]
 

@@ -13,7 +13,7 @@ from pyco.components.controller import DivergenceController
 from pyco.components.observer import IdealObserver
 from pyco.errors import SystemBuildError
 from pyco.master import Connection as C
-from pyco.master import Master, System
+from pyco.master import Master, System, touchdown
 
 
 class VacuumPlant:
@@ -193,7 +193,7 @@ def test_touchdown_stops_the_run():
     # hover thrust (the plant input's start value): z = 1.05 - t, first event with z <= 0 is t = 1.1
     plant = VacuumPlant(z0=1.05, vz0=-1.0)
     sysm = System(plant, [Probe("a", 0.1, inputs=())], [])
-    r = Master(sysm).run(10.0)
+    r = Master(sysm).run(10.0, stops=[touchdown()])
     assert r.stop_reason == "touchdown"
     assert r.time[-1] == pytest.approx(1.1)
     assert r["plant.z"][-1] <= 0
@@ -222,3 +222,9 @@ def test_delayed_p_loop_matches_recurrence_with_python_plant():
         vz.append(vz[k] + T * a)
     tk, zk = r.at_samples("plant.z", T)
     np.testing.assert_allclose(zk, z[:len(zk)], rtol=0, atol=1e-9)
+
+
+def test_without_a_touchdown_stop_the_run_goes_below_the_ground():
+    plant = VacuumPlant(z0=1.05, vz0=-1.0)
+    r = Master(System(plant, [Probe("a", 0.1, inputs=())], [])).run(2.0)
+    assert r.stop_reason == "end_time" and r["plant.z"][-1] == pytest.approx(1.05 - 2.0)

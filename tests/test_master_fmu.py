@@ -77,7 +77,7 @@ def test_fmu_is_terminated_and_freed_on_interrupt_and_error(exc, monkeypatch):
 
     from pyco.components.controller import DivergenceController
 
-    system, _, _ = sc.build(vacuum_loop(0.0))
+    system = sc.build(vacuum_loop(0.0))
     plant = system.plant
     calls = []
     real_close = type(plant).close

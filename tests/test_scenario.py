@@ -40,17 +40,17 @@ def test_minimal_scenario_fills_defaults(tmp_path):
 
 @pytest.mark.parametrize("edit, message", [
     (("[controller]\ngain = 5.0", "[controller]\ngain = 5.0\ngian = 3"), r"\[controller\] gian: unknown key"),
-    (("gain = 5.0", 'gain = "high"'), r"\[controller\] gain: expected a positive number, got 'high'"),
-    (("period = 0.03", "period = -0.03"), r"\[observer\] period: expected a positive number, got -0.03"),
-    (("period = 0.03", "period = 0"), r"\[observer\] period: expected a positive number, got 0"),
+    (("gain = 5.0", 'gain = "high"'), r"\[controller\] gain: got 'high', expected a number > 0 and <= 10000 m/s"),
+    (("period = 0.03", "period = -0.03"), r"\[observer\] period: got -0.03, expected a number >= 0.0001 and <= 10 s"),
+    (("period = 0.03", "period = 0"), r"\[observer\] period: got 0, expected a number >= 0.0001"),
     (('fmu = "VerticalQuadrotor"', 'fmu = "nowhere/Missing.fmu"'), r"\[plant\] fmu: FMU not found"),
     (("[run]", "[rnu]"), r"\[rnu\]: unknown table"),
     (("end_time = 1.0", "end_time = 1.0\n[covariance]\nmethod = \"fft\""),
-     r"\[covariance\] method: expected one of 'aligned', 'current', 'theta_past'"),
+     r"\[covariance\] method: got 'fft', expected one of \"aligned\", \"current\", \"theta_past\""),
     (("end_time = 1.0", "end_time = 1.0\n[adaptive]\np = 0.1\ni = 0.1"), r"\[adaptive\]: needs a \[covariance\]"),
     (("gain = 5.0", "gain = 5.0 ]]"), r"invalid TOML"),
     (('fmu = "VerticalQuadrotor"', 'fmu = "VerticalQuadrotor"\nparameters = {m = "x"}'),
-     r"\[plant\] parameters.m: expected a number"),
+     r"\[plant\] parameters: m: got 'x', expected a table of numbers"),
 ])
 def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
     p = write(tmp_path, MINIMAL.replace(*edit))
@@ -61,8 +61,9 @@ def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("pyco: error: ") and str(p) in lines[0]
+    assert all(line.startswith("pyco: error: ") and str(p) in line for line in lines)
     assert re.search(message, lines[0])
+    assert len(lines) == (2 if "rnu" in message else 1)  # [rnu] is unknown and [run] is missing
     assert not out.exists()
 
 
@@ -70,7 +71,8 @@ def test_unknown_fmu_parameter_is_an_error(tmp_path):
     p = write(tmp_path, MINIMAL.replace('fmu = "VerticalQuadrotor"',
                                         'fmu = "VerticalQuadrotor"\nparameters = {mass = 1.0}'))
     r = pyco("run", str(p), "--out", str(tmp_path / "o"))
-    assert r.returncode == 2 and "no variable 'mass'" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "[plant] parameters.mass: VerticalQuadrotor.fmu has no parameter 'mass'" in r.stderr
 
 
 def test_missing_scenario_file(tmp_path):
@@ -88,7 +90,7 @@ def test_overrides(tmp_path):
     with pytest.raises(ScenarioError, match="expected KEY=VALUE"):
         sc.load(p, ["controller.gain"])
     r = pyco("run", str(p), "--set", "observer.period=abc", "--out", str(tmp_path / "o"))
-    assert r.returncode == 2 and "[observer] period: expected a positive number, got 'abc'" in r.stderr
+    assert r.returncode == 2 and "[observer] period: got 'abc', expected a number" in r.stderr
 
 
 def test_period_not_representable_in_ticks(tmp_path):
@@ -98,8 +100,12 @@ def test_period_not_representable_in_ticks(tmp_path):
     assert r.returncode == 2 and "not a whole number of ticks" in r.stderr
 
 
-def test_docs_list_every_key():
+def test_docs_are_generated_from_the_schema():
+    from pyco.scenario import schema
+
     doc = (ROOT / "docs" / "scenarios.md").read_text()
-    for table, keys in sc.SCHEMA.items():
-        for key in keys:
-            assert re.search(rf"\| {table} \|[^|]*\b{key}\b", doc), f"docs/scenarios.md lacks {table}.{key}"
+    assert doc == schema.markdown(), "docs/scenarios.md is stale: python -m pyco.scenario.schema > docs/scenarios.md"
+    for name, table in schema.TABLES.items():
+        assert f"## `[{name}]`" in doc
+        for key in table.specs():
+            assert f"| `{key}` |" in doc

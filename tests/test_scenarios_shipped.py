@@ -25,7 +25,7 @@ def test_fixed_gain_landing_detects_between_0_2_and_1_5_m(tmp_path):
     assert s["detection_gain"] == 20.0
     header = (tmp_path / "timeseries.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "time"
-    for col in ("z", "vz", "theta_z", "theta_measured", "thrust", "gain", "cov", "phase"):
+    for col in ("z", "vz", "theta_z", "theta_measured", "thrust", "gain", "theta_ref", "cov", "detected"):
         assert col in header
     assert (tmp_path / "plot.png").stat().st_size > 10000
 

@@ -115,15 +115,33 @@ def test_resume_skips_finished_runs(scenario, tmp_path):
     assert (tmp_path / "sweep.csv").read_text() == first
 
 
+def _broken_fmu(tmp_path):
+    """The shipped FMU with a binary that cannot be loaded (its model description is intact)."""
+    import zipfile
+
+    from pyco.paths import fmu_path
+
+    src = fmu_path("VerticalQuadrotor", 2)
+    dst = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            zout.writestr(item, b"not a shared library" if item.filename.startswith("binaries/") else data)
+    return dst
+
+
 def test_a_failing_run_is_recorded_and_the_others_finish(scenario, tmp_path):
+    broken = _broken_fmu(tmp_path)
+    good_fmu = "VerticalQuadrotor"
     text = scenario.read_text().replace('"controller.gain" = [15.0, 25.0, 40.0]',
-                                        '"controller.gain" = [15.0, 25.0, 40.0]\n"plant.parameters.m" = [1.0, -1.0]')
+                                        f'"controller.gain" = [15.0, 25.0, 40.0]\n"plant.fmu" = ["{good_fmu}", "{broken}"]')
     scenario.write_text(text)
-    res = run_sweep(scenario, tmp_path, jobs=2, progress=False)
+    res = run_sweep(scenario, tmp_path / "out", jobs=2, progress=False)
     rows = res["rows"]
     assert len(rows) == 18
-    bad = [r for r in rows if r["plant.parameters.m"] == -1.0]
-    good = [r for r in rows if r["plant.parameters.m"] == 1.0]
+    bad = [r for r in rows if r["plant.fmu"] == str(broken)]
+    good = [r for r in rows if r["plant.fmu"] == good_fmu]
+    assert len(bad) == len(good) == 9
     assert all(r["stop_reason"] == "error" and r["error"] for r in bad)
     assert all(r["stop_reason"] == "detector" for r in good)
 

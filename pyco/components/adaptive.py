@@ -13,41 +13,46 @@ limits |e_cov| (onboard implementations clip it to |cov_ref|); ``error_max``
 bounds e_cov from above only -- ``error_max = cov_ref`` counts a negative
 covariance as zero (no oscillation), which keeps the gain from running away
 when, far beyond the edge, the oscillation changes mode and the covariance
-changes sign; ``gain_min``/``gain_max`` bound K'.
+changes sign; ``gain_min``/``gain_max`` bound K'.  Defaults and bounds are
+those of the scenario table ``[adaptive]`` (:class:`pyco.scenario.schema.Adaptive`).
 """
 from __future__ import annotations
 
 import math
 
+from ..scenario.schema import Adaptive as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 
 class AdaptiveGain(Component):
-    """Inputs ``cov`` (and ``cov_ref`` with ``cov_ref_input``, then ``i`` with ``i_input``);
-    outputs ``gain, gain_state, cov_error``."""
+    """Inputs ``cov``, ``cov_ref`` and ``i`` (the last two, unconnected, hold the
+    constructor's ``cov_ref`` and ``i``); outputs ``gain, gain_state, cov_error``."""
 
+    inputs = ("cov", "cov_ref", "i")
     outputs = ("gain", "gain_state", "cov_error")
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 
-    def __init__(self, name, period, *, gain0, p, i, cov_ref=0.05, cov_ref_input=False,
-                 error_clip=None, error_max=None, gain_min=0.0, gain_max=math.inf, i_input=False,
+    def __init__(self, name, period, *, gain0, p, i, cov_ref=_Table.default("cov_ref"),
+                 error_clip=None, error_max=None, gain_min=_Table.default("gain_min"), gain_max=None,
                  offset=0.0):
         super().__init__(name, period, offset)
-        if not gain0 > 0:
+        if not (isinstance(gain0, (int, float)) and 0 < gain0 < math.inf):
             raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
-        if error_clip is not None and not error_clip > 0:
-            raise ValueError(f"{name}: error_clip must be > 0, got {error_clip!r}")
+        check_options(_Table, name, p=p, i=i, cov_ref=cov_ref, error_clip=error_clip, error_max=error_max,
+                      gain_min=gain_min, gain_max=gain_max)
+        gain_max = math.inf if gain_max is None else gain_max
+        if not gain_min < gain_max:
+            raise ValueError(f"{name}: gain_min {gain_min} >= gain_max {gain_max}")
         self.gain0 = float(gain0)
         self.p = float(p)
         self.i = float(i)
         self.cov_ref = float(cov_ref)
-        self.cov_ref_input = bool(cov_ref_input)
         self.error_clip = None if error_clip is None else float(error_clip)
         self.error_max = math.inf if error_max is None else float(error_max)
         self.gain_min = float(gain_min)
         self.gain_max = float(gain_max)
-        self.i_input = bool(i_input)
-        self.inputs = ("cov",) + (("cov_ref",) if cov_ref_input else ()) + (("i",) if i_input else ())
+        self.input_defaults = {"cov_ref": self.cov_ref, "i": self.i}
         self.reset()
 
     def reset(self):
@@ -58,9 +63,8 @@ class AdaptiveGain(Component):
         return (self.gain0, self.gain0, 0.0)
 
     def step(self, t, u):
-        ref = u[1] if self.cov_ref_input else self.cov_ref
-        i = u[-1] if self.i_input else self.i
-        e = ref - u[0]
+        cov, ref, i = u
+        e = ref - cov
         if self.error_clip is not None:
             e = min(max(e, -self.error_clip), self.error_clip)
         if e > self.error_max:

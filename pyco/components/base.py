@@ -34,6 +34,8 @@ class Component(abc.ABC):
     outputs: tuple[str, ...] = ()
     #: unit of each output ("" or "1" for dimensionless)
     units: dict[str, str] = {}
+    #: inputs that may be left unconnected, and the constant value they then hold
+    input_defaults: dict[str, float] = {}
 
     def __init__(self, name: str, period: float, offset: float = 0.0):
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):

@@ -10,52 +10,57 @@ stability, gain, and height") with an optional integral term::
 For the horizontal loop of the appendix (``axis="x"``) there is no gravity:
 ``thrust = m u_x``.  The thrust may be saturated to ``[thrust_min,
 thrust_max]``; while saturated the integral does not wind up.  ``theta_ref``
-and ``gain`` are either constants or inputs (from a supervisor and an adaptive
-gain).  The output ``stamp`` is the time the thrust was computed.
+and ``gain`` are inputs (from a supervisor and an adaptive gain); unconnected,
+they hold the constructor's values.  The output ``stamp`` is the time the
+thrust was computed.  Defaults and bounds of the options are those of the
+scenario table ``[controller]`` (:class:`pyco.scenario.schema.Controller`).
 """
 from __future__ import annotations
 
 import math
 
+from ..scenario.schema import Controller as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 
 class DivergenceController(Component):
     """P or PI controller on theta with thrust output.
 
+    Inputs ``theta`` (the measurement), ``theta_ref`` and ``gain`` (unconnected:
+    the constant values given here); outputs ``u, thrust, error, stamp``.
+
     Parameters
     ----------
     kind : {"P", "PI"}
     gain : float
-        Proportional gain K (used when ``gain_input`` is False).
+        Proportional gain K (the value of the unconnected input ``gain``).
     integral_gain : float
         I (PI only), in 1/s per 1/s.
     theta_ref : float
-        Set point in 1/s (used when ``theta_ref_input`` is False).
+        Set point in 1/s (the value of the unconnected input ``theta_ref``).
     mass, g : float
         The robot's model of its mass (kg) and gravity (m/s2) for the efference copy.
     axis : {"z", "x"}
     thrust_min, thrust_max : float, optional
         Saturation of the thrust in N.
-    gain_input, theta_ref_input : bool
-        Read the gain / set point from inputs ``gain`` / ``theta_ref``.
     """
+
+    inputs = ("theta", "theta_ref", "gain")
 
     units = {"u": "m/s2", "thrust": "N", "error": "1/s", "stamp": "s"}
     outputs = ("u", "thrust", "error", "stamp")
 
-    def __init__(self, name, period, *, kind="P", gain=1.0, integral_gain=0.0, theta_ref=0.0,
-                 mass=1.0, g=9.81, axis="z", thrust_min=None, thrust_max=None,
-                 gain_input=False, theta_ref_input=False, offset=0.0):
+    def __init__(self, name, period, *, gain, kind=_Table.default("kind"),
+                 integral_gain=_Table.default("integral_gain"), theta_ref=_Table.default("theta_ref"),
+                 mass=1.0, g=9.81, axis="z", thrust_min=None, thrust_max=None, offset=0.0):
         super().__init__(name, period, offset)
-        if kind not in ("P", "PI"):
-            raise ValueError(f"{name}: kind must be 'P' or 'PI', got {kind!r}")
+        check_options(_Table, name, kind=kind, gain=gain, integral_gain=integral_gain, theta_ref=theta_ref,
+                      mass=mass, thrust_min=thrust_min, thrust_max=thrust_max)
         if axis not in ("z", "x"):
             raise ValueError(f"{name}: axis must be 'z' or 'x', got {axis!r}")
-        if not mass > 0:
-            raise ValueError(f"{name}: mass must be > 0 kg, got {mass!r}")
-        if thrust_min is not None and thrust_max is not None and thrust_min > thrust_max:
-            raise ValueError(f"{name}: thrust_min {thrust_min} > thrust_max {thrust_max}")
+        if thrust_min is not None and thrust_max is not None and thrust_min >= thrust_max:
+            raise ValueError(f"{name}: thrust_min {thrust_min} >= thrust_max {thrust_max}")
         self.kind = kind
         self.gain = float(gain)
         self.integral_gain = float(integral_gain) if kind == "PI" else 0.0
@@ -65,9 +70,7 @@ class DivergenceController(Component):
         self.axis = axis
         self.thrust_min = -math.inf if thrust_min is None else float(thrust_min)
         self.thrust_max = math.inf if thrust_max is None else float(thrust_max)
-        self.gain_input = bool(gain_input)
-        self.theta_ref_input = bool(theta_ref_input)
-        self.inputs = ("theta",) + (("theta_ref",) if theta_ref_input else ()) + (("gain",) if gain_input else ())
+        self.input_defaults = {"theta_ref": self.theta_ref, "gain": self.gain}
         self.reset()
 
     def reset(self):
@@ -78,14 +81,7 @@ class DivergenceController(Component):
         return (0.0, self.mass * self.g, 0.0, 0.0)
 
     def step(self, t, u):
-        theta = u[0]
-        k = 1
-        if self.theta_ref_input:
-            ref = u[k]
-            k += 1
-        else:
-            ref = self.theta_ref
-        gain = u[k] if self.gain_input else self.gain
+        theta, ref, gain = u
         e = ref - theta
         integral = self._integral + e * self.period  # backward-Euler integral of e
         uz = gain * e + self.integral_gain * integral

@@ -39,6 +39,8 @@ from __future__ import annotations
 
 from collections import deque
 
+from ..scenario.schema import Covariance as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 METHODS = ("aligned", "current", "theta_past")
@@ -55,37 +57,36 @@ def sample_cov(xs, ys) -> float:
 class CovarianceMonitor(Component):
     """cov(thrust, theta) over the last ``window`` pairs.
 
-    Inputs (``aligned`` and ``current``): ``thrust``, ``thrust_stamp`` (when the
-    thrust was computed), ``theta`` (the delayed measurement) and, for
-    ``aligned``, ``theta_stamp`` (when it was captured).  ``pairing_offset``
-    (aligned): the theta captured this many periods after the thrust.  ``theta_past`` has
-    input ``theta`` only.  Outputs ``cov`` and ``pairs`` (pairs in the window).
+    Inputs ``thrust``, ``thrust_stamp`` (when the thrust was computed),
+    ``theta`` (the delayed measurement) and ``theta_stamp`` (when it was
+    captured).  ``aligned`` uses all four; ``current`` does not use
+    ``theta_stamp`` and ``theta_past`` uses ``theta`` only: the inputs a method
+    does not use may be left unconnected.  ``pairing_offset`` (aligned): the
+    theta captured this many periods after the thrust.  Outputs ``cov`` and
+    ``pairs`` (pairs in the window).  Defaults and bounds are those of the
+    scenario table ``[covariance]`` (:class:`pyco.scenario.schema.Covariance`).
     """
+
+    inputs = ("thrust", "thrust_stamp", "theta", "theta_stamp")
 
     outputs = ("cov", "pairs")
     units = {"cov": "N/s", "pairs": "1"}
 
-    def __init__(self, name, period, *, window=20, method="aligned", lag=1, pairing_offset=1, offset=0.0):
+    def __init__(self, name, period, *, window=_Table.default("window"), method=_Table.default("method"),
+                 lag=_Table.default("lag"), pairing_offset=_Table.default("pairing_offset"), offset=0.0):
         super().__init__(name, period, offset)
-        if not (isinstance(pairing_offset, int) and pairing_offset >= 0):
-            raise ValueError(f"{name}: pairing_offset must be an integer >= 0, got {pairing_offset!r}")
+        check_options(_Table, name, window=window, method=method, lag=lag, pairing_offset=pairing_offset)
         self.pairing_offset = pairing_offset
         self._shift = pairing_offset * self.period if method == "aligned" else 0.0
-        if method not in METHODS:
-            raise ValueError(f"{name}: method must be one of {', '.join(METHODS)}, got {method!r}")
-        if not (isinstance(window, int) and window >= 2):
-            raise ValueError(f"{name}: window must be an integer >= 2, got {window!r}")
-        if not (isinstance(lag, int) and lag >= 1):
-            raise ValueError(f"{name}: lag must be an integer >= 1, got {lag!r}")
         self.window = window
         self.method = method
         self.lag = lag
         if method == "aligned":
-            self.inputs = ("thrust", "thrust_stamp", "theta", "theta_stamp")
+            self.input_defaults = {}
         elif method == "current":
-            self.inputs = ("thrust", "thrust_stamp", "theta")
+            self.input_defaults = {"theta_stamp": 0.0}
         else:
-            self.inputs = ("theta",)
+            self.input_defaults = {"thrust": 0.0, "thrust_stamp": 0.0, "theta_stamp": 0.0}
             self.units = {"cov": "1/s2", "pairs": "1"}
         self.reset()
 
@@ -115,16 +116,16 @@ class CovarianceMonitor(Component):
                 self._ys.append(theta)
 
     def step(self, t, u):
+        thrust, tstamp, theta, theta_stamp = u
         if self.method == "theta_past":
-            self._hist.append(u[0])
+            self._hist.append(theta)
             if len(self._hist) > self.lag:
                 self._xs.append(self._hist[0])
-                self._ys.append(u[0])
+                self._ys.append(theta)
         else:
-            thrust, tstamp, theta = u[0], u[1], u[2]
             if not self._thrusts or tstamp > self._thrusts[-1][0]:
                 self._thrusts.append((tstamp, thrust))
-            stamp = u[3] if self.method == "aligned" else t
+            stamp = theta_stamp if self.method == "aligned" else t
             if self._last_theta_stamp is None or stamp > self._last_theta_stamp:
                 self._pending.append((stamp, theta))
                 self._last_theta_stamp = stamp

@@ -10,21 +10,27 @@ recorded as an event with the time, the true height and the gain; with
 """
 from __future__ import annotations
 
+from ..scenario.schema import Detector as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 
 class OscillationDetector(Component):
-    """Inputs ``cov, theta, z`` and ``gain`` (z and gain are recorded, not used; with
-    ``gain_input=False`` the constant ``gain`` is recorded); output ``detected``."""
+    """Inputs ``cov, theta, z, gain`` (z and gain are recorded in the detection event,
+    not used; unconnected, ``gain`` holds the constructor's value); output ``detected``."""
+
+    inputs = ("cov", "theta", "z", "gain")
 
     outputs = ("detected",)
     units = {"detected": "1"}
 
-    def __init__(self, name, period, *, cov_threshold=0.01, theta_threshold=0.01, stop=True,
-                 gain_input=True, gain=float("nan"), offset=0.0):
+    def __init__(self, name, period, *, cov_threshold=_Table.default("cov_threshold"),
+                 theta_threshold=_Table.default("theta_threshold"), stop=_Table.default("stop"),
+                 gain=float("nan"), offset=0.0):
         super().__init__(name, period, offset)
-        self.inputs = ("cov", "theta", "z", "gain") if gain_input else ("cov", "theta", "z")
+        check_options(_Table, name, cov_threshold=cov_threshold, theta_threshold=theta_threshold, stop=stop)
         self.gain = float(gain)
+        self.input_defaults = {"gain": self.gain}
         self.cov_threshold = float(cov_threshold)
         self.theta_threshold = float(theta_threshold)
         self.stop = bool(stop)
@@ -35,9 +41,10 @@ class OscillationDetector(Component):
         self._detected = False
 
     def step(self, t, u):
-        if not self._detected and u[0] > self.cov_threshold and u[1] > self.theta_threshold:
+        cov, theta, z, gain = u
+        if not self._detected and cov > self.cov_threshold and theta > self.theta_threshold:
             self._detected = True
-            self.events.append((t, "detection", {"height": u[2], "gain": u[3] if len(u) > 3 else self.gain, "cov": u[0], "theta": u[1]}))
+            self.events.append((t, "detection", {"height": z, "gain": gain, "cov": cov, "theta": theta}))
             if self.stop:
                 self.stop_request = "detector"
         return (1.0 if self._detected else 0.0,)

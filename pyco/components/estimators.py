@@ -16,18 +16,22 @@ oscillation the gain is proportional to the height, ``z_hat = a K + b`` with
 """
 from __future__ import annotations
 
+from ..scenario.schema import Estimators as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 
 class ThrustHeightEstimator(Component):
-    """Inputs ``thrust, theta_ref``; outputs ``z_hat, valid``."""
+    """Inputs ``thrust, theta_ref`` (unconnected, ``theta_ref`` holds the constructor's value);
+    outputs ``z_hat, valid``."""
 
     inputs = ("thrust", "theta_ref")
     outputs = ("z_hat", "valid")
     units = {"z_hat": "m", "valid": "1"}
 
-    def __init__(self, name, period, *, mass=1.0, g=9.81, min_c2=1e-6, offset=0.0):
+    def __init__(self, name, period, *, mass=1.0, g=9.81, min_c2=1e-6, theta_ref=0.0, offset=0.0):
         super().__init__(name, period, offset)
+        self.input_defaults = {"theta_ref": float(theta_ref)}
         if not mass > 0:
             raise ValueError(f"{name}: mass must be > 0 kg, got {mass!r}")
         self.mass = float(mass)
@@ -55,8 +59,9 @@ class GainHeightEstimator(Component):
     outputs = ("z_hat",)
     units = {"z_hat": "m"}
 
-    def __init__(self, name, period, *, a=0.1, b=0.1, offset=0.0):
+    def __init__(self, name, period, *, a=_Table.default("gain_a"), b=_Table.default("gain_b"), offset=0.0):
         super().__init__(name, period, offset)
+        check_options(_Table, name, gain_a=a, gain_b=b)
         self.a = float(a)
         self.b = float(b)
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..scenario.schema import Observer as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 _BLOCK = 4096
@@ -35,10 +37,9 @@ class IdealObserver(Component):
 
     units = {"theta_z": "1/s", "theta_x": "1/s", "stamp": "s"}
 
-    def __init__(self, name, period, *, noise_std=0.0, seed=0, planar=False, offset=0.0):
+    def __init__(self, name, period, *, noise_std=_Table.default("noise_std"), seed=0, planar=False, offset=0.0):
         super().__init__(name, period, offset)
-        if not noise_std >= 0:
-            raise ValueError(f"{name}: noise_std must be >= 0, got {noise_std!r}")
+        check_options(_Table, name, noise_std=noise_std)
         self.noise_std = float(noise_std)
         self.seed = int(seed)
         self.planar = bool(planar)

@@ -22,32 +22,60 @@ Estimation During Landing"):
     Entered when the gain drops to ``gain_min`` or an oscillation is detected
     (input ``detected``); the run stops with ``stop_reason = "final_landing"``.
 
+Convergence of the hover (the end of phase 0 without ``start_cov``) needs
+more than one sample near the set point, since the covariance also crosses its
+set point inside a growing oscillation: for ``hold_time`` seconds every sample
+has ``|cov_ref - cov| < epsilon``, the gain's range over that time is within
+``gain_tolerance`` of its mean, and the mean measured theta is within
+``theta_tolerance`` of 0 (the robot is not drifting).  ``hold_time = 0`` is the
+paper's instantaneous criterion.
+
 Every phase change is an event ``phase`` with the time, the true height and
-the gain.  Inputs ``cov, gain, z, detected``; outputs ``theta_ref, cov_ref,
-phase, i`` (the outer loop's I for the adaptive gain: ``hover_i``, then ``landing_i``); input ``detected`` with ``detected_input=True``.
+the gain.  Inputs ``cov, gain, theta, z, detected`` (``theta`` is the robot's
+measurement, ``z`` is only recorded in the events; unconnected, ``theta`` and
+``detected`` hold 0); outputs ``theta_ref, cov_ref, phase, i`` (the outer
+loop's I for the adaptive gain: ``hover_i``, then ``landing_i``).  Defaults and
+bounds are those of the scenario table ``[supervisor]``
+(:class:`pyco.scenario.schema.Supervisor`).
 """
 from __future__ import annotations
 
+import math
+from collections import deque
+
+from ..scenario.schema import Adaptive as _Adaptive
+from ..scenario.schema import Supervisor as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 HOVER, LANDING, FINAL = 0, 1, 2
 PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}
 
 
+D = _Table.default
+
+
 class Supervisor(Component):
+    inputs = ("cov", "gain", "theta", "z", "detected")
+    input_defaults = {"theta": 0.0, "detected": 0.0}
     outputs = ("theta_ref", "cov_ref", "phase", "i")
     units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "1"}
 
-    def __init__(self, name, period, *, hover_cov_ref=0.05, epsilon=0.005, start_cov=None,
-                 landing=True, landing_theta_ref=-0.05, landing_cov_ref=0.05, ramp_time=0.0,
-                 gain_min=0.0, min_hover_time=0.0, detected_input=False, hover_i=0.0, landing_i=None,
-                 offset=0.0):
+    def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=D("epsilon"), start_cov=None,
+                 landing=D("landing"), landing_theta_ref=D("landing_theta_ref"), landing_cov_ref=None,
+                 ramp_time=D("ramp_time"), gain_min=D("gain_min"), min_hover_time=D("min_hover_time"),
+                 hover_i=0.0, landing_i=None, hold_time=D("hold_time"), gain_tolerance=D("gain_tolerance"),
+                 theta_tolerance=D("theta_tolerance"), offset=0.0):
         super().__init__(name, period, offset)
-        self.inputs = ("cov", "gain", "z", "detected") if detected_input else ("cov", "gain", "z")
-        if not epsilon > 0:
-            raise ValueError(f"{name}: epsilon must be > 0, got {epsilon!r}")
-        if not ramp_time >= 0:
-            raise ValueError(f"{name}: ramp_time must be >= 0 s, got {ramp_time!r}")
+        check_options(_Table, name, epsilon=epsilon, start_cov=start_cov, landing=landing,
+                      landing_theta_ref=landing_theta_ref, landing_cov_ref=landing_cov_ref, ramp_time=ramp_time,
+                      gain_min=gain_min, min_hover_time=min_hover_time, landing_i=landing_i, hold_time=hold_time,
+                      gain_tolerance=gain_tolerance, theta_tolerance=theta_tolerance)
+        landing_cov_ref = hover_cov_ref if landing_cov_ref is None else landing_cov_ref
+        self.hold_time = float(hold_time)
+        self.gain_tolerance = float(gain_tolerance)
+        self.theta_tolerance = float(theta_tolerance)
+        self._hold = max(1, int(math.floor(self.hold_time / self.period + 1e-9)) + 1)
         self.hover_cov_ref = float(hover_cov_ref)
         self.epsilon = float(epsilon)
         self.start_cov = None if start_cov is None else float(start_cov)
@@ -65,6 +93,7 @@ class Supervisor(Component):
         super().reset()
         self._phase = HOVER
         self._t_landing = None
+        self._window: deque = deque(maxlen=self._hold)  # (cov error ok, gain, theta)
 
     def initial_outputs(self):
         return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i)
@@ -73,14 +102,25 @@ class Supervisor(Component):
         self._phase = phase
         self.events.append((t, "phase", {"phase": PHASE_NAMES[phase], "height": z, "gain": gain}))
 
+    def converged(self) -> bool:
+        """The hover criterion over the last ``hold_time`` (see the module docstring)."""
+        w = self._window
+        if len(w) < self._hold or not all(ok for ok, _, _ in w):
+            return False
+        gains = [g for _, g, _ in w]
+        mean_gain = sum(gains) / len(gains)
+        if mean_gain <= 0 or (max(gains) - min(gains)) > self.gain_tolerance * mean_gain:
+            return False
+        return abs(sum(th for _, _, th in w) / len(w)) <= self.theta_tolerance
+
     def step(self, t, u):
-        cov, gain, z = u[0], u[1], u[2]
-        detected = u[3] if len(u) > 3 else 0.0
+        cov, gain, theta, z, detected = u
         if self._phase == HOVER:
+            self._window.append((abs(self.hover_cov_ref - cov) < self.epsilon, gain, theta))
             if self.start_cov is not None:
                 done = cov >= self.start_cov
             else:
-                done = abs(self.hover_cov_ref - cov) < self.epsilon
+                done = self.converged()
             if done and t >= self.min_hover_time:
                 if self.landing:
                     self._enter(LANDING, t, z, gain)

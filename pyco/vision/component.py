@@ -19,6 +19,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..components.base import Component
+from ..scenario.schema import Observer as _Table
 from .camera import LOD_BIAS, Camera, Renderer
 from .flow import FlowOptions, estimate_flow
 from .texture import GroundTexture, load_texture, procedural_texture
@@ -26,7 +27,7 @@ from .texture import GroundTexture, load_texture, procedural_texture
 #: below this height (m) the camera renders nothing and gives no estimate
 MIN_HEIGHT = 1.0e-3
 #: default ground width (m) of an image-file texture
-TEXTURE_EXTENT = 10.0
+TEXTURE_EXTENT = _Table.default("texture_extent")
 
 _FLOW_KEYS = tuple(f.name for f in fields(FlowOptions) if f.name not in ("max_corners", "min_corners"))
 
@@ -73,7 +74,7 @@ class CameraObserver(Component):
         Horizontal field of view in degrees, in (0, 180) (default 60).
     max_corners, min_corners : int
         At most this many corners (default 40, the paper's); fewer inliers
-        than ``min_corners`` (default 8) give no estimate.
+        than ``min_corners`` give no estimate (defaults: the ``[observer]`` table's).
     pixel_noise_std : float
         Gaussian pixel noise, grey levels (default 0).
     exposure : float
@@ -116,9 +117,10 @@ class CameraObserver(Component):
     units = {"theta_z": "1/s", "theta_x": "1/s", "tracked": "1", "inlier_ratio": "1",
              "residual": "1", "valid": "1"}
 
-    def __init__(self, name, period, offset=0.0, *, resolution=(160, 120), fov_deg=60.0,
-                 max_corners=40, min_corners=8, pixel_noise_std=0.0, exposure=0.0,
-                 texture=None, texture_extent=TEXTURE_EXTENT, texture_seed=0, seed=0,
+    def __init__(self, name, period, offset=0.0, *, resolution=tuple(_Table.default("resolution")),
+                 fov_deg=_Table.default("fov_deg"), max_corners=_Table.default("max_corners"),
+                 min_corners=_Table.default("min_corners"), pixel_noise_std=_Table.default("pixel_noise_std"),
+                 exposure=_Table.default("exposure"), texture=None, texture_extent=_Table.default("texture_extent"), texture_seed=0, seed=0,
                  redetect_below=None, lod_bias=LOD_BIAS, prime=True, **flow_options):
         super().__init__(name, period, offset)
         unknown = sorted(set(flow_options) - set(_FLOW_KEYS))

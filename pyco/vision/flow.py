@@ -42,6 +42,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from ..scenario.schema import Observer as _Observer
+
 #: median of a 2-D isotropic Gaussian residual norm, in units of its per-axis sigma
 _RAYLEIGH_MEDIAN = math.sqrt(2.0 * math.log(2.0))
 
@@ -102,8 +104,8 @@ class FlowOptions:
         tracking (0: none); smoother images lower the interpolation bias.
     """
 
-    max_corners: int = 40
-    min_corners: int = 8
+    max_corners: int = _Observer.default("max_corners")
+    min_corners: int = _Observer.default("min_corners")
     quality_level: float = 0.01
     min_distance: float | None = None
     block_size: int = 5

@@ -1,31 +1,15 @@
 """``pyco run``: one scenario -> timeseries.csv, summary.json, plot.png."""
 from __future__ import annotations
 
-import datetime
 from pathlib import Path
 
-from .errors import PycoError
-
-
-def default_out_dir(name: str) -> Path:
-    """A new folder ``results/<name>-<timestamp>`` (git-ignored)."""
-    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = Path("results") / f"{name}-{stamp}"
-    out, k = base, 1
-    while out.exists():
-        k += 1
-        out = Path(f"{base}-{k}")
-    return out
+from ..errors import PycoError
+from ..paths import new_output_dir as default_out_dir
 
 
 def write_run(result, out: Path, plot: bool = True) -> dict:
     """Write a result's files into ``out`` (each atomically) and return the summary."""
-    out.mkdir(parents=True, exist_ok=True)
-    result.to_csv(out / "timeseries.csv")
-    summary = result.write_summary(out / "summary.json")
-    if plot:
-        result.plot(out / "plot.png")
-    return summary
+    return result.write(out, plot=plot)
 
 
 def format_summary(s: dict) -> str:
@@ -49,15 +33,22 @@ def format_summary(s: dict) -> str:
 
 
 def cmd_run(args) -> int:
-    from . import scenario as sc
+    import sys
+
+    from .. import scenario as sc
 
     scn = sc.load(args.scenario, args.overrides)
     out = Path(args.out) if args.out else default_out_dir(Path(args.scenario).stem)
     if out.exists() and not out.is_dir():
         raise PycoError(f"--out {out}: exists and is not a folder")
+    if "sweep" in scn.raw:
+        print(f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
+              f"(pyco sweep runs the grid)", file=sys.stderr)
     result = sc.run(scn)
     summary = write_run(result, out, plot=not args.no_plot)
     print(format_summary(summary))
+    for w in summary.get("warnings", []):
+        print(f"pyco: warning: {w}", file=sys.stderr)
     print(f"results in {out}/ (timeseries.csv, summary.json{'' if args.no_plot else ', plot.png'})")
     if result.stop_reason == "error":
         return 1

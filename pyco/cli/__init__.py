@@ -1,4 +1,7 @@
-"""Command-line interface: a thin argparse layer over the library.
+"""Command-line interface: a thin argparse layer over the library, one module per command.
+
+``pyco.cli.run``, ``.sweep``, ``.build`` (build, validate, info), ``.reproduce``, ``.bench``
+(and the stability command) hold the handlers; they are the only code of pyco that prints.
 
 Imports happen inside the commands so that ``pyco --help`` is instant.  A user
 mistake (:class:`pyco.errors.PycoError`) prints one line ``pyco: error: ...``
@@ -11,22 +14,22 @@ import sys
 
 
 def _build(args):
-    from .export.commands import cmd_build
+    from .build import cmd_build
     return cmd_build(args)
 
 
 def _validate(args):
-    from .export.commands import cmd_validate
+    from .build import cmd_validate
     return cmd_validate(args)
 
 
 def _info(args):
-    from .export.commands import cmd_info
+    from .build import cmd_info
     return cmd_info(args)
 
 
 def _run(args):
-    from .commands import cmd_run
+    from .run import cmd_run
     return cmd_run(args)
 
 
@@ -36,7 +39,7 @@ def _sweep(args):
 
 
 def _stability(args):
-    from .stability import cmd_stability
+    from ..stability import cmd_stability
     return cmd_stability(args)
 
 
@@ -46,15 +49,12 @@ def _reproduce(args):
 
 
 def _bench(args):
-    if args.what == "master":
-        from .bench import cmd_bench_master
-        return cmd_bench_master(args)
-    from .vision.bench import cmd_bench_vision
-    return cmd_bench_vision(args)
+    from .bench import cmd_bench_master, cmd_bench_vision
+    return cmd_bench_master(args) if args.what == "master" else cmd_bench_vision(args)
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from ._version import __version__
+    from .._version import __version__
 
     p = argparse.ArgumentParser(
         prog="pyco",
@@ -128,14 +128,15 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .errors import PycoError
+    from ..errors import PycoError
 
     parser = make_parser()
     args = parser.parse_args(argv)
     try:
         rc = args.func(args)
     except PycoError as exc:
-        print(f"pyco: error: {exc}", file=sys.stderr)
+        for line in str(exc).splitlines() or [type(exc).__name__]:
+            print(f"pyco: error: {line}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("pyco: interrupted", file=sys.stderr)

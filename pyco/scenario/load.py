@@ -1,0 +1,361 @@
+"""Reading a scenario: TOML, ``--set`` overrides and validation against the schema.
+
+Every problem of a file is collected and reported at once
+(:class:`~pyco.errors.ScenarioError` with one line per problem, each
+``FILE: [table] key: what was wrong, expected what``).  A file is checked as
+text before it is parsed (size, nesting), so that no input makes the parser
+hang or recurse without bound.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from ..errors import PycoError, ScenarioError
+from . import schema as S
+
+#: a scenario file is a few kB; larger files are refused before parsing
+MAX_FILE_BYTES = 256 * 1024
+#: arrays and inline tables nested deeper than this are refused
+MAX_NESTING = 8
+
+
+@dataclass
+class Scenario:
+    """A validated scenario.
+
+    Attributes
+    ----------
+    tables : dict[str, Table]
+        The typed tables present in the file (``scn.controller.gain``).
+    path : Path or None
+    raw : dict
+        The parsed TOML after the overrides (sweeps read ``raw["sweep"]``).
+    overrides : list[str]
+        The ``--set`` overrides applied, as given.
+    """
+
+    tables: dict
+    path: Path | None = None
+    raw: dict = field(default_factory=dict)
+    overrides: list = field(default_factory=list)
+
+    def __getattr__(self, name):
+        tables = self.__dict__.get("tables", {})
+        if name in tables:
+            return tables[name]
+        if name in S.TABLES:
+            return None
+        raise AttributeError(name)
+
+    def __getitem__(self, table: str) -> dict:
+        """The table as a dict (``scn["controller"]["gain"]``)."""
+        from dataclasses import asdict
+
+        return asdict(self.tables[table])
+
+    def has(self, table: str) -> bool:
+        return table in self.tables
+
+    @property
+    def name(self) -> str:
+        return self.tables["run"].name or (self.path.stem if self.path else "scenario")
+
+    @property
+    def seed(self) -> int:
+        return self.tables["run"].seed
+
+    @property
+    def where(self) -> str:
+        return str(self.path) if self.path else "<scenario>"
+
+
+def _where(path, table, key=None) -> str:
+    src = str(path) if path else "<scenario>"
+    return f"{src}: [{table}] {key}" if key else f"{src}: [{table}]"
+
+
+def _depth(value, level=0) -> int:
+    if level > MAX_NESTING:
+        return level
+    if isinstance(value, dict):
+        return max([_depth(v, level + 1) for v in value.values()] or [level])
+    if isinstance(value, list):
+        return max([_depth(v, level + 1) for v in value] or [level])
+    return level
+
+
+def _bracket_depth(text: str) -> int:
+    depth = best = 0
+    in_str = None
+    for ch in text:
+        if in_str:
+            if ch == in_str:
+                in_str = None
+        elif ch in "\"'":
+            in_str = ch
+        elif ch in "[{":
+            depth += 1
+            best = max(best, depth)
+        elif ch in "]}":
+            depth -= 1
+    return best
+
+
+def parse_toml(text: str, where: str) -> dict:
+    """Parse TOML text; every failure is a one-line :class:`ScenarioError`."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{where}: {len(text)} characters, expected a scenario of at most "
+                            f"{MAX_FILE_BYTES} characters")
+    if _bracket_depth(text) > MAX_NESTING + 2:
+        raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where}: invalid TOML: {exc}") from None
+    except (ValueError, RecursionError, MemoryError) as exc:  # e.g. an integer of 10000 digits
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ScenarioError(f"{where}: invalid TOML: {msg[:200]}") from None
+
+
+def read_toml(path) -> dict:
+    """Read a scenario file as a dict."""
+    path = Path(path)
+    try:
+        if not path.is_file():
+            raise ScenarioError(f"{path}: scenario file not found")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"{path}: {size} bytes, expected a scenario of at most {MAX_FILE_BYTES} bytes")
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    return parse_toml(text, str(path))
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``"controller.gain=30"`` -> ``(["controller", "gain"], 30)``; values are TOML, a bare word a string."""
+    if not isinstance(text, str) or "=" not in text:
+        raise ScenarioError(f"--set {text!r}: expected KEY=VALUE, e.g. controller.gain=30")
+    key, value = text.split("=", 1)
+    parts = key.strip().split(".")
+    if len(parts) < 2 or not all(p.strip() for p in parts):
+        raise ScenarioError(f"--set {text!r}: expected a key TABLE.KEY, e.g. controller.gain")
+    value = value.strip()
+    if len(value) > S.MAX_STRING:
+        raise ScenarioError(f"--set {key.strip()}: a value of {len(value)} characters, expected at most "
+                            f"{S.MAX_STRING}")
+    try:
+        parsed = parse_toml(f"v = {value}", f"--set {key.strip()}")["v"]
+    except ScenarioError:
+        if any(c in value for c in "[]{}\"'="):
+            raise ScenarioError(f"--set {key.strip()}: {value!r} is not a TOML value") from None
+        parsed = value  # a bare word is a string
+    return [p.strip() for p in parts], parsed
+
+
+def apply_overrides(raw: dict, overrides) -> dict:
+    """A deep copy of ``raw`` with each ``(keys, value)`` (or ``"a.b=v"`` string) set."""
+    raw = copy.deepcopy(raw)
+    for ov in overrides:
+        keys, value = parse_override(ov) if isinstance(ov, str) else ov
+        if keys[0] == "sweep" and len(keys) > 2 and keys[1] not in ("fit",):
+            keys = ["sweep", ".".join(keys[1:])]  # sweep axes are dotted scenario keys
+        node = raw
+        for k in keys[:-1]:
+            nxt = node.setdefault(k, {})
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"--set {'.'.join(keys)}: {k} is not a table")
+            node = nxt
+        node[keys[-1]] = value
+    return raw
+
+
+def _check_table(cls, content, path, problems: list, base_dir) -> Any:
+    name = cls.NAME
+    specs = cls.specs()
+    values = {}
+    for key, value in content.items():
+        spec = specs.get(key)
+        if spec is None:
+            problems.append(f"{_where(path, name, key)}: unknown key, expected one of {', '.join(specs)}")
+            continue
+        conv, problem = spec.check(value)
+        if problem:
+            problems.append(f"{_where(path, name, key)}: {problem}, expected {spec.expected()}")
+            continue
+        if spec.kind == "path":
+            p = Path(conv)
+            if not p.is_absolute() and base_dir is not None:
+                p = base_dir / p
+            if not p.is_file():
+                problems.append(f"{_where(path, name, key)}: file not found: {p}, expected {spec.expected()}")
+                continue
+            conv = str(p)
+        values[key] = conv
+    missing = [k for k in specs if k not in values and cls.default(k) is S.REQUIRED]
+    for k in missing:
+        if k not in content:  # (a bad value was reported above)
+            problems.append(f"{_where(path, name, k)}: missing, expected {specs[k].expected()}")
+    if any(k not in values for k in missing):
+        return None
+    table = cls(**values)
+    for key, msg in table.problems():
+        problems.append(f"{_where(path, name, key)}: {msg}")
+    return table
+
+
+def validate(raw: dict, path=None, overrides=()) -> Scenario:
+    """Check ``raw`` against the schema; raise one :class:`ScenarioError` listing every problem."""
+    base_dir = Path(path).resolve().parent if path else None
+    problems: list[str] = []
+    tables = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path or '<scenario>'}: expected a TOML document of tables")
+    if _depth(raw) > MAX_NESTING:
+        raise ScenarioError(f"{path or '<scenario>'}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    for name, content in raw.items():
+        if name in S.EXTRA_TABLES:
+            if not isinstance(content, dict):
+                problems.append(f"{_where(path, name)}: got {type(content).__name__}, expected a table")
+            continue
+        cls = S.TABLES.get(name)
+        if cls is None:
+            problems.append(f"{_where(path, name)}: unknown table, expected one of "
+                            f"{', '.join(list(S.TABLES) + list(S.EXTRA_TABLES))}")
+            continue
+        if not isinstance(content, dict):
+            problems.append(f"{_where(path, name)}: got {type(content).__name__}, expected a table")
+            continue
+        table = _check_table(cls, content, path, problems, base_dir)
+        if table is not None:
+            tables[name] = table
+    for name in S.ALWAYS_TABLES:
+        if name not in raw:
+            tables[name] = S.TABLES[name]()
+    for name in S.REQUIRED_TABLES:
+        if name not in raw:
+            problems.append(f"{_where(path, name)}: missing, expected a [{name}] table")
+    for dependent, needs in S.NEEDS.items():
+        if dependent in raw and needs not in raw:
+            problems.append(f"{_where(path, dependent)}: needs a [{needs}] table")
+    if not problems:
+        problems += _cross_checks(tables, path)
+    if problems:
+        raise ScenarioError("\n".join(problems))
+    return Scenario(tables=tables, path=Path(path) if path else None, raw=raw, overrides=list(overrides))
+
+
+def _cross_checks(t, path) -> list[str]:
+    out = []
+    run, ob = t["run"], t["observer"]
+    if ob.delay > run.end_time * 10 + 100:
+        out.append(f"{_where(path, 'observer', 'delay')}: got {ob.delay} s, expected a delay shorter than the run")
+    cov = t.get("covariance")
+    if cov is not None and cov.axis == "x" and "horizontal" not in t:
+        out.append(f'{_where(path, "covariance", "axis")}: got "x", expected "z" or a [horizontal] table '
+                   "(and the planar plant)")
+    return out
+
+
+def resolve_fmu(scn: Scenario) -> Path:
+    """The plant FMU of a scenario: a shipped model name or a path (relative to the scenario file)."""
+    from ..paths import fmu_path
+
+    spec = scn.plant.fmu
+    if spec.endswith(".fmu") or "/" in spec or "\\" in spec:
+        p = Path(spec)
+        if not p.is_absolute():
+            p = (scn.path.resolve().parent if scn.path else Path.cwd()) / p
+    else:
+        p = fmu_path(spec, scn.plant.fmi_version)
+    if not p.is_file():
+        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: FMU not found: {p}")
+    return p
+
+
+def check_plant(scn: Scenario, fmu: Path) -> None:
+    """Check ``[plant] parameters`` against the FMU's parameters, their bounds and the physics."""
+    from ..fmu import read_description
+
+    try:
+        md = read_description(fmu)
+    except PycoError as exc:
+        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
+    params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+    problems = []
+    values = {name: _start(v) for name, v in params.items()}
+    for name, value in scn.plant.parameters.items():
+        where = _where(scn.path, "plant", f"parameters.{name}")
+        var = params.get(name)
+        if var is None:
+            problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {', '.join(params)}")
+            continue
+        lo, hi = _bound(var.min), _bound(var.max)
+        if lo is not None and value < lo or hi is not None and value > hi:
+            rng = f"{'' if lo is None else f'>= {lo:g}'}{' and ' if lo is not None and hi is not None else ''}" \
+                  f"{'' if hi is None else f'<= {hi:g}'}"
+            problems.append(f"{where}: got {value:g}, expected {rng} {var.unit or ''}".rstrip())
+            continue
+        values[name] = value
+    for name, rule, ok in _PHYSICS:
+        if name in values and values[name] is not None and not ok(values[name]):
+            given = name in scn.plant.parameters
+            where = _where(scn.path, "plant", f"parameters.{name}")
+            problems.append(f"{where}: got {values[name]:g}{'' if given else ' (the FMU default)'}, expected {rule}")
+    if problems:
+        raise ScenarioError("\n".join(problems))
+
+
+#: rules of the physics that the master's components rely on (whatever the FMU declares)
+_PHYSICS = (
+    ("m", "a mass > 0 kg", lambda v: v > 0),
+    ("z0", "an initial height > 0 m (theta = v/z is undefined on the ground)", lambda v: v > 0),
+    ("rho", "an air density >= 0 kg/m3", lambda v: v >= 0),
+    ("C_D", "a drag coefficient >= 0", lambda v: v >= 0),
+    ("A", "an area >= 0 m2", lambda v: v >= 0),
+)
+
+
+def _bound(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _start(var):
+    try:
+        return float(var.start)
+    except (TypeError, ValueError):
+        return None
+
+
+def load(path, overrides=()) -> Scenario:
+    """Read, override and validate a scenario file (the plant FMU included)."""
+    overrides = list(overrides)
+    raw = apply_overrides(read_toml(path), overrides)
+    return _finish(validate(raw, path, overrides))
+
+
+def from_dict(raw: dict, overrides=(), path=None) -> Scenario:
+    """Validate a scenario given as a dict (tests, sweeps)."""
+    overrides = list(overrides)
+    return _finish(validate(apply_overrides(raw, overrides), path, overrides))
+
+
+def _finish(scn: Scenario) -> Scenario:
+    check_plant(scn, resolve_fmu(scn))
+    return scn
