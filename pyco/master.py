@@ -315,7 +315,8 @@ class Master:
             slot_of_target[tgt] = len(vals)
             vals.append(value)
             names.append(tgt)
-            units[tgt] = ""
+            comp, inp = tgt.split(".")
+            units[tgt] = getattr(sysm.by_name[comp], "input_units", {}).get(inp, "")
         out_lines: dict[int, list] = {}
         for line in lines:
             out_lines.setdefault(line.source, []).append(line)

@@ -1,4 +1,11 @@
-"""Plots of co-simulation results (matplotlib, Agg backend; files written atomically)."""
+"""Plots of co-simulation results (matplotlib, Agg backend; files written atomically).
+
+:func:`plot_result` draws the main signals that a result has, one panel per
+quantity, each axis with its quantity and unit; set points, thresholds and
+phase changes are labelled lines.  The height read from the gain is drawn only
+with the calibration it was made for (the result's ``gain_a``/``gain_b``
+settings), and named so.
+"""
 from __future__ import annotations
 
 import io
@@ -6,6 +13,9 @@ import io
 import numpy as np
 
 from .results import write_atomic
+
+#: at most this many characters of a scenario name in a title
+TITLE_CHARS = 80
 
 
 def _figure(nrows, height=2.0):
@@ -28,47 +38,108 @@ def save_figure(fig, path) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def plot_result(result, path=None, title=None):
-    """Height, theta (true and measured), thrust, covariance and gain over time.
+def _label(result, name, quantity):
+    unit = result.unit(name)
+    return f"{quantity} [{unit}]" if unit and unit != "1" else quantity
 
-    Detections and phase changes are drawn as vertical lines.  Returns the figure
-    (or writes ``path`` and returns None).
+
+def _panels(result):
+    """(title of the y axis, [(signal, style, legend)]) for each panel the result can fill."""
+    r = result
+    panels = []
+    height = [("z", {"color": "k", "lw": 1.0}, "true height")]
+    if "z_hat_gain" in r:
+        a, b = r.parameters.get("gain_a"), r.parameters.get("gain_b")
+        cal = f"a K + b, a = {a:g} s, b = {b:g} m" if a is not None and b is not None else "a K + b"
+        height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, f"from the gain: {cal}"))
+    if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
+        valid = r["z_hat_thrust_valid"] > 0.5
+        height.append(("z_hat_thrust", {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
+                       "from the thrust: u_z / c^4 (where valid)"))
+    panels.append((_label(r, "z", "height z"), height))
+    theta = [(n, st, lg) for n, st, lg in (
+        ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
+        ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
+        ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta*"),
+    ) if n in r]
+    if theta:
+        panels.append((_label(r, "theta_z", "theta_z"), theta))
+    if "thrust" in r:
+        panels.append((_label(r, "thrust", "thrust u_z'"), [("thrust", {"lw": 1.0}, "commanded (efference copy)")]))
+    if "cov" in r and not np.all(np.isnan(r["cov"])):
+        cov = [("cov", {"lw": 1.0}, "cov(u_z', theta)")]
+        if "cov_ref" in r:
+            cov.append(("cov_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point cov*"))
+        panels.append((_label(r, "cov", "covariance"), cov))
+    if "gain" in r:
+        gain = [("gain", {"lw": 1.0}, "gain K")]
+        if "gain_state" in r:
+            gain.append(("gain_state", {"lw": 0.8, "ls": "--"}, "gain state K'"))
+        panels.append((_label(r, "gain", "gain"), gain))
+    if "tracked" in r:
+        panels.append(("tracked corners", [("tracked", {"lw": 1.0}, "tracked")]))
+    if "x" in r:
+        panels.append((_label(r, "x", "x"), [("x", {"lw": 1.0}, "x")]))
+    return panels
+
+
+def title_of(result, title=None) -> str:
+    """The plot title: the scenario (shortened) and the effective main settings."""
+    s = result.summary()
+    head = title or str(result.metadata.get("scenario", ""))
+    if len(head) > TITLE_CHARS:
+        head = head[:TITLE_CHARS - 3] + "..."
+    p = result.parameters
+    settings = []
+    for key, fmt in (("gain", "K = {:g}"), ("theta_ref", "theta* = {:g} 1/s"), ("period", "T = {:g} s"),
+                     ("delay", "delay = {:g} s"), ("z0", "z0 = {:g} m"), ("wind_mean", "wind = {:g} m/s")):
+        if p.get(key) is not None:
+            settings.append(fmt.format(p[key]))
+    extra = f"stop: {s['stop_reason']} at {s['end_time']:.2f} s"
+    if s.get("detection_height") is not None:
+        extra += f"; detection at z = {s['detection_height']:.2f} m, K = {s['detection_gain']:.1f}"
+    return "\n".join(x for x in (head, ", ".join(settings), extra) if x)
+
+
+def plot_result(result, path=None, title=None):
+    """The main signals of a result over time, one panel per quantity.
+
+    Detections, convergence and phase changes are labelled vertical lines; the
+    detector's thresholds are drawn on the covariance panel.  Returns the
+    figure (or writes ``path`` and returns None).
     """
-    panels = [("z", "height z [m]")]
-    panels.append(("theta", "theta_z [1/s]"))
-    panels.append(("thrust", "thrust [N]"))
-    if not np.all(np.isnan(result["cov"])):
-        panels.append(("cov", "cov(thrust, theta)"))
-    panels.append(("gain", "gain K"))
-    if "tracked" in result:
-        panels.append(("tracked", "tracked corners"))
+    panels = _panels(result)
     plt, fig, axes = _figure(len(panels))
     t = result.time
-    for ax, (key, label) in zip(axes, panels):
-        if key == "theta":
-            ax.plot(t, result["theta_z"], color="k", lw=1.0, label="true v_z/z")
-            ax.plot(t, result["theta_measured"], color="m", lw=0.8, ls="--", label="measured (delayed)")
-            if "theta_ref" in result:
-                ax.plot(t, result["theta_ref"], color="0.5", lw=0.8, ls=":", label="set point")
-            ax.legend(loc="best", fontsize=7)
-        elif key == "z" and "z_hat_gain" in result:
-            ax.plot(t, result["z"], lw=1.0, label="true height")
-            ax.plot(t, result["z_hat_gain"], lw=0.8, ls="--", color="tab:orange", label="from the gain: a K + b")
-            ax.legend(loc="best", fontsize=7)
-        else:
-            ax.plot(t, result[key], lw=1.0)
-        ax.set_ylabel(label, fontsize=8)
+    p = result.parameters
+    for ax, (ylabel, lines) in zip(axes, panels):
+        for name, style, legend in lines:
+            style = dict(style)
+            mask = style.pop("mask", None)
+            y = np.array(result[name], dtype=float)
+            if mask is not None:
+                y = np.where(mask, y, np.nan)
+            ax.plot(t, y, label=legend, **style)
+        if ylabel.startswith("covariance") and p.get("cov_threshold") is not None:
+            ax.axhline(p["cov_threshold"], color="r", lw=0.7, ls="-.",
+                       label=f"detector threshold {p['cov_threshold']:g}")
+        ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(True, alpha=0.3)
-        for te, comp, kind, d in result.events:
-            if kind in ("detection", "phase", "converged"):
-                ax.axvline(te, color="r" if kind == "detection" else "g", lw=0.8, alpha=0.7)
+        ax.legend(loc="best", fontsize=6)
+    labelled = set()
+    for te, _comp, kind, d in result.events:
+        if kind not in ("detection", "phase", "converged"):
+            continue
+        text = d.get("phase", kind) if kind == "phase" else kind
+        color = {"detection": "r", "converged": "b"}.get(kind, "g")
+        for ax in axes:
+            ax.axvline(te, color=color, lw=0.8, alpha=0.7)
+        if (kind, text) not in labelled:
+            axes[0].annotate(text, (te, 1.0), xycoords=("data", "axes fraction"), fontsize=6, color=color,
+                             rotation=90, va="top", ha="right")
+            labelled.add((kind, text))
     axes[-1].set_xlabel("time [s]")
-    s = result.summary()
-    head = title or result.metadata.get("scenario", "")
-    extra = f"stop: {s['stop_reason']} at {s['end_time']:.2f} s"
-    if "detection_height" in s:
-        extra += f"; detection at z = {s['detection_height']:.2f} m, K = {s['detection_gain']:.1f}"
-    axes[0].set_title(f"{head}\n{extra}", fontsize=9)
+    axes[0].set_title(title_of(result, title), fontsize=8)
     fig.tight_layout()
     if path is None:
         return fig

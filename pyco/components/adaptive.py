@@ -30,6 +30,7 @@ class AdaptiveGain(Component):
     constructor's ``cov_ref`` and ``i``); outputs ``gain, gain_state, cov_error``."""
 
     inputs = ("cov", "cov_ref", "i")
+    input_units = {"cov": "N/s", "cov_ref": "N/s", "i": "s/N"}
     outputs = ("gain", "gain_state", "cov_error")
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 

@@ -36,6 +36,8 @@ class Component(abc.ABC):
     units: dict[str, str] = {}
     #: inputs that may be left unconnected, and the constant value they then hold
     input_defaults: dict[str, float] = {}
+    #: unit of each input (for the recorded constant of an unconnected one)
+    input_units: dict[str, str] = {}
 
     def __init__(self, name: str, period: float, offset: float = 0.0):
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):

@@ -47,6 +47,7 @@ class DivergenceController(Component):
     """
 
     inputs = ("theta", "theta_ref", "gain")
+    input_units = {"theta": "1/s", "theta_ref": "1/s", "gain": "m/s"}
 
     units = {"u": "m/s2", "thrust": "N", "error": "1/s", "stamp": "s"}
     outputs = ("u", "thrust", "error", "stamp")

@@ -20,6 +20,7 @@ class OscillationDetector(Component):
     not used; unconnected, ``gain`` holds the constructor's value); output ``detected``."""
 
     inputs = ("cov", "theta", "z", "gain")
+    input_units = {"cov": "N/s", "theta": "1/s", "z": "m", "gain": "m/s"}
 
     outputs = ("detected",)
     units = {"detected": "1"}

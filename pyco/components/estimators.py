@@ -26,6 +26,7 @@ class ThrustHeightEstimator(Component):
     outputs ``z_hat, valid``."""
 
     inputs = ("thrust", "theta_ref")
+    input_units = {"thrust": "N", "theta_ref": "1/s"}
     outputs = ("z_hat", "valid")
     units = {"z_hat": "m", "valid": "1"}
 

@@ -59,7 +59,7 @@ class Supervisor(Component):
     inputs = ("cov", "gain", "theta", "z", "detected")
     input_defaults = {"theta": 0.0, "detected": 0.0}
     outputs = ("theta_ref", "cov_ref", "phase", "i")
-    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "1"}
+    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N"}
 
     def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=D("epsilon"), start_cov=None,
                  landing=D("landing"), landing_theta_ref=D("landing_theta_ref"), landing_cov_ref=None,

@@ -9,6 +9,7 @@ hang or recurse without bound.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import sys
 from dataclasses import dataclass, field
@@ -285,15 +286,21 @@ def resolve_fmu(scn: Scenario) -> Path:
     return p
 
 
-def check_plant(scn: Scenario, fmu: Path) -> None:
-    """Check ``[plant] parameters`` against the FMU's parameters, their bounds and the physics."""
+@functools.lru_cache(maxsize=64)
+def _parameters(fmu: str, mtime_ns: int, size: int) -> dict:
     from ..fmu import read_description
 
+    md = read_description(fmu)
+    return {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+
+
+def check_plant(scn: Scenario, fmu: Path) -> None:
+    """Check ``[plant] parameters`` against the FMU's parameters, their bounds and the physics."""
     try:
-        md = read_description(fmu)
+        st = fmu.stat()
+        params = _parameters(str(fmu), st.st_mtime_ns, st.st_size)
     except PycoError as exc:
         raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
-    params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
     problems = []
     values = {name: _start(v) for name, v in params.items()}
     for name, value in scn.plant.parameters.items():
