@@ -36,7 +36,7 @@ def _sweep(args):
 
 
 def _stability(args):
-    from .stability import cmd_stability
+    from .stability_command import cmd_stability
     return cmd_stability(args)
 
 

@@ -79,7 +79,7 @@ def _scatter_fit(ctx, name, rows, xkey, ykey, colour_key, fit, paper_fit, xlabel
 def perfect_landing_thrust(ctx):
     """Thrust of a perfect constant-divergence landing versus height (the plant FMU's own
     right-hand side, solved for the thrust that gives a_z = c^4 z at v_z = -c^2 z)."""
-    from .linearize import ModelExchange, default_fmu
+    from .analysis import ModelExchange, default_fmu
     from .plots import _figure
 
     c2 = 0.1  # not stated in the paper; it reproduces the paper's 4.5 m reading
@@ -140,8 +140,8 @@ def perfect_landing_thrust(ctx):
 
 
 def root_locus(ctx):
-    from . import stability as st
-    from .linearize import default_fmu
+    from . import analysis as st
+    from .analysis import default_fmu
 
     fmu = default_fmu("z")
     drag, theta_ref = 0.5, -0.01
@@ -337,7 +337,7 @@ def _read_csv(path, names):
 
 
 def horizontal_hover(ctx):
-    from . import stability as st
+    from . import analysis as st
 
     rec = _converged(ctx, "horizontal_hover", PAPER / "horizontal_hover.toml",
                      "Horizontal (theta_x) loop in hover with adaptive gain K_x",

@@ -9,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from pyco.errors import PycoError
-from pyco.linearize import default_fmu, drag_parameters, linearize
+from pyco.analysis import default_fmu, drag_parameters, linearize
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")

@@ -2,7 +2,7 @@
 
 The plants here are written by hand from the paper's linear models; the FMU path
 is tested in test_stability_fmu.py.  Every reference value is derived in this file,
-independently of pyco.stability: Jury's conditions for the second-order discrete
+independently of pyco.analysis: Jury's conditions for the second-order discrete
 loop, the paper's drag formula, the unit-circle condition of a delayed integrator,
 Routh-Hurwitz for the Pade-delayed continuous loop, root counting on a polynomial
 built here, and the exact-delay (Lambert W) limits.
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pyco.linearize import LinearPlant
-from pyco.stability import (continuous_gains, continuous_loop, critical_gain_discrete,
+from pyco.analysis import LinearPlant
+from pyco.analysis import (continuous_gains, continuous_loop, critical_gain_discrete,
                             discrete_loop, discretize_zoh, pade, root_locus_map)
 
 
@@ -298,7 +298,7 @@ def test_root_locus_map_starts_at_open_loop_poles():
 
 
 def test_plot_root_locus(tmp_path):
-    from pyco.plots_stability import plot_root_locus
+    from pyco.analysis import plot_root_locus
     loop = continuous_loop(vertical(10.0, -0.1, 0.1), 0.15)
     rl = root_locus_map(loop, np.geomspace(1e-2, 300, 100), label="z = 10 m",
                         markers={"oscillation": 24.2, "unstable": 106.0})

@@ -9,8 +9,8 @@ import sys
 import pytest
 from numpy.testing import assert_allclose
 
-from pyco.linearize import default_fmu
-from pyco.stability import continuous_gains, critical_gain_discrete
+from pyco.analysis import default_fmu
+from pyco.analysis import continuous_gains, critical_gain_discrete
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")

@@ -1,7 +1,7 @@
 """The stability analysis checked in the time domain: co-simulations of the master
 with the plant FMUs (issue #5, time-domain half).
 
-The analytic side (:mod:`pyco.stability`) linearizes the FMU, discretizes it with
+The analytic side (:mod:`pyco.analysis`) linearizes the FMU, discretizes it with
 ZOH and puts the delay of ``d`` samples on the *command* (``u[k]`` acts from
 ``k + d``).  The master instead delays the *measurement*: the controller at sample
 ``k`` sees the theta sampled at ``k - d``.  For a linear SISO loop both give the
@@ -23,10 +23,10 @@ the decision is clear, and a bisection on ``K`` over such runs locates the
 threshold to 1e-4 (measured: 4.9e-5 below the prediction, the bisection's
 resolution).
 
-References: :func:`pyco.stability.critical_gain_discrete` (checked here against the
+References: :func:`pyco.analysis.critical_gain_discrete` (checked here against the
 closed form ``K_c = 2 sin(pi / (2 (2d + 1))) z / T`` of the delayed integrator, from
 ``|w - 1| = K T / z`` and the phase condition on ``|w| = 1``) and
-:func:`pyco.stability.continuous_gains` (Pade-approximated delay).
+:func:`pyco.analysis.continuous_gains` (Pade-approximated delay).
 """
 import math
 
@@ -35,7 +35,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from pyco import scenario as sc
-from pyco.stability import continuous_gains, critical_gain_discrete
+from pyco.analysis import continuous_gains, critical_gain_discrete
 
 VZ0 = 1e-3          # initial velocity (m/s): tiny, the loop stays linear
 LINEAR_LIMIT = 100.0   # |v| / |v(0)| above which a run counts as diverged

@@ -12,6 +12,9 @@ loop of the paper's appendix); it is linearized analytically.
 
 The loop's control is the acceleration command ``u`` with ``thrust = m (g + u)``
 (``thrust_x = m u_x``), so the input matrix is ``B = m * d f / d thrust``.
+
+:func:`plant_at` is the analysis's entry point: the paper's model (drag only, no
+gusts, no propeller-efficiency model) linearized for one loop at one height.
 """
 from __future__ import annotations
 
@@ -22,9 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import PycoError
+from ..errors import PycoError
+from ..fmu import repo_root
 
 __all__ = [
+    "ANALYSIS_PARAMETERS",
     "AXES",
     "LinearPlant",
     "ModelExchange",
@@ -32,7 +37,13 @@ __all__ = [
     "default_fmu",
     "drag_parameters",
     "linearize",
+    "plant_at",
 ]
+
+#: FMU parameters fixed for the stability analysis (the paper's model: drag only).
+#: Only those the FMU has are set; ``parameters=`` overrides them.
+ANALYSIS_PARAMETERS = {"gust_amplitude": 0.0, "gust_x_amplitude": 0.0,
+                       "efficiency_slope": 0.0, "efficiency_offset": 0.0}
 
 
 @dataclass(frozen=True)
@@ -72,8 +83,7 @@ def default_fmu(axis: str = "z", fmi_version: int = 2) -> Path:
         ``pyco build`` creates it).
     """
     spec = _axis(axis)
-    root = Path(__file__).resolve().parent.parent
-    return root / "fmus" / f"fmi{fmi_version}" / f"{spec.model}.fmu"
+    return repo_root() / "fmus" / f"fmi{fmi_version}" / f"{spec.model}.fmu"
 
 
 @dataclass(frozen=True)
@@ -432,3 +442,55 @@ def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, w
     return LinearPlant(A=A, B=b_thrust * mass, C=C, D=np.zeros((1, 1)), state_names=names,
                        input_name="u_" + axis, output_name=spec.output, operating_point=op,
                        method=method, meta={"fmu": str(fmu_path), "B_thrust": b_thrust})
+
+
+def _analysis_parameters(fmu, drag, parameters):
+    """FMU parameters for the analysis: drag -> rho, no gusts, no efficiency model."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu))
+    names = {v.name for v in md.modelVariables}
+    params = {k: v for k, v in ANALYSIS_PARAMETERS.items() if k in names}
+    params.update(parameters or {})
+    if "rho" not in (parameters or {}):
+        params.update(drag_parameters(md, drag, params))
+    return params
+
+
+def plant_at(z, v, drag=0.0, wind=0.0, axis="z", fmu=None, parameters=None,
+             method="auto") -> LinearPlant:
+    """Linearize the project's plant FMU for a loop at height ``z`` and loop velocity ``v``.
+
+    ``drag`` (``1/2 rho C_D A / m``, 1/m) sets the FMU's ``rho``; gusts and the
+    propeller-efficiency model are switched off (:data:`ANALYSIS_PARAMETERS`)
+    unless ``parameters`` says otherwise.
+
+    Parameters
+    ----------
+    z : float
+        Height (m), > 0.
+    v : float
+        The loop's velocity (m/s): ``vz`` for ``axis="z"``, ``vx`` for ``axis="x"``
+        (then ``vz = 0``).
+    drag : float
+        ``1/2 rho C_D A / m`` (1/m), >= 0.
+    wind : float
+        Mean wind along the loop's axis (m/s).
+    axis : {"z", "x"}
+    fmu : str or Path, optional
+        Plant FMU (default: :func:`default_fmu`).
+    parameters : dict, optional
+        Further FMU parameters; ``rho`` here overrides ``drag``.
+    method : {"auto", "directional", "finite-difference"}
+        See :func:`linearize`.
+
+    Returns
+    -------
+    LinearPlant
+    """
+    fmu = _check_fmu(default_fmu(axis) if fmu is None else fmu)
+    params = _analysis_parameters(fmu, drag, parameters)
+    if axis == "x":
+        return linearize(fmu, z, 0.0, axis="x", parameters=params, vx=v, wind_x=wind,
+                         method=method)
+    return linearize(fmu, z, v, wind=wind, axis=axis, parameters=params, method=method)
