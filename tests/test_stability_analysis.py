@@ -159,6 +159,38 @@ def _loci(domain):
     return an.continuous_root_loci(results)[0.15]
 
 
+@pytest.mark.parametrize("domain, plane", [("discrete", "z-plane"), ("continuous", "s-plane")])
+def test_root_locus_axes_name_the_plane(domain, plane):
+    fig = an.plot_root_locus(_loci(domain), title="t")
+    ax = fig.axes[0]
+    assert plane in ax.get_xlabel() and plane in ax.get_ylabel()
+    if domain == "discrete":
+        assert "Re(w)" in ax.get_xlabel() and "Z-transform" in ax.get_xlabel()
+    else:
+        assert ax.get_xlabel() == "Re(s), s-plane [1/s]"
+        assert ax.get_ylabel() == "Im(s), s-plane [rad/s]"
+
+
+@pytest.mark.parametrize("domain", ["discrete", "continuous"])
+def test_root_locus_keeps_every_curve_visible(domain):
+    loci = _loci(domain)
+    # the two heights give the same curve in the plane (the paper's "equal in shape"):
+    # the least stable pole at the end of the sweep
+    ends = [lc.poles[-1][np.argmax(np.abs(lc.poles[-1]) if domain == "discrete"
+                                   else lc.poles[-1].real)] for lc in loci]
+    assert_allclose(ends[0], ends[1], rtol=0.05)
+    ax = an.plot_root_locus(loci).axes[0]
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    first, last = lines["z = 1 m"], lines["z = 10 m"]
+    # the earlier curve lies under the later one and shows around it
+    assert first.get_zorder() < last.get_zorder()
+    assert first.get_linewidth() > last.get_linewidth() + 1.5
+    assert first.get_linestyle() != last.get_linestyle()
+    assert first.get_alpha() < 1.0 and last.get_alpha() in (None, 1.0)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "z = 1 m" in labels and "z = 10 m" in labels and "open-loop pole (K = 0)" in labels
+
+
 def test_root_locus_plot_method(tmp_path):
     loop = discrete_loop(vertical(10.0, -0.1), 0.03)
     rl = root_locus_map(loop, np.geomspace(1e-2, 1e3, 50), label="z = 10 m",
@@ -168,6 +200,13 @@ def test_root_locus_plot_method(tmp_path):
     assert fig.axes[0].get_title() == "one locus"
     fig.savefig(tmp_path / "rl.png")
     assert (tmp_path / "rl.png").stat().st_size > 1000
+
+
+def test_plot_rejects_mixed_domains():
+    d = root_locus_map(discrete_loop(vertical(10.0, -0.1), 0.03), [0.0, 1.0])
+    c = root_locus_map(continuous_loop(vertical(10.0, -0.1), 0.15), [0.0, 1.0])
+    with pytest.raises(ValueError, match="loci of one domain"):
+        an.plot_root_locus([d, c])
 
 
 def test_write_root_locus_plots(tmp_path):
