@@ -20,6 +20,9 @@ Modules, one per responsibility:
     Critical gain of the ZOH loop (:func:`critical_gain_discrete`, the paper's
     :func:`analytic_critical_gain`), onset and instability gains of the
     continuous loop (:func:`continuous_gains`).
+``edge``
+    The gain-to-height line on the edge of oscillation predicted from the loop
+    (:func:`edge_of_oscillation_line`, the slope of the paper's ``z = a K + b``).
 ``rootlocus``
     :func:`root_locus_map` returning a :class:`RootLocus` (with ``.plot()``).
 ``plots``
@@ -37,6 +40,7 @@ Examples
 """
 from .critical import (ContinuousStability, DiscreteStability, analytic_critical_gain,
                        continuous_gains, critical_gain_discrete, first_instability)
+from .edge import GainHeightLine, edge_of_oscillation_line
 from .linearize import (ANALYSIS_PARAMETERS, AXES, LinearPlant, ModelExchange, OperatingPoint,
                         default_fmu, drag_parameters, linearize, plant_at)
 from .loops import FeedbackLoop, continuous_loop, discrete_loop
@@ -50,6 +54,7 @@ __all__ = [
     "ContinuousStability",
     "DiscreteStability",
     "FeedbackLoop",
+    "GainHeightLine",
     "LinearPlant",
     "ModelExchange",
     "OperatingPoint",
@@ -64,6 +69,7 @@ __all__ = [
     "discrete_root_loci",
     "discretize_zoh",
     "drag_parameters",
+    "edge_of_oscillation_line",
     "first_instability",
     "linearize",
     "pade",
