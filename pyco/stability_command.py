@@ -54,7 +54,7 @@ def cmd_stability(args) -> int:
     order = int(args.pade_order)
     if not 1 <= order <= 10:
         raise PycoError(f"--pade-order: expected an integer from 1 to 10, got {args.pade_order!r}")
-    from . import analysis             # lazy: a usage error is reported at once
+    from . import analysis  # lazy: a usage error is reported at once
 
     axis = args.axis
     fmu = analysis.default_fmu(axis)

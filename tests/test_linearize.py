@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pyco.errors import PycoError
 from pyco.analysis import default_fmu, drag_parameters, linearize
+from pyco.errors import PycoError
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")

@@ -13,9 +13,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pyco.analysis import LinearPlant
-from pyco.analysis import (continuous_gains, continuous_loop, critical_gain_discrete,
-                            discrete_loop, discretize_zoh, pade, root_locus_map)
+from pyco.analysis import (
+    LinearPlant,
+    continuous_gains,
+    continuous_loop,
+    critical_gain_discrete,
+    discrete_loop,
+    discretize_zoh,
+    pade,
+    root_locus_map,
+)
 
 
 def vertical(z, vz, p=0.0):

@@ -14,8 +14,16 @@ import pytest
 from numpy.testing import assert_allclose
 
 import pyco.analysis as an
-from pyco.analysis import (LinearPlant, continuous_loop, discrete_loop, discretize_zoh,
-                           first_instability, pade, pade_state_space, root_locus_map)
+from pyco.analysis import (
+    LinearPlant,
+    continuous_loop,
+    discrete_loop,
+    discretize_zoh,
+    first_instability,
+    pade,
+    pade_state_space,
+    root_locus_map,
+)
 from pyco.errors import PycoError
 
 PACKAGE = pathlib.Path(an.__file__).parent
@@ -29,7 +37,7 @@ def vertical(z, vz, p=0.0):
 def expm_series(M, terms=60):
     """exp(M) by scaling and squaring of a plain Taylor sum (independent of scipy)."""
     M = np.asarray(M, float)
-    s = max(0, int(math.ceil(math.log2(max(np.linalg.norm(M, 1), 1e-300)))) + 1)
+    s = max(0, math.ceil(math.log2(max(np.linalg.norm(M, 1), 1e-300))) + 1)
     X = M / 2**s
     E, term = np.eye(len(M)), np.eye(len(M))
     for k in range(1, terms):

@@ -9,8 +9,7 @@ import sys
 import pytest
 from numpy.testing import assert_allclose
 
-from pyco.analysis import default_fmu
-from pyco.analysis import continuous_gains, critical_gain_discrete
+from pyco.analysis import continuous_gains, critical_gain_discrete, default_fmu
 
 VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")
@@ -59,7 +58,7 @@ def test_fmu_horizontal_critical_gain(z, T, vx):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "pyco", "stability", *args],
+    return subprocess.run([sys.executable, "-m", "pyco", "stability", *args], check=False,
                           capture_output=True, text=True, timeout=120)
 
 

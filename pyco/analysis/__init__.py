@@ -38,11 +38,26 @@ Examples
 >>> round(r.critical_gain, 6), round(r.analytic_gain, 6)       # 2 z / T
 (666.666667, 666.666667)
 """
-from .critical import (ContinuousStability, DiscreteStability, analytic_critical_gain,
-                       continuous_gains, critical_gain_discrete, first_instability)
+from .critical import (
+    ContinuousStability,
+    DiscreteStability,
+    analytic_critical_gain,
+    continuous_gains,
+    critical_gain_discrete,
+    first_instability,
+)
 from .edge import GainHeightLine, edge_of_oscillation_line
-from .linearize import (ANALYSIS_PARAMETERS, AXES, LinearPlant, ModelExchange, OperatingPoint,
-                        default_fmu, drag_parameters, linearize, plant_at)
+from .linearize import (
+    ANALYSIS_PARAMETERS,
+    AXES,
+    LinearPlant,
+    ModelExchange,
+    OperatingPoint,
+    default_fmu,
+    drag_parameters,
+    linearize,
+    plant_at,
+)
 from .loops import FeedbackLoop, continuous_loop, discrete_loop
 from .lti import discretize_zoh, pade, pade_state_space
 from .plots import plot_root_locus, write_root_locus_plots

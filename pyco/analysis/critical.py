@@ -55,7 +55,7 @@ def first_instability(loop, k_lo, k_max, rtol=_RTOL):
     float or None
         The gain, None when the loop stays stable up to ``k_max``.
     """
-    from scipy.optimize import brentq      # lazy, as scipy.signal in .lti
+    from scipy.optimize import brentq  # lazy, as scipy.signal in .lti
 
     lo = hi = float(k_lo)
     while True:

@@ -17,7 +17,7 @@ from scipy.linalg import matrix_balance
 
 from ..errors import PycoError
 
-__all__ = ["discretize_zoh", "pade", "pade_state_space", "krylov_basis", "orthogonal_complement"]
+__all__ = ["discretize_zoh", "krylov_basis", "orthogonal_complement", "pade", "pade_state_space"]
 
 
 def positive(name, value) -> float:
@@ -56,7 +56,7 @@ def discretize_zoh(A, B, period):
     >>> Gamma.ravel().round(6).tolist()
     [0.005, 0.1]
     """
-    from scipy.signal import cont2discrete     # lazy: scipy.signal takes ~0.5 s to import
+    from scipy.signal import cont2discrete  # lazy: scipy.signal takes ~0.5 s to import
 
     A = np.atleast_2d(np.asarray(A, float))
     B = np.asarray(B, float).reshape(A.shape[0], -1)
