@@ -330,7 +330,6 @@ def _read_csv(path, names):
     with open(path, newline="") as f:
         rd = csv.reader(f)
         header = next(rd)
-        next(rd)  # units
         data = np.array([[float(v) for v in row] for row in rd])
     idx = {n: header.index(n) for n in names}
     return data[:, 0], {n: data[:, i] for n, i in idx.items()}
