@@ -69,6 +69,10 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--modelica", default="modelica", metavar="DIR",
                    help="folder holding the Modelica package (default: modelica)")
     s.add_argument("--out", default="fmus", metavar="DIR", help="output folder (default: fmus)")
+    s.add_argument("--windows", action=argparse.BooleanOptionalAction, default=None,
+                   help="Windows x86_64 binaries (MinGW-w64, $PYCO_MINGW_CC or "
+                   "x86_64-w64-mingw32-gcc): required with --windows, skipped with "
+                   "--no-windows (default: built if the cross compiler is found)")
     s.add_argument("models", nargs="*", metavar="MODEL",
                    help="models to export (default: every exported model)")
     s.set_defaults(func=_build)

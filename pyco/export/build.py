@@ -3,6 +3,11 @@
 Everything is built in a temporary folder; the FMUs are moved into the
 output folder only when every requested model has been translated, compiled
 and zipped, so a failed build leaves the output folder untouched.
+
+Each FMU carries a binary for this platform and, when a MinGW-w64 cross
+compiler is found (:func:`pyco.export.compiler.windows_target`), one for
+Windows x86_64; without it the Windows binaries are skipped and reported in
+one progress line (``windows=True`` makes them required).
 """
 from __future__ import annotations
 
@@ -33,6 +38,8 @@ class BuiltFMU:
     fmi_version: int
     path: Path
     token: str
+    #: the ``binaries/`` folders it carries, e.g. ``("linux64", "win64")``
+    platforms: tuple = ()
 
 
 def instantiation_token(description_template: str, sources: dict[str, bytes]) -> str:
@@ -85,7 +92,7 @@ def fmu_content(fmu: str | Path) -> dict[str, bytes]:
 
 def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmus",
                models: list[str] | None = None, fmi_versions=FMI_VERSIONS,
-               progress=None) -> list[BuiltFMU]:
+               progress=None, windows: bool | None = None) -> list[BuiltFMU]:
     """Export Modelica models as FMUs into ``out_dir/fmi2`` and ``out_dir/fmi3``.
 
     Parameters
@@ -101,13 +108,19 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
     fmi_versions
         FMI versions to export, 2 and/or 3.
     progress
-        Optional callable receiving one line of text per FMU written.
+        Optional callable receiving one line of text per FMU written (and one
+        line naming the platforms skipped, if any).
+    windows
+        Windows x86_64 binaries: None (default) builds them if a MinGW-w64
+        cross compiler is found and skips them otherwise; True requires
+        them; False skips them.
 
     Raises
     ------
     BuildError
         Modelica error, unknown model, unsupported construct, missing or
-        failing C compiler.  Nothing is written to ``out_dir`` then.
+        failing C compiler (or cross compiler, when required or named by
+        ``$PYCO_MINGW_CC``).  Nothing is written to ``out_dir`` then.
 
     Example
     -------
@@ -119,13 +132,24 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
     except ImportError as exc:
         raise BuildError(f"pyco build needs pymoca and CasADi ({exc.name} is missing): "
                          "pip install 'pyco[export]'") from None
-    from .compiler import compile_sources, find_compiler, platform_folder, shared_library_suffix
+    from .compiler import MINGW_CC, compile_sources, native_target, windows_target
     from .modelica import load_library, translate
 
     for v in fmi_versions:
         if v not in FMI_VERSIONS:
             raise BuildError(f"unsupported FMI version {v!r} (supported: 2, 3)")
-    compiler = find_compiler()
+    targets = [native_target()]
+    skipped = None
+    if windows is not False:
+        cross = windows_target()
+        if cross is None:
+            skipped = (f"skipped the Windows binaries (win64, x86_64-windows): no MinGW-w64 "
+                       f"cross compiler ({MINGW_CC} not on PATH; install gcc-mingw-w64-x86-64 "
+                       f"or set $PYCO_MINGW_CC)")
+            if windows:
+                raise BuildError(skipped.replace("skipped the", "cannot build the"))
+        elif cross.folders != targets[0].folders:  # not already the native platform
+            targets.append(cross)
     lib = load_library(modelica_dir)
     names = [lib.resolve(n) for n in models] if models else lib.exported_models()
     if not names:
@@ -140,21 +164,22 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
             model = translate(lib, full)
             for v in fmi_versions:
                 root, files, token = _stage(model, v, tmp / f"fmi{v}" / model.name)
-                binary = root / "binaries" / platform_folder(v) / (model.name
-                                                                   + shared_library_suffix())
-                staged.append((model, v, root, files, token, binary))
+                staged.append((model, v, root, files, token))
+        jobs = [(target, item) for item in staged for target in targets]
 
-        def compile_one(item):
-            model, v, root, files, _, binary = item
-            compile_sources(compiler, root / "sources", [f for f in files if f.endswith(".c")],
-                            binary, strict=True)
+        def compile_one(job):
+            target, (model, v, root, files, _) = job
+            compile_sources(target, root / "sources", [f for f in files if f.endswith(".c")],
+                            root / target.binary(v, model.name), strict=True)
 
-        with ThreadPoolExecutor(max_workers=max(1, min(len(staged), os.cpu_count() or 1))) as ex:
-            list(ex.map(compile_one, staged))
+        with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as ex:
+            list(ex.map(compile_one, jobs))
         built = []
-        for model, v, root, _, token, _ in staged:
+        for model, v, root, _, token in staged:
             fmu = write_fmu(root, tmp / "out" / f"fmi{v}" / f"{model.name}.fmu")
             built.append((model.name, v, fmu, token))
+        if skipped and progress:
+            progress(skipped)
         results = []
         for name, v, fmu, token in built:  # every FMU is complete: publish them
             target = out_dir / f"fmi{v}" / f"{name}.fmu"
@@ -162,7 +187,8 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
             partial = target.with_name(f".{target.name}.partial")
             partial.write_bytes(fmu.read_bytes())
             os.replace(partial, target)
-            results.append(BuiltFMU(name, v, target, token))
+            platforms = tuple(t.folders[v] for t in targets)
+            results.append(BuiltFMU(name, v, target, token, platforms))
             if progress:
-                progress(f"wrote {target}")
+                progress(f"wrote {target} ({', '.join(platforms)})")
     return results

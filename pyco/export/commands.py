@@ -10,11 +10,13 @@ __all__ = ["cmd_build", "cmd_validate", "cmd_info", "validate_fmus", "variable_t
 
 
 def cmd_build(args) -> int:
-    """Export the Modelica models as FMUs; prints each FMU written and the time taken."""
+    """Export the Modelica models as FMUs; prints each FMU written (with its platforms),
+    the platforms skipped, and the time taken."""
     from .build import build_fmus
 
     t0 = time.perf_counter()
-    built = build_fmus(args.modelica, args.out, args.models or None, progress=print)
+    built = build_fmus(args.modelica, args.out, args.models or None, progress=print,
+                       windows=args.windows)
     models = sorted({b.model for b in built})
     print(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
     return 0
