@@ -153,25 +153,33 @@ def harness(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def wine(tmp_path_factory):
-    """A command running a Windows program under Wine, in a fresh prefix (timed)."""
+    """A function running a Windows program under Wine, in a fresh prefix (timed).
+
+    Output goes to files, not pipes: Wine's background services inherit the
+    standard streams and keep a pipe open until the wineserver times out.
+    """
     wine = _tool("wine", "wine")
+    logs = tmp_path_factory.mktemp("winelogs")
     env = dict(os.environ, WINEDEBUG="-all",
                WINEPREFIX=str(tmp_path_factory.mktemp("wineprefix")))
     env.pop("DISPLAY", None)
-    t0 = time.perf_counter()
-    boot = subprocess.run([wine, "cmd", "/c", "exit"], env=env, capture_output=True, text=True,
-                          timeout=120)
-    print(f"wine: first start (new prefix) {time.perf_counter() - t0:.1f} s")
-    assert boot.returncode == 0, boot.stderr
 
     def run(*args):
-        return subprocess.run([wine, *map(str, args)], env=env, capture_output=True, text=True,
-                              timeout=120)
+        out, err = logs / "stdout", logs / "stderr"
+        with open(out, "w") as fout, open(err, "w") as ferr:
+            proc = subprocess.run([wine, *map(str, args)], env=env, stdout=fout, stderr=ferr,
+                                  stdin=subprocess.DEVNULL, timeout=120)
+        return subprocess.CompletedProcess(proc.args, proc.returncode, out.read_text(),
+                                           err.read_text())
 
+    t0 = time.perf_counter()
+    boot = run("cmd", "/c", "exit")
+    print(f"wine: first start (new prefix) {time.perf_counter() - t0:.1f} s")
+    assert boot.returncode == 0, boot.stderr
     yield run
-    # stop the wineserver of this test's own prefix (it lingers a few seconds otherwise)
+    # stop the wineserver of this test's own prefix (and the services it started)
     subprocess.run([shutil.which("wineserver") or "wineserver", "-k"], env=env,
-                   capture_output=True)
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _windows_path(path: Path) -> str:
@@ -179,7 +187,8 @@ def _windows_path(path: Path) -> str:
     return "Z:" + str(path.resolve()).replace("/", "\\")
 
 
-def _harness_args(fmu: Path, version: int) -> list[str]:
+def _harness_args(fmu: Path, version: int) -> tuple[list[str], list[str]]:
+    """Command-line arguments of the harness for the gusty hover, and the outputs' names."""
     from fmpy import read_model_description
 
     md = read_model_description(str(fmu))
@@ -279,7 +288,8 @@ def test_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, w
     np.testing.assert_array_equal(trajectory[:, 0], reference[:, 0])
     diff = np.abs(trajectory[:, 1:] - reference[:, 1:]).max(axis=0)
     print(f"{model} FMI {version}: Wine vs Linux, max |difference| "
-          + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff)) + f"; wine run {elapsed:.2f} s")
+          + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff))
+          + f"; wine run {elapsed:.2f} s")
     np.testing.assert_allclose(trajectory[:, 1:], reference[:, 1:], rtol=0, atol=1e-12)
 
 
@@ -341,8 +351,8 @@ def test_build_without_cross_compiler_skips_windows_in_one_line(tmp_path, monkey
      r"MinGW-w64 cross compiler '/nonexistent/x86_64-w64-mingw32-gcc' \(from \$PYCO_MINGW_CC\) "
      r"not found"),
     ("false", r"MinGW-w64 cross compiler 'false' \(from \$PYCO_MINGW_CC\) does not run"),
-    ("gcc", r"compiler 'gcc' \(from \$PYCO_MINGW_CC\) targets x86_64-linux-gnu, not x86_64 "
-            r"Windows"),
+    ("gcc", r"compiler 'gcc' \(from \$PYCO_MINGW_CC\) targets x86_64-\S*linux-gnu, not "
+            r"x86_64 Windows"),
 ])
 def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message):
     if value in ("false", "gcc") and not shutil.which(value):

@@ -203,14 +203,17 @@ def _run(cmd: list[str], cwd: Path, what: str) -> None:
         raise BuildError(f"C compiler failed on {what}: {detail}")
 
 
-def compile_sources(target: Target, sources: Path, c_files: list[str], output: Path,
+def compile_sources(target: Target | list[str], sources: Path, c_files: list[str], output: Path,
                     strict: bool = True) -> Path:
     """Compile ``c_files`` (in ``sources``) for ``target`` into the shared library ``output``.
 
     With ``strict`` the glue is compiled with :data:`GLUE_FLAGS` and the
     CasADi-generated files (``*_equations.c``) with :data:`GENERATED_FLAGS`;
-    otherwise everything with :data:`PORTABLE_FLAGS`.
+    otherwise everything with :data:`PORTABLE_FLAGS`.  A plain compiler command
+    (a list of strings) stands for the native target compiled with it.
     """
+    if not isinstance(target, Target):
+        target = native_target(list(target))
     output.parent.mkdir(parents=True, exist_ok=True)
     generated = [f for f in c_files if f.endswith("_equations.c")]
     glue = [f for f in c_files if f not in generated]
