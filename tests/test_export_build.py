@@ -70,7 +70,7 @@ def test_build_writes_every_fmu_and_reports_the_time(rebuilt):
     for rel in CONTRACT:
         assert (out / rel).is_file()
         assert f"wrote {out / rel}" in stdout
-    assert "built 4 FMUs (PlanarQuadrotor, VerticalQuadrotor) in" in stdout
+    assert f"built {len(CONTRACT)} FMUs ({', '.join(sorted(EXPORTED_MODELS))}) in" in stdout
     print(f"pyco build of all models (CLI, incl. interpreter start): {elapsed:.2f} s")
     assert elapsed < 60
 
@@ -174,8 +174,8 @@ def test_broken_modelica_names_file_and_line(package_copy, tmp_path):
 def test_unknown_model_is_named(tmp_path):
     out = tmp_path / "out"
     proc = run_pyco("build", "--modelica", MODELICA, "--out", out, "VerticalQuadrotor", "Nope")
-    assert_clean_error(proc, r"unknown model 'Nope'.*exported models: PlanarQuadrotor, "
-                             r"VerticalQuadrotor")
+    assert_clean_error(proc, r"unknown model 'Nope'.*exported models: "
+                             + ", ".join(sorted(EXPORTED_MODELS)))
     assert not out.exists()
 
 
@@ -314,7 +314,7 @@ def test_example_gusty_hover_matches_an_independent_integration(examples):
 def test_validate_default_finds_zero_problems():
     proc = run_pyco("validate")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert proc.stdout.strip().endswith("0 problems in 4 FMUs")
+    assert proc.stdout.strip().endswith(f"0 problems in {len(CONTRACT)} FMUs")
 
 
 def test_validate_prints_every_problem_and_exits_with_their_count(tmp_path):

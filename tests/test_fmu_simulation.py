@@ -21,7 +21,9 @@ from fmpy.validation import validate_fmu
 
 from pyco.export import EXPORTED_MODELS, default_fmu_path
 
-MODELS = list(EXPORTED_MODELS)
+# the thrust-driven models; the velocity-commanded VelocityQuadrotor has its own
+# reference in tests/test_velocity_plant.py
+MODELS = [m for m in EXPORTED_MODELS if m != "VelocityQuadrotor"]
 STOP = 20.0
 DT = 0.01
 

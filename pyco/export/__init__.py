@@ -13,7 +13,7 @@ from pathlib import Path
 __all__ = ["EXPORTED_MODELS", "default_fmu_path", "repo_root"]
 
 #: models exported by ``pyco build`` by default (the FMUs' public names)
-EXPORTED_MODELS = ("VerticalQuadrotor", "PlanarQuadrotor")
+EXPORTED_MODELS = ("VerticalQuadrotor", "PlanarQuadrotor", "VelocityQuadrotor")
 
 
 def repo_root() -> Path:
