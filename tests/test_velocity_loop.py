@@ -200,3 +200,19 @@ def test_filtered_loop_in_the_time_domain(factor):
                                 crit.oscillation_period)
     assert np.sign(rate) == np.sign(factor - 1)
     assert rate == pytest.approx(predicted, rel=0.1)
+
+
+def test_robot_study_runs():
+    """docs/robot_study.py, the study that prints the robot-loop numbers, runs to the end."""
+    import subprocess
+    import sys
+
+    from pyco.export import repo_root
+
+    proc = subprocess.run([sys.executable, str(repo_root() / "docs" / "robot_study.py")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for head in ("1. Critical gain", "2. The thrust-controlled loop", "3. cov(v_z', theta)",
+                 "4. Adaptive-gain hover"):
+        assert head in proc.stdout
+    assert "nan" not in proc.stdout
