@@ -57,8 +57,8 @@ delay.  The ratio of the two is therefore a ratio of a dimensionless number to a
 in seconds; ``docs/robot_study.py`` prints both for the paper's settings.  (A
 thrust-controlled drone with the robot's 1-1.5 s delay would also have
 ``z/K* = 2d/pi = 0.64-0.95 s``, numerically similar; the velocity loop differs from it
-in the oscillation period, about ``2 d`` instead of ``4 d``, and in how weakly its slope
-depends on the delay.)
+in the oscillation period, about ``2 (d + tau)`` instead of ``4 d``, and in how weakly its
+slope depends on the delay.)
 """
 from __future__ import annotations
 
