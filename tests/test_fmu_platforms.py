@@ -46,11 +46,14 @@ MAX_GLIBC = (2, 17)
 
 #: 10 s of a gusty hover: mean updraft, gusts, efficiency loss, steps of the thrust
 HOVER_STEP, HOVER_STEPS = 0.01, 1000
-HOVER_PARAMETERS = {"wind_mean": 0.5, "gust_amplitude": 2.0, "gust_frequency": 1.5,
+HOVER_PARAMETERS = {"z0": 10.0, "wind_mean": 0.5, "gust_amplitude": 2.0, "gust_frequency": 1.5,
                     "efficiency_slope": 0.02, "efficiency_offset": 0.05}
 PLANAR_PARAMETERS = {"wind_x_mean": 1.0, "gust_x_amplitude": 1.5, "gust_x_frequency": 0.7}
 THRUST = [(0.0, 9.81), (2.0, 10.3), (5.0, 9.5), (7.5, 9.9)]
 THRUST_X = [(0.0, 0.0), (3.0, 0.4), (6.0, -0.2)]
+VZ_CMD = [(0.0, 0.0), (2.0, 0.5), (5.0, -0.6), (7.5, 0.2)]
+#: the input schedules, by input name (a model gets those of its inputs)
+SCHEDULES = (("thrust", THRUST), ("thrust_x", THRUST_X), ("vz_cmd", VZ_CMD))
 
 
 def _tool(name: str, package: str) -> str:
@@ -198,8 +201,9 @@ def _harness_args(fmu: Path, version: int) -> tuple[list[str], list[str]]:
     params = dict(HOVER_PARAMETERS, **(PLANAR_PARAMETERS if "x" in vr else {}))
     for name, value in params.items():
         args += ["p", str(vr[name]), repr(value)]
-    for name, schedule in (("thrust", THRUST), ("thrust_x", THRUST_X)):
-        if name in vr:
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    for name, schedule in SCHEDULES:
+        if name in inputs:
             for t, u in schedule:
                 args += ["u", str(vr[name]), repr(t), repr(u)]
     outputs = [n for n in ("z", "vz", "x", "vx", "thrust_effective") if n in vr]
@@ -225,7 +229,8 @@ def _fmpy_trajectory(fmu: Path, unzipdir: Path, version: int, outputs: list[str]
     extract(str(fmu), str(unzipdir))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     params = dict(HOVER_PARAMETERS, **(PLANAR_PARAMETERS if "x" in vr else {}))
-    inputs = [(n, s) for n, s in (("thrust", THRUST), ("thrust_x", THRUST_X)) if n in vr]
+    names = {v.name for v in md.modelVariables if v.causality == "input"}
+    inputs = [(n, s) for n, s in SCHEDULES if n in names]
     slave = (FMU2Slave if version == 2 else FMU3Slave)(
         guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=md.coSimulation.modelIdentifier,
         instanceName="fmpy")
