@@ -32,7 +32,7 @@ from pyco.components.velocity import VelocityController  # noqa: E402
 from pyco.export import default_fmu_path  # noqa: E402
 from pyco.fmu import FmuPlant  # noqa: E402
 from pyco.master import Connection, Master, System  # noqa: E402
-from pyco.velocity_loop import continuous_critical_gain, critical_gain  # noqa: E402
+from pyco.analysis.velocity import continuous_critical_gain, critical_gain  # noqa: E402
 
 #: the paper's real-drone fits z = a K + b (section "Real-world Experiments")
 PAPER_FITS = {"indoor hover": (0.81, 1.1), "indoor landing": (0.67, -0.2),
@@ -66,7 +66,7 @@ def build(z0, *, gain0, adaptive, window, delay=STUDY_DELAY, filter_tau=0.0, see
     C = Connection
     comps = [IdealObserver("observer", PERIOD, noise_std=NOISE, seed=seed),
              VelocityController("controller", PERIOD, gain=gain0,
-                                vz_cmd_max=plant.parameter("vz_cmd_max"), gain_input=adaptive),
+                                vz_cmd_max=plant.parameter("vz_cmd_max")),
              CovarianceMonitor("cov", PERIOD, window=window)]
     meas = "observer.theta_z"
     cons = [C("observer.z", "plant.z"), C("observer.vz", "plant.vz"),

@@ -64,10 +64,15 @@ def _panels(result):
     ) if n in r]
     if theta:
         panels.append((_label(r, "theta_z", "theta_z"), theta))
-    if "thrust" in r:
+    if "vz_cmd" in r:
+        panels.append((_label(r, "vz_cmd", "velocity command v_z'"),
+                       [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")]))
+        if "thrust" in r:
+            panels.append((_label(r, "thrust", "thrust"), [("thrust", {"lw": 1.0}, "of the onboard velocity loop")]))
+    elif "thrust" in r:
         panels.append((_label(r, "thrust", "thrust u_z'"), [("thrust", {"lw": 1.0}, "commanded (efference copy)")]))
     if "cov" in r and not np.all(np.isnan(r["cov"])):
-        cov = [("cov", {"lw": 1.0}, "cov(u_z', theta)")]
+        cov = [("cov", {"lw": 1.0}, "cov(v_z', theta)" if "vz_cmd" in r else "cov(u_z', theta)")]
         if "cov_ref" in r:
             cov.append(("cov_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point cov*"))
         panels.append((_label(r, "cov", "covariance"), cov))

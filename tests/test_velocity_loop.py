@@ -1,4 +1,4 @@
-"""Critical gain of the velocity-commanded, delayed, sampled loop (pyco.velocity_loop).
+"""Critical gain of the velocity-commanded, delayed, sampled loop (pyco.analysis.velocity).
 
 References written here: closed forms in limiting cases (ideal tracking: K* = z for
 every delay; the paper's thrust loop: K* = 2z/T; the textbook pure-delay loops),
@@ -20,7 +20,7 @@ from pyco.components.velocity import VelocityController
 from pyco.export import default_fmu_path
 from pyco.fmu import FmuPlant
 from pyco.master import Connection, Master, System
-from pyco.velocity_loop import (continuous_critical_gain, critical_gain, lag_samples,
+from pyco.analysis.velocity import (continuous_critical_gain, critical_gain, lag_samples,
                                 linearize_fmu, plant_matrices, spectral_radius)
 
 T = 1 / 15          # the robot's image rate
@@ -145,7 +145,7 @@ def test_errors_are_named():
     with pytest.raises(ValueError, match="z must be > 0"):
         critical_gain(0.0, period=T)
     with pytest.raises(ValueError, match="vz_cmd_max"):
-        VelocityController("c", T, vz_cmd_max=-1.0)
+        VelocityController("c", T, gain=1.0, vz_cmd_max=-1.0)
 
 
 # --------------------------------------------------------------------------- time domain

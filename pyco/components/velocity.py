@@ -14,14 +14,17 @@ that its efference copy is the command the vehicle acts on -- pass the plant's
 value (``FmuPlant.parameter("vz_cmd_max")``), not a second default.  With
 ``vz_cmd_max=None`` the output is not limited (the plant still is).
 
-The gain ``K`` is in m (m/s per 1/s).  ``theta_ref`` and ``gain`` are constants
-or inputs (supervisor, adaptive gain); the output ``stamp`` is the time the
-command was computed, which the covariance monitor pairs by.
+The gain ``K`` is in m (m/s per 1/s).  ``theta_ref`` and ``gain`` are inputs
+(supervisor, adaptive gain); unconnected, they hold the constructor's values.
+The output ``stamp`` is the time the command was computed, which the
+covariance monitor pairs by.
 """
 from __future__ import annotations
 
 import math
 
+from ..scenario.schema import Controller as _Table
+from ..scenario.schema import check_options
 from .base import Component
 
 
@@ -32,45 +35,36 @@ class VelocityController(Component):
     ----------
     name, period, offset : see :class:`~pyco.components.base.Component`
     gain : float
-        K in m (used when ``gain_input`` is False).
+        K in m (the value of the unconnected input ``gain``).
     theta_ref : float
-        Set point in 1/s (used when ``theta_ref_input`` is False).
+        Set point in 1/s (the value of the unconnected input ``theta_ref``).
     vz_cmd_max : float or None
         Saturation of the command magnitude in m/s (the plant's ``vz_cmd_max``).
-    gain_input, theta_ref_input : bool
-        Read the gain / set point from inputs ``gain`` / ``theta_ref``.
 
-    Inputs ``theta`` (then ``theta_ref``, ``gain`` when enabled); outputs
-    ``vz_cmd`` (m/s), ``error`` (1/s), ``stamp`` (s).
+    Inputs ``theta``, ``theta_ref``, ``gain``; outputs ``vz_cmd`` (m/s),
+    ``error`` (1/s), ``stamp`` (s).
     """
 
+    inputs = ("theta", "theta_ref", "gain")
+    input_units = {"theta": "1/s", "theta_ref": "1/s", "gain": "m"}
     outputs = ("vz_cmd", "error", "stamp")
     units = {"vz_cmd": "m/s", "error": "1/s", "stamp": "s"}
 
-    def __init__(self, name, period, *, gain=1.0, theta_ref=0.0, vz_cmd_max=None,
-                 gain_input=False, theta_ref_input=False, offset=0.0):
+    def __init__(self, name, period, *, gain, theta_ref=_Table.default("theta_ref"), vz_cmd_max=None, offset=0.0):
         super().__init__(name, period, offset)
+        check_options(_Table, name, gain=gain, theta_ref=theta_ref)
         if vz_cmd_max is not None and not (vz_cmd_max > 0 and math.isfinite(vz_cmd_max)):
             raise ValueError(f"{name}: vz_cmd_max must be a positive number of m/s or None, "
                              f"got {vz_cmd_max!r}")
         self.gain = float(gain)
         self.theta_ref = float(theta_ref)
         self.vz_cmd_max = math.inf if vz_cmd_max is None else float(vz_cmd_max)
-        self.gain_input = bool(gain_input)
-        self.theta_ref_input = bool(theta_ref_input)
-        self.inputs = ("theta",) + (("theta_ref",) if theta_ref_input else ()) \
-            + (("gain",) if gain_input else ())
+        self.input_defaults = {"theta_ref": self.theta_ref, "gain": self.gain}
         self.reset()
 
     def step(self, t, u):
-        k = 1
-        if self.theta_ref_input:
-            ref = u[k]
-            k += 1
-        else:
-            ref = self.theta_ref
-        gain = u[k] if self.gain_input else self.gain
-        e = ref - u[0]
+        theta, ref, gain = u
+        e = ref - theta
         v = gain * e
         lim = self.vz_cmd_max
         if v > lim:

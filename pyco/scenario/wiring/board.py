@@ -38,6 +38,8 @@ class Board:
         The horizontal measurement (planar plant).
     stamp : str
         The capture time of the measurement.
+    command : str
+        The vertical loop's efference copy (``controller.thrust`` or ``controller.vz_cmd``).
     """
 
     scn: object
@@ -53,6 +55,12 @@ class Board:
     measurement: str = ""
     measurement_x: str = ""
     stamp: str = ""
+    command: str = ""
+
+    @property
+    def loop_command(self) -> str:
+        """The efference copy of the monitored loop (thrust in N, or a velocity command in m/s)."""
+        return self.command if self.axis == "z" else "horizontal.thrust"
 
     @property
     def axis(self) -> str:
@@ -105,6 +113,8 @@ def build_board(scn) -> Board:
     if planar and "thrust_x" not in plant.inputs:
         raise ScenarioError(f"{scn.where}: [horizontal]: needs a planar plant (PlanarQuadrotor), "
                             f"{fmu.name} has no input thrust_x")
+    if planar and "thrust" not in plant.inputs:
+        raise ScenarioError(f"{scn.where}: [horizontal]: needs a thrust-controlled planar plant")
     for needed in ("z", "vz"):
         if needed not in plant.outputs:
             raise ScenarioError(f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "

@@ -8,12 +8,15 @@ from .board import Board
 def wire(b: Board) -> None:
     cv = b.scn.covariance
     T = b.period
-    b.add(CovarianceMonitor("cov", T, window=cv.window, method=cv.method, lag=cv.lag,
-                            pairing_offset=cv.pairing_offset))
+    mon = CovarianceMonitor("cov", T, window=cv.window, method=cv.method, lag=cv.lag,
+                            pairing_offset=cv.pairing_offset)
+    if b.loop_command.endswith("vz_cmd") and cv.method != "theta_past":
+        mon.units = {**mon.units, "cov": "m/s2"}  # cov(v_z', theta): (m/s) (1/s)
+    b.add(mon)
     b.connect("cov.theta", b.loop_measurement, b.delay)
     if cv.method != "theta_past":
         # past thrusts only (one period late): breaks thrust -> cov -> gain -> thrust
-        b.connect("cov.thrust", f"{b.loop}.thrust", T)
+        b.connect("cov.thrust", b.loop_command, T)
         b.connect("cov.thrust_stamp", f"{b.loop}.stamp", T)
     if cv.method == "aligned":
         b.connect("cov.theta_stamp", b.stamp, b.delay)

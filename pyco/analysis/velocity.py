@@ -66,8 +66,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 from scipy.optimize import brentq
+
+from .lti import discretize_zoh
 
 __all__ = [
     "COMMANDS",
@@ -111,12 +112,8 @@ def plant_matrices(*, tau: float = 0.0, command: str = "velocity", drag_pole: fl
 
 
 def _zoh(A, B, T):
-    n = A.shape[0]
-    aug = np.zeros((n + 1, n + 1))
-    aug[:n, :n] = A
-    aug[:n, n] = B
-    E = expm(aug * T)
-    return E[:n, :n], E[:n, n]
+    Phi, Gamma = discretize_zoh(A, np.reshape(B, (-1, 1)), T)
+    return Phi, Gamma.ravel()
 
 
 def loop_matrices(z: float, *, period: float, delay: float = 0.0, tau: float = 0.0,
@@ -293,9 +290,9 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
     import fmpy
     from fmpy.fmi2 import FMU2Model
 
-    from .export import default_fmu_path
+    from ..paths import fmu_path
 
-    path = str(fmu or default_fmu_path("VelocityQuadrotor", 2))
+    path = str(fmu or fmu_path("VelocityQuadrotor", 2))
     md = fmpy.read_model_description(path)
     vrs = {v.name: v.valueReference for v in md.modelVariables}
     unzip = fmpy.extract(path)
