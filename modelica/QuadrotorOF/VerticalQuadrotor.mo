@@ -1,10 +1,10 @@
 within QuadrotorOF;
 model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag, wind, gusts and propeller efficiency (exported as FMU)"
-  parameter Real m(unit="kg") = 1 "Mass of the quadrotor";
+  parameter Real m(unit="kg", min=0) = 1 "Mass of the quadrotor";
   parameter Real g(unit="m/s2") = 9.81 "Gravitational acceleration";
-  parameter Real rho(unit="kg/m3") = 1.204 "Air density";
-  parameter Real C_D(unit="1") = 0.25 "Drag coefficient";
-  parameter Real A(unit="m2") = 0.25 "Reference area for drag";
+  parameter Real rho(unit="kg/m3", min=0) = 1.204 "Air density";
+  parameter Real C_D(unit="1", min=0) = 0.25 "Drag coefficient";
+  parameter Real A(unit="m2", min=0) = 0.25 "Reference area for drag";
   parameter Real wind_mean(unit="m/s") = 0 "Mean vertical wind velocity, up positive";
   parameter Real gust_amplitude(unit="m/s") = 0 "Amplitude W of the vertical gust W sin(a t)";
   parameter Real gust_frequency(unit="rad/s") = 1 "Angular frequency a of the vertical gust";
@@ -40,6 +40,10 @@ equation
 <code>v_air = wind - vz</code>, <code>wind = wind_mean + gust_amplitude sin(gust_frequency time)</code>,
 <code>f_D = 1/2 rho C_D A v_air |v_air|</code> and
 <code>thrust_effective = max(thrust - efficiency_slope v_air thrust - efficiency_offset v_air, 0)</code>.
+The mass must be positive (the exported FMUs refuse <code>m = 0</code>, where the equations are
+singular); density, drag coefficient and area are not negative. The clip of the thrust at zero
+is an event: the FMUs declare its argument <code>propeller.thrust_available</code> as event
+indicator.
 There is no ground model: a master stops the simulation at <code>z &lt;= 0</code>.</p>
 </html>"));
 end VerticalQuadrotor;

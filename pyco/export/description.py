@@ -1,7 +1,8 @@
 """``modelDescription.xml`` (FMI 2.0 and 3.0) and ``buildDescription.xml`` (FMI 3.0).
 
 Value references: 0 is ``time`` (the independent variable), then the
-parameters, inputs, states, state derivatives and outputs, in that order —
+parameters, inputs, states, state derivatives, outputs and event indicators
+(local variables), in that order —
 the layout of the glue's value array (``pyco/export/c/model.h``).  The
 variables are listed in value-reference order.  FMI 3 requires the
 independent variable; the FMI 2 description leaves it out (it is optional
@@ -64,17 +65,19 @@ def _fmt(x: float) -> str:
 
 
 def dependencies(model: ExplicitModel) -> dict[str, list[str]]:
-    """Names of the knowns (time, states, inputs) each derivative and output depends on."""
+    """Names of the knowns (time, states, inputs) each derivative, output and event indicator
+    depends on (on any branch of the kinks)."""
     import casadi as ca
 
     ode = model.ode
-    t, x, u, p = ode.sx_in()
-    xdot, y = ode.call([t, x, u, p])
+    t, x, u, p, mode = ode.sx_in()
+    xdot, y, z = ode.call([t, x, u, p, mode])
     knowns = [("time", t)] + [(v.name, x[i]) for i, v in enumerate(model.states)] \
         + [(v.name, u[i]) for i, v in enumerate(model.inputs)]
     result = {}
     unknowns = [(v.name, xdot[i]) for i, v in enumerate(model.derivatives)] \
-        + [(v.name, y[i]) for i, v in enumerate(model.outputs)]
+        + [(v.name, y[i]) for i, v in enumerate(model.outputs)] \
+        + [(v.name, z[i]) for i, v in enumerate(model.indicators)]
     for name, expr in unknowns:
         result[name] = [k for k, sym in knowns if ca.depends_on(expr, sym)]
     for v in model.states:  # a state output depends on itself only
@@ -138,6 +141,8 @@ def _variable_rows(model: ExplicitModel):
             rows.append((vr, v, "parameter", "fixed", "exact"))
         elif v.kind == "input":
             rows.append((vr, v, "input", "continuous", None))
+        elif v.kind == "indicator":
+            rows.append((vr, v, "local", "continuous", "calculated"))
         elif v.kind == "output" or (v.kind == "state" and "." not in v.name):
             rows.append((vr, v, "output", "continuous", "calculated"))
         else:
@@ -163,7 +168,7 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         out.append(f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.qualified_name)} '
                    f'guid={quoteattr(token)} description={quoteattr(description)} '
                    f'generationTool={quoteattr(tool)} variableNamingConvention="structured" '
-                   'numberOfEventIndicators="0">')
+                   f'numberOfEventIndicators="{len(model.indicators)}">')
         files = "".join(f"\n      <File name={quoteattr(f)}/>" for f in source_files
                         if f.endswith(".c"))
         out.append(f'  <ModelExchange modelIdentifier="{model.name}" '
@@ -204,6 +209,10 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         if v.state:
             ref = index_of[v.state] if fmi_version == 2 else vr_of[v.state]
             type_attrs.append(f'derivative="{ref}"')
+        if v.min is not None:
+            type_attrs.append(f'min="{v.min!r}"')
+        if v.max is not None:
+            type_attrs.append(f'max="{v.max!r}"')
         if v.start is not None:
             type_attrs.append(f'start="{v.start!r}"')
         if fmi_version == 2:
@@ -222,7 +231,8 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         return " ".join(sorted((ref(k) for k in deps[name] if k in vr_of), key=int))
 
     outputs = [v for _, v, causality, *_ in rows if causality == "output"]
-    initial_unknowns = [v for _, v, causality, _, initial in rows if initial == "calculated"]
+    initial_unknowns = [v for _, v, causality, _, initial in rows
+                        if initial == "calculated" and v.kind != "indicator"]
     out.append("  <ModelStructure>")
     if fmi_version == 2:
         out.append("    <Outputs>")
@@ -242,6 +252,8 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         out += [f'    <ContinuousStateDerivative valueReference="{ref(v.name)}" '
                 f'dependencies="{dep(v.name)}"/>' for v in model.derivatives]
         out += [f'    <InitialUnknown valueReference="{ref(v.name)}"/>' for v in initial_unknowns]
+        out += [f'    <EventIndicator valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
+                for v in model.indicators]
     out.append("  </ModelStructure>")
     out.append("</fmiModelDescription>")
     return "\n".join(out) + "\n"

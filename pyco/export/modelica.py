@@ -9,11 +9,21 @@ residuals for ``der(x)`` and the algebraic variables, and returns an
 states, outputs with units and descriptions) plus a CasADi function
 ``ode(t, x, u, p) -> (xdot, y)``.
 
+Each kink of the equations — a ``max`` or ``min`` of two expressions, which
+Modelica evaluates with events — becomes a branch held in a mode input of
+``ode`` and an event indicator (:func:`event_form`): the equations are smooth
+between events, and the FMU switches the branch at the indicator's root.
+
 Only the subset needed by the plant is accepted: continuous-time equations
 that can be solved one at a time, each linear in the unknown it determines.
 Everything else (algebraic loops, ``when``, initial equations, dependent
 top-level parameters) raises :class:`pyco.errors.BuildError` naming the
 construct and, where it can be found, the file and line.
+
+Every name, description and unit that reaches the generated C code or the
+model description is checked here (:func:`check_text`): Modelica identifiers
+(no quoted names), printable descriptions, unit strings of SI symbols.  A
+violation is a one-line error naming the file and line.
 """
 from __future__ import annotations
 
@@ -28,7 +38,12 @@ from ..errors import BuildError
 __all__ = ["Variable", "ExplicitModel", "ModelicaLibrary", "load_library"]
 
 #: Variable kinds of the exported interface, in value-reference order.
-KINDS = ("parameter", "input", "state", "derivative", "output")
+KINDS = ("parameter", "input", "state", "derivative", "output", "indicator")
+
+#: a Modelica identifier as exported (quoted identifiers are refused): also a C identifier
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+#: a unit string: SI symbols, digits, '.', '/' and '-'
+UNIT = re.compile(r"[A-Za-z0-9./-]+\Z")
 
 
 @dataclass(frozen=True)
@@ -36,8 +51,11 @@ class Variable:
     """One variable of the exported interface.
 
     ``kind`` is one of :data:`KINDS`; ``start`` is the default of a parameter
-    or input (``None`` for states, derivatives and outputs, whose values are
-    calculated); ``state`` names the state of a derivative.
+    or input (``None`` for states, derivatives, outputs and event indicators,
+    whose values are calculated); ``state`` names the state of a derivative.
+    ``min`` and ``max`` are the declared range (inclusive, as in Modelica and
+    FMI); ``min_excluded`` marks a minimum at which the equations are
+    singular (``m = 0`` when they divide by ``m``): the FMU refuses it too.
     """
 
     name: str
@@ -46,16 +64,21 @@ class Variable:
     description: str
     start: float | None = None
     state: str | None = None
+    min: float | None = None
+    max: float | None = None
+    min_excluded: bool = False
 
 
 @dataclass
 class ExplicitModel:
     """An exported model: its interface and its equations as CasADi functions.
 
-    ``ode(t, x, u, p) -> (xdot, y)`` evaluates the derivatives and the outputs
-    that are not states; ``start(p) -> x0`` the initial states.  The order of
-    ``x``, ``u``, ``p`` and ``y`` is that of :attr:`states`, :attr:`inputs`,
-    :attr:`parameters` and :attr:`outputs`.
+    ``ode(t, x, u, p, mode) -> (xdot, y, z)`` evaluates the derivatives, the
+    outputs that are not states and the event indicators on the branches
+    ``mode`` (1: the indicator is positive) of the kinks; ``start(p) -> x0``
+    the initial states.  The order of ``x``, ``u``, ``p``, ``y`` and ``z`` is
+    that of :attr:`states`, :attr:`inputs`, :attr:`parameters`,
+    :attr:`outputs` and :attr:`indicators`.
     """
 
     name: str
@@ -70,11 +93,13 @@ class ExplicitModel:
     ode: object
     start: object
     experiment: dict = field(default_factory=dict)
+    indicators: list[Variable] = field(default_factory=list)
 
     @property
     def variables(self) -> list[Variable]:
         """All interface variables in value-reference order (time excluded)."""
-        return self.parameters + self.inputs + self.states + self.derivatives + self.outputs
+        return (self.parameters + self.inputs + self.states + self.derivatives + self.outputs
+                + self.indicators)
 
 
 @dataclass
@@ -297,6 +322,17 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     def public(n):
         return "." not in n and "[" not in n
 
+    def range_of(n):
+        sym, bounds = meta.get(n), []
+        for attr in ("min", "max"):
+            value = getattr(getattr(sym, attr, None), "value", None)
+            if value is not None and (isinstance(value, bool)
+                                      or not isinstance(value, (int, float))):
+                where = _find_text(lib, full_name, n)
+                raise BuildError(f"{where}: the {attr} of {ascii(n)} must be a literal number")
+            bounds.append(None if value is None or math.isinf(float(value)) else float(value))
+        return bounds
+
     if model.initial_equations:
         raise BuildError(f"{src}: model {full_name}: initial equations are not supported; "
                          "give states a start value (fixed=true) from a parameter")
@@ -408,12 +444,14 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
             raise BuildError(f"{src}: model {full_name}: output {n} is not determined by an equation")
 
     param_vars = [Variable(s.name(), "parameter", unit_of(s.name()), description_of(s.name()),
-                           start=val) for s, val in free_params]
+                           start=val, min=range_of(s.name())[0], max=range_of(s.name())[1])
+                  for s, val in free_params]
     param_vars.sort(key=lambda v: declared.index(v.name))
     psym = {s.name(): s for s, _ in free_params}
     input_vars = [Variable(v.symbol.name(), "input", unit_of(v.symbol.name()),
-                           description_of(v.symbol.name()),
-                           start=_start_value(v.start)) for v in inputs]
+                           description_of(v.symbol.name()), start=_start_value(v.start),
+                           min=range_of(v.symbol.name())[0], max=range_of(v.symbol.name())[1])
+                  for v in inputs]
     input_vars.sort(key=lambda v: declared.index(v.name))
     output_vars = [Variable(n, "output", unit_of(n), description_of(n)) for n in outputs]
     for v in param_vars + input_vars + state_vars + output_vars:
@@ -441,7 +479,13 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     if len(free):
         raise BuildError(f"{src}: model {full_name}: equations depend on unknown symbols "
                          + ", ".join(str(f) for f in free))
-    return ExplicitModel(
+    ode, n_kinks = event_form(ode)
+    alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) \
+        if alg_names else None
+    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars,
+                                      meta, declared)
+    param_vars = _excluded_minima(ode, start_fn, param_vars, input_vars)
+    result = ExplicitModel(
         name=full_name.split(".")[-1],
         qualified_name=full_name,
         description=(flat_class.comment or "").strip() or _class_comment(lib, full_name),
@@ -454,7 +498,196 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         ode=ode,
         start=start_fn,
         experiment=_experiment(lib, full_name),
+        indicators=indicator_vars,
     )
+    check_text(lib, full_name, result)
+    return result
+
+
+# --------------------------------------------------------------------------- events
+def event_form(ode):
+    """``ode(t, x, u, p) -> (xdot, y)`` as ``(t, x, u, p, mode) -> (xdot, y, z)``.
+
+    Every ``fmax(a, b)`` / ``fmin(a, b)`` of the expanded equations whose
+    arguments are not both constant becomes ``if_else(mode_k, a, b)`` (resp.
+    ``b, a``) with the event indicator ``z_k = a - b``: ``mode_k = 1`` is the
+    branch taken while ``z_k > 0``.  The rewrite walks the algorithm of the
+    SX function instruction by instruction, so every other operation is kept
+    as it is.  Returns the new function and the number of kinks.
+    """
+    import casadi as ca
+
+    ins = ode.sx_in()
+    outs = ode.call(ins)
+    g = ca.Function("g", ins, ca.cse(outs) if hasattr(ca, "cse") else outs)
+    work: dict[int, object] = {}
+    new_outs = [ca.SX.zeros(g.sparsity_out(i)) for i in range(g.n_out())]
+    modes, indicators = [], []
+    for k in range(g.n_instructions()):
+        op, o, i = g.instruction_id(k), g.instruction_output(k), g.instruction_input(k)
+        if op == ca.OP_CONST:
+            work[o[0]] = ca.SX(g.instruction_constant(k))
+        elif op == ca.OP_INPUT:
+            work[o[0]] = ins[i[0]][i[1]]
+        elif op == ca.OP_OUTPUT:
+            new_outs[o[0]][o[1]] = work[i[0]]
+        elif op in (ca.OP_FMAX, ca.OP_FMIN) and not (work[i[0]].is_constant()
+                                                    and work[i[1]].is_constant()):
+            a, b = work[i[0]], work[i[1]]
+            mode = ca.SX.sym(f"mode_{len(modes)}")
+            modes.append(mode)
+            indicators.append(a - b)
+            work[o[0]] = ca.if_else(mode, a, b) if op == ca.OP_FMAX else ca.if_else(mode, b, a)
+        elif len(i) == 2:
+            work[o[0]] = ca.SX.binary(op, work[i[0]], work[i[1]])
+        elif len(i) == 1:
+            work[o[0]] = ca.SX.unary(op, work[i[0]])
+        else:  # pragma: no cover - SX has unary and binary operations only
+            raise BuildError(f"CasADi operation {op} with {len(i)} arguments is not supported")
+    mode = ca.vertcat(*modes) if modes else ca.SX(0, 1)
+    z = ca.vertcat(*indicators) if indicators else ca.SX(0, 1)
+    t, x, u, p = ins
+    f = ca.Function(ode.name(), [t, x, u, p, mode], new_outs + [z],
+                    ["t", "x", "u", "p", "mode"], ["xdot", "y", "z"])
+    return f, len(modes)
+
+
+def _sample_points(param_vars, input_vars, n_x, count=4):
+    """Deterministic sample points (t, x, u, p) around the defaults."""
+    import numpy as np
+
+    rng = np.random.default_rng(20240611)
+    p0 = np.array([v.start for v in param_vars], dtype=float)
+    u0 = np.array([v.start for v in input_vars], dtype=float)
+    for _ in range(count):
+        yield (rng.uniform(0.1, 10.0), rng.uniform(-3.0, 3.0, n_x),
+               u0 * (1 + 0.2 * rng.uniform(-1, 1, u0.size)) + rng.uniform(-1, 1, u0.size),
+               p0 * (1 + 0.2 * rng.uniform(-1, 1, p0.size)) + 0.1 * rng.uniform(0, 1, p0.size))
+
+
+def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared):
+    """Variables of the event indicators: each is named after the algebraic variable of the
+    model it equals (at sample points), e.g. the argument of the clip ``max(thrust_available,
+    0)``, else ``_eventIndicator<k>``."""
+    import numpy as np
+
+    if not n_kinks:
+        return []
+    n_x = ode.size1_in(1)
+    zs, algs = [], []
+    for t, x, u, p in _sample_points(param_vars, input_vars, n_x):
+        zs.append(np.array(ode(t, x, u, p, np.ones(n_kinks))[2]).ravel())
+        algs.append(np.array(alg_fn(t, x, u, p)).ravel() if alg_fn is not None else np.zeros(0))
+    zs, algs = np.array(zs), np.array(algs)
+    order = sorted(range(len(alg_names)), key=lambda j: declared.index(alg_names[j])
+                   if alg_names[j] in declared else len(declared) + j)
+    result = []
+    for k in range(n_kinks):
+        match = next((j for j in order if np.allclose(algs[:, j], zs[:, k], rtol=1e-10,
+                                                      atol=1e-12)), None)
+        if match is not None:
+            name = alg_names[match]
+            sym = meta.get(name)
+            unit = getattr(getattr(sym, "unit", None), "value", None) or None
+            text = (getattr(sym, "comment", "") or "").strip()
+            description = f"{text} (event indicator: a kink of the equations switches at its zero)"
+        else:
+            name, unit = f"_eventIndicator{k + 1}", None
+            description = "Event indicator of a max/min of the equations (switches at its zero)"
+        if any(v.name == name for v in result):
+            name = f"_eventIndicator{k + 1}"
+        result.append(Variable(name, "indicator", unit if isinstance(unit, str) else None,
+                               description))
+    return result
+
+
+def _excluded_minima(ode, start_fn, param_vars, input_vars):
+    """Mark each parameter minimum at which the equations are not finite as excluded.
+
+    The equations are evaluated at sample points with the parameter at its
+    minimum (the others around their defaults): ``m`` with ``min = 0`` divides
+    the equations by zero, so ``m = 0`` is refused although FMI minima are
+    inclusive.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    n_x, n_z = ode.size1_in(1), ode.size1_in(4)
+    result = []
+    for index, v in enumerate(param_vars):
+        excluded = False
+        if v.min is not None:
+            for t, x, u, p in _sample_points(param_vars, input_vars, n_x):
+                p = p.copy()
+                p[index] = v.min
+                values = [np.array(r).ravel() for r in ode(t, x, u, p, np.ones(n_z))]
+                if not all(np.all(np.isfinite(r)) for r in values):
+                    excluded = True
+                    break
+        result.append(dataclasses.replace(v, min_excluded=excluded))
+    return result
+
+
+# --------------------------------------------------------------------------- names
+def _find_text(lib: ModelicaLibrary, full_name: str, text: str) -> str:
+    """``file:line`` of the first line holding ``text`` (or its first line) in the model's files."""
+    needle = (text.splitlines() or [text])[0].strip() or text
+    bare = needle.split(".")[-1]
+    candidates = [lib.file_of(full_name)] + sorted(set(lib.class_files.values()))
+    for pattern in (needle, bare):
+        for path in candidates:
+            for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+                if pattern and pattern in line:
+                    return f"{_display(path)}:{number}"
+    return f"{_display(lib.file_of(full_name))}:1"
+
+
+def check_text(lib: ModelicaLibrary, full_name: str, model: "ExplicitModel") -> None:
+    """Refuse any name, description or unit that may not reach C or XML as it is.
+
+    Names (the model's qualified name and every exported variable) must be
+    Modelica identifiers without quotes — also C identifiers and FMI
+    structured names; descriptions printable text on one line; units SI
+    symbols.  The error is one line naming the file and line, and shows the
+    offending text escaped (``ascii``).
+    """
+    from .description import si_base_units
+
+    def fail(text, what, rule):
+        where = _find_text(lib, full_name, text)
+        raise BuildError(f"{where}: {what} {ascii(text)} is not allowed in an FMU: {rule} "
+                         f"(model {ascii(full_name)})")
+
+    for part in full_name.split("."):
+        if not IDENTIFIER.match(part):
+            fail(part, "class name", "use a Modelica identifier of letters, digits and '_' "
+                 "(no quoted names)")
+    if not model.description.isprintable():
+        fail(model.description, "description", "printable text on one line")
+    for v in model.variables:
+        name = v.state if v.kind == "derivative" else v.name
+        if not all(IDENTIFIER.match(part) for part in name.split(".")):
+            fail(name, "variable name", "use Modelica identifiers of letters, digits and '_' "
+                 "(no quoted names)")
+        if not v.description.isprintable():
+            fail(v.description, f"description of {name}", "printable text on one line")
+        if v.unit is not None:
+            try:
+                ok = bool(UNIT.match(v.unit)) and si_base_units(v.unit) is not None
+            except ValueError:
+                ok = False
+            if not ok:
+                fail(v.unit, f"unit of {name}", "SI unit symbols with '.', '/' and exponents")
+        for value, what in ((v.start, "start"), (v.min, "min"), (v.max, "max")):
+            if value is not None and not math.isfinite(value):
+                fail(name, f"{what} value of", "a finite number")
+        if v.start is not None and ((v.min is not None and v.start < v.min)
+                                    or (v.max is not None and v.start > v.max)):
+            fail(name, "start value of", f"within [{v.min}, {v.max}]")
+        if v.start is not None and v.min_excluded and v.start == v.min:
+            fail(name, "start value of", f"greater than its minimum {v.min} (the equations are "
+                 "singular there)")
 
 
 def _solve_triangular(residuals, unknowns, full_name, src):

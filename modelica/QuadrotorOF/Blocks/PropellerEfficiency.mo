@@ -5,10 +5,13 @@ block PropellerEfficiency "Thrust reduction of a propeller by the air flow throu
   input Real thrust(unit="N") "Commanded thrust";
   input Real v_air(unit="m/s") "Velocity of the air relative to the body";
   output Real thrust_effective(unit="N") "Thrust actually produced";
+  Real thrust_available(unit="N") "Thrust after the loss, before the clip at zero";
 equation
-  thrust_effective = max(thrust - slope*v_air*thrust - offset*v_air, 0);
+  thrust_available = thrust - slope*v_air*thrust - offset*v_air;
+  thrust_effective = max(thrust_available, 0);
   annotation (Documentation(info="<html>
 <p><code>thrust_effective = max(thrust - b v_air thrust - c v_air, 0)</code>, the
-actuator-efficiency model of the paper (after Theys et al.).</p>
+actuator-efficiency model of the paper (after Theys et al.). The clip is an event
+(<code>max</code>): a simulator switches it where <code>thrust_available</code> crosses zero.</p>
 </html>"));
 end PropellerEfficiency;

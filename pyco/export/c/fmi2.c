@@ -1,8 +1,17 @@
-/* pyco FMI glue: the FMI 2.0 API (Model Exchange and Co-Simulation). */
-#include <stdlib.h>
+/* pyco FMI glue: the FMI 2.0 API (Model Exchange and Co-Simulation).
+ *
+ * The only translation unit of the glue of an FMI 2 FMU: it includes the
+ * model, the solver and the instance, whose functions are all static.  With
+ * FMI2_FUNCTION_PREFIX defined (source FMUs compiled into one program), the
+ * standard header prefixes the FMI functions and exports none.
+ */
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 #include "fmi2Functions.h"
-#include "instance.h"
+#include "model.c"
+#include "solver.c"
+#include "instance.c"
 
 typedef struct {
     Instance base;               /* first member: an Fmi2Instance* is an Instance* */
@@ -12,11 +21,11 @@ typedef struct {
 /* The FMI 2 logger is printf-like, but many environments (FMPy among them)
    print the format without expanding it: pass the message itself as the
    format, with every '%' doubled. */
-static void log_fmi2(Instance *inst, Status status, const char *category, const char *message) {
-    Fmi2Instance *i2 = (Fmi2Instance *)inst;
+static void log_message(const fmi2CallbackFunctions *cb, fmi2String name, fmi2Status status,
+                        const char *category, const char *message) {
     char escaped[2048];
     size_t i = 0;
-    if (!i2->callbacks.logger) return;
+    if (!cb || !cb->logger) return;
     for (; *message && i + 2 < sizeof(escaped); message++) {
         if (*message == '%') escaped[i++] = '%';
         escaped[i++] = *message;
@@ -26,17 +35,41 @@ static void log_fmi2(Instance *inst, Status status, const char *category, const 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wformat-security"
 #endif
-    i2->callbacks.logger(i2->callbacks.componentEnvironment, inst->name, (fmi2Status)status,
-                         category, escaped);
+    cb->logger(cb->componentEnvironment, name, status, category, escaped);
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
+}
+
+static void log_fmi2(Instance *inst, Status status, const char *category, const char *message) {
+    log_message(&((Fmi2Instance *)inst)->callbacks, inst->name, (fmi2Status)status, category,
+                message);
+}
+
+/* an error before the instance exists */
+static void log_instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
+                                  const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void log_instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name,
+                                  const char *fmt, ...) {
+    char message[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof(message), fmt, ap);
+    va_end(ap);
+    log_message(cb, name ? name : "?", fmi2Error, "logStatusError", message);
 }
 
 #define INSTANCE(c) ((Instance *)(c))
 #define CHECK(c, function, states) \
     do { if (!(c)) return fmi2Error; \
          if (!instance_allowed(INSTANCE(c), function, (states))) return fmi2Error; } while (0)
+#define NOT_NULL(c, function, p) \
+    do { if (!(p)) { log_error(INSTANCE(c), "%s: %s must not be NULL", function, #p); \
+                     return fmi2Error; } } while (0)
 #define ME_ONLY(c, function) \
     do { if (INSTANCE(c)->type != INTERFACE_ME) { \
         log_error(INSTANCE(c), "%s is a Model Exchange function", function); return fmi2Error; } \
@@ -53,7 +86,8 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
     CHECK(c, "fmi2SetDebugLogging", ST_ANY);
-    return (fmi2Status)instance_set_logging(INSTANCE(c), loggingOn, nCategories, categories);
+    return (fmi2Status)instance_set_logging(INSTANCE(c), "fmi2SetDebugLogging", loggingOn,
+                                            nCategories, categories);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -61,27 +95,47 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
     Fmi2Instance *c;
+    Memory memory;
     (void)fmuResourceLocation;
     (void)visible;
-    if (!functions || !functions->logger) return NULL;
+    if (!functions) return NULL;  /* no logger to tell */
+    if (!functions->logger) return NULL;
     if (!instanceName || !instanceName[0]) {
-        functions->logger(functions->componentEnvironment, "?", fmi2Error, "logStatusError",
-                          "fmi2Instantiate: missing instance name");
+        log_instantiate_error(functions, instanceName,
+                              "fmi2Instantiate: the instance name must not be NULL or empty");
+        return NULL;
+    }
+    if (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation) {
+        log_instantiate_error(functions, instanceName, "fmi2Instantiate: unknown fmuType %d "
+                              "(fmi2ModelExchange = 0, fmi2CoSimulation = 1)", (int)fmuType);
         return NULL;
     }
     if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN)) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
-                          "logStatusError", "fmi2Instantiate: GUID %s does not match the "
-                          "binary's %s", fmuGUID ? fmuGUID : "(null)", INSTANTIATION_TOKEN);
+        log_instantiate_error(functions, instanceName, "fmi2Instantiate: GUID %.80s does not "
+                              "match the binary's %s", fmuGUID ? fmuGUID : "(NULL)",
+                              INSTANTIATION_TOKEN);
         return NULL;
     }
-    c = (Fmi2Instance *)calloc(1, sizeof(Fmi2Instance));
-    if (!c) return NULL;
+    if (!functions->allocateMemory || !functions->freeMemory) {
+        log_instantiate_error(functions, instanceName, "fmi2Instantiate: allocateMemory and "
+                              "freeMemory must be given (canNotUseMemoryManagementFunctions="
+                              "false)");
+        return NULL;
+    }
+    c = (Fmi2Instance *)functions->allocateMemory(1, sizeof(Fmi2Instance));
+    if (!c) {
+        log_instantiate_error(functions, instanceName, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    memset(c, 0, sizeof(*c));
     c->callbacks = *functions;
+    memory.allocate = functions->allocateMemory;
+    memory.release = functions->freeMemory;
     if (instance_init(&c->base, instanceName,
                       fmuType == fmi2CoSimulation ? INTERFACE_CS : INTERFACE_ME, log_fmi2,
-                      loggingOn)) {
-        free(c);
+                      loggingOn, memory, 0)) {
+        log_instantiate_error(functions, instanceName, "fmi2Instantiate: out of memory");
+        functions->freeMemory(c);
         return NULL;
     }
     log_call(&c->base, "fmi2Instantiate(%s, %s)", instanceName,
@@ -90,10 +144,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 }
 
 void fmi2FreeInstance(fmi2Component c) {
+    fmi2CallbackFreeMemory release;
     if (!c) return;
     log_call(INSTANCE(c), "fmi2FreeInstance");
+    release = ((Fmi2Instance *)c)->callbacks.freeMemory;
     instance_free(INSTANCE(c));
-    free(c);
+    release(c);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
@@ -101,18 +157,16 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
                                fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     Instance *inst = INSTANCE(c);
     CHECK(c, "fmi2SetupExperiment", ST_INSTANTIATED);
-    if (toleranceDefined) {
-        if (!(tolerance > 0.0)) {
-            log_error(inst, "fmi2SetupExperiment: invalid tolerance %g", tolerance);
-            return fmi2Error;
-        }
-        inst->tolerance = tolerance;
-    }
-    if (stopTimeDefined && !(stopTime >= startTime)) {
-        log_error(inst, "fmi2SetupExperiment: stop time %g before start time %g", stopTime,
-                  startTime);
+    if (toleranceDefined && (!(tolerance > 0.0) || !isfinite(tolerance))) {
+        log_error(inst, "fmi2SetupExperiment: invalid tolerance %g", tolerance);
         return fmi2Error;
     }
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
+        log_error(inst, "fmi2SetupExperiment: invalid experiment: start time %g, stop time %g",
+                  startTime, stopTime);
+        return fmi2Error;
+    }
+    if (toleranceDefined) inst->tolerance = tolerance;
     inst->start_time = startTime;
     inst->stop_time_defined = stopTimeDefined;
     inst->stop_time = stopTime;
@@ -123,13 +177,14 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     Instance *inst = INSTANCE(c);
     CHECK(c, "fmi2EnterInitializationMode", ST_INSTANTIATED);
-    return (fmi2Status)instance_enter_initialization(inst, 0, 0.0, inst->start_time,
-                                                     inst->stop_time_defined, inst->stop_time);
+    return (fmi2Status)instance_enter_initialization(inst, "fmi2EnterInitializationMode", 0, 0.0,
+                                                     inst->start_time, inst->stop_time_defined,
+                                                     inst->stop_time);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     CHECK(c, "fmi2ExitInitializationMode", ST_INITIALIZATION);
-    return (fmi2Status)instance_exit_initialization(INSTANCE(c));
+    return (fmi2Status)instance_exit_initialization(INSTANCE(c), "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
@@ -159,10 +214,13 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return (fmi2Status)instance_set_real(INSTANCE(c), "fmi2SetReal", vr, nvr, value);
 }
 
-static fmi2Status no_variables(fmi2Component c, const char *function, size_t nvr) {
+static fmi2Status no_variables(fmi2Component c, const char *function, const void *vr,
+                               size_t nvr) {
     CHECK(c, function, ST_ANY);
     if (nvr > 0) {
-        log_error(INSTANCE(c), "%s: the model has no variables of this type", function);
+        if (!vr) log_error(INSTANCE(c), "%s: NULL value reference array", function);
+        else log_error(INSTANCE(c), "%s: unknown value reference %u (the model has no variables "
+                       "of this type)", function, *(const fmi2ValueReference *)vr);
         return fmi2Error;
     }
     return fmi2OK;
@@ -170,98 +228,74 @@ static fmi2Status no_variables(fmi2Component c, const char *function, size_t nvr
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2GetInteger", nvr);
+    (void)value;
+    return no_variables(c, "fmi2GetInteger", vr, nvr);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2GetBoolean", nvr);
+    (void)value;
+    return no_variables(c, "fmi2GetBoolean", vr, nvr);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2GetString", nvr);
+    (void)value;
+    return no_variables(c, "fmi2GetString", vr, nvr);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2SetInteger", nvr);
+    (void)value;
+    return no_variables(c, "fmi2SetInteger", vr, nvr);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2SetBoolean", nvr);
+    (void)value;
+    return no_variables(c, "fmi2SetBoolean", vr, nvr);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
-    (void)vr; (void)value;
-    return no_variables(c, "fmi2SetString", nvr);
+    (void)value;
+    return no_variables(c, "fmi2SetString", vr, nvr);
 }
 
 /* ---------------------------------------------------------------- FMU state */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK(c, "fmi2GetFMUstate", ST_ANY);
-    if (!FMUstate) return fmi2Error;
-    if (*FMUstate) {
-        snapshot_update((Snapshot *)*FMUstate, INSTANCE(c));
-        return fmi2OK;
-    }
-    *FMUstate = snapshot_new(INSTANCE(c));
-    return *FMUstate ? fmi2OK : fmi2Error;
+    return (fmi2Status)snapshot_get(INSTANCE(c), "fmi2GetFMUstate", FMUstate);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     CHECK(c, "fmi2SetFMUstate", ST_ANY);
-    return (fmi2Status)snapshot_restore(INSTANCE(c), (const Snapshot *)FMUstate);
+    return (fmi2Status)snapshot_set(INSTANCE(c), "fmi2SetFMUstate", FMUstate);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK(c, "fmi2FreeFMUstate", ST_ANY);
-    if (FMUstate) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
+    return (fmi2Status)snapshot_free(INSTANCE(c), "fmi2FreeFMUstate", FMUstate);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    (void)FMUstate;
     CHECK(c, "fmi2SerializedFMUstateSize", ST_ANY);
-    *size = sizeof(Snapshot);
-    return fmi2OK;
+    return (fmi2Status)snapshot_size(INSTANCE(c), "fmi2SerializedFMUstateSize", FMUstate, size);
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
                                  size_t size) {
     CHECK(c, "fmi2SerializeFMUstate", ST_ANY);
-    if (!FMUstate || size < sizeof(Snapshot)) {
-        log_error(INSTANCE(c), "fmi2SerializeFMUstate: invalid state or buffer too small");
-        return fmi2Error;
-    }
-    memcpy(serializedState, FMUstate, sizeof(Snapshot));
-    return fmi2OK;
+    return (fmi2Status)snapshot_serialize(INSTANCE(c), "fmi2SerializeFMUstate", FMUstate,
+                                          (unsigned char *)serializedState, size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-    Snapshot *s;
     CHECK(c, "fmi2DeSerializeFMUstate", ST_ANY);
-    if (size != sizeof(Snapshot) || ((const Snapshot *)(const void *)serializedState)->magic
-                                        != SNAPSHOT_MAGIC) {
-        log_error(INSTANCE(c), "fmi2DeSerializeFMUstate: not a state of this FMU");
-        return fmi2Error;
-    }
-    s = (Snapshot *)malloc(sizeof(Snapshot));
-    if (!s) return fmi2Error;
-    memcpy(s, serializedState, sizeof(Snapshot));
-    *FMUstate = s;
-    return fmi2OK;
+    return (fmi2Status)snapshot_deserialize(INSTANCE(c), "fmi2DeSerializeFMUstate",
+                                            (const unsigned char *)serializedState, size,
+                                            FMUstate);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -284,8 +318,12 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
+    int changed;
     CHECK(c, "fmi2NewDiscreteStates", ST_EVENT);
     ME_ONLY(c, "fmi2NewDiscreteStates");
+    NOT_NULL(c, "fmi2NewDiscreteStates", eventInfo);
+    instance_update_discrete(INSTANCE(c), &changed);
+    log_call(INSTANCE(c), "fmi2NewDiscreteStates: %s", changed ? "a branch switched" : "no change");
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
@@ -298,6 +336,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
     CHECK(c, "fmi2EnterContinuousTimeMode", ST_EVENT);
     ME_ONLY(c, "fmi2EnterContinuousTimeMode");
+    /* the branches hold from here on as event mode last evaluated them (inputs set since) */
+    model_update_modes(&INSTANCE(c)->m);
     INSTANCE(c)->state = ST_CONTINUOUS;
     return fmi2OK;
 }
@@ -307,6 +347,8 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2CompletedIntegratorStep", ST_CONTINUOUS);
     ME_ONLY(c, "fmi2CompletedIntegratorStep");
+    NOT_NULL(c, "fmi2CompletedIntegratorStep", enterEventMode);
+    NOT_NULL(c, "fmi2CompletedIntegratorStep", terminateSimulation);
     *enterEventMode = fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
@@ -315,45 +357,42 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
     CHECK(c, "fmi2SetTime", ST_EVENT | ST_CONTINUOUS);
     ME_ONLY(c, "fmi2SetTime");
-    return (fmi2Status)instance_set_time(INSTANCE(c), time);
+    return (fmi2Status)instance_set_time(INSTANCE(c), "fmi2SetTime", time);
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
     CHECK(c, "fmi2SetContinuousStates", ST_EVENT | ST_CONTINUOUS);
     ME_ONLY(c, "fmi2SetContinuousStates");
-    return (fmi2Status)instance_set_states(INSTANCE(c), x, nx);
+    return (fmi2Status)instance_set_states(INSTANCE(c), "fmi2SetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
     CHECK(c, "fmi2GetDerivatives", ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS | ST_TERMINATED
           | ST_ERROR);
     ME_ONLY(c, "fmi2GetDerivatives");
-    return (fmi2Status)instance_get_derivatives(INSTANCE(c), derivatives, nx);
+    return (fmi2Status)instance_get_derivatives(INSTANCE(c), "fmi2GetDerivatives", derivatives, nx);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    (void)eventIndicators;
     CHECK(c, "fmi2GetEventIndicators", ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS
           | ST_TERMINATED | ST_ERROR);
     ME_ONLY(c, "fmi2GetEventIndicators");
-    if (ni != 0) {
-        log_error(INSTANCE(c), "fmi2GetEventIndicators: the model has no event indicators");
-        return fmi2Error;
-    }
-    return fmi2OK;
+    return (fmi2Status)instance_get_indicators(INSTANCE(c), "fmi2GetEventIndicators",
+                                               eventIndicators, ni);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
     CHECK(c, "fmi2GetContinuousStates", ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS
           | ST_TERMINATED | ST_ERROR);
     ME_ONLY(c, "fmi2GetContinuousStates");
-    return (fmi2Status)instance_get_states(INSTANCE(c), x, nx);
+    return (fmi2Status)instance_get_states(INSTANCE(c), "fmi2GetContinuousStates", x, nx);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
     CHECK(c, "fmi2GetNominalsOfContinuousStates", ST_ANY);
     ME_ONLY(c, "fmi2GetNominalsOfContinuousStates");
-    return (fmi2Status)instance_get_nominals(INSTANCE(c), x_nominal, nx);
+    return (fmi2Status)instance_get_nominals(INSTANCE(c), "fmi2GetNominalsOfContinuousStates",
+                                             x_nominal, nx);
 }
 
 /* ---------------------------------------------------------------- Co-Simulation */
@@ -380,7 +419,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(c, "fmi2DoStep", ST_STEP);
     CS_ONLY(c, "fmi2DoStep");
-    return (fmi2Status)instance_do_step(INSTANCE(c), currentCommunicationPoint,
+    return (fmi2Status)instance_do_step(INSTANCE(c), "fmi2DoStep", currentCommunicationPoint,
                                         communicationStepSize);
 }
 
@@ -392,39 +431,52 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     CHECK(c, "fmi2GetStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    CS_ONLY(c, "fmi2GetStatus");
+    NOT_NULL(c, "fmi2GetStatus", value);
     if (s == fmi2DoStepStatus) {
         *value = INSTANCE(c)->state == ST_ERROR ? fmi2Error : fmi2OK;
         return fmi2OK;
     }
+    log_error(INSTANCE(c), "fmi2GetStatus: status kind %d is not provided", (int)s);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     CHECK(c, "fmi2GetRealStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    CS_ONLY(c, "fmi2GetRealStatus");
+    NOT_NULL(c, "fmi2GetRealStatus", value);
     if (s == fmi2LastSuccessfulTime) {
         *value = INSTANCE(c)->m.r[VR_TIME];
         return fmi2OK;
     }
+    log_error(INSTANCE(c), "fmi2GetRealStatus: status kind %d is not provided", (int)s);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s; (void)value;
     CHECK(c, "fmi2GetIntegerStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    CS_ONLY(c, "fmi2GetIntegerStatus");
+    NOT_NULL(c, "fmi2GetIntegerStatus", value);
+    log_error(INSTANCE(c), "fmi2GetIntegerStatus: status kind %d is not provided", (int)s);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     CHECK(c, "fmi2GetBooleanStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    CS_ONLY(c, "fmi2GetBooleanStatus");
+    NOT_NULL(c, "fmi2GetBooleanStatus", value);
     if (s == fmi2Terminated) {
         *value = fmi2False;
         return fmi2OK;
     }
+    log_error(INSTANCE(c), "fmi2GetBooleanStatus: status kind %d is not provided", (int)s);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s; (void)value;
     CHECK(c, "fmi2GetStringStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    CS_ONLY(c, "fmi2GetStringStatus");
+    NOT_NULL(c, "fmi2GetStringStatus", value);
+    log_error(INSTANCE(c), "fmi2GetStringStatus: status kind %d is not provided", (int)s);
     return fmi2Discard;
 }

@@ -1,8 +1,18 @@
-/* pyco FMI glue: the FMI 3.0 API (Model Exchange and Co-Simulation). */
+/* pyco FMI glue: the FMI 3.0 API (Model Exchange and Co-Simulation).
+ *
+ * The only translation unit of the glue of an FMI 3 FMU: it includes the
+ * model, the solver and the instance, whose functions are all static.  With
+ * FMI3_FUNCTION_PREFIX defined (source FMUs compiled into one program), the
+ * standard header prefixes the FMI functions and exports none.
+ */
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi3Functions.h"
-#include "instance.h"
+#include "model.c"
+#include "solver.c"
+#include "instance.c"
 
 typedef struct {
     Instance base;               /* first member: an Fmi3Instance* is an Instance* */
@@ -27,6 +37,9 @@ static void log_fmi3(Instance *inst, Status status, const char *category, const 
     do { if (INSTANCE(c)->type != INTERFACE_CS) { \
         log_error(INSTANCE(c), "%s is a Co-Simulation function", function); return fmi3Error; } \
     } while (0)
+#define NOT_NULL(c, function, p) \
+    do { if (!(p)) { log_error(INSTANCE(c), "%s: %s must not be NULL", function, #p); \
+                     return fmi3Error; } } while (0)
 #define UNSUPPORTED(c, function, why) \
     do { CHECK(c, function, ST_ANY); log_error(INSTANCE(c), "%s: %s", function, why); \
          return fmi3Error; } while (0)
@@ -36,26 +49,58 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
     CHECK(instance, "fmi3SetDebugLogging", ST_ANY);
-    return (fmi3Status)instance_set_logging(INSTANCE(instance), loggingOn, nCategories, categories);
+    return (fmi3Status)instance_set_logging(INSTANCE(instance), "fmi3SetDebugLogging", loggingOn,
+                                            nCategories, categories);
 }
 
-static fmi3Instance instantiate(InterfaceType type, fmi3String instanceName,
-                                fmi3String instantiationToken, fmi3Boolean loggingOn,
-                                fmi3InstanceEnvironment instanceEnvironment,
+static void release(void *p) { free(p); }
+
+static void log_instantiate_error(fmi3InstanceEnvironment environment,
+                                  fmi3LogMessageCallback logMessage, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void log_instantiate_error(fmi3InstanceEnvironment environment,
+                                  fmi3LogMessageCallback logMessage, const char *fmt, ...) {
+    char message[1024];
+    va_list ap;
+    if (!logMessage) return;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof(message), fmt, ap);
+    va_end(ap);
+    logMessage(environment, fmi3Error, "logStatusError", message);
+}
+
+static fmi3Instance instantiate(const char *function, InterfaceType type,
+                                fmi3String instanceName, fmi3String instantiationToken,
+                                fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
                                 fmi3LogMessageCallback logMessage) {
     Fmi3Instance *c;
+    Memory memory;
+    if (!instanceName || !instanceName[0]) {
+        log_instantiate_error(instanceEnvironment, logMessage,
+                              "%s: the instance name must not be NULL or empty", function);
+        return NULL;
+    }
     if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN)) {
-        if (logMessage) {
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "instantiation token does not match the binary's " INSTANTIATION_TOKEN);
-        }
+        log_instantiate_error(instanceEnvironment, logMessage, "%s: instantiation token %.80s "
+                              "does not match the binary's %s", function,
+                              instantiationToken ? instantiationToken : "(NULL)",
+                              INSTANTIATION_TOKEN);
         return NULL;
     }
     c = (Fmi3Instance *)calloc(1, sizeof(Fmi3Instance));
-    if (!c) return NULL;
+    if (!c) {
+        log_instantiate_error(instanceEnvironment, logMessage, "%s: out of memory", function);
+        return NULL;
+    }
     c->environment = instanceEnvironment;
     c->log_message = logMessage;
-    if (instance_init(&c->base, instanceName, type, log_fmi3, loggingOn)) {
+    memory.allocate = calloc;
+    memory.release = release;
+    if (instance_init(&c->base, instanceName, type, log_fmi3, loggingOn, memory, 1)) {
+        log_instantiate_error(instanceEnvironment, logMessage, "%s: out of memory", function);
         free(c);
         return NULL;
     }
@@ -71,8 +116,8 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
-    return instantiate(INTERFACE_ME, instanceName, instantiationToken, loggingOn,
-                       instanceEnvironment, logMessage);
+    return instantiate("fmi3InstantiateModelExchange", INTERFACE_ME, instanceName,
+                       instantiationToken, loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -84,18 +129,40 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
-    (void)requiredIntermediateVariables; (void)intermediateUpdate;
-    if (eventModeUsed || nRequiredIntermediateVariables > 0) {
-        if (logMessage) {
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: event mode and intermediate variables are "
-                       "not supported (hasEventMode=false)");
-        }
+    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)intermediateUpdate;
+    if (eventModeUsed) {
+        log_instantiate_error(instanceEnvironment, logMessage, "fmi3InstantiateCoSimulation: "
+                              "event mode is not supported (hasEventMode=false)");
         return NULL;
     }
-    return instantiate(INTERFACE_CS, instanceName, instantiationToken, loggingOn,
-                       instanceEnvironment, logMessage);
+    if (nRequiredIntermediateVariables > 0) {
+        /* no variable is declared with intermediateUpdate="true": name every one refused */
+        char list[512];
+        size_t i, used = 0;
+        list[0] = '\0';
+        if (!requiredIntermediateVariables) {
+            log_instantiate_error(instanceEnvironment, logMessage,
+                                  "fmi3InstantiateCoSimulation: %u required intermediate "
+                                  "variables but their array is NULL",
+                                  (unsigned)nRequiredIntermediateVariables);
+            return NULL;
+        }
+        for (i = 0; i < nRequiredIntermediateVariables && used + 1 < sizeof(list); i++) {
+            fmi3ValueReference vr = requiredIntermediateVariables[i];
+            int k = snprintf(list + used, sizeof(list) - used, "%s%s (value reference %u)",
+                             i ? ", " : "", model_kind(vr) == KIND_NONE ? "unknown"
+                             : model_variable_name(vr), (unsigned)vr);
+            if (k < 0) break;
+            used += (size_t)k;
+        }
+        log_instantiate_error(instanceEnvironment, logMessage, "fmi3InstantiateCoSimulation: "
+                              "cannot provide the required intermediate variables %s: no "
+                              "variable has intermediateUpdate=\"true\" (the FMU calls no "
+                              "intermediate update)", list);
+        return NULL;
+    }
+    return instantiate("fmi3InstantiateCoSimulation", INTERFACE_CS, instanceName,
+                       instantiationToken, loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName,
@@ -127,14 +194,16 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 tolerance, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     CHECK(instance, "fmi3EnterInitializationMode", ST_INSTANTIATED);
-    return (fmi3Status)instance_enter_initialization(INSTANCE(instance), toleranceDefined,
+    return (fmi3Status)instance_enter_initialization(INSTANCE(instance),
+                                                     "fmi3EnterInitializationMode", toleranceDefined,
                                                      tolerance, startTime, stopTimeDefined,
                                                      stopTime);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     CHECK(instance, "fmi3ExitInitializationMode", ST_INITIALIZATION);
-    return (fmi3Status)instance_exit_initialization(INSTANCE(instance));
+    return (fmi3Status)instance_exit_initialization(INSTANCE(instance),
+                                                    "fmi3ExitInitializationMode");
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
@@ -182,10 +251,13 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                                          nValueReferences, values);
 }
 
-static fmi3Status no_variables(fmi3Instance instance, const char *function, size_t nvr) {
+static fmi3Status no_variables(fmi3Instance instance, const char *function,
+                               const fmi3ValueReference *vr, size_t nvr) {
     CHECK(instance, function, ST_ANY);
     if (nvr > 0) {
-        log_error(INSTANCE(instance), "%s: the model has no variables of this type", function);
+        if (!vr) log_error(INSTANCE(instance), "%s: NULL value reference array", function);
+        else log_error(INSTANCE(instance), "%s: unknown value reference %u (the model has no "
+                       "variables of this type)", function, (unsigned)vr[0]);
         return fmi3Error;
     }
     return fmi3OK;
@@ -194,13 +266,13 @@ static fmi3Status no_variables(fmi3Instance instance, const char *function, size
 #define NO_GETTER(Name, Type) \
     fmi3Status fmi3Get##Name(fmi3Instance instance, const fmi3ValueReference valueReferences[], \
                              size_t nValueReferences, Type values[], size_t nValues) { \
-        (void)valueReferences; (void)values; (void)nValues; \
-        return no_variables(instance, "fmi3Get" #Name, nValueReferences); }
+        (void)values; (void)nValues; \
+        return no_variables(instance, "fmi3Get" #Name, valueReferences, nValueReferences); }
 #define NO_SETTER(Name, Type) \
     fmi3Status fmi3Set##Name(fmi3Instance instance, const fmi3ValueReference valueReferences[], \
                              size_t nValueReferences, const Type values[], size_t nValues) { \
-        (void)valueReferences; (void)values; (void)nValues; \
-        return no_variables(instance, "fmi3Set" #Name, nValueReferences); }
+        (void)values; (void)nValues; \
+        return no_variables(instance, "fmi3Set" #Name, valueReferences, nValueReferences); }
 
 NO_GETTER(Float32, fmi3Float32)
 NO_GETTER(Int8, fmi3Int8)
@@ -228,27 +300,27 @@ NO_SETTER(String, fmi3String)
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
                          size_t nValues) {
-    (void)valueReferences; (void)valueSizes; (void)values; (void)nValues;
-    return no_variables(instance, "fmi3GetBinary", nValueReferences);
+    (void)valueSizes; (void)values; (void)nValues;
+    return no_variables(instance, "fmi3GetBinary", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, const size_t valueSizes[],
                          const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences; (void)valueSizes; (void)values; (void)nValues;
-    return no_variables(instance, "fmi3SetBinary", nValueReferences);
+    (void)valueSizes; (void)values; (void)nValues;
+    return no_variables(instance, "fmi3SetBinary", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                         size_t nValueReferences, fmi3Clock values[]) {
-    (void)valueReferences; (void)values;
-    return no_variables(instance, "fmi3GetClock", nValueReferences);
+    (void)values;
+    return no_variables(instance, "fmi3GetClock", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                         size_t nValueReferences, const fmi3Clock values[]) {
-    (void)valueReferences; (void)values;
-    return no_variables(instance, "fmi3SetClock", nValueReferences);
+    (void)values;
+    return no_variables(instance, "fmi3SetClock", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
@@ -274,61 +346,37 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 /* ---------------------------------------------------------------- FMU state */
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK(instance, "fmi3GetFMUState", ST_ANY);
-    if (!FMUState) return fmi3Error;
-    if (*FMUState) {
-        snapshot_update((Snapshot *)*FMUState, INSTANCE(instance));
-        return fmi3OK;
-    }
-    *FMUState = snapshot_new(INSTANCE(instance));
-    return *FMUState ? fmi3OK : fmi3Error;
+    return (fmi3Status)snapshot_get(INSTANCE(instance), "fmi3GetFMUState", FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     CHECK(instance, "fmi3SetFMUState", ST_ANY);
-    return (fmi3Status)snapshot_restore(INSTANCE(instance), (const Snapshot *)FMUState);
+    return (fmi3Status)snapshot_set(INSTANCE(instance), "fmi3SetFMUState", FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK(instance, "fmi3FreeFMUState", ST_ANY);
-    if (FMUState) {
-        free(*FMUState);
-        *FMUState = NULL;
-    }
-    return fmi3OK;
+    return (fmi3Status)snapshot_free(INSTANCE(instance), "fmi3FreeFMUState", FMUState);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
-    (void)FMUState;
     CHECK(instance, "fmi3SerializedFMUStateSize", ST_ANY);
-    *size = sizeof(Snapshot);
-    return fmi3OK;
+    return (fmi3Status)snapshot_size(INSTANCE(instance), "fmi3SerializedFMUStateSize", FMUState,
+                                     size);
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
                                  fmi3Byte serializedState[], size_t size) {
     CHECK(instance, "fmi3SerializeFMUState", ST_ANY);
-    if (!FMUState || size < sizeof(Snapshot)) {
-        log_error(INSTANCE(instance), "fmi3SerializeFMUState: invalid state or buffer too small");
-        return fmi3Error;
-    }
-    memcpy(serializedState, FMUState, sizeof(Snapshot));
-    return fmi3OK;
+    return (fmi3Status)snapshot_serialize(INSTANCE(instance), "fmi3SerializeFMUState", FMUState,
+                                          serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
                                    size_t size, fmi3FMUState *FMUState) {
-    Snapshot *s;
     CHECK(instance, "fmi3DeserializeFMUState", ST_ANY);
-    if (size != sizeof(Snapshot) || ((const Snapshot *)(const void *)serializedState)->magic
-                                        != SNAPSHOT_MAGIC) {
-        log_error(INSTANCE(instance), "fmi3DeserializeFMUState: not a state of this FMU");
-        return fmi3Error;
-    }
-    s = (Snapshot *)malloc(sizeof(Snapshot));
-    if (!s) return fmi3Error;
-    memcpy(s, serializedState, sizeof(Snapshot));
-    *FMUState = s;
-    return fmi3OK;
+    return (fmi3Status)snapshot_deserialize(INSTANCE(instance), "fmi3DeserializeFMUState",
+                                            serializedState, size, FMUState);
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
@@ -430,13 +478,23 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime) {
+    int changed;
     CHECK(instance, "fmi3UpdateDiscreteStates", ST_EVENT);
-    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
-    if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
-    if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = fmi3False;
-    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", discreteStatesNeedUpdate);
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", terminateSimulation);
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", nominalsOfContinuousStatesChanged);
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", valuesOfContinuousStatesChanged);
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", nextEventTimeDefined);
+    NOT_NULL(instance, "fmi3UpdateDiscreteStates", nextEventTime);
+    instance_update_discrete(INSTANCE(instance), &changed);
+    log_call(INSTANCE(instance), "fmi3UpdateDiscreteStates: %s",
+             changed ? "a branch switched" : "no change");
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = fmi3False;
+    *nextEventTime = 0.0;
     return fmi3OK;
 }
 
@@ -444,6 +502,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
     CHECK(instance, "fmi3EnterContinuousTimeMode", ST_EVENT);
     ME_ONLY(instance, "fmi3EnterContinuousTimeMode");
+    /* the branches hold from here on as event mode last evaluated them (inputs set since) */
+    model_update_modes(&INSTANCE(instance)->m);
     INSTANCE(instance)->state = ST_CONTINUOUS;
     return fmi3OK;
 }
@@ -455,6 +515,8 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(instance, "fmi3CompletedIntegratorStep", ST_CONTINUOUS);
     ME_ONLY(instance, "fmi3CompletedIntegratorStep");
+    NOT_NULL(instance, "fmi3CompletedIntegratorStep", enterEventMode);
+    NOT_NULL(instance, "fmi3CompletedIntegratorStep", terminateSimulation);
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
@@ -463,14 +525,15 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
     CHECK(instance, "fmi3SetTime", ST_EVENT | ST_CONTINUOUS);
     ME_ONLY(instance, "fmi3SetTime");
-    return (fmi3Status)instance_set_time(INSTANCE(instance), time);
+    return (fmi3Status)instance_set_time(INSTANCE(instance), "fmi3SetTime", time);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
     CHECK(instance, "fmi3SetContinuousStates", ST_EVENT | ST_CONTINUOUS);
     ME_ONLY(instance, "fmi3SetContinuousStates");
-    return (fmi3Status)instance_set_states(INSTANCE(instance), continuousStates,
+    return (fmi3Status)instance_set_states(INSTANCE(instance), "fmi3SetContinuousStates",
+                                           continuousStates,
                                            nContinuousStates);
 }
 
@@ -479,21 +542,18 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
     CHECK(instance, "fmi3GetContinuousStateDerivatives", ST_INITIALIZATION | ST_EVENT
           | ST_CONTINUOUS | ST_TERMINATED | ST_ERROR);
     ME_ONLY(instance, "fmi3GetContinuousStateDerivatives");
-    return (fmi3Status)instance_get_derivatives(INSTANCE(instance), derivatives,
+    return (fmi3Status)instance_get_derivatives(INSTANCE(instance),
+                                                "fmi3GetContinuousStateDerivatives", derivatives,
                                                 nContinuousStates);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[],
                                   size_t nEventIndicators) {
-    (void)eventIndicators;
     CHECK(instance, "fmi3GetEventIndicators", ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS
           | ST_TERMINATED | ST_ERROR);
     ME_ONLY(instance, "fmi3GetEventIndicators");
-    if (nEventIndicators != 0) {
-        log_error(INSTANCE(instance), "fmi3GetEventIndicators: the model has no event indicators");
-        return fmi3Error;
-    }
-    return fmi3OK;
+    return (fmi3Status)instance_get_indicators(INSTANCE(instance), "fmi3GetEventIndicators",
+                                               eventIndicators, nEventIndicators);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
@@ -501,7 +561,8 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuous
     CHECK(instance, "fmi3GetContinuousStates", ST_INITIALIZATION | ST_EVENT | ST_CONTINUOUS
           | ST_TERMINATED | ST_ERROR);
     ME_ONLY(instance, "fmi3GetContinuousStates");
-    return (fmi3Status)instance_get_states(INSTANCE(instance), continuousStates,
+    return (fmi3Status)instance_get_states(INSTANCE(instance), "fmi3GetContinuousStates",
+                                           continuousStates,
                                            nContinuousStates);
 }
 
@@ -509,17 +570,21 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
                                              size_t nContinuousStates) {
     CHECK(instance, "fmi3GetNominalsOfContinuousStates", ST_ANY);
     ME_ONLY(instance, "fmi3GetNominalsOfContinuousStates");
-    return (fmi3Status)instance_get_nominals(INSTANCE(instance), nominals, nContinuousStates);
+    return (fmi3Status)instance_get_nominals(INSTANCE(instance),
+                                             "fmi3GetNominalsOfContinuousStates", nominals,
+                                             nContinuousStates);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
     CHECK(instance, "fmi3GetNumberOfEventIndicators", ST_ANY);
-    *nEventIndicators = 0;
+    NOT_NULL(instance, "fmi3GetNumberOfEventIndicators", nEventIndicators);
+    *nEventIndicators = NZ;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
     CHECK(instance, "fmi3GetNumberOfContinuousStates", ST_ANY);
+    NOT_NULL(instance, "fmi3GetNumberOfContinuousStates", nContinuousStates);
     *nContinuousStates = NX;
     return fmi3OK;
 }
@@ -546,12 +611,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK(instance, "fmi3DoStep", ST_STEP);
     CS_ONLY(instance, "fmi3DoStep");
-    status = (fmi3Status)instance_do_step(INSTANCE(instance), currentCommunicationPoint,
-                                          communicationStepSize);
-    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
-    if (terminateSimulation) *terminateSimulation = fmi3False;
-    if (earlyReturn) *earlyReturn = fmi3False;
-    if (lastSuccessfulTime) *lastSuccessfulTime = INSTANCE(instance)->m.r[VR_TIME];
+    NOT_NULL(instance, "fmi3DoStep", eventHandlingNeeded);
+    NOT_NULL(instance, "fmi3DoStep", terminateSimulation);
+    NOT_NULL(instance, "fmi3DoStep", earlyReturn);
+    NOT_NULL(instance, "fmi3DoStep", lastSuccessfulTime);
+    status = (fmi3Status)instance_do_step(INSTANCE(instance), "fmi3DoStep",
+                                          currentCommunicationPoint, communicationStepSize);
+    *eventHandlingNeeded = fmi3False;
+    *terminateSimulation = fmi3False;
+    *earlyReturn = fmi3False;
+    *lastSuccessfulTime = INSTANCE(instance)->m.r[VR_TIME];
     return status;
 }
 

@@ -1,9 +1,11 @@
 /* pyco FMI glue: the instance shared by the FMI 2 and FMI 3 layers.
  *
  * It holds the model data, the Co-Simulation integrator, the state of the
- * FMI state machine and the logger.  The FMI layers (fmi2.c, fmi3.c) map
- * their API onto these functions; every API function first checks that it
- * is allowed in the current state and logs an error otherwise.
+ * FMI state machine, the logger and the memory functions (FMI 2: the
+ * importer's allocateMemory/freeMemory; FMI 3: calloc/free).  The FMI layers
+ * (fmi2.c, fmi3.c) map their API onto these functions; every API function
+ * first checks its arguments and that it is allowed in the current state,
+ * and logs an error otherwise.
  */
 #ifndef PYCO_INSTANCE_H
 #define PYCO_INSTANCE_H
@@ -14,7 +16,7 @@
 
 typedef enum { STATUS_OK = 0, STATUS_WARNING, STATUS_DISCARD, STATUS_ERROR, STATUS_FATAL } Status;
 
-typedef enum { INTERFACE_ME, INTERFACE_CS } InterfaceType;
+typedef enum { INTERFACE_ME = 1, INTERFACE_CS = 2 } InterfaceType;
 
 /* states of the FMI state machine (as bit masks, to test membership) */
 typedef enum {
@@ -38,6 +40,12 @@ typedef enum {
 #define LOG_CALLS 4u
 #define LOG_ALL (LOG_ERROR | LOG_WARNING | LOG_CALLS)
 
+/* memory functions: calloc and free semantics */
+typedef struct {
+    void *(*allocate)(size_t n, size_t size);
+    void (*release)(void *p);
+} Memory;
+
 struct Instance;
 typedef void (*LogFunction)(struct Instance *inst, Status status, const char *category,
                             const char *message);
@@ -47,8 +55,10 @@ typedef struct Instance {
     InterfaceType type;
     MachineState state;
     LogFunction log;
+    Memory memory;
     unsigned log_categories;   /* enabled debug categories */
     int logging_on;
+    int time_declared;         /* value reference 0 (time) is a declared variable (FMI 3) */
     ModelData m;
     Solver solver;
     double tolerance;          /* relative = absolute tolerance of the CS integrator */
@@ -57,9 +67,15 @@ typedef struct Instance {
     double stop_time;
 } Instance;
 
-/* the part of an instance an FMU state (fmiGetFMUstate) saves */
+#define TOKEN_SIZE 64
+
+/* the part of an instance an FMU state (fmiGetFMUstate) saves; the first four members
+   have the same layout in every pyco FMU, so that a state of another model is recognised */
 typedef struct {
     unsigned magic;
+    unsigned size;             /* sizeof(Snapshot) of the model that saved it */
+    char token[TOKEN_SIZE];    /* instantiation token of the model that saved it */
+    int type;                  /* InterfaceType of the instance that saved it */
     MachineState state;
     ModelData m;
     Solver solver;
@@ -69,14 +85,14 @@ typedef struct {
     double stop_time;
 } Snapshot;
 
-#define SNAPSHOT_MAGIC 0x70796330u /* "pyc0" */
+#define SNAPSHOT_MAGIC 0x70796331u /* "pyc1" */
 
-int instance_init(Instance *inst, const char *name, InterfaceType type, LogFunction log,
-                  int logging_on);
-void instance_free(Instance *inst);
-void instance_reset(Instance *inst);
+static int instance_init(Instance *inst, const char *name, InterfaceType type, LogFunction log,
+                         int logging_on, Memory memory, int time_declared);
+static void instance_free(Instance *inst);
+static void instance_reset(Instance *inst);
 
-void logf_status(Instance *inst, Status status, const char *category, const char *fmt, ...)
+static void logf_status(Instance *inst, Status status, const char *category, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif
@@ -88,29 +104,42 @@ void logf_status(Instance *inst, Status status, const char *category, const char
         logf_status((inst), STATUS_OK, "logCalls", __VA_ARGS__); } while (0)
 
 /* 1 if the call is allowed in the current state, else logs an error and returns 0 */
-int instance_allowed(Instance *inst, const char *function, unsigned allowed_states);
+static int instance_allowed(Instance *inst, const char *function, unsigned allowed_states);
 /* set the enabled categories; returns STATUS_ERROR on an unknown category */
-Status instance_set_logging(Instance *inst, int logging_on, size_t n, const char *const *categories);
+static Status instance_set_logging(Instance *inst, const char *function, int logging_on,
+                                   size_t n, const char *const *categories);
 
-Status instance_get_real(Instance *inst, const char *function, const unsigned *vr, size_t n,
-                         double *value);
-Status instance_set_real(Instance *inst, const char *function, const unsigned *vr, size_t n,
-                         const double *value);
-Status instance_enter_initialization(Instance *inst, int tolerance_defined, double tolerance,
-                                     double start_time, int stop_time_defined, double stop_time);
-Status instance_exit_initialization(Instance *inst);
-Status instance_do_step(Instance *inst, double current, double step);
-Status instance_set_time(Instance *inst, double time);
-Status instance_set_states(Instance *inst, const double *x, size_t n);
-Status instance_get_states(Instance *inst, double *x, size_t n);
-Status instance_get_derivatives(Instance *inst, double *dx, size_t n);
-Status instance_get_nominals(Instance *inst, double *nominals, size_t n);
-Status instance_directional(Instance *inst, const char *function, const unsigned *unknowns,
-                            size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
-                            const double *seed, double *sensitivity);
+static Status instance_get_real(Instance *inst, const char *function, const unsigned *vr,
+                                size_t n, double *value);
+static Status instance_set_real(Instance *inst, const char *function, const unsigned *vr,
+                                size_t n, const double *value);
+static Status instance_enter_initialization(Instance *inst, const char *function,
+                                            int tolerance_defined, double tolerance,
+                                            double start_time, int stop_time_defined,
+                                            double stop_time);
+static Status instance_exit_initialization(Instance *inst, const char *function);
+static Status instance_do_step(Instance *inst, const char *function, double current, double step);
+static Status instance_set_time(Instance *inst, const char *function, double time);
+static Status instance_set_states(Instance *inst, const char *function, const double *x, size_t n);
+static Status instance_get_states(Instance *inst, const char *function, double *x, size_t n);
+static Status instance_get_derivatives(Instance *inst, const char *function, double *dx, size_t n);
+static Status instance_get_indicators(Instance *inst, const char *function, double *z, size_t n);
+static Status instance_get_nominals(Instance *inst, const char *function, double *nominals,
+                                    size_t n);
+static Status instance_directional(Instance *inst, const char *function, const unsigned *unknowns,
+                                   size_t n_unknowns, const unsigned *knowns, size_t n_knowns,
+                                   const double *seed, double *sensitivity);
+/* event mode: new branches of the kinks; *changed = 1 if one switched */
+static Status instance_update_discrete(Instance *inst, int *changed);
 
-Snapshot *snapshot_new(const Instance *inst);
-void snapshot_update(Snapshot *s, const Instance *inst);
-Status snapshot_restore(Instance *inst, const Snapshot *s);
+/* FMU states: allocated with the instance's memory functions */
+static Status snapshot_get(Instance *inst, const char *function, void **state);
+static Status snapshot_set(Instance *inst, const char *function, const void *state);
+static Status snapshot_free(Instance *inst, const char *function, void **state);
+static Status snapshot_size(Instance *inst, const char *function, const void *state, size_t *size);
+static Status snapshot_serialize(Instance *inst, const char *function, const void *state,
+                                 unsigned char *buffer, size_t size);
+static Status snapshot_deserialize(Instance *inst, const char *function,
+                                   const unsigned char *buffer, size_t size, void **state);
 
 #endif
