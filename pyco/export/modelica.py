@@ -216,6 +216,12 @@ def _index_classes(node, prefix, path, class_files, class_types):
         full = f"{prefix}{name}"
         if not prefix and name in _BUILTIN_CLASSES:
             continue
+        if not IDENTIFIER.match(name):  # a quoted name: it would reach C and XML
+            line = next((n for n, text in enumerate(path.read_text(encoding="utf-8")
+                                                    .splitlines(), 1) if name in text), 1)
+            raise BuildError(f"{_display(path)}:{line}: class name {ascii(name)} is not allowed "
+                             "in an FMU: use a Modelica identifier of letters, digits and '_' "
+                             "(no quoted names)")
         class_files.setdefault(full, path)
         class_types[full] = (cls.type, bool(cls.partial))
         _index_classes(cls, f"{full}.", path, class_files, class_types)
@@ -300,6 +306,7 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
 
     full_name = lib.resolve(name)
     src = _display(lib.file_of(full_name))
+    check_class_name(lib, full_name)
     try:
         flat = pmtree.flatten(lib.tree, full_name)
         model = generator.generate(lib.tree, full_name)
@@ -317,7 +324,7 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
 
     def description_of(n):
         sym = meta.get(n)
-        return (sym.comment or "").strip() if sym is not None else ""
+        return modelica_string((sym.comment or "").strip()) if sym is not None else ""
 
     def public(n):
         return "." not in n and "[" not in n
@@ -488,7 +495,8 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     result = ExplicitModel(
         name=full_name.split(".")[-1],
         qualified_name=full_name,
-        description=(flat_class.comment or "").strip() or _class_comment(lib, full_name),
+        description=modelica_string((flat_class.comment or "").strip()
+                                    or _class_comment(lib, full_name)),
         source_file=lib.file_of(full_name),
         parameters=param_vars,
         inputs=input_vars,
@@ -643,6 +651,21 @@ def _find_text(lib: ModelicaLibrary, full_name: str, text: str) -> str:
     return f"{_display(lib.file_of(full_name))}:1"
 
 
+def _refuse(lib: ModelicaLibrary, full_name: str, text: str, what: str, rule: str):
+    where = _find_text(lib, full_name, text)
+    raise BuildError(f"{where}: {what} {ascii(text)} is not allowed in an FMU: {rule} "
+                     f"(model {ascii(full_name)})")
+
+
+def check_class_name(lib: ModelicaLibrary, full_name: str) -> None:
+    """Refuse a class name that is not a plain Modelica identifier (it becomes the FMU's model
+    identifier: C function and file names)."""
+    for part in full_name.split("."):
+        if not IDENTIFIER.match(part):
+            _refuse(lib, full_name, part, "class name", "use a Modelica identifier of letters, "
+                    "digits and '_' (no quoted names)")
+
+
 def check_text(lib: ModelicaLibrary, full_name: str, model: "ExplicitModel") -> None:
     """Refuse any name, description or unit that may not reach C or XML as it is.
 
@@ -655,14 +678,9 @@ def check_text(lib: ModelicaLibrary, full_name: str, model: "ExplicitModel") -> 
     from .description import si_base_units
 
     def fail(text, what, rule):
-        where = _find_text(lib, full_name, text)
-        raise BuildError(f"{where}: {what} {ascii(text)} is not allowed in an FMU: {rule} "
-                         f"(model {ascii(full_name)})")
+        _refuse(lib, full_name, text, what, rule)
 
-    for part in full_name.split("."):
-        if not IDENTIFIER.match(part):
-            fail(part, "class name", "use a Modelica identifier of letters, digits and '_' "
-                 "(no quoted names)")
+    check_class_name(lib, full_name)
     if not model.description.isprintable():
         fail(model.description, "description", "printable text on one line")
     for v in model.variables:
@@ -731,6 +749,15 @@ def _solve_triangular(residuals, unknowns, full_name, src):
             raise BuildError(f"{src}: model {full_name}: algebraic loop among {names}; only "
                              "equations that can be solved one at a time are supported")
     return solution
+
+
+_ESCAPES = {"'": "'", '"': '"', "?": "?", "\\": "\\", "a": "\a", "b": "\b", "f": "\f",
+            "n": "\n", "r": "\r", "t": "\t", "v": "\v"}
+
+
+def modelica_string(text: str) -> str:
+    """The value of a Modelica string literal's text (pymoca keeps its escape sequences)."""
+    return re.sub(r"\\(.)", lambda m: _ESCAPES.get(m.group(1), m.group(0)), text)
 
 
 def _start_value(start) -> float:

@@ -115,11 +115,16 @@ static VariableKind declared_kind(const Instance *inst, unsigned vr) {
     return k == KIND_TIME && !inst->time_declared ? KIND_NONE : k;
 }
 
-/* values of calculated variables, evaluated on demand; in initialization and event mode the
-   branches of the kinks follow their indicators, elsewhere they are held */
+/* values of calculated variables, evaluated on demand.  Model Exchange evaluates each kink
+   on the branch its indicator selects at the point asked for (an importer that handles
+   events stops at the indicator's root; one that only evaluates the right-hand side, such
+   as a linearization, gets the equations as written); Co-Simulation keeps the branches
+   its solver switched at the located roots. */
 static void refresh(Instance *inst) {
     if (inst->state == ST_INITIALIZATION) model_start_states(&inst->m);
-    if (inst->state & (ST_INITIALIZATION | ST_EVENT)) model_update_modes(&inst->m);
+    if (inst->type == INTERFACE_ME || inst->state == ST_INITIALIZATION) {
+        model_update_modes(&inst->m);
+    }
     model_update(&inst->m);
 }
 

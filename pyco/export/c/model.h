@@ -7,9 +7,11 @@
  *   0 time | parameters | inputs | states | derivatives | outputs | event indicators
  *
  * Each kink of the equations (a max or min of two expressions) is evaluated
- * on a branch held in mode[]: the equations are smooth between events, and
- * the branches are switched only at events (Model Exchange: event mode;
- * Co-Simulation: the root of the event indicator located by the solver).
+ * on a branch held in mode[], with an event indicator whose sign selects the
+ * branch.  The Co-Simulation solver holds the branches between the roots it
+ * locates (the equations it integrates are smooth); Model Exchange takes the
+ * branch the indicator selects at each evaluation, and declares the
+ * indicators so that the importer's integrator stops at their roots.
  *
  * The glue is compiled as one translation unit (fmi2.c or fmi3.c includes
  * model.c, solver.c and instance.c): every function here is static, so that
