@@ -112,7 +112,7 @@ def test_linux_binary_needs_no_glibc_newer_than_2_17(tmp_path, model, version):
     out = subprocess.run([objdump, "-T", str(so)], capture_output=True, text=True,
                          check=True).stdout
     versions = _glibc_versions(out)
-    assert {"malloc", "sin"} <= set(versions), out  # the parse sees the libc/libm imports
+    assert {"sin", "strlen"} <= set(versions), out  # the parse sees the libc/libm imports
     too_new = {s: ".".join(map(str, v)) for s, v in versions.items() if v[:2] > MAX_GLIBC}
     assert not too_new, f"{so.name} needs symbols newer than GLIBC_2.17: {too_new}"
     defined = [line.split()[-1] for line in out.splitlines()
