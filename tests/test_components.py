@@ -176,7 +176,8 @@ def test_adaptive_gain_follows_the_papers_law():
 
 def test_adaptive_gain_takes_its_i_from_an_input():
     ag = AdaptiveGain("a", 0.03, gain0=10.0, p=0.0, i=0.5, cov_ref=0.05)
-    assert ag.inputs == ("cov", "cov_ref", "i") and ag.input_defaults == {"cov_ref": 0.05, "i": 0.5}
+    assert ag.inputs[:3] == ("cov", "cov_ref", "i") and ag.input_defaults["cov_ref"] == 0.05
+    assert ag.input_defaults["i"] == 0.5
     fire(ag, 0.0, cov=0.0, i=0.1)
     assert fire(ag, 0.03, cov=0.0, i=0.1)[1] == pytest.approx(10.0 * (1 + 0.1 * 0.05))
 
@@ -195,11 +196,11 @@ def test_adaptive_gain_error_clip():
 def test_supervisor_hover_landing_final():
     s = Supervisor("s", 0.1, hover_cov_ref=0.05, epsilon=0.005, landing_theta_ref=-0.05,
                    landing_cov_ref=0.04, ramp_time=1.0, gain_min=2.0, hover_i=0.02, landing_i=0.1)
-    assert fire(s, 0.0, cov=0.0, gain=50.0, z=10.0) == (0.0, 0.05, 0.0, 0.02)
+    assert fire(s, 0.0, cov=0.0, gain=50.0, z=10.0) == (0.0, 0.05, 0.0, 0.02, 1.0)
     # enters the landing at this sample; the set point ramps from 0
-    assert fire(s, 0.1, cov=0.052, gain=60.0, z=10.0) == (0.0, 0.04, 1.0, 0.1)
+    assert fire(s, 0.1, cov=0.052, gain=60.0, z=10.0) == (0.0, 0.04, 1.0, 0.1, 1.0)
     assert s.events[0][1] == "phase" and s.events[0][2]["phase"] == "landing"
-    ref, cov_ref, phase, i = fire(s, 0.6, cov=0.04, gain=55.0, z=9.0)
+    ref, cov_ref, phase, i, adapt = fire(s, 0.6, cov=0.04, gain=55.0, z=9.0)
     assert_allclose(ref, -0.05 * 0.5)  # half-way through the ramp
     assert (cov_ref, phase) == (0.04, 1.0)
     assert fire(s, 1.5, cov=0.04, gain=40.0, z=8.0)[0] == -0.05

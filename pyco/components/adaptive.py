@@ -15,6 +15,25 @@ covariance as zero (no oscillation), which keeps the gain from running away
 when, far beyond the edge, the oscillation changes mode and the covariance
 changes sign; ``gain_min``/``gain_max`` bound K'.  Defaults and bounds are
 those of the scenario table ``[adaptive]`` (:class:`pyco.scenario.schema.Adaptive`).
+
+Feed-forward of the descent (``feedforward``, off by default).  The edge gain
+is proportional to the height, and in a landing at ``theta = theta_ref`` (= -c^2)
+the height falls as ``z(t) = z(t0) exp(theta_ref (t - t0))``; the paper's law
+can only follow that through a persistent covariance error (``I |e_cov| >= c^2 T``),
+so the gain lags the descent and the (K, z) relation bends.  With the
+feed-forward the gain state is multiplied by ``exp(theta_ref T)`` each period::
+
+    K'(t+T) = K'(t) (1 + I e_cov(t)) exp(theta_ref(t) T)
+
+and the covariance loop only corrects on top.  ``theta_ref`` is an input (the
+loop's current set point, wired from the supervisor), 0 when unconnected.
+
+Covariance loop off (input ``adapt`` < 0.5, default 1): e_cov is not used,
+``K = K'`` and ``K'(t+T) = K'(t) exp(theta_ref(t) T)`` -- the exponential-gain
+landing of Ho, de Croon et al. (Paparazzi's ``optical_flow_landing``):
+after the hover has found the edge gain K_h, ``K(t) = K_h exp(theta* (t - t_l))``
+(with a set-point ramp, the exponent is the integral of the ramped set point,
+which is what the height follows).
 """
 from __future__ import annotations
 
@@ -26,22 +45,25 @@ from .base import Component
 
 
 class AdaptiveGain(Component):
-    """Inputs ``cov``, ``cov_ref`` and ``i`` (the last two, unconnected, hold the
-    constructor's ``cov_ref`` and ``i``); outputs ``gain, gain_state, cov_error``."""
+    """Inputs ``cov``, ``cov_ref``, ``i``, ``theta_ref`` and ``adapt`` (unconnected,
+    ``cov_ref`` and ``i`` hold the constructor's values, ``theta_ref`` the
+    constructor's ``theta_ref`` (0) and ``adapt`` 1); outputs ``gain, gain_state, cov_error``."""
 
-    inputs = ("cov", "cov_ref", "i")
-    input_units = {"cov": "N/s", "cov_ref": "N/s", "i": "s/N"}
+    inputs = ("cov", "cov_ref", "i", "theta_ref", "adapt")
+    input_units = {"cov": "N/s", "cov_ref": "N/s", "i": "s/N", "theta_ref": "1/s", "adapt": "1"}
     outputs = ("gain", "gain_state", "cov_error")
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 
     def __init__(self, name, period, *, gain0, p, i, cov_ref=_Table.default("cov_ref"),
                  error_clip=None, error_max=None, gain_min=_Table.default("gain_min"), gain_max=None,
-                 offset=0.0):
+                 feedforward=_Table.default("feedforward"), theta_ref=0.0, offset=0.0):
         super().__init__(name, period, offset)
         if not (isinstance(gain0, (int, float)) and 0 < gain0 < math.inf):
             raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
         check_options(_Table, name, p=p, i=i, cov_ref=cov_ref, error_clip=error_clip, error_max=error_max,
-                      gain_min=gain_min, gain_max=gain_max)
+                      gain_min=gain_min, gain_max=gain_max, feedforward=feedforward)
+        if not (isinstance(theta_ref, (int, float)) and math.isfinite(theta_ref)):
+            raise ValueError(f"{name}: theta_ref must be a finite number, got {theta_ref!r}")
         gain_max = math.inf if gain_max is None else gain_max
         if not gain_min < gain_max:
             raise ValueError(f"{name}: gain_min {gain_min} >= gain_max {gain_max}")
@@ -53,7 +75,8 @@ class AdaptiveGain(Component):
         self.error_max = math.inf if error_max is None else float(error_max)
         self.gain_min = float(gain_min)
         self.gain_max = float(gain_max)
-        self.input_defaults = {"cov_ref": self.cov_ref, "i": self.i}
+        self.feedforward = bool(feedforward)
+        self.input_defaults = {"cov_ref": self.cov_ref, "i": self.i, "theta_ref": float(theta_ref), "adapt": 1.0}
         self.reset()
 
     def reset(self):
@@ -64,13 +87,19 @@ class AdaptiveGain(Component):
         return (self.gain0, self.gain0, 0.0)
 
     def step(self, t, u):
-        cov, ref, i = u
+        cov, ref, i, theta_ref, adapt = u
+        k_state = self._state
         e = ref - cov
         if self.error_clip is not None:
             e = min(max(e, -self.error_clip), self.error_clip)
         if e > self.error_max:
             e = self.error_max
-        k_state = self._state
+        if adapt < 0.5:  # covariance loop off (e only reported): the exponential schedule of the descent
+            self._state = min(max(k_state * math.exp(theta_ref * self.period), self.gain_min), self.gain_max)
+            return (k_state, k_state, e)
         gain = k_state + self.p * k_state * e
-        self._state = min(max(k_state + i * k_state * e, self.gain_min), self.gain_max)
+        new = k_state + i * k_state * e
+        if self.feedforward:
+            new *= math.exp(theta_ref * self.period)
+        self._state = min(max(new, self.gain_min), self.gain_max)
         return (gain, k_state, e)

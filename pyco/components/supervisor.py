@@ -18,6 +18,11 @@ Estimation During Landing"):
     for the landing (``landing_i``): to follow a descent at theta = -c^2 the
     gain must fall by c^2 per second, which the adaptive law can only do with
     ``I |e_cov| >= c^2 T``.
+    ``landing_method = "exponential"`` (Ho, de Croon et al.; Paparazzi's
+    ``optical_flow_landing`` has it beside the adaptive one): the covariance
+    loop is switched off for the descent (output ``adapt = 0``) and the
+    adaptive gain schedules ``K(t) = K_h exp(theta* (t - t_landing))`` from the
+    edge gain K_h found by the hover (see :mod:`pyco.components.adaptive`).
 ``final_landing`` (phase 2)
     Entered when the gain drops to ``gain_min`` or an oscillation is detected
     (input ``detected``); the run stops with ``stop_reason = "final_landing"``.
@@ -33,8 +38,13 @@ paper's instantaneous criterion.
 Every phase change is an event ``phase`` with the time, the true height and
 the gain.  Inputs ``cov, gain, theta, z, detected`` (``theta`` is the robot's
 measurement, ``z`` is only recorded in the events; unconnected, ``theta`` and
-``detected`` hold 0); outputs ``theta_ref, cov_ref, phase, i`` (the outer
-loop's I for the adaptive gain: ``hover_i``, then ``landing_i``).  Defaults and
+``detected`` hold 0); outputs ``theta_ref, cov_ref, phase, i, adapt`` (the
+outer loop's I for the adaptive gain: ``hover_i``, then ``landing_i``; ``adapt``
+is 1 while the covariance loop runs, 0 in an exponential descent).
+
+A run that ends in the hover without converging is reported by
+:meth:`pyco.results.Result.summary` as ``converged: false`` with the final
+covariance error and gain.  Defaults and
 bounds are those of the scenario table ``[supervisor]``
 (:class:`pyco.scenario.schema.Supervisor`).
 """
@@ -58,16 +68,16 @@ D = _Table.default
 class Supervisor(Component):
     inputs = ("cov", "gain", "theta", "z", "detected")
     input_defaults = {"theta": 0.0, "detected": 0.0}
-    outputs = ("theta_ref", "cov_ref", "phase", "i")
-    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N"}
+    outputs = ("theta_ref", "cov_ref", "phase", "i", "adapt")
+    units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N", "adapt": "1"}
 
     def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=D("epsilon"), start_cov=None,
-                 landing=D("landing"), landing_theta_ref=D("landing_theta_ref"), landing_cov_ref=None,
+                 landing=D("landing"), landing_method=D("landing_method"), landing_theta_ref=D("landing_theta_ref"), landing_cov_ref=None,
                  ramp_time=D("ramp_time"), gain_min=D("gain_min"), min_hover_time=D("min_hover_time"),
                  hover_i=0.0, landing_i=None, hold_time=D("hold_time"), gain_tolerance=D("gain_tolerance"),
                  theta_tolerance=D("theta_tolerance"), offset=0.0):
         super().__init__(name, period, offset)
-        check_options(_Table, name, epsilon=epsilon, start_cov=start_cov, landing=landing,
+        check_options(_Table, name, epsilon=epsilon, start_cov=start_cov, landing=landing, landing_method=landing_method,
                       landing_theta_ref=landing_theta_ref, landing_cov_ref=landing_cov_ref, ramp_time=ramp_time,
                       gain_min=gain_min, min_hover_time=min_hover_time, landing_i=landing_i, hold_time=hold_time,
                       gain_tolerance=gain_tolerance, theta_tolerance=theta_tolerance)
@@ -80,6 +90,8 @@ class Supervisor(Component):
         self.epsilon = float(epsilon)
         self.start_cov = None if start_cov is None else float(start_cov)
         self.landing = bool(landing)
+        self.landing_method = str(landing_method)
+        self._landing_adapt = 0.0 if self.landing_method == "exponential" else 1.0
         self.landing_theta_ref = float(landing_theta_ref)
         self.landing_cov_ref = float(landing_cov_ref)
         self.ramp_time = float(ramp_time)
@@ -96,7 +108,7 @@ class Supervisor(Component):
         self._window: deque = deque(maxlen=self._hold)  # (cov error ok, gain, theta)
 
     def initial_outputs(self):
-        return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i)
+        return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i, 1.0)
 
     def _enter(self, phase, t, z, gain):
         self._phase = phase
@@ -133,8 +145,8 @@ class Supervisor(Component):
                 self._enter(FINAL, t, z, gain)
                 self.stop_request = "final_landing"
         if self._phase == HOVER:
-            return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i)
+            return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i, 1.0)
         ref = self.landing_theta_ref
         if self.ramp_time > 0 and self._t_landing is not None:
             ref *= min((t - self._t_landing) / self.ramp_time, 1.0)
-        return (ref, self.landing_cov_ref, float(self._phase), self.landing_i)
+        return (ref, self.landing_cov_ref, float(self._phase), self.landing_i, self._landing_adapt)

@@ -311,6 +311,8 @@ class Adaptive(Table):
     gain_min: float = key(0.0, "float", "lower bound of the gain state", "m/s", lo=0.0, hi=_GAIN_MAX)
     gain_max: float | None = key(None, "float", "upper bound of the gain state", "m/s",
                                  lo=0.0, lo_open=True, hi=_GAIN_MAX)
+    feedforward: bool = key(False, "bool", "feed-forward of the descent: the gain state is also multiplied by "
+                                           "exp(theta_ref T) each period (the loop's current set point)")
 
     def problems(self):
         if self.gain_max is not None and self.gain_min >= self.gain_max:
@@ -323,6 +325,11 @@ class Supervisor(Table):
     NAME = "supervisor"
     DOC = "The supervisor of the landing on the edge of oscillation: hover, landing, final landing."
     landing: bool = key(True, "bool", "land after the hover (false: stop when the hover converges)")
+    landing_method: str = key("adaptive", "choice", "adaptive: the covariance loop keeps the gain on the edge "
+                                                    "during the descent; exponential: the gain is scheduled "
+                                                    "K_h exp(theta_ref t) from the edge gain K_h of the hover, "
+                                                    "the covariance loop off (Ho, de Croon et al.)",
+                              choices=("adaptive", "exponential"))
     epsilon: float = key(0.005, "float", "hover converged when |cov_ref - cov| < epsilon", "N/s",
                          lo=0.0, lo_open=True, hi=1e3)
     start_cov: float | None = key(None, "float", "start the landing when cov >= start_cov instead", "N/s",

@@ -8,11 +8,14 @@ from .board import Board
 def wire(b: Board) -> None:
     ad = b.scn.adaptive
     gain0 = b.scn.controller.gain if b.axis == "z" else b.scn.horizontal.gain
+    # the loop's set point, for the feed-forward (a supervisor, if any, connects its own)
+    theta_ref = b.scn.controller.theta_ref if b.axis == "z" else 0.0
     b.add(AdaptiveGain("adaptive", b.period, gain0=gain0, p=ad.p, i=ad.i, cov_ref=ad.cov_ref,
-                       error_clip=ad.error_clip, error_max=ad.error_max, gain_min=ad.gain_min, gain_max=ad.gain_max))
+                       error_clip=ad.error_clip, error_max=ad.error_max, gain_min=ad.gain_min, gain_max=ad.gain_max,
+                       feedforward=ad.feedforward, theta_ref=theta_ref))
     b.connect("adaptive.cov", "cov.cov")
     b.connect(f"{b.loop}.gain", "adaptive.gain")
     b.main.update({"gain_state": "adaptive.gain_state", "cov_error": "adaptive.cov_error",
                    "cov_ref": "adaptive.cov_ref"})
     b.settings.update({"cov_ref": ad.cov_ref, "p": ad.p, "i": ad.i, "gain_min": ad.gain_min,
-                       "gain_max": ad.gain_max})
+                       "gain_max": ad.gain_max, "feedforward": ad.feedforward})
