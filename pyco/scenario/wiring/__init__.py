@@ -21,6 +21,7 @@ controller's gain without ``[adaptive]``, its set point without
 """
 from __future__ import annotations
 
+from ...errors import ScenarioError
 from . import adaptive, controller, covariance, detector, estimators, horizontal, observer, supervisor
 from .board import Board, build_board
 
@@ -35,7 +36,12 @@ def build(scn):
     board = build_board(scn)
     for table, wire in PARTS:
         if scn.has(table):
-            wire(board)
+            try:
+                wire(board)
+            except ScenarioError:
+                raise
+            except ValueError as exc:  # a component's own check (e.g. a plant mass beyond its bounds)
+                raise ScenarioError(f"{scn.where}: [{table}] {exc}") from None
     return board.system()
 
 

@@ -88,7 +88,9 @@ class Board:
                           ticks_per_second=self.scn.run.ticks_per_second, main=self.main,
                           parameters=self.settings)
         except SystemBuildError as exc:
-            raise ScenarioError(f"{self.scn.where}: {exc}") from None
+            # the one way a valid scenario fails here: a period or delay that is not whole ticks
+            raise ScenarioError(f"{self.scn.where}: [run] ticks_per_second = {self.scn.run.ticks_per_second}: "
+                                f"{exc}") from None
 
 
 def build_board(scn) -> Board:
