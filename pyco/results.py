@@ -233,6 +233,11 @@ class Result:
         nconv = self.event_times("not_converged")
         if nconv:
             s["not_converged"] = {"time": nconv[0][0], **nconv[0][3]}
+        if "phase" in self.main:  # a supervisor: the hover converged, or the run says it did not
+            s["converged"] = bool(conv) or any(p.get("phase") == "landing" for p in phases)
+            if not s["converged"] and "not_converged" not in s and n:
+                s["not_converged"] = {"time": s["end_time"], **{k: float(self[k][-1]) for k in
+                                                               ("cov_error", "gain", "z", "vz") if k in self.main}}
         s["warnings"] = self.warnings()
         s["events"] = len(self.events)
         s["samples"] = n

@@ -29,11 +29,18 @@ Estimation During Landing"):
 
 Convergence of the hover (the end of phase 0 without ``start_cov``) needs
 more than one sample near the set point, since the covariance also crosses its
-set point inside a growing oscillation: for ``hold_time`` seconds every sample
-has ``|cov_ref - cov| < epsilon``, the gain's range over that time is within
-``gain_tolerance`` of its mean, and the mean measured theta is within
-``theta_tolerance`` of 0 (the robot is not drifting).  ``hold_time = 0`` is the
-paper's instantaneous criterion.
+set point inside a growing oscillation.  On the edge the covariance of a short
+window is itself noisy (sample to sample its error scatters by about 0.03 around
+a set point of 0.05 in the ideal hover, far beyond the paper's epsilon = 0.005),
+so the test is on its mean over the oscillation: over the last ``hold_time``
+seconds the mean covariance error of the whole hold and of each of its halves
+is within ``epsilon`` (a covariance that holds its set point, not one that grows
+or falls through it: a growing oscillation's two halves differ), the gain's
+range is within ``gain_tolerance`` of its mean (the outer loop has
+settled), and the mean measured theta is within ``theta_tolerance`` of 0 (the
+robot hovers rather than climbs or sinks).  A ``hold_time`` of two oscillation
+periods makes each half one period.  ``hold_time = 0`` is the paper's
+instantaneous criterion on the single sample.
 
 Every phase change is an event ``phase`` with the time, the true height and
 the gain.  Inputs ``cov, gain, theta, z, detected`` (``theta`` is the robot's
@@ -105,7 +112,7 @@ class Supervisor(Component):
         super().reset()
         self._phase = HOVER
         self._t_landing = None
-        self._window: deque = deque(maxlen=self._hold)  # (cov error ok, gain, theta)
+        self._window: deque = deque(maxlen=self._hold)  # (cov error, gain, theta)
 
     def initial_outputs(self):
         return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i, 1.0)
@@ -117,8 +124,15 @@ class Supervisor(Component):
     def converged(self) -> bool:
         """The hover criterion over the last ``hold_time`` (see the module docstring)."""
         w = self._window
-        if len(w) < self._hold or not all(ok for ok, _, _ in w):
+        if len(w) < self._hold:
             return False
+        if self._hold == 1:
+            return abs(w[-1][0]) < self.epsilon
+        errors = [e for e, _, _ in w]
+        half = len(errors) // 2
+        for part in (errors, errors[:half], errors[half:]):
+            if abs(sum(part) / len(part)) >= self.epsilon:
+                return False
         gains = [g for _, g, _ in w]
         mean_gain = sum(gains) / len(gains)
         if mean_gain <= 0 or (max(gains) - min(gains)) > self.gain_tolerance * mean_gain:
@@ -128,7 +142,7 @@ class Supervisor(Component):
     def step(self, t, u):
         cov, gain, theta, z, detected = u
         if self._phase == HOVER:
-            self._window.append((abs(self.hover_cov_ref - cov) < self.epsilon, gain, theta))
+            self._window.append((self.hover_cov_ref - cov, gain, theta))
             if self.start_cov is not None:
                 done = cov >= self.start_cov
             else:

@@ -344,11 +344,13 @@ class Supervisor(Table):
                           lo=0.0, hi=_GAIN_MAX)
     landing_i: float | None = key(None, "float", "I of the outer loop during the landing (default: [adaptive] i)",
                                   "s/N", lo=0.0, hi=1e4)
-    hold_time: float = key(0.0, "float", "converged only after |cov_ref - cov| < epsilon for this long "
-                                         "(0: at the first such sample, the paper's criterion)", "s",
+    hold_time: float = key(0.0, "float", "converged only if the mean cov_ref - cov over this time and over "
+                                         "each of its halves is within epsilon (0: the first sample with "
+                                         "|cov_ref - cov| < epsilon, the paper's criterion; take two "
+                                         "oscillation periods)", "s",
                            lo=0.0, hi=1e4)
-    gain_tolerance: float = key(1e6, "float", "converged only if the gain's range over the hold time is "
-                                             "within this fraction of its mean", "1", lo=0.0)
+    gain_tolerance: float = key(1e6, "float", "converged only if the gain's range over the hold time "
+                                             "is within this fraction of its mean", "1", lo=0.0)
     theta_tolerance: float = key(1e6, "float", "converged only if the mean measured theta over the hold time "
                                               "is within this of 0", "1/s", lo=0.0)
 
