@@ -68,12 +68,12 @@ def default_fmu(axis: str = "z", fmi_version: int = 2) -> Path:
     Returns
     -------
     pathlib.Path
-        ``<repo>/fmus/fmi<version>/<Model>.fmu`` (the file may not exist yet:
+        :func:`pyco.paths.fmu_path` of the model (the file may not exist yet:
         ``pyco build`` creates it).
     """
-    spec = _axis(axis)
-    root = Path(__file__).resolve().parent.parent
-    return root / "fmus" / f"fmi{fmi_version}" / f"{spec.model}.fmu"
+    from .paths import fmu_path
+
+    return fmu_path(_axis(axis).model, fmi_version)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,14 @@
-"""Where pyco's own files live: the shipped FMUs and scenarios (one function each)."""
+"""Where pyco's own files live: the shipped FMUs and scenarios (one function each).
+
+Installed from a wheel or ``pip install .``, the FMUs and scenarios are the package
+data ``pyco/fmus`` and ``pyco/scenarios`` (``setup.py`` maps the checkout's top-level
+``fmus/`` and ``scenarios/`` there).  Run from a checkout (editable install or
+``python -m pyco``), they are the checkout's own folders, so ``pyco build`` rewrites
+``fmus/`` in place.
+"""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 FMI_VERSIONS = ("2", "3")
@@ -41,6 +49,45 @@ def shipped_fmus() -> list[Path]:
 def scenario_dir() -> Path:
     """The folder of the shipped scenarios."""
     return _package_data("scenarios")
+
+
+def checkout() -> Path | None:
+    """The source checkout this ``pyco`` runs from (``modelica/`` beside ``pyco/``), or None if installed."""
+    root = Path(__file__).resolve().parent.parent
+    return root if (root / "modelica").is_dir() and (root / "pyproject.toml").is_file() else None
+
+
+def modelica_dir() -> Path | None:
+    """The checkout's Modelica package folder (``pyco build``'s default), or None if installed."""
+    root = checkout()
+    return root / "modelica" if root is not None else None
+
+
+def shipped_scenarios() -> list[str]:
+    """The names of the shipped scenarios (``edge_landing``, ``paper/edge_landing``, ...), sorted."""
+    base = scenario_dir()
+    return sorted(p.relative_to(base).with_suffix("").as_posix() for p in base.rglob("*.toml"))
+
+
+def scenario_path(spec: str | os.PathLike) -> Path:
+    """A scenario given as a file path or as the name of a shipped scenario.
+
+    An existing file wins; otherwise ``spec`` (with or without ``.toml``) names a
+    file under :func:`scenario_dir`.  The result may not exist when neither does:
+    the loader then reports the path as given.
+
+    >>> scenario_path("edge_landing").name
+    'edge_landing.toml'
+    """
+    given = Path(spec)
+    if given.is_file():
+        return given
+    name = str(spec)
+    if not name.startswith((".", "/", "~")) and ".." not in Path(name).parts:
+        shipped = scenario_dir() / (name if name.endswith(".toml") else name + ".toml")
+        if shipped.is_file():
+            return shipped
+    return given
 
 
 def new_output_dir(name: str, base: str | Path = "results") -> Path:

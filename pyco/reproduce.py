@@ -21,10 +21,11 @@ import numpy as np
 
 from .errors import PycoError
 from .fmu import repo_root
+from .paths import scenario_dir
 from .results import jsonable, write_atomic
 from .sweep import linear_fit, run_sweep
 
-SCENARIOS = repo_root() / "scenarios"
+SCENARIOS = scenario_dir()
 PAPER = SCENARIOS / "paper"
 WINDS_QUICK = "[-3.0, 0.0, 3.0]"
 

@@ -1,16 +1,27 @@
 """Command-line interface: a thin argparse layer over the library, one module per command.
 
-``pyco.cli.run``, ``.sweep``, ``.build`` (build, validate, info), ``.reproduce``, ``.bench``
-(and the stability command) hold the handlers; they are the only code of pyco that prints.
+``pyco.cli.run``, ``.sweep``, ``.build`` (build, validate, info), ``.reproduce``,
+``.bench``, ``.scenarios`` (and the stability command) hold the handlers; they are
+the only code of pyco that prints.
 
-Imports happen inside the commands so that ``pyco --help`` is instant.  A user
-mistake (:class:`pyco.errors.PycoError`) prints one line ``pyco: error: ...``
-and exits with the error's code (2 for bad input), never a traceback.
+Imports happen inside the commands so that ``pyco --help`` is instant.
+
+Exit codes, the same for every command:
+
+* 0 -- done;
+* 1 -- the work ran and found problems (a failed validation, failed sweep points,
+  a run that stopped with ``error``, a failed build);
+* 2 -- usage or input error (argparse, a scenario key, an output folder that cannot
+  be written): one line ``pyco: error: ...``, never a traceback, nothing run;
+* 130 -- interrupted (SIGINT, SIGTERM and SIGHUP alike); what finished is kept.
 """
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+
+EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def _build(args):
@@ -38,8 +49,16 @@ def _sweep(args):
     return cmd_sweep(args)
 
 
+def _scenarios(args):
+    from .scenarios import cmd_scenarios
+    return cmd_scenarios(args)
+
+
 def _stability(args):
     from ..stability import cmd_stability
+    if args.out:
+        from .output import check_out_dir
+        check_out_dir(args.out)
     return cmd_stability(args)
 
 
@@ -48,9 +67,42 @@ def _reproduce(args):
     return cmd_reproduce(args)
 
 
-def _bench(args):
-    from .bench import cmd_bench_master, cmd_bench_vision
-    return cmd_bench_master(args) if args.what == "master" else cmd_bench_vision(args)
+def _bench_master(args):
+    from .bench import cmd_bench_master
+    return cmd_bench_master(args)
+
+
+def _bench_vision(args):
+    from .bench import cmd_bench_vision
+    return cmd_bench_vision(args)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _at_least(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer of at least {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected at least {minimum}, got {value}")
+        return value
+    return parse
+
+
+_SCENARIO_HELP = ("scenario TOML file, or the name of a shipped scenario such as edge_landing or "
+                  "paper/detection_p (pyco scenarios lists them)")
+_SET_HELP = ("override a scenario key, e.g. --set controller.gain=30 or --set 'sweep.controller.gain=[10, 20]' "
+             "(TOML value; repeatable; default: none)")
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -60,43 +112,56 @@ def make_parser() -> argparse.ArgumentParser:
         prog="pyco",
         description="Modelica/FMU co-simulation of optical-flow landing and "
         "stability-based distance estimation.",
+        epilog="exit codes: 0 done, 1 the work ran and found problems, 2 usage or input error, "
+               "130 interrupted",
     )
     p.add_argument("--version", action="version", version=f"pyco {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     s = sub.add_parser("build", help="export the Modelica plant models as FMUs (FMI 2.0 and 3.0)")
-    s.add_argument("--modelica", default="modelica", metavar="DIR",
-                   help="folder holding the Modelica package (default: modelica)")
-    s.add_argument("--out", default="fmus", metavar="DIR", help="output folder (default: fmus)")
+    s.add_argument("--modelica", default=None, metavar="DIR",
+                   help="folder holding the Modelica package (default: the checkout's modelica/)")
+    s.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder, gets fmi2/ and fmi3/ (default: the checkout's fmus/)")
     s.add_argument("models", nargs="*", metavar="MODEL",
                    help="models to export (default: every exported model)")
     s.set_defaults(func=_build)
 
-    s = sub.add_parser("validate", help="validate FMUs with FMPy; exits with the number of problems")
-    s.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: every FMU in fmus/)")
+    s = sub.add_parser("validate", help="validate FMUs with FMPy; exit 1 if any has a problem")
+    s.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: the shipped FMUs)")
     s.set_defaults(func=_validate)
 
     s = sub.add_parser("info", help="list the variables of an FMU")
-    s.add_argument("fmu", metavar="FMU")
+    s.add_argument("fmu", metavar="FMU", help="the .fmu file")
     s.set_defaults(func=_info)
 
+    s = sub.add_parser("scenarios", help="list the shipped scenarios")
+    s.set_defaults(func=_scenarios)
+
     s = sub.add_parser("run", help="run a co-simulation scenario")
-    s.add_argument("scenario", metavar="SCENARIO", help="scenario TOML file")
-    s.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under results/)")
-    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set controller.gain=30 (repeatable)")
-    s.add_argument("--no-plot", action="store_true", help="do not write plot.png")
+    s.add_argument("scenario", metavar="SCENARIO", help=_SCENARIO_HELP)
+    s.add_argument("--out", metavar="DIR",
+                   help="output folder (default: a new folder results/<scenario>-<timestamp>)")
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
+    s.add_argument("--no-plot", action="store_true", help="do not write plot.png (default: write it)")
     s.set_defaults(func=_run)
 
-    s = sub.add_parser("sweep", help="run a scenario's [sweep] grid in parallel")
-    s.add_argument("scenario", metavar="SCENARIO")
-    s.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under results/)")
-    s.add_argument("--jobs", type=int, default=None, metavar="N",
+    s = sub.add_parser("sweep", help="run a scenario's [sweep] grid in parallel, resumable")
+    s.add_argument("scenario", metavar="SCENARIO", help=_SCENARIO_HELP + "; it needs a [sweep] table")
+    s.add_argument("--out", metavar="DIR",
+                   help="output folder; give an existing one to resume it "
+                        "(default: a new folder results/<scenario>-sweep-<timestamp>)")
+    s.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
                    help="parallel processes (default: number of cores)")
     s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786")
-    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+                   help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786 (default: local processes)")
+    s.add_argument("--timeout", type=float, default=30.0, metavar="SECONDS",
+                   help="Dask only: how long to wait for the scheduler to answer and for a worker to "
+                        "appear, in s (default: 30)")
+    s.add_argument("--retry-failed", action="store_true",
+                   help="on resume, run again the points that failed (default: keep their error)")
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_sweep)
 
     s = sub.add_parser("stability", help="stability of the ZOH-discretized versus the continuous loop")
@@ -107,24 +172,60 @@ def make_parser() -> argparse.ArgumentParser:
                    help="1/2 rho C_D A per unit mass in 1/m (default: 0.5)")
     s.add_argument("--theta-ref", type=float, default=-0.01,
                    help="operating point vz = theta_ref * z in 1/s (default: -0.01)")
-    s.add_argument("--pade-order", type=int, default=2, help="Pade order of the delay (default: 2)")
-    s.add_argument("--axis", choices=("z", "x"), default="z", help="vertical (z) or horizontal (x) loop")
-    s.add_argument("--json", action="store_true", help="print the results as one JSON line")
-    s.add_argument("--out", metavar="DIR", help="write root-locus plots (PNG) into DIR")
+    s.add_argument("--pade-order", type=int, default=2, help="Pade order of the delay, 1 to 10 (default: 2)")
+    s.add_argument("--axis", choices=("z", "x"), default="z",
+                   help="vertical (z) or horizontal (x) loop (default: z)")
+    s.add_argument("--json", action="store_true", help="print the results as one JSON line (default: a table)")
+    s.add_argument("--out", metavar="DIR", help="write root-locus plots (PNG) into DIR (default: no plots)")
     s.set_defaults(func=_stability)
 
     s = sub.add_parser("reproduce", help="reproduce every simulation result of the paper")
-    s.add_argument("--out", metavar="DIR", help="output folder (default: results/reproduce)")
-    s.add_argument("--quick", action="store_true", help="reduced grids (about 2 minutes)")
-    s.add_argument("--jobs", type=int, default=None, metavar="N")
+    s.add_argument("--out", metavar="DIR",
+                   help="output folder; give an existing one to resume it "
+                        "(default: a new folder results/reproduce[-quick]-<timestamp>)")
+    s.add_argument("--quick", action="store_true",
+                   help="reduced grids (default: the full grids); the report gives each experiment's time")
+    s.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+                   help="parallel processes of the sweeps (default: number of cores)")
+    s.add_argument("--fresh", action="store_true",
+                   help="redo every experiment (default: reuse those --out already finished with the same "
+                        "settings)")
     s.set_defaults(func=_reproduce)
 
-    s = sub.add_parser("bench", help="benchmarks")
-    s.add_argument("what", choices=("master", "vision"))
-    s.add_argument("--json", action="store_true", help="print one JSON line")
-    s.add_argument("--steps", type=int, default=None, help="number of control steps (master)")
-    s.set_defaults(func=_bench)
+    s = sub.add_parser("bench", help="benchmarks: master overhead, optical-flow accuracy and speed")
+    bench = s.add_subparsers(dest="what", metavar="{master,vision}")
+    bench.required = True
+    b = bench.add_parser("master", help="cost per control step of the master next to fmpy.simulate_fmu")
+    b.add_argument("--steps", type=_at_least(100), default=20000, metavar="N",
+                   help="control steps of 0.03 s per timed run, at least 100 (default: 20000)")
+    b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
+    b.set_defaults(func=_bench_master)
+    b = bench.add_parser("vision", help="accuracy and speed of the camera and optical flow")
+    b.add_argument("--frames", type=_at_least(10), default=600, metavar="N",
+                   help="frames rendered and processed per speed measurement, at least 10 (default: 600)")
+    b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
+    b.set_defaults(func=_bench_vision)
     return p
+
+
+class _Stop(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, turned into the same unwinding as Ctrl-C."""
+
+
+def _signals_as_interrupt():
+    """Make SIGTERM and SIGHUP unwind like SIGINT (finally blocks run, temp files go)."""
+    def handler(signum, frame):
+        raise _Stop(signal.Signals(signum).name)
+
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            try:
+                previous[sig] = signal.signal(sig, handler)
+            except (ValueError, OSError):  # not the main thread
+                pass
+    return previous
 
 
 def main(argv=None) -> int:
@@ -132,15 +233,19 @@ def main(argv=None) -> int:
 
     parser = make_parser()
     args = parser.parse_args(argv)
+    previous = _signals_as_interrupt()
     try:
         rc = args.func(args)
     except PycoError as exc:
         for line in str(exc).splitlines() or [type(exc).__name__]:
             print(f"pyco: error: {line}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("pyco: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"pyco: interrupted{f' ({exc})' if isinstance(exc, _Stop) else ''}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
     return int(rc or 0)
 
 

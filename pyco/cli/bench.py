@@ -8,11 +8,8 @@ from ..vision.bench import FRAME_RATE, SUMMARY_THETA, SUMMARY_Z, run_bench
 
 
 def cmd_bench_master(args) -> int:
-    steps = args.steps or 20000
-    if steps < 100:
-        from .errors import PycoError
-        raise PycoError(f"--steps: expected at least 100, got {steps}")
-    r = bench_master(steps)
+    """``pyco bench master [--steps N] [--json]`` (``--steps`` is checked by the parser: at least 100)."""
+    r = bench_master(args.steps)
     if args.json:
         print(json.dumps({k: round(r[k], 3) for k in ("pyco_us_per_step", "fmpy_us_per_step", "ratio")}))
     else:
@@ -25,8 +22,8 @@ def cmd_bench_master(args) -> int:
 
 
 def cmd_bench_vision(args) -> int:
-    """``pyco bench vision [--json]``."""
-    res = run_bench()
+    """``pyco bench vision [--frames N] [--json]``."""
+    res = run_bench(frames=args.frames)
     if getattr(args, "json", False):
         print(json.dumps({
             "fps": {k: round(v, 1) for k, v in res["fps"].items()},
@@ -57,7 +54,7 @@ def cmd_bench_vision(args) -> int:
           f"[target |bias_rel| < 0.02: {ok(abs(x['bias_rel']) < 0.02)}, rmse < 0.01: {ok(x['rmse'] < 0.01)}]")
     print("  discrete relation, relative error of theta_z at -0.5 / +0.5 1/s (z 1-30 m):")
     print(f"    {rel}")
-    print("  speed (render + estimate, one core):")
+    print(f"  speed (render + estimate, one core, {args.frames} frames):")
     for k, v in res["fps"].items():
         extra = f"   [target >= 1000: {ok(v >= 1000)}]" if k == "160x120" else ""
         print(f"    {k:>8}: {v:7.0f} frames/s{extra}")

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import PycoError
-from ..paths import new_output_dir as default_out_dir
+from ..paths import scenario_path
+from .output import output_dir
 
 
 def write_run(result, out: Path, plot: bool = True) -> dict:
@@ -37,10 +37,9 @@ def cmd_run(args) -> int:
 
     from .. import scenario as sc
 
-    scn = sc.load(args.scenario, args.overrides)
-    out = Path(args.out) if args.out else default_out_dir(Path(args.scenario).stem)
-    if out.exists() and not out.is_dir():
-        raise PycoError(f"--out {out}: exists and is not a folder")
+    path = scenario_path(args.scenario)
+    scn = sc.load(path, args.overrides)
+    out = output_dir(args.out, path.stem)
     if "sweep" in scn.raw:
         print(f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
               f"(pyco sweep runs the grid)", file=sys.stderr)

@@ -1,0 +1,71 @@
+"""Output folders of the commands that write: checked before the work starts.
+
+Every command that writes (``run``, ``sweep``, ``reproduce``, ``build``,
+``stability --out``) calls :func:`output_dir` before its first simulation, so a
+folder that cannot be written is one line and exit 2 in a fraction of a second,
+not a traceback after the work.  The check creates the folder and writes (and
+removes) a probe file in it: that is the only test that also holds for root,
+read-only mounts and pseudo file systems such as ``/proc``.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ..errors import PycoError
+
+
+def check_out_dir(path, option: str = "--out") -> Path:
+    """Create ``path`` if needed and make sure a file can be written into it.
+
+    Raises :class:`~pyco.errors.PycoError` (exit 2) naming ``option`` when ``path``
+    is a file, lies under a file, or cannot be created or written; folders it
+    created for a failed check are removed again.
+    """
+    path = Path(path)
+    where = f"{option} {path}"
+    if path.exists() and not path.is_dir():
+        raise PycoError(f"{where}: exists and is not a folder")
+    missing = []
+    for parent in (path, *path.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise PycoError(f"{where}: {parent} is a file, not a folder")
+            break
+        missing.append(parent)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _remove(missing)
+        raise PycoError(f"{where}: cannot create the folder ({exc.strerror or exc})") from None
+    try:
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".pyco-write-check-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        _remove(missing)
+        raise PycoError(f"{where}: cannot write into the folder ({exc.strerror or exc})") from None
+    return path
+
+
+def _remove(created) -> None:
+    for p in created:  # deepest first
+        try:
+            p.rmdir()
+        except OSError:
+            pass
+
+
+def output_dir(out, default_name: str, option: str = "--out") -> Path:
+    """The checked ``--out`` folder, or a new ``results/<default_name>-<timestamp>`` one."""
+    from ..paths import new_output_dir
+
+    if out:
+        return check_out_dir(out, option)
+    try:
+        new = new_output_dir(default_name)
+    except OSError as exc:
+        raise PycoError(f"cannot create an output folder under results/ ({exc.strerror or exc}); "
+                        f"give {option} DIR") from None
+    return check_out_dir(new, option)

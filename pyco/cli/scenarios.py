@@ -1,0 +1,31 @@
+"""``pyco scenarios``: the shipped scenarios, by the name ``pyco run NAME`` accepts."""
+from __future__ import annotations
+
+
+def describe(path) -> str:
+    """A scenario's ``[run] name``, else its first comment line, else ``""``."""
+    from ..errors import PycoError
+    from ..scenario import read_toml
+
+    try:
+        name = read_toml(path).get("run", {}).get("name")
+    except PycoError:
+        name = None
+    if isinstance(name, str) and name:
+        return name
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        if line.startswith("#"):
+            return line.lstrip("# ").strip()
+    return ""
+
+
+def cmd_scenarios(args) -> int:
+    from ..paths import scenario_dir, shipped_scenarios
+
+    base = scenario_dir()
+    names = shipped_scenarios()
+    width = max(map(len, names), default=0)
+    for name in names:
+        print(f"{name.ljust(width)}  {describe(base / (name + '.toml'))}")
+    print(f"({len(names)} scenarios in {base}; pyco run NAME or pyco sweep NAME)")
+    return 0
