@@ -317,7 +317,7 @@ def test_validate_default_finds_zero_problems():
     assert proc.stdout.strip().endswith("0 problems in 4 FMUs")
 
 
-def test_validate_prints_every_problem_and_exits_with_their_count(tmp_path):
+def test_validate_prints_every_problem_and_exits_1(tmp_path):
     bad = tmp_path / "Bad.fmu"
     with zipfile.ZipFile(default_fmu_path("VerticalQuadrotor", 2)) as zin, \
             zipfile.ZipFile(bad, "w") as zout:
@@ -328,7 +328,7 @@ def test_validate_prints_every_problem_and_exits_with_their_count(tmp_path):
                 data = data.replace(b'unit="N" start="0.0"', b'unit="N"')
             zout.writestr(n, data)
     proc = run_pyco("validate", bad, default_fmu_path("PlanarQuadrotor", 3))
-    assert proc.returncode == 2
+    assert proc.returncode == 1  # problems found (not their number: 2 is a usage error)
     assert 'The variable name "v_air"' in proc.stdout and "has no start value" in proc.stdout
     assert "PlanarQuadrotor.fmu: OK" in proc.stdout
     missing = run_pyco("validate", tmp_path / "missing.fmu")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..errors import BuildError
+from ..errors import BuildError, PycoError
 
 __all__ = ["cmd_build", "cmd_validate", "cmd_info", "validate_fmus", "variable_table"]
 
@@ -21,7 +21,9 @@ def cmd_build(args) -> int:
 
 
 def _default_fmus() -> list[Path]:
-    return sorted(Path("fmus").glob("fmi*/*.fmu"))
+    from ..paths import shipped_fmus
+
+    return shipped_fmus()
 
 
 def validate_fmus(paths) -> dict[Path, list[str]]:
@@ -41,10 +43,10 @@ def validate_fmus(paths) -> dict[Path, list[str]]:
 
 
 def cmd_validate(args) -> int:
-    """Validate FMUs with FMPy; prints every problem and returns their number."""
+    """Validate FMUs with FMPy; prints every problem; exit code 1 if there is any, else 0."""
     paths = [Path(p) for p in args.fmus] or _default_fmus()
     if not paths:
-        raise BuildError("no FMU to validate (none given and none in fmus/; run pyco build)")
+        raise PycoError("no FMU to validate (none given and none shipped; run pyco build)")
     total = 0
     for path, problems in validate_fmus(paths).items():
         if problems:
@@ -56,7 +58,7 @@ def cmd_validate(args) -> int:
         total += len(problems)
     print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU"
           f"{'s' if len(paths) != 1 else ''}")
-    return min(total, 255)
+    return 1 if total else 0
 
 
 def variable_table(path) -> tuple[dict, list[dict]]:
@@ -93,12 +95,12 @@ def variable_table(path) -> tuple[dict, list[dict]]:
 def cmd_info(args) -> int:
     """Print the FMU's interfaces and a table of its variables."""
     path = Path(args.fmu)
-    if not path.is_file():
-        raise BuildError(f"no such FMU: {path}")
+    if not path.is_file():  # input errors: exit 2, like every command
+        raise PycoError(f"no such FMU: {path}")
     try:
         header, rows = variable_table(path)
     except Exception as exc:
-        raise BuildError(f"cannot read {path}: {exc}") from None
+        raise PycoError(f"cannot read {path}: {exc}") from None
     print(f"{header['model']}  (FMI {header['fmi']}: {header['interfaces']})")
     print(f"token: {header['token']}   states: {header['states']}   tool: {header['tool']}")
     print()
