@@ -208,6 +208,15 @@ def make_parser() -> argparse.ArgumentParser:
     return p
 
 
+_STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
+def _exit_now(signum, frame):
+    sys.stderr.flush()
+    import os
+    os._exit(EXIT_INTERRUPTED)
+
+
 class _Stop(KeyboardInterrupt):
     """SIGTERM or SIGHUP, turned into the same unwinding as Ctrl-C."""
 
@@ -239,10 +248,14 @@ def main(argv=None) -> int:
     except PycoError as exc:
         for line in str(exc).splitlines() or [type(exc).__name__]:
             print(f"pyco: error: {line}", file=sys.stderr)
-        return exc.exit_code
+        rc = exc.exit_code
     except KeyboardInterrupt as exc:
+        for sig in _STOP_SIGNALS:  # another interrupt while the process winds down
+            # as the program: ignored (Python resets its own handlers while it finalizes, which
+            # would let the signal kill the process instead of exit 130); in-process: exit at once
+            previous[sig] = signal.SIG_IGN if argv is None else _exit_now
         print(f"pyco: interrupted{f' ({exc})' if isinstance(exc, _Stop) else ''}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        rc = EXIT_INTERRUPTED
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)

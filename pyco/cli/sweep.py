@@ -1,25 +1,53 @@
 """``pyco sweep``: a scenario's [sweep] grid in parallel or on a Dask cluster, resumable."""
 from __future__ import annotations
 
+import sys
+
 from ..paths import scenario_path
-from ..sweep import run_sweep
 from .output import output_dir
+from .progress import Progress
+
+#: how many failed runs are shown with their reason
+SHOW_FAILED = 3
 
 
 def cmd_sweep(args) -> int:
-    from .. import scenario as sc
-    from ..sweep import parse_sweep
+    from ..sweep import plan_sweep, run_sweep
 
     path = scenario_path(args.scenario)
-    raw = sc.apply_overrides(sc.read_toml(path), args.overrides)
-    _, runs, _ = parse_sweep(raw, path)
-    for spec in (runs[0], runs[-1]):  # the input is checked before the output folder is made
-        sc.from_dict(raw, spec.overrides, path=path)
+    plan = plan_sweep(path, args.overrides)  # every grid point, before the output folder is made
     out = output_dir(args.out, path.stem + "-sweep")
-    res = run_sweep(path, out, jobs=args.jobs, scheduler=args.scheduler, raw=raw)
+    bar = None
+
+    def progress(done, total):
+        nonlocal bar
+        if bar is None:
+            bar = Progress(total, "sweep", "runs", fmt="d")
+        bar.update(done)
+
+    def warn(text):
+        print(f"pyco: warning: {text}", file=sys.stderr)
+
+    try:
+        res = run_sweep(path, out, plan=plan, jobs=args.jobs, scheduler=args.scheduler, progress=progress,
+                        retry_failed=args.retry_failed, warn=warn, timeout=args.timeout)
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} "
+              f"resumes", file=sys.stderr)
+        raise
+    if bar is not None:
+        bar.close()
     n = len(res["rows"])
-    failed = sum(1 for r in res["rows"] if r["stop_reason"] == "error")
-    print(f"{n} runs ({res['skipped']} already done, {failed} failed) -> {out}/sweep.csv")
+    failed = res["failed"]
+    print(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {out}/sweep.csv")
+    if failed:
+        print(f"{len(failed)} of {n} runs failed{'; the first ' + str(SHOW_FAILED) if len(failed) > SHOW_FAILED else ''}:")
+        for r in failed[:SHOW_FAILED]:
+            values = ", ".join(f"{k}={r[k]!r}" for k in plan.keys)
+            print(f"  {r['run_id']} ({values}): {r['error']}")
+        print(f"(every reason is in the error column of sweep.csv; --retry-failed --out {out} runs them again)")
     if res["fit"] and res["fit"]["a"] is not None:
         f = res["fit"]
         print(f"fit {f['y']} = {f['a']:.4f} {f['x']} + {f['b']:.4f}  (mae {f['mae']:.3f}, n = {f['n']})")
