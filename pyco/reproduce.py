@@ -30,14 +30,49 @@ PAPER = SCENARIOS / "paper"
 WINDS_QUICK = "[-3.0, 0.0, 3.0]"
 
 
+class _NoMeter:
+    def update(self, done):
+        pass
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        pass
+
+
 class Context:
-    def __init__(self, out: Path, quick: bool, jobs):
+    """What an experiment gets: the output folder, ``quick``, ``jobs`` and progress meters.
+
+    ``progress``, if given, is a factory ``progress(desc, total, unit)`` of objects with
+    ``update(done)`` and ``close()`` (the CLI's bar or plain lines); the library prints nothing.
+    """
+
+    def __init__(self, out: Path, quick: bool, jobs, progress=None):
         self.out, self.quick, self.jobs = out, quick, jobs
+        self._progress = progress
+
+    def meter(self, desc, total, unit):
+        return self._progress(desc, total, unit) if self._progress is not None else _NoMeter()
 
     def sweep(self, name, scenario, quick_overrides=(), overrides=()):
         ov = list(overrides) + (list(quick_overrides) if self.quick else [])
-        res = run_sweep(scenario, self.out / name / "runs", jobs=self.jobs, overrides=ov, progress=False)
-        return res
+        meter = None
+
+        def progress(done, total):
+            nonlocal meter
+            if meter is None:
+                meter = self.meter(name, total, "runs")
+            meter.update(done)
+
+        try:
+            return run_sweep(scenario, self.out / name / "runs", jobs=self.jobs, overrides=ov, progress=progress)
+        finally:
+            if meter is not None:
+                meter.close()
 
 
 def _save(fig, path):
@@ -419,7 +454,8 @@ def camera_hover_adaptive(ctx):
     rows = []
     for z0 in heights:
         scn = sc.load(SCENARIOS / "camera_hover_adaptive.toml", [f"plant.parameters.z0={z0}"])
-        r = sc.run(scn)
+        with ctx.meter(f"camera_hover_adaptive z0 = {z0:g} m", scn.run.end_time, "s") as meter:
+            r = sc.run(scn, progress=meter.update)
         s = r.summary()
         r.write(ctx.out / "camera_hover_adaptive" / f"z0_{z0:g}", plot=False)
         rows.append({"z0": z0, "converged_gain": s.get("converged_gain"), "converged_height": s.get("converged_height"),
@@ -464,10 +500,28 @@ def _fmt(v):
     return "-" if v is None else str(v)
 
 
-def write_report(out: Path, records: dict, quick: bool, total: float) -> None:
-    lines = ["# Reproduction of the paper's simulation results", "",
-             f"`pyco reproduce{' --quick' if quick else ''}`: {len(records)} experiments in {total:.1f} s "
-             f"(ideal observer except the camera experiment).", ""]
+def write_report(out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False,
+                 reused=()) -> None:
+    """``report.md``: one section per finished experiment; at its top, whether it is complete.
+
+    ``pending`` lists the experiments not finished (``reused`` those taken from an earlier
+    run): while the reproduction runs the
+    report says it is in progress, after an interrupt that it was interrupted, and
+    in both cases which experiments finished and which did not.
+    """
+    command = f"pyco reproduce{' --quick' if quick else ''} --out {out}"
+    lines = ["# Reproduction of the paper's simulation results", ""]
+    if pending:
+        state = "interrupted" if interrupted else "in progress"
+        lines += [f"**INCOMPLETE ({state})**: {len(records)} of {len(records) + len(pending)} experiments "
+                  f"finished.", "",
+                  f"- finished: {', '.join(records) or 'none'}",
+                  f"- not finished: {', '.join(pending)}", "",
+                  f"`{command}` resumes: finished experiments are reused, sweeps continue from their "
+                  f"finished runs.", ""]
+    again = f" ({len(reused)} of them reused from an earlier run in this folder)" if reused else ""
+    lines += [f"`pyco reproduce{' --quick' if quick else ''}`: {len(records)} experiments{again} in {total:.1f} s "
+              f"(ideal observer except the camera experiment).", ""]
     for name, rec in records.items():
         lines += [f"## {name}: {rec['title']}", ""]
         for fig in str(rec.get("figure", "")).split(", "):
@@ -484,22 +538,76 @@ def write_report(out: Path, records: dict, quick: bool, total: float) -> None:
     write_atomic(out / "report.md", "\n".join(lines) + "\n")
 
 
-def reproduce(out, quick=False, jobs=None, only=None, log=print) -> dict:
+def _reusable(out: Path, quick: bool) -> dict:
+    """The finished records of an earlier reproduction in ``out`` made with the same settings."""
+    from ._version import __version__
+
+    try:
+        old = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(old, dict) or old.get("quick") != quick or old.get("pyco_version") != __version__:
+        return {}
+    records = old.get("experiments")
+    if not isinstance(records, dict):
+        return {}
+    keep = {}
+    for name, rec in records.items():
+        figures = str(rec.get("figure", "")).split(", ") if isinstance(rec, dict) else []
+        if isinstance(rec, dict) and "seconds" in rec and all((out / f).is_file() for f in figures if f):
+            keep[name] = rec
+    return keep
+
+
+def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False, progress=None) -> dict:
+    """Run the experiments (all, or those in ``only``) into ``out``; returns their records.
+
+    ``results.json`` and ``report.md`` are rewritten after every experiment; until the
+    last one the report says at its top that it is incomplete.  An experiment that
+    ``out`` already holds from a reproduction with the same ``quick`` and pyco version is
+    reused unless ``fresh``.  On an interrupt (``KeyboardInterrupt``) the report says
+    it was interrupted, with the experiments finished and not, and the interrupt is
+    raised again.  ``progress`` is a meter factory (see :class:`Context`).
+    """
+    from ._version import __version__
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = Context(out, quick, jobs)
+    ctx = Context(out, quick, jobs, progress)
+    names = [name for name, _ in EXPERIMENTS if not only or name in only]
+    earlier = {} if fresh else _reusable(out, quick)
     records = {}
     t_all = time.perf_counter()
-    for name, fn in EXPERIMENTS:
-        if only and name not in only:
-            continue
-        t0 = time.perf_counter()
-        rec = fn(ctx)
-        rec["seconds"] = time.perf_counter() - t0
-        records[name] = jsonable(rec)
-        log(f"{name}: {rec['seconds']:.1f} s")
+
+    reused = []
+
+    def save(pending, interrupted=False):
         total = time.perf_counter() - t_all
-        write_atomic(out / "results.json", json.dumps({"quick": quick, "seconds": total,
-                                                       "experiments": records}, indent=2) + "\n")
-        write_report(out, records, quick, total)
+        write_atomic(out / "results.json", json.dumps({
+            "quick": quick, "pyco_version": __version__, "seconds": total, "complete": not pending,
+            "finished": list(records), "not_finished": list(pending), "reused": reused,
+            "experiments": records}, indent=2) + "\n")
+        write_report(out, records, quick, total, pending=pending, interrupted=interrupted, reused=reused)
+
+    pending = list(names)
+    try:
+        for k, (name, fn) in enumerate(e for e in EXPERIMENTS if e[0] in names):
+            if name in earlier:
+                records[name] = earlier[name]
+                reused.append(name)
+                pending.remove(name)
+                log(f"{name}: reused from {out / 'results.json'} ({earlier[name]['seconds']:.1f} s when it ran)")
+                continue
+            save(pending)
+            log(f"{name} ({k + 1}/{len(names)}) ...")
+            t0 = time.perf_counter()
+            rec = fn(ctx)
+            rec["seconds"] = time.perf_counter() - t0
+            records[name] = jsonable(rec)
+            pending.remove(name)
+            log(f"{name}: {rec['seconds']:.1f} s")
+    except KeyboardInterrupt:
+        save(pending, interrupted=True)
+        raise
+    save([])
     return records

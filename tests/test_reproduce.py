@@ -1,7 +1,9 @@
 """`pyco reproduce --quick`: the report, and our numbers against the paper's with stated tolerances."""
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -11,12 +13,49 @@ NAMES = ["perfect_landing_thrust", "root_locus", "fixed_gain_landing", "detectio
 
 
 @pytest.fixture(scope="module")
-def reproduction(tmp_path_factory):
+def interrupted_then_resumed(tmp_path_factory):
+    """`pyco reproduce --quick` sent SIGINT after two experiments, then run again on the same folder."""
     out = tmp_path_factory.mktemp("reproduce")
-    r = subprocess.run([sys.executable, "-m", "pyco", "reproduce", "--quick", "--out", str(out), "--jobs", "2"],
-                       capture_output=True, text=True)
+    cmd = [sys.executable, "-m", "pyco", "reproduce", "--quick", "--out", str(out), "--jobs", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        try:
+            if len(json.loads((out / "results.json").read_text())["finished"]) >= 2:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    first = {"rc": p.returncode, "stderr": err, "report": (out / "report.md").read_text(),
+             "results": json.loads((out / "results.json").read_text())}
+    r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+    return out, first, r.stdout
+
+
+@pytest.fixture(scope="module")
+def reproduction(interrupted_then_resumed):
+    out = interrupted_then_resumed[0]
     return out, json.loads((out / "results.json").read_text())["experiments"]
+
+
+def test_an_interrupted_reproduction_says_so_at_the_top_and_resumes(interrupted_then_resumed):
+    out, first, resumed = interrupted_then_resumed
+    assert first["rc"] == 130, first["stderr"]
+    assert "Traceback" not in first["stderr"] and "resumes" in first["stderr"]
+    head = first["report"].splitlines()[:8]
+    assert head[2].startswith("**INCOMPLETE (interrupted)**")
+    finished, missing = first["results"]["finished"], first["results"]["not_finished"]
+    assert len(finished) >= 2 and missing and finished + missing == NAMES
+    assert first["results"]["complete"] is False
+    assert f"- finished: {', '.join(finished)}" in head and f"- not finished: {', '.join(missing)}" in head
+    for name in finished:  # the rerun reuses what finished
+        assert f"{name}: reused from" in resumed
+    report = (out / "report.md").read_text()
+    assert "INCOMPLETE" not in report and f"({len(finished)} of them reused" in report
+    assert json.loads((out / "results.json").read_text())["complete"] is True
 
 
 def test_report_has_every_experiment_with_its_figure(reproduction):
@@ -77,3 +116,16 @@ def test_stability_based_estimate_is_hardly_affected_by_wind(reproduction):
 def test_camera_hover_gives_a_linear_relation(reproduction):
     e = reproduction[1]["camera_hover_adaptive"]
     assert e["fit"]["a"] > 0 and all(r["stop_reason"] == "converged" for r in e["ours"]["runs"])
+
+
+def test_a_rerun_reuses_finished_experiments_unless_fresh(tmp_path):
+    from pyco.reproduce import reproduce
+
+    logs = []
+    reproduce(tmp_path, quick=True, only=["perfect_landing_thrust"], log=logs.append)
+    reproduce(tmp_path, quick=True, only=["perfect_landing_thrust"], log=logs.append)
+    assert logs[-1].startswith("perfect_landing_thrust: reused from")
+    reproduce(tmp_path, quick=False, only=["perfect_landing_thrust"], log=logs.append)  # other settings: redone
+    assert not logs[-1].startswith("perfect_landing_thrust: reused") and "reused" not in logs[-2]
+    reproduce(tmp_path, quick=False, only=["perfect_landing_thrust"], log=logs.append, fresh=True)
+    assert "reused" not in logs[-1] and "reused" not in logs[-2]

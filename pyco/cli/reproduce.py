@@ -1,18 +1,25 @@
 """``pyco reproduce``: every simulation result of the paper -> report.md, results.json."""
 from __future__ import annotations
 
+import sys
 import time
-from pathlib import Path
 
-from ..errors import PycoError
-from ..reproduce import reproduce
+from .output import output_dir
+from .progress import Progress
 
 
 def cmd_reproduce(args) -> int:
-    out = Path(args.out) if args.out else Path("results") / ("reproduce-quick" if args.quick else "reproduce")
-    if args.jobs is not None and args.jobs < 1:
-        raise PycoError(f"--jobs: expected a positive integer, got {args.jobs}")
+    from ..reproduce import reproduce
+
+    out = output_dir(args.out, "reproduce-quick" if args.quick else "reproduce")
     t0 = time.perf_counter()
-    reproduce(out, quick=args.quick, jobs=args.jobs)
+    try:
+        reproduce(out, quick=args.quick, jobs=args.jobs, fresh=args.fresh,
+                  progress=lambda desc, total, unit: Progress(total, desc, unit),
+                  log=lambda text: print(text, flush=True))
+    except KeyboardInterrupt:
+        print(f"pyco: report (incomplete): {out / 'report.md'}; pyco reproduce{' --quick' if args.quick else ''} "
+              f"--out {out} resumes", file=sys.stderr)
+        raise
     print(f"report: {out / 'report.md'} ({time.perf_counter() - t0:.1f} s)")
     return 0
