@@ -55,10 +55,10 @@ def _scenarios(args):
 
 
 def _stability(args):
-    from ..stability import cmd_stability
     if args.out:
         from .output import check_out_dir
         check_out_dir(args.out)
+    from ..stability import cmd_stability
     return cmd_stability(args)
 
 

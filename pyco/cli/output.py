@@ -38,7 +38,8 @@ def check_out_dir(path, option: str = "--out") -> Path:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         _remove(missing)
-        raise PycoError(f"{where}: cannot create the folder ({exc.strerror or exc})") from None
+        top = missing[-1] if missing else path
+        raise PycoError(f"{where}: cannot create {top} ({exc.strerror or exc})") from None
     try:
         fd, probe = tempfile.mkstemp(dir=path, prefix=".pyco-write-check-")
         os.close(fd)

@@ -5,6 +5,7 @@ from pathlib import Path
 
 from ..paths import scenario_path
 from .output import output_dir
+from .progress import Progress
 
 
 def write_run(result, out: Path, plot: bool = True) -> dict:
@@ -43,7 +44,8 @@ def cmd_run(args) -> int:
     if "sweep" in scn.raw:
         print(f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
               f"(pyco sweep runs the grid)", file=sys.stderr)
-    result = sc.run(scn)
+    with Progress(scn.run.end_time, f"run {path.stem}", "s simulated") as bar:
+        result = sc.run(scn, progress=bar.update)
     summary = write_run(result, out, plot=not args.no_plot)
     print(format_summary(summary))
     for w in summary.get("warnings", []):
