@@ -78,7 +78,10 @@ def test_the_output_check_leaves_nothing_behind(tmp_path):
     with pytest.raises(PycoError, match=r"^--out .*FILE/a/b: .*FILE is a file, not a folder$"):
         check_out_dir(tmp_path / "FILE" / "a" / "b")
     assert check_out_dir(tmp_path / "new" / "deep") == tmp_path / "new" / "deep"
-    assert os.listdir(tmp_path / "new" / "deep") == []  # the probe file is gone
+    assert not (tmp_path / "new").exists()  # the folders made for the check and its probe file are gone
+    (tmp_path / "there").mkdir()
+    check_out_dir(tmp_path / "there")
+    assert (tmp_path / "there").is_dir() and os.listdir(tmp_path / "there") == []
 
 
 def test_two_runs_started_at_once_keep_both_results(tmp_path):
@@ -148,7 +151,7 @@ def test_sigterm_during_a_run_unwinds_removes_the_unzipped_fmu_and_exits_130(tmp
         assert p.returncode == 130, err
         assert err.strip().endswith(f"pyco: interrupted ({sig.name})") and "Traceback" not in err
         assert not list(tmp.glob("pyco-fmu-*"))
-        assert not list((tmp_path / "o").iterdir())  # nothing half-written
+        assert not (tmp_path / "o").exists() or not list((tmp_path / "o").iterdir())  # nothing half-written
 
 
 # --------------------------------------------------------------------------- progress

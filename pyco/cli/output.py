@@ -17,11 +17,12 @@ from ..errors import PycoError
 
 
 def check_out_dir(path, option: str = "--out") -> Path:
-    """Create ``path`` if needed and make sure a file can be written into it.
+    """Make sure ``path`` can be created (if missing) and written into; leave no trace.
 
     Raises :class:`~pyco.errors.PycoError` (exit 2) naming ``option`` when ``path``
-    is a file, lies under a file, or cannot be created or written; folders it
-    created for a failed check are removed again.
+    is a file, lies under a file, or cannot be created or written.  Folders the
+    check had to create are removed again, so that a command that fails later on
+    its input leaves nothing behind; the command creates them when it writes.
     """
     path = Path(path)
     where = f"{option} {path}"
@@ -45,8 +46,9 @@ def check_out_dir(path, option: str = "--out") -> Path:
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        _remove(missing)
         raise PycoError(f"{where}: cannot write into the folder ({exc.strerror or exc})") from None
+    finally:
+        _remove(missing)
     return path
 
 
