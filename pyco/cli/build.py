@@ -1,6 +1,82 @@
-"""``pyco build``, ``pyco validate`` and ``pyco info``: the FMU export and its checks."""
+"""``pyco build``, ``pyco validate`` and ``pyco info``: the FMU export and its checks.
+
+The defaults come from :mod:`pyco.paths`: in a checkout (editable install),
+``pyco build`` reads ``modelica/`` and rewrites ``fmus/`` of that checkout and
+``pyco validate`` checks them; installed, ``pyco validate`` checks the FMUs
+shipped as package data and ``pyco build`` needs ``--modelica`` and ``--out``.
+"""
 from __future__ import annotations
 
-from ..export.commands import cmd_build, cmd_info, cmd_validate
+import time
+from pathlib import Path
+
+from ..errors import PycoError
+from ..paths import checkout, fmu_dir, modelica_dir, shipped_fmus
+from .output import check_out_dir
 
 __all__ = ["cmd_build", "cmd_info", "cmd_validate"]
+
+
+def cmd_build(args) -> int:
+    if args.modelica is None:
+        found = modelica_dir()
+        if found is None:
+            raise PycoError("--modelica: required outside a source checkout (pyco is installed without "
+                            "its Modelica sources)")
+        args.modelica = str(found)
+    if args.out is None:
+        if checkout() is None:
+            raise PycoError("--out: required outside a source checkout (the installed FMUs are package data)")
+        args.out = str(fmu_dir())
+    check_out_dir(args.out)
+    from ..export.build import build_fmus
+
+    t0 = time.perf_counter()
+    built = build_fmus(args.modelica, args.out, args.models or None, progress=print, windows=args.windows)
+    models = sorted({b.model for b in built})
+    print(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    """Validate FMUs with FMPy; prints every problem; exit code 1 if there is any, else 0."""
+    from ..export.inspect import validate_fmus
+
+    paths = [Path(p) for p in args.fmus] or shipped_fmus()
+    if not paths:
+        raise PycoError("no FMU to validate (none given and none shipped; run pyco build)")
+    total = 0
+    for path, problems in validate_fmus(paths).items():
+        if problems:
+            print(f"{path}: {len(problems)} problem{'s' if len(problems) != 1 else ''}")
+            for p in problems:
+                print(f"  {p}")
+        else:
+            print(f"{path}: OK")
+        total += len(problems)
+    print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU"
+          f"{'s' if len(paths) != 1 else ''}")
+    return 1 if total else 0
+
+
+def cmd_info(args) -> int:
+    """Print the FMU's interfaces and a table of its variables."""
+    path = Path(args.fmu)
+    if not path.is_file():  # input errors: exit 2, like every command
+        raise PycoError(f"no such FMU: {path}")
+    from ..export.inspect import variable_table
+
+    try:
+        header, rows = variable_table(path)
+    except Exception as exc:
+        raise PycoError(f"cannot read {path}: {exc}") from None
+    print(f"{header['model']}  (FMI {header['fmi']}: {header['interfaces']})")
+    print(f"token: {header['token']}   states: {header['states']}   tool: {header['tool']}")
+    print()
+    cols = ["name", "causality", "variability", "unit", "start", "description"]
+    widths = {c: max(len(c), *(len(r[c]) for r in rows)) for c in cols[:-1]}
+    print("  ".join(c.ljust(widths[c]) for c in cols[:-1]) + "  description")
+    print("  ".join("-" * widths[c] for c in cols[:-1]) + "  " + "-" * 11)
+    for r in rows:
+        print("  ".join(r[c].ljust(widths[c]) for c in cols[:-1]) + "  " + r["description"])
+    return 0

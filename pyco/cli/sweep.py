@@ -1,22 +1,53 @@
 """``pyco sweep``: a scenario's [sweep] grid in parallel or on a Dask cluster, resumable."""
 from __future__ import annotations
 
-from pathlib import Path
+import sys
 
-from ..errors import PycoError
-from ..sweep import run_sweep
-from .run import default_out_dir
+from ..paths import scenario_path
+from .output import output_dir
+from .progress import Progress
+
+#: how many failed runs are shown with their reason
+SHOW_FAILED = 3
 
 
 def cmd_sweep(args) -> int:
+    from ..sweep import plan_sweep, run_sweep
 
-    out = Path(args.out) if args.out else default_out_dir(Path(args.scenario).stem + "-sweep")
-    if args.jobs is not None and args.jobs < 1:
-        raise PycoError(f"--jobs: expected a positive integer, got {args.jobs}")
-    res = run_sweep(args.scenario, out, jobs=args.jobs, scheduler=args.scheduler, overrides=args.overrides)
+    path = scenario_path(args.scenario)
+    plan = plan_sweep(path, args.overrides)  # every grid point, before the output folder is made
+    out = output_dir(args.out, path.stem + "-sweep")
+    bar = None
+
+    def progress(done, total):
+        nonlocal bar
+        if bar is None:
+            bar = Progress(total, "sweep", "runs", fmt="d")
+        bar.update(done)
+
+    def warn(text):
+        print(f"pyco: warning: {text}", file=sys.stderr)
+
+    try:
+        res = run_sweep(path, out, plan=plan, jobs=args.jobs, scheduler=args.scheduler, progress=progress,
+                        retry_failed=args.retry_failed, warn=warn, timeout=args.timeout)
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} "
+              f"resumes", file=sys.stderr)
+        raise
+    if bar is not None:
+        bar.close()
     n = len(res["rows"])
-    failed = sum(1 for r in res["rows"] if r["stop_reason"] == "error")
-    print(f"{n} runs ({res['skipped']} already done, {failed} failed) -> {out}/sweep.csv")
+    failed = res["failed"]
+    print(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {out}/sweep.csv")
+    if failed:
+        print(f"{len(failed)} of {n} runs failed{'; the first ' + str(SHOW_FAILED) if len(failed) > SHOW_FAILED else ''}:")
+        for r in failed[:SHOW_FAILED]:
+            values = ", ".join(f"{k}={r[k]!r}" for k in plan.keys)
+            print(f"  {r['run_id']} ({values}): {r['error']}")
+        print(f"(every reason is in the error column of sweep.csv; --retry-failed --out {out} runs them again)")
     if res["fit"] and res["fit"]["a"] is not None:
         f = res["fit"]
         print(f"fit {f['y']} = {f['a']:.4f} {f['x']} + {f['b']:.4f}  (mae {f['mae']:.3f}, n = {f['n']})")
