@@ -12,6 +12,7 @@ setup(
     package_dir={"pyco.fmus": "fmus", "pyco.scenarios": "scenarios"},
     package_data={
         "pyco.export": ["c/*.c", "c/*.h"],
+        "pyco.reproduce": ["paper.toml"],
         "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu"],
         "pyco.scenarios": ["*.toml", "paper/*.toml"],
     },

@@ -45,8 +45,8 @@ from .results import write_atomic
 
 #: summary fields written to sweep.csv (beside the swept values)
 SUMMARY_FIELDS = ("stop_reason", "end_time", "detection_time", "detection_height", "detection_gain",
-                  "converged_time", "converged_height", "converged_gain", "final_height", "final_gain",
-                  "final_cov", "error")
+                  "converged", "converged_time", "converged_height", "converged_gain", "final_height",
+                  "final_vz", "final_gain", "final_cov", "error")
 _SPECIAL = ("seeds", "fit", "timeseries")
 
 
@@ -590,3 +590,21 @@ def fit_rows(rows, fit) -> dict:
     out = linear_fit(col(fit["x"]), col(fit["y"]))
     out.update({"x": fit["x"], "y": fit["y"]})
     return out
+
+
+def run_timeseries(out_dir, run_id: str, names=None) -> dict:
+    """The time series a sweep kept for one run (``[sweep] timeseries = true``).
+
+    Returns ``{"time": array, name: array, ...}`` for ``names`` (default: every column);
+    raises :class:`~pyco.errors.PycoError` if the run kept none.
+    """
+    path = Path(out_dir) / "runs" / run_id / "timeseries.csv"
+    if not path.is_file():
+        raise PycoError(f"{path}: no time series kept for run {run_id} (set [sweep] timeseries = true)")
+    data = np.genfromtxt(path, delimiter=",", names=True, dtype=float, deletechars="")
+    cols = data.dtype.names
+    want = cols if names is None else ("time", *names)
+    missing = [n for n in want if n not in cols]
+    if missing:
+        raise PycoError(f"{path}: no column {', '.join(missing)}")
+    return {n: np.atleast_1d(data[n]) for n in want}

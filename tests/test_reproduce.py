@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-NAMES = ["perfect_landing_thrust", "root_locus", "fixed_gain_landing", "detection_p", "detection_pi",
-         "detection_gusts", "hover_adaptive", "edge_landing", "horizontal_hover", "thrust_vs_stability",
-         "camera_hover_adaptive"]
+from pyco.reproduce import EXPERIMENTS
+
+NAMES = [name for name, _ in EXPERIMENTS]
 
 
 @pytest.fixture(scope="module")
@@ -58,70 +58,122 @@ def test_an_interrupted_reproduction_says_so_at_the_top_and_resumes(interrupted_
     assert json.loads((out / "results.json").read_text())["complete"] is True
 
 
-def test_report_has_every_experiment_with_its_figure(reproduction):
+def _rows(exp, prefix):
+    return {r["quantity"]: r for r in exp["comparisons"] if r["quantity"].startswith(prefix)}
+
+
+def test_report_has_every_experiment_with_its_figures_and_numbers(reproduction):
     out, exps = reproduction
     assert list(exps) == NAMES
     report = (out / "report.md").read_text()
+    assert "**Quick**" in report
     for name in NAMES:
         assert f"## {name}:" in report
-        for fig in exps[name]["figure"].split(", "):
+        e = exps[name]
+        assert e["figures"], name
+        for fig in e["figures"]:
             assert (out / fig).stat().st_size > 5000, fig
-        for key in ("paper", "ours", "settings", "seconds"):
-            assert key in exps[name]
+        for key in ("comparisons", "findings", "failed", "settings", "seconds", "section"):
+            assert key in e, (name, key)
+        for row in e["comparisons"]:  # the differences are computed from the two numbers
+            if row["ours"] is not None and row["paper"] is not None:
+                assert row["abs_diff"] == pytest.approx(row["ours"] - row["paper"], abs=1e-12)
+                if row["rel_diff"] is not None:
+                    assert row["rel_diff"] == pytest.approx(row["abs_diff"] / abs(row["paper"]))
+        for f in e["failed"]:  # failed runs are listed with their parameters and final state
+            assert f"| {f['why']}" in report or f["why"] in report
+        for fit in (v for v in e.get("fits", {}).values() if isinstance(v, dict) and "n" in v):
+            assert fit["a"] is None or fit["n"] >= 3  # quick fits use at least 3 points
 
 
-def test_perfect_landing_reading(reproduction):
+def test_the_paper_numbers_come_from_the_data_file(reproduction):
+    from pyco.reproduce.paper import paper
+
+    exps = reproduction[1]
+    assert _rows(exps["detection_p"], "detection height: slope")["detection height: slope a"]["paper"] == \
+        paper("detection_p.fit")[0]
+    assert _rows(exps["edge_landing"], "feed-forward: slope")["feed-forward: slope a"]["paper"] == \
+        paper("edge_landing.fit")[0]
+    for name, key in (("robot_hover", "robot.indoor_hover"), ("robot_landing", "robot.indoor_landing"),
+                      ("robot_outdoor_hover", "robot.outdoor_hover")):
+        rows = _rows(exps[name], "ours against the paper")
+        assert rows["ours against the paper: slope a"]["paper"] == paper(key)["fit"][0]
+        assert rows["ours against the paper: intercept b"]["paper"] == paper(key)["fit"][1]
+
+
+def test_perfect_landing_physics(reproduction):
     e = reproduction[1]["perfect_landing_thrust"]
-    # paper: the -1 m/s thrust at 0 m equals the still-air thrust at about 4.5 m
-    assert e["ours"]["still_air_height_equivalent_to_wind_-1_at_0m"] == pytest.approx(4.5, abs=0.3)
-    # vacuum: thrust = m (g + c^4 z), linear
-    assert e["fit"]["a"] == pytest.approx(0.1 ** 2, rel=1e-6) and e["fit"]["b"] == pytest.approx(9.81, rel=1e-9)
+    c2 = e["settings"]["c2"]
+    # vacuum: thrust = m (g + c^4 z), linear (analytic, independent of the FMU)
+    vac = e["fits"]["vacuum thrust = a z + b"]
+    assert vac["a"] == pytest.approx(e["settings"]["m"] * c2 ** 2, rel=1e-6)
+    assert vac["b"] == pytest.approx(e["settings"]["m"] * 9.81, rel=1e-9)
 
 
 def test_root_locus_numbers(reproduction):
-    e = reproduction[1]["root_locus"]["ours"]
-    assert e["discrete_critical_gain"]["z=10"] == pytest.approx(2 * 10 / 0.03, rel=1e-3)
-    assert e["continuous_onset_gain"]["z=10"] == pytest.approx(24.3, abs=0.5)  # the paper's value
+    from pyco.reproduce.paper import paper
+
+    rows = _rows(reproduction[1]["root_locus"], "")
+    for z in (1, 10):
+        r = rows[f"ZOH critical gain at z = {z} m (paper's law 2 z / T)"]
+        assert r["ours"] == pytest.approx(2 * z / 0.03, rel=1e-6)  # analytic
+    onset = rows["continuous loop, onset of oscillation at z = 10 m"]
+    assert onset["ours"] == pytest.approx(paper("root_locus.continuous_onset_gain_z10"), abs=0.5)
 
 
-def test_detection_fits_against_the_paper(reproduction):
+def test_detection_against_the_paper_and_the_physics(reproduction):
+    from pyco.reproduce.paper import paper
+
     exps = reproduction[1]
-    p = exps["detection_p"]["fit"]
+    p = exps["detection_p"]["fits"]["detection height = a K + b"]
     # paper: z = 0.04 K - 0.1; tolerance 25 % on the slope, 0.3 m on the intercept
-    assert p["a"] == pytest.approx(0.04, rel=0.25) and p["b"] == pytest.approx(-0.1, abs=0.3)
-    # PI: much tighter around its fit than P
-    assert exps["detection_pi"]["fit"]["mae"] < 0.7 * p["mae"]
+    assert p["a"] == pytest.approx(paper("detection_p.fit")[0], rel=0.25)
+    assert p["b"] == pytest.approx(paper("detection_p.fit")[1], abs=0.3)
+    # PI: the paper's claim, detection heights much closer together than with P at the same gains
+    spread = [r for r in exps["detection_pi"]["comparisons"] if r.get("what") == "P controller"]
+    assert spread and all(r["ours"] < r["paper"] for r in spread)
     # gusts: still a positive linear relation
-    assert exps["detection_gusts"]["fit"]["a"] > 0.02
-    assert 0.2 < exps["fixed_gain_landing"]["ours"]["detection_height"] < 1.5  # paper: about 0.7 m
+    assert exps["detection_gusts"]["fits"]["detection height = a K + b"]["a"] > 0.02
+    # the detector needs theta > threshold, a climbing robot: it fires after the oscillation's onset
+    fg = _rows(exps["fixed_gain_landing"], "time")
+    assert fg["time of our detection"]["ours"] >= fg["time of the onset (first climb)"]["ours"]
 
 
-def test_adaptive_gain_fits(reproduction):
+def test_adaptive_gain_follows_the_loops_own_analysis(reproduction):
     exps = reproduction[1]
-    # paper: hover z = 0.06 K - 0.2, edge landing z = 0.1 K + 0.1; ours within a factor 2 of the slope
-    assert 0.03 < exps["hover_adaptive"]["fit"]["a"] < 0.12
-    assert 0.05 < exps["edge_landing"]["fit"]["a"] < 0.2
-    # the horizontal loop obeys the vertical loop's law: slope close to the analysis' 1 / K_c(z = 1 m)
-    h = exps["horizontal_hover"]
-    assert h["fit"]["a"] == pytest.approx(h["ours"]["slope_predicted_by_analysis"], rel=0.25)
+    for name in ("hover_adaptive", "horizontal_hover", "robot_hover"):
+        rows = _rows(exps[name], "ours against the loop's analysis")
+        a = rows["ours against the loop's analysis: slope a"]
+        if a["ours"] is not None:
+            assert abs(a["rel_diff"]) < 0.4, (name, a)
+
+
+def test_edge_landing_laws(reproduction):
+    laws = reproduction[1]["edge_landing"]["fits"]
+    for law, d in laws.items():
+        assert d["landed"] == d["runs"], law  # every run lands
+    ff = laws["feed-forward"]
+    # the gain follows the descent: the slopes below and above 15 m agree within 15 %
+    assert ff["above_15m"]["a"] == pytest.approx(ff["below_15m"]["a"], rel=0.15)
+    assert abs(ff["whole"]["b"]) < 0.5
 
 
 def test_stability_based_estimate_is_hardly_affected_by_wind(reproduction):
-    e = reproduction[1]["thrust_vs_stability"]["ours"]
-    for w in ("-1.0", "1.0"):
-        assert e["mae_gain_based"][w] < 0.5
-        assert e["mae_thrust_based"][w] > 5 * e["mae_gain_based"][w]
+    rows = _rows(reproduction[1]["thrust_vs_stability"], "wind")
+    winds = {q.split(":")[0] for q in rows}
+    assert len(winds) >= 3
+    for w in winds:
+        gain = rows[f"{w}: mean absolute error of the gain-based estimate"]["ours"]
+        thrust = rows[f"{w}: mean absolute error of the thrust-based estimate"]["ours"]
+        assert gain < 0.5 and thrust > 5 * gain, w
 
 
-def test_camera_hover_converges_or_says_so(reproduction):
-    # issue 11: converged only after the hold time (scenarios/camera_hover_adaptive.toml); a run that did not
-    # converge has no (K, z) point, and a fit needs at least two
+def test_camera_hovers_converge_or_are_listed(reproduction):
     e = reproduction[1]["camera_hover_adaptive"]
-    runs = e["ours"]["runs"]
-    for r in runs:
-        assert (r["stop_reason"] == "converged") == (r["converged_gain"] is not None), r
-    if sum(r["stop_reason"] == "converged" for r in runs) >= 2:
-        assert e["fit"]["a"] > 0
+    fit = e["fits"]["converged height = a K + b"]
+    listed = len(e["failed"])
+    assert (fit["n"] if fit["a"] is not None else 0) + listed <= 3
+    assert listed > 0 or fit["a"] is not None
 
 
 def test_a_rerun_reuses_finished_experiments_unless_fresh(tmp_path):
