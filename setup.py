@@ -13,7 +13,7 @@ setup(
     package_data={
         "pyco.export": ["c/*.c", "c/*.h"],
         "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu"],
-        "pyco.scenarios": ["*.toml", "paper/*.toml"],
+        "pyco.scenarios": ["*.toml", "paper/*.toml", "calibrations/*.json"],
     },
     include_package_data=False,
 )

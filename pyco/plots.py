@@ -3,8 +3,10 @@
 :func:`plot_result` draws the main signals that a result has, one panel per
 quantity, each axis with its quantity and unit; set points, thresholds and
 phase changes are labelled lines.  The height read from the gain is drawn only
-with the calibration it was made for (the result's ``gain_a``/``gain_b``
-settings), and named so.
+with the calibration it was made for: the legend names the calibration file and
+its fit (the result's ``calibration`` setting, see :mod:`pyco.calibration`); a
+calibration made for another loop is not drawn (the run's summary warns), and
+``a, b`` typed in by hand are labelled "uncalibrated".
 """
 from __future__ import annotations
 
@@ -43,15 +45,31 @@ def _label(result, name, quantity):
     return f"{quantity} [{unit}]" if unit and unit != "1" else quantity
 
 
+def _gain_height_legend(p) -> str | None:
+    """The legend of the gain-based height, or None when it must not be drawn.
+
+    With a calibration file: its name and fit, if it applies to the run's loop (else None).  With
+    ``a, b`` given by hand: the numbers, marked uncalibrated.  Otherwise (an unknown origin): None.
+    """
+    cal = p.get("calibration")
+    if isinstance(cal, dict):
+        if not cal.get("applies"):
+            return None
+        return f"from the gain, calibration {cal.get('label') or cal.get('name')}"
+    a, b = p.get("gain_a"), p.get("gain_b")
+    if a is None or b is None:
+        return None
+    return f"from the gain: z = {a:g} K {'+' if b >= 0 else '-'} {abs(b):g} m (uncalibrated: a, b given)"
+
+
 def _panels(result):
     """(title of the y axis, [(signal, style, legend)]) for each panel the result can fill."""
     r = result
     panels = []
     height = [("z", {"color": "k", "lw": 1.0}, "true height")]
-    if "z_hat_gain" in r:
-        a, b = r.parameters.get("gain_a"), r.parameters.get("gain_b")
-        cal = f"a K + b, a = {a:g} s, b = {b:g} m" if a is not None and b is not None else "a K + b"
-        height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, f"from the gain: {cal}"))
+    legend = _gain_height_legend(r.parameters) if "z_hat_gain" in r else None
+    if legend is not None:
+        height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, legend))
     if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
         valid = r["z_hat_thrust_valid"] > 0.5
         height.append(("z_hat_thrust", {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
@@ -86,6 +104,16 @@ def _panels(result):
     if "x" in r:
         panels.append((_label(r, "x", "x"), [("x", {"lw": 1.0}, "x")]))
     return panels
+
+
+def _height_limits(ax, z) -> None:
+    """Scale the height panel to the true height: an estimate that runs away (u_z / c^4 while
+    c^2 ramps up from 0) leaves the panel instead of flattening the true height to a line."""
+    z = z[np.isfinite(z)]
+    if len(z):
+        lo, hi = min(0.0, float(z.min())), float(z.max())
+        pad = 0.25 * (hi - lo) + 0.5
+        ax.set_ylim(lo - 0.2 * pad, hi + pad)
 
 
 def title_of(result, title=None) -> str:
@@ -125,6 +153,8 @@ def plot_result(result, path=None, title=None):
             if mask is not None:
                 y = np.where(mask, y, np.nan)
             ax.plot(t, y, label=legend, **style)
+        if ylabel.startswith("height") and len(t):
+            _height_limits(ax, np.asarray(result["z"], dtype=float))
         if ylabel.startswith("covariance") and p.get("cov_threshold") is not None:
             ax.axhline(p["cov_threshold"], color="r", lw=0.7, ls="-.",
                        label=f"detector threshold {p['cov_threshold']:g}")

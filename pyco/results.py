@@ -205,6 +205,9 @@ class Result:
                 out.append(f"the gain exceeded gain_max = {hi:g} (max {float(gain.max()):.4g})")
             if lo is not None and lo > 0 and np.any(gain < lo * (1 - 1e-12)):
                 out.append(f"the gain fell below gain_min = {lo:g} (min {float(gain.min()):.4g})")
+        cal = self.parameters.get("calibration")  # a calibration made for another loop (pyco.calibration)
+        if isinstance(cal, dict) and cal.get("warning"):
+            out.append(cal["warning"])
         return out
 
     def summary(self) -> dict:

@@ -1,6 +1,6 @@
 """Command-line interface: a thin argparse layer over the library, one module per command.
 
-``pyco.cli.run``, ``.sweep``, ``.build`` (build, validate, info), ``.reproduce``,
+``pyco.cli.run``, ``.sweep``, ``.calibrate``, ``.build`` (build, validate, info), ``.reproduce``,
 ``.bench``, ``.scenarios`` (and the stability command) hold the handlers; they are
 the only code of pyco that prints.
 
@@ -47,6 +47,11 @@ def _run(args):
 def _sweep(args):
     from .sweep import cmd_sweep
     return cmd_sweep(args)
+
+
+def _calibrate(args):
+    from .calibrate import cmd_calibrate
+    return cmd_calibrate(args)
 
 
 def _scenarios(args):
@@ -167,6 +172,21 @@ def make_parser() -> argparse.ArgumentParser:
                    help="on resume, run again the points that failed (default: keep their error)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_sweep)
+
+    s = sub.add_parser("calibrate", help="fit the gain-to-height calibration z = a K + b of a hover sweep")
+    s.add_argument("scenario", metavar="SCENARIO",
+                   help=_SCENARIO_HELP + "; its [sweep] needs fit = {x = \"converged_gain\", "
+                                         "y = \"converged_height\"}, e.g. paper/hover_adaptive")
+    s.add_argument("--out", metavar="DIR",
+                   help="output folder: the sweep and calibration.json; give an existing one to resume it "
+                        "(default: a new folder results/<scenario>-calibration-<timestamp>)")
+    s.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+                   help="parallel processes (default: number of cores)")
+    s.add_argument("--retry-failed", action="store_true",
+                   help="on resume, run again the points that failed (default: keep their error)")
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help=_SET_HELP + "; a smaller grid: --set 'sweep.plant.parameters.z0=[5.0, 20.0, 40.0]'")
+    s.set_defaults(func=_calibrate)
 
     s = sub.add_parser("stability", help="stability of the ZOH-discretized versus the continuous loop")
     s.add_argument("--z", default="1,10", help="heights in m, comma-separated (default: 1,10)")

@@ -10,9 +10,10 @@ It is undefined in hover (c = 0): the estimate is then held (0 before the
 first valid value) and ``valid`` is 0.
 
 ``GainHeightEstimator`` -- the stability-based estimate: on the edge of
-oscillation the gain is proportional to the height, ``z_hat = a K + b`` with
-``a, b`` from a calibration fit (the paper's simulated landings give
-``z = 0.1 K + 0.1``).
+oscillation the gain is proportional to the height, ``z_hat = a K + b``.  The
+factor belongs to the loop (period, delay, covariance window and set point), so
+``a, b`` have no default: they come from a calibration of the same loop
+(:mod:`pyco.calibration`, ``pyco calibrate``) or are given by hand.
 """
 from __future__ import annotations
 
@@ -54,14 +55,16 @@ class ThrustHeightEstimator(Component):
 
 
 class GainHeightEstimator(Component):
-    """Input ``gain``; output ``z_hat = a gain + b``."""
+    """Input ``gain``; output ``z_hat = a gain + b`` (``a`` in s, ``b`` in m, both required)."""
 
     inputs = ("gain",)
     outputs = ("z_hat",)
     units = {"z_hat": "m"}
 
-    def __init__(self, name, period, *, a=_Table.default("gain_a"), b=_Table.default("gain_b"), offset=0.0):
+    def __init__(self, name, period, *, a, b, offset=0.0):
         super().__init__(name, period, offset)
+        if a is None or b is None:
+            raise ValueError(f"{name}: a and b are required (a calibration of this loop), got a={a!r}, b={b!r}")
         check_options(_Table, name, gain_a=a, gain_b=b)
         self.a = float(a)
         self.b = float(b)

@@ -358,10 +358,33 @@ class Supervisor(Table):
 @dataclass(kw_only=True)
 class Estimators(Table):
     NAME = "estimators"
-    DOC = "Height estimators: thrust-based (van Breugel) and gain-based z = a K + b."
+    DOC = ("Height estimators: thrust-based (van Breugel) and gain-based z = a K + b (with [adaptive]; "
+           "only when a calibration or a, b are given).")
     thrust: bool = key(True, "bool", "thrust-based height z = u_z / c^4")
-    gain_a: float = key(0.1, "float", "gain-based height z = a K + b: a", "s", lo=-1e3, hi=1e3)
-    gain_b: float = key(0.1, "float", "gain-based height z = a K + b: b", "m", lo=-1e4, hi=1e4)
+    calibration: str | None = key(None, "path", "gain-based height from a calibration file of `pyco calibrate` "
+                                                "(relative to the scenario file); a run on another loop than "
+                                                "the calibration's warns and draws no gain-based height")
+    gain_a: float | None = key(None, "float", "gain-based height z = a K + b typed in by hand (uncalibrated; "
+                                              "with gain_b, instead of calibration): a", "s", lo=-1e3, hi=1e3)
+    gain_b: float | None = key(None, "float", "gain-based height z = a K + b typed in by hand: b", "m",
+                               lo=-1e4, hi=1e4)
+
+    def problems(self):
+        by_hand = [k for k in ("gain_a", "gain_b") if getattr(self, k) is not None]
+        if self.calibration is not None and by_hand:
+            return [("calibration", f"got both calibration and {' and '.join(by_hand)}, expected one of them "
+                                    "(a calibration file, or gain_a and gain_b by hand)")]
+        if len(by_hand) == 1:
+            other = "gain_b" if by_hand[0] == "gain_a" else "gain_a"
+            return [(by_hand[0], f"got {by_hand[0]} without {other}, expected both (z = gain_a K + gain_b)")]
+        if self.calibration is not None:
+            from ..calibration import CalibrationError, read_calibration
+
+            try:
+                read_calibration(self.calibration)
+            except CalibrationError as exc:
+                return [("calibration", str(exc))]
+        return []
 
 
 #: every table, in the order of a system's data flow

@@ -1,0 +1,466 @@
+"""The project's own gain-to-height calibration: ``z = a K + b`` from a hover sweep.
+
+On the edge of oscillation the gain of the divergence loop is proportional to
+the height, but the factor belongs to the loop: the sample period, the delay,
+the filter, the covariance window and pairing and the covariance set point all
+move the edge (``K = 2z/T`` for the bare ZOH loop; the delay lowers it).  A
+calibration is therefore a record of *which loop* it was made for as much as
+of its two numbers.  :func:`calibrate` runs a scenario's hover sweep
+(:func:`pyco.sweep.run_sweep`), fits ``z = a K + b`` over the runs whose hover
+converged (the supervisor's hold-time rule, see
+:mod:`pyco.components.supervisor`) and returns a :class:`Calibration` that
+carries
+
+* the fit (``a``, ``b``, their units, ``n``, mean, median and largest absolute
+  error) and the (K, z) points it was fitted to,
+* its source (the scenario, the SHA-256 of its text, the overrides, the pyco
+  version, the command that remakes it),
+* ``applies_to``: the loop settings it is valid for (:func:`loop_settings`),
+* the runs that were left out (failed or not converged) with their parameters.
+
+A scenario refers to a calibration file with ``[estimators] calibration``; the
+run compares ``applies_to`` with its own loop (:meth:`Calibration.mismatches`)
+and, on a mismatch, warns and keeps the height estimate out of the plot.
+
+What ``applies_to`` leaves out, and why: the initial height and the wind are
+what a hover sweep varies; the drag parameters do not move the hover's edge
+(the drag's slope is zero at v_air = 0, and the calibration's wind points carry
+its effect into the scatter); the outer loop's P and I change how fast the gain
+finds the edge, not where the edge is.  This module prints nothing (the command
+is :mod:`pyco.cli.calibrate`).
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from .errors import PycoError, ScenarioError
+
+#: what a calibration file says it is
+FORMAT = "pyco calibration 1"
+#: the ``[sweep] fit`` a calibration needs: the converged gain against the converged height
+FIT = {"x": "converged_gain", "y": "converged_height"}
+#: a fit needs at least this many converged runs
+MIN_POINTS = 3
+#: the loop settings a calibration is valid for, as scenario keys (effective values)
+LOOP_KEYS = ("plant.fmu", "observer.kind", "observer.period", "observer.delay", "observer.filter_tau",
+             "controller.kind", "controller.period", "controller.mass", "covariance.axis",
+             "covariance.window", "covariance.method", "covariance.pairing_offset", "adaptive.cov_ref")
+#: units of the loop settings, for messages
+LOOP_UNITS = {"observer.period": "s", "observer.delay": "s", "observer.filter_tau": "s",
+              "controller.period": "s", "controller.mass": "kg"}
+#: the name of the file :func:`calibrate` writes into its output folder
+FILE_NAME = "calibration.json"
+
+
+class CalibrationError(PycoError):
+    """A calibration could not be made (too few converged runs) or a file is not a calibration."""
+
+    exit_code = 1
+
+
+# --------------------------------------------------------------------------- the loop
+@functools.lru_cache(maxsize=16)
+def _fmu_default(fmu: str, name: str):
+    from .fmu import read_description
+
+    for v in read_description(fmu).modelVariables:
+        if v.name == name and v.causality == "parameter":
+            try:
+                return float(v.start)
+            except (TypeError, ValueError):
+                return None
+    return None
+
+
+def loop_settings(scn, *, plant: str | None = None, period: float | None = None,
+                  mass: float | None = None) -> dict:
+    """The settings of a scenario's loop that a calibration is valid for (:data:`LOOP_KEYS`).
+
+    Values are the effective ones (the controller's period defaults to the
+    observer's, its mass to the plant's ``m``).  ``plant``, ``period`` and
+    ``mass`` may be given when they are known already (a built system); the
+    plant is the FMU's model name, not its path or FMI version.
+    """
+    from .scenario.load import resolve_fmu
+
+    ob, ct, cov, ad = scn.observer, scn.controller, scn.covariance, scn.adaptive
+    fmu = resolve_fmu(scn) if plant is None or mass is None else None
+    if mass is None:
+        mass = ct.mass if ct.mass is not None else scn.plant.parameters.get("m", _fmu_default(str(fmu), "m"))
+    return {
+        "plant.fmu": plant if plant is not None else fmu.stem,
+        "observer.kind": ob.kind,
+        "observer.period": ob.period,
+        "observer.delay": ob.delay,
+        "observer.filter_tau": ob.filter_tau,
+        "controller.kind": ct.kind,
+        "controller.period": period if period is not None else (ct.period if ct.period is not None else ob.period),
+        "controller.mass": mass,
+        "covariance.axis": cov.axis if cov is not None else None,
+        "covariance.window": cov.window if cov is not None else None,
+        "covariance.method": cov.method if cov is not None else None,
+        "covariance.pairing_offset": cov.pairing_offset if cov is not None else None,
+        "adaptive.cov_ref": ad.cov_ref if ad is not None else None,
+    }
+
+
+def _same(x, y) -> bool:
+    if isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool) \
+            and not isinstance(y, bool):
+        return math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12)
+    return x == y
+
+
+def _show(key, value) -> str:
+    unit = LOOP_UNITS.get(key)
+    if isinstance(value, str):
+        return f'"{value}"'
+    if value is None:
+        return "not set"
+    return f"{value:g} {unit}" if unit and isinstance(value, (int, float)) else f"{value!r}"
+
+
+# --------------------------------------------------------------------------- the record
+@dataclass(frozen=True)
+class Calibration:
+    """A gain-to-height calibration ``z = a K + b`` and the loop it was made for.
+
+    Attributes
+    ----------
+    a, b : float
+        Slope (s: m of height per m/s of gain) and intercept (m).
+    n : int
+        Converged runs the fit was made from.
+    mae, median_ae, max_ae : float
+        Mean, median and largest absolute error of the fit over its points, in m.
+    source : dict
+        ``scenario``, ``sha256`` (of the scenario file's text), ``overrides``,
+        ``pyco_version``, ``command``.
+    applies_to : dict
+        The loop settings it is valid for (:data:`LOOP_KEYS` -> value).
+    points : list of dict
+        The fitted points: ``{"run_id", "values", "gain", "height"}``.
+    excluded : list of dict
+        The runs left out: ``{"run_id", "values", "reason", ...}``.
+    runs : int
+        Runs of the sweep.
+    path : Path or None
+        The file it was read from.
+    """
+
+    a: float
+    b: float
+    n: int
+    mae: float
+    median_ae: float
+    max_ae: float
+    source: dict
+    applies_to: dict
+    points: list = field(default_factory=list)
+    excluded: list = field(default_factory=list)
+    runs: int = 0
+    path: Path | None = None
+
+    unit_a: ClassVar[str] = "s"
+    unit_b: ClassVar[str] = "m"
+
+    def height(self, gain):
+        """The height estimate ``a K + b`` in m."""
+        return self.a * np.asarray(gain, float) + self.b
+
+    @property
+    def failed(self) -> list:
+        return [e for e in self.excluded if e["reason"] == "failed"]
+
+    @property
+    def not_converged(self) -> list:
+        return [e for e in self.excluded if e["reason"] == "not converged"]
+
+    @property
+    def fit_text(self) -> str:
+        """``z = 0.0712 K + 0.351 m`` with its errors."""
+        return (f"z = {self.a:.4g} K {'+' if self.b >= 0 else '-'} {abs(self.b):.3g} m "
+                f"(n = {self.n}, mae {self.mae:.3g} m, max {self.max_ae:.3g} m)")
+
+    @property
+    def label(self) -> str:
+        """The calibration's name (its file) and fit, for legends."""
+        name = self.path.name if self.path is not None else "calibration"
+        return f"{name}: {self.fit_text}"
+
+    def mismatches(self, settings: dict, *, landing_cov_ref: float | None = None) -> list[str]:
+        """Where a loop (:func:`loop_settings`) differs from :attr:`applies_to`, one text per setting.
+
+        ``landing_cov_ref``: the covariance set point of a landing phase, if it has one of its
+        own; the gain is on the same edge only at the calibration's set point.
+        """
+        out = []
+        for key in LOOP_KEYS:
+            if key not in self.applies_to:
+                continue
+            want, got = self.applies_to[key], settings.get(key)
+            if not _same(want, got):
+                out.append(f"{key} = {_show(key, got)} (calibrated with {_show(key, want)})")
+        want = self.applies_to.get("adaptive.cov_ref")
+        if landing_cov_ref is not None and want is not None and not _same(want, landing_cov_ref):
+            out.append(f"supervisor.landing_cov_ref = {landing_cov_ref:g} (calibrated with adaptive.cov_ref = "
+                       f"{want:g})")
+        return out
+
+    def to_dict(self) -> dict:
+        """The JSON record (see the module docstring)."""
+        return {"format": FORMAT, "relation": "z = a K + b (K: the gain on the edge of oscillation)",
+                "a": self.a, "b": self.b, "unit_a": self.unit_a, "unit_b": self.unit_b, "n": self.n,
+                "mae": self.mae, "median_ae": self.median_ae, "max_ae": self.max_ae,
+                "source": self.source, "applies_to": self.applies_to,
+                "runs": {"total": self.runs, "fitted": self.n, "not_converged": len(self.not_converged),
+                         "failed": len(self.failed)},
+                "excluded": self.excluded, "points": self.points}
+
+    def to_json(self) -> str:
+        from .results import jsonable
+
+        return json.dumps(jsonable(self.to_dict()), indent=2) + "\n"
+
+    def write(self, path) -> Path:
+        """Write the record to ``path`` atomically."""
+        from .results import write_atomic
+
+        write_atomic(path, self.to_json())
+        return Path(path)
+
+    def used(self, settings: dict, *, landing_cov_ref: float | None = None) -> dict:
+        """What a run records of the calibration it uses (``summary.json`` settings ``calibration``)."""
+        mismatch = self.mismatches(settings, landing_cov_ref=landing_cov_ref)
+        warning = None
+        if mismatch:
+            warning = (f"the calibration {self.path} does not apply to this loop: {'; '.join(mismatch)}; "
+                       f"the gain-based height is not drawn")
+        return {"file": str(self.path) if self.path else None, "name": self.path.name if self.path else None,
+                "a": self.a, "b": self.b, "n": self.n, "mae": self.mae, "max_ae": self.max_ae,
+                "source": {k: self.source.get(k) for k in ("scenario", "sha256", "command")},
+                "label": self.label, "applies": not mismatch, "mismatch": mismatch, "warning": warning}
+
+
+def _number(d, key, where):
+    v = d.get(key)
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        raise CalibrationError(f"{where}: not a pyco calibration: {key!r} is {v!r}, expected a finite number")
+    return float(v)
+
+
+def from_dict(d: dict, path=None) -> Calibration:
+    """A :class:`Calibration` from its JSON record; a record that is not one is a :class:`CalibrationError`."""
+    where = str(path) if path else "<calibration>"
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        got = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise CalibrationError(f"{where}: not a pyco calibration (format {got!r}, expected {FORMAT!r}; "
+                               f"made by pyco calibrate)")
+    for key in ("source", "applies_to"):
+        if not isinstance(d.get(key), dict):
+            raise CalibrationError(f"{where}: not a pyco calibration: {key!r} is missing or not an object")
+    n = d.get("n")
+    if not isinstance(n, int) or isinstance(n, bool) or n < 2:
+        raise CalibrationError(f"{where}: not a pyco calibration: 'n' is {n!r}, expected an integer >= 2")
+    runs = d.get("runs") if isinstance(d.get("runs"), dict) else {}
+    return Calibration(a=_number(d, "a", where), b=_number(d, "b", where), n=n,
+                       mae=_number(d, "mae", where), median_ae=_number(d, "median_ae", where),
+                       max_ae=_number(d, "max_ae", where), source=d["source"], applies_to=d["applies_to"],
+                       points=list(d.get("points") or []), excluded=list(d.get("excluded") or []),
+                       runs=int(runs.get("total", n)), path=Path(path) if path else None)
+
+
+def read_calibration(path) -> Calibration:
+    """Read a calibration file written by :func:`calibrate`."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+        d = json.loads(text)
+    except OSError as exc:
+        raise CalibrationError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise CalibrationError(f"{path}: not UTF-8 text") from None
+    except json.JSONDecodeError as exc:
+        raise CalibrationError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    return from_dict(d, path)
+
+
+# --------------------------------------------------------------------------- the fit
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _values(row, keys) -> dict:
+    return {k: row.get(k) for k in keys}
+
+
+def fit_converged(rows, keys=()) -> dict:
+    """Fit ``z = a K + b`` to the converged rows of a hover sweep.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`pyco.sweep.run_sweep` (``run_id``, the swept values, ``stop_reason``,
+        ``converged_gain``, ``converged_height``, ``final_*``, ``error``).
+    keys : sequence of str
+        The swept keys (recorded with each point and each excluded run).
+
+    Returns
+    -------
+    dict
+        ``a, b, n, mae, median_ae, max_ae, points, excluded``.  A run is fitted when its hover
+        converged (``stop_reason == "converged"`` with a finite gain and height); every other run is
+        in ``excluded`` with its reason (``failed`` or ``not converged``) and final state.
+
+    Raises
+    ------
+    CalibrationError
+        Fewer than :data:`MIN_POINTS` converged runs, or all at one gain.
+
+    Examples
+    --------
+    >>> rows = [{"run_id": str(i), "stop_reason": "converged", "converged_gain": k,
+    ...          "converged_height": 0.1 * k + 0.2} for i, k in enumerate((10.0, 20.0, 40.0))]
+    >>> f = fit_converged(rows)
+    >>> round(f["a"], 6), round(f["b"], 6), f["n"]
+    (0.1, 0.2, 3)
+    """
+    points, excluded = [], []
+    for r in rows:
+        values = _values(r, keys)
+        if r.get("stop_reason") == "error":
+            excluded.append({"run_id": r.get("run_id"), "values": values, "reason": "failed",
+                             "error": r.get("error")})
+        elif r.get("stop_reason") == "converged" and _finite(r.get(FIT["x"])) and _finite(r.get(FIT["y"])):
+            points.append({"run_id": r.get("run_id"), "values": values, "gain": float(r[FIT["x"]]),
+                           "height": float(r[FIT["y"]])})
+        else:
+            excluded.append({"run_id": r.get("run_id"), "values": values, "reason": "not converged",
+                             "stop_reason": r.get("stop_reason"), "end_time": r.get("end_time"),
+                             "final_height": r.get("final_height"), "final_gain": r.get("final_gain"),
+                             "final_cov": r.get("final_cov")})
+    k = np.array([p["gain"] for p in points], float)
+    z = np.array([p["height"] for p in points], float)
+    if len(points) < MIN_POINTS or np.ptp(k) == 0:
+        lines = [f"{len(points)} of {len(rows)} runs converged{' at one gain' if len(points) >= MIN_POINTS else ''}; "
+                 f"a calibration needs at least {MIN_POINTS} converged runs at different gains "
+                 f"({sum(e['reason'] == 'failed' for e in excluded)} of {len(excluded)} left out failed)"]
+        for e in excluded[:3]:
+            what = f"failed: {e.get('error')}" if e["reason"] == "failed" else f"stop {e.get('stop_reason')}"
+            lines.append(f"  {e['run_id']} ({', '.join(f'{k}={v!r}' for k, v in e['values'].items())}): {what}")
+        raise CalibrationError("\n".join(lines))
+    a, b = np.polyfit(k, z, 1)
+    res = np.abs(z - (a * k + b))
+    return {"a": float(a), "b": float(b), "n": len(points), "mae": float(res.mean()),
+            "median_ae": float(np.median(res)), "max_ae": float(res.max()), "points": points,
+            "excluded": excluded}
+
+
+# --------------------------------------------------------------------------- the command's work
+@dataclass
+class CalibrationPlan:
+    """A validated calibration: the sweep plan, the source record and the loop it is for."""
+
+    sweep: object  # pyco.sweep.SweepPlan
+    source: dict
+    applies_to: dict
+
+    @property
+    def runs(self) -> int:
+        return len(self.sweep.runs)
+
+
+def _scenario_name(path: Path, given) -> str:
+    """A shipped scenario by its name (``paper/hover_adaptive``), any other by the path as given."""
+    from .paths import scenario_dir
+
+    try:
+        rel = path.resolve().relative_to(scenario_dir().resolve())
+    except ValueError:
+        return str(given)
+    return rel.with_suffix("").as_posix()
+
+
+def command_text(scenario: str, overrides=()) -> str:
+    """The ``pyco calibrate`` command line that makes a calibration (``--out`` aside)."""
+    parts = ["pyco", "calibrate", scenario]
+    for ov in overrides:
+        parts += ["--set", ov]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
+    """Read a scenario, validate its hover sweep and the loop it calibrates; nothing runs.
+
+    The ``[sweep]`` needs ``fit = {x = "converged_gain", y = "converged_height"}`` and must not vary a
+    setting of :data:`LOOP_KEYS` (one calibration is for one loop).
+    """
+    from . import scenario as sc
+    from ._version import __version__
+    from .paths import scenario_path
+    from .sweep import plan_sweep
+
+    path = scenario_path(scenario)
+    overrides = [str(o) for o in overrides]
+    plan = plan_sweep(path, overrides)
+    fit = plan.options.get("fit")
+    if fit != FIT:
+        raise ScenarioError(f"{path}: [sweep] fit: got {fit!r}, expected {{x = \"converged_gain\", "
+                            f"y = \"converged_height\"}} (a hover sweep whose converged gain and height are fitted)")
+    settings, varied = None, []
+    for spec in plan.runs:
+        ls = loop_settings(sc.from_dict(plan.raw, spec.overrides, path=path))
+        if settings is None:
+            settings = ls
+        else:
+            varied += [k for k in LOOP_KEYS if not _same(settings[k], ls[k]) and k not in varied]
+    if varied:
+        raise ScenarioError(f"{path}: [sweep]: varies {', '.join(varied)}; a calibration is for one loop, "
+                            f"expected a sweep over heights and disturbances only")
+    if settings["adaptive.cov_ref"] is None:
+        raise ScenarioError(f"{path}: [adaptive]: missing, expected an adaptive hover (the gain on the edge)")
+    text = path.read_bytes()
+    name = _scenario_name(path, scenario)
+    source = {"scenario": name, "sha256": hashlib.sha256(text).hexdigest(), "overrides": overrides,
+              "pyco_version": __version__, "command": command_text(name, overrides)}
+    return CalibrationPlan(sweep=plan, source=source, applies_to=settings)
+
+
+def calibrate(plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None,
+              retry_failed: bool = False) -> Calibration:
+    """Run (or resume) a calibration's sweep in ``out_dir``, fit it, write ``out_dir/calibration.json``.
+
+    Parameters
+    ----------
+    plan : CalibrationPlan
+        From :func:`plan_calibration`.
+    out_dir : path
+        The sweep's folder (resumed if it holds an earlier run of the same grid).
+    jobs, progress, warn, retry_failed
+        As for :func:`pyco.sweep.run_sweep`.
+
+    Returns
+    -------
+    Calibration
+        With ``path`` the file written.  Failed and non-converged runs are in ``excluded``.
+    """
+    from .sweep import run_sweep
+
+    res = run_sweep(plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn,
+                    retry_failed=retry_failed)
+    f = fit_converged(res["rows"], plan.sweep.keys)
+    path = Path(out_dir) / FILE_NAME
+    cal = Calibration(a=f["a"], b=f["b"], n=f["n"], mae=f["mae"], median_ae=f["median_ae"], max_ae=f["max_ae"],
+                      source=plan.source, applies_to=plan.applies_to, points=f["points"], excluded=f["excluded"],
+                      runs=len(res["rows"]), path=path)
+    cal.write(path)
+    return cal
