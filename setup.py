@@ -14,7 +14,7 @@ setup(
         "pyco.export": ["c/*.c", "c/*.h"],
         "pyco.reproduce": ["paper.toml"],
         "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu"],
-        "pyco.scenarios": ["*.toml", "paper/*.toml"],
+        "pyco.scenarios": ["*.toml", "paper/*.toml", "calibrations/*.json"],
     },
     include_package_data=False,
 )
