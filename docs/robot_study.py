@@ -24,15 +24,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pyco.components.adaptive import AdaptiveGain  # noqa: E402
-from pyco.components.covariance import CovarianceMonitor  # noqa: E402
-from pyco.components.filters import LowPassFilter  # noqa: E402
-from pyco.components.observer import IdealObserver  # noqa: E402
-from pyco.components.velocity import VelocityController  # noqa: E402
-from pyco.export import default_fmu_path  # noqa: E402
-from pyco.fmu import FmuPlant  # noqa: E402
-from pyco.master import Connection, Master, System  # noqa: E402
-from pyco.analysis.velocity import continuous_critical_gain, critical_gain  # noqa: E402
+from pyco.analysis.velocity import continuous_critical_gain, critical_gain
+from pyco.components.adaptive import AdaptiveGain
+from pyco.components.covariance import CovarianceMonitor
+from pyco.components.filters import LowPassFilter
+from pyco.components.observer import IdealObserver
+from pyco.components.velocity import VelocityController
+from pyco.export import default_fmu_path
+from pyco.fmu import FmuPlant
+from pyco.master import Connection, Master, System
 
 #: the paper's real-drone fits z = a K + b (section "Real-world Experiments")
 PAPER_FITS = {"indoor hover": (0.81, 1.1), "indoor landing": (0.67, -0.2),
@@ -103,7 +103,7 @@ def section_slopes():
               + diffs)
     print("   (difference columns: ours - paper, relative to the paper's slope)")
     print("   sensitivity of the slope (delay 1.0 / 1.25 / 1.5 s):")
-    for label, kw in ((f"tau = 0 (ideal tracking)", dict(tau=0.0)),
+    for label, kw in (("tau = 0 (ideal tracking)", dict(tau=0.0)),
                       ("tau = 0.15 s", dict(tau=0.15)),
                       ("tau = 0.6 s", dict(tau=0.6)),
                       (f"tau = {TAU:g} s, theta filter 0.2 s", dict(tau=TAU, filter_tau=0.2)),

@@ -8,7 +8,6 @@ shared and noisy; the best run is the least disturbed one).
 """
 from __future__ import annotations
 
-import json
 import time
 
 PERIOD = 0.03

@@ -12,8 +12,8 @@ import ctypes
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 from .errors import PycoError, SimulationError
 
@@ -81,7 +81,7 @@ class FmuPlant:
         for name in self.outputs:
             self._var(name)
         self.parameters = dict(parameters or {})
-        for name, value in self.parameters.items():
+        for name in self.parameters:
             self._var(name, causality=("parameter",))
         self.units = {name: (self.variables[name].unit or "") for name in self.inputs + self.outputs}
         self.instance_name = instance_name

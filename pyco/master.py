@@ -37,8 +37,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from .components.base import Component
 from .errors import SimulationError, SystemBuildError

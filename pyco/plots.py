@@ -117,7 +117,7 @@ def plot_result(result, path=None, title=None):
     plt, fig, axes = _figure(len(panels))
     t = result.time
     p = result.parameters
-    for ax, (ylabel, lines) in zip(axes, panels):
+    for ax, (ylabel, lines) in zip(axes, panels, strict=True):
         for name, style, legend in lines:
             style = dict(style)
             mask = style.pop("mask", None)

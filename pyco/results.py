@@ -171,7 +171,7 @@ class Result:
             n = len(self)
             for lo in range(0, n, chunk_rows):
                 block = [a[lo:lo + chunk_rows].tolist() for a in arrays]
-                yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block))
+                yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block, strict=True))
 
         if path is None:
             return "".join(chunks())

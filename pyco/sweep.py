@@ -107,7 +107,7 @@ def parse_sweep(raw: dict, path=None) -> tuple[list[str], list[RunSpec], dict]:
         raise ScenarioError(f"{where} fit: expected {{x = ..., y = ...}}")
     runs = []
     for i, combo in enumerate(itertools.product(*axes)):
-        values = tuple(zip(keys, combo))
+        values = tuple(zip(keys, combo, strict=True))
         h = hashlib.sha1(json.dumps(values, sort_keys=True).encode()).hexdigest()[:8]
         runs.append(RunSpec(i, f"{i:04d}-{h}", values))
     return keys, runs, options
@@ -499,7 +499,7 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
 # --------------------------------------------------------------------------- Dask
 def _run_dask(address, args, todo, out, keep, report, timeout):
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import as_completed
     except ImportError:
         raise PycoError("--scheduler needs dask.distributed: pip install 'pyco[distributed]'") from None
     client = _connect(address, timeout)

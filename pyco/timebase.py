@@ -14,8 +14,8 @@ explicit ``ticks_per_second`` every value must be a whole number of ticks.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from fractions import Fraction
-from typing import Mapping
 
 from .errors import SystemBuildError
 

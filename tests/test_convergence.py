@@ -22,7 +22,7 @@ def _hover(**kw):
 
 def _feed(s, covs, gains, thetas=None):
     thetas = np.zeros(len(covs)) if thetas is None else thetas
-    for n, (c, g, th) in enumerate(zip(covs, gains, thetas)):
+    for n, (c, g, th) in enumerate(zip(covs, gains, thetas, strict=True)):
         s.step(n * T, (c, g, th, 10.0, 0.0))
         if s.stop_request:
             return n

@@ -14,11 +14,10 @@ import time
 import zipfile
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-import fmpy
 
 import pyco
 from pyco.errors import BuildError

@@ -259,11 +259,11 @@ def _bad_calls(h: Harness) -> dict:
     results = {}
     for name, (state, types, bad) in table.items():
         # 1. a NULL instance: an error status (nothing to log with)
-        null_status = h.call(name, (P, None), *zip(types, bad))
+        null_status = h.call(name, (P, None), *zip(types, bad, strict=True))
         # 2. bad arguments on an instance in the state where the call is otherwise allowed
         c = h.in_state(state)
         before = len(h.messages)
-        status = h.call(name, (P, c), *zip(types, bad))
+        status = h.call(name, (P, c), *zip(types, bad, strict=True))
         logged = [m for s, m in h.messages[before:] if s >= 3]
         h.free(c)
         results[name] = {"null": null_status, "status": status, "logged": logged}

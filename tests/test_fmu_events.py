@@ -15,12 +15,11 @@ from __future__ import annotations
 
 import shutil
 
+import fmpy
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
-import fmpy
 from fmpy import read_model_description
+from scipy.integrate import solve_ivp
 
 from pyco.export import default_fmu_path
 
@@ -160,5 +159,5 @@ def test_model_exchange_handles_the_clip_as_events(version):
     z = np.interp(samples[:, 0], res["time"], res["z"])
     assert np.max(np.abs(z - samples[:, 1])) < 1e-6
     # the indicator the FMU reports is the clip's argument
-    avail = [thrust_available(t, (0.0, vz), u) for t, vz in zip(res["time"], res["vz"])]
+    avail = [thrust_available(t, (0.0, vz), u) for t, vz in zip(res["time"], res["vz"], strict=True)]
     np.testing.assert_allclose(res["propeller.thrust_available"], avail, atol=1e-9)

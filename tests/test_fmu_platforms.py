@@ -293,7 +293,7 @@ def test_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, w
     np.testing.assert_array_equal(trajectory[:, 0], reference[:, 0])
     diff = np.abs(trajectory[:, 1:] - reference[:, 1:]).max(axis=0)
     print(f"{model} FMI {version}: Wine vs Linux, max |difference| "
-          + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff))
+          + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff, strict=True))
           + f"; wine run {elapsed:.2f} s")
     np.testing.assert_allclose(trajectory[:, 1:], reference[:, 1:], rtol=0, atol=1e-12)
 
@@ -312,7 +312,7 @@ def test_build_with_windows_binaries_is_byte_identical(tmp_path):
     assert [b.platforms for b in first] == [(LINUX[b.fmi_version], WINDOWS[b.fmi_version])
                                             for b in first]
     assert len(first) == 2
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert a.path.read_bytes() == b.path.read_bytes(), f"{a.path.name} differs between builds"
 
 

@@ -11,13 +11,13 @@ import subprocess
 import time
 import zipfile
 
+import fmpy
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
-import fmpy
 from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
 
 from pyco.export import EXPORTED_MODELS, default_fmu_path
 
@@ -172,9 +172,13 @@ def _slave(version, model="VerticalQuadrotor", log=None):
     kwargs = {"callbacks": None} if version == 2 else {}
     if log is not None:
         if version == 2:
-            from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-            from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
             from fmpy import calloc, free
+            from fmpy.fmi2 import (
+                fmi2CallbackAllocateMemoryTYPE,
+                fmi2CallbackFreeMemoryTYPE,
+                fmi2CallbackFunctions,
+                fmi2CallbackLoggerTYPE,
+            )
 
             def logger(env, name, status, category, message):
                 log.append(message.decode())
@@ -249,7 +253,7 @@ def test_variable_step_sizes_land_on_the_communication_points(version):
     set_([vrs["thrust"], vrs["thrust_x"]], [11.0, 0.5])
     steps = np.array([0.001, 0.03, 0.25, 0.0005, 0.7, 0.013, 1.0, 0.3])
     times = np.concatenate([[0.0], np.cumsum(steps)])
-    for t0, h in zip(times[:-1], steps):
+    for t0, h in zip(times[:-1], steps, strict=True):
         s.doStep(currentCommunicationPoint=t0, communicationStepSize=h)
     values = get([vrs["z"], vrs["vz"], vrs["x"], vrs["vx"]])
     s.freeInstance()
@@ -262,18 +266,18 @@ def test_variable_step_sizes_land_on_the_communication_points(version):
 def test_call_sequence_is_enforced_and_logged(version):
     log = []
     s, vrs, unzipdir = _slave(version, log=log)
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="DoStep failed with status 3"):
         s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
     assert any("DoStep must not be called in state Instantiated" in m for m in log), log
     _setup(s, version, vrs, {"m": 1.0})
     set_ = s.setReal if version == 2 else s.setFloat64
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="Set(Real|Float64) failed with status 3"):
         set_([vrs["m"]], [2.0])  # a fixed parameter after initialization
     assert any("parameter m (fixed)" in m for m in log), log
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="Set(Real|Float64) failed with status 3"):
         set_([vrs["z"]], [3.0])  # an output
     assert any("not settable" in m for m in log), log
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="DoStep failed with status 3"):
         s.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)  # wrong time
     assert any("differs from the time of the FMU" in m for m in log), log
     s.freeInstance()

@@ -114,8 +114,8 @@ def test_installed_pyco_validates_its_fmus_and_lists_its_scenarios(installed, el
 
 def test_a_checkout_uses_its_own_folders():
     """Editable install or ``python -m pyco`` in the checkout: ``pyco build`` rewrites the checkout's fmus/."""
-    from pyco.cli import make_parser
     from pyco.cli import build as cli_build
+    from pyco.cli import make_parser
 
     assert paths.checkout() == ROOT
     assert paths.fmu_dir() == ROOT / "fmus" and paths.scenario_dir() == ROOT / "scenarios"

@@ -215,7 +215,7 @@ def hurwitz_instability_gain(den, num):
     """Smallest K > 0 where the quartic a4 s^4 + ... + a0 = den + K num loses
     Hurwitz stability: Delta_3 = a3 a2 a1 - a1^2 a4 - a3^2 a0 = 0 (a cubic in K)."""
     P = np.polynomial.Polynomial
-    a4, a3, a2, a1, a0 = (P([d, n]) for d, n in zip(den, num))
+    a4, a3, a2, a1, a0 = (P([d, n]) for d, n in zip(den, num, strict=True))
     delta3 = a3 * a2 * a1 - a1 * a1 * a4 - a3 * a3 * a0
     roots = delta3.roots()
     return min(r.real for r in roots if abs(r.imag) < 1e-9 * abs(r) and r.real > 1e-9)

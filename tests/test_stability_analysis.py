@@ -53,7 +53,7 @@ def zoh_by_quadrature(A, B, T, n=4000):
     t = np.linspace(0.0, T, n + 1)
     w = np.ones(n + 1)
     w[1:-1:2], w[2:-1:2] = 4.0, 2.0
-    G = sum(wi * expm_series(np.asarray(A) * ti) for wi, ti in zip(w, t)) * (T / (3 * n))
+    G = sum(wi * expm_series(np.asarray(A) * ti) for wi, ti in zip(w, t, strict=True)) * (T / (3 * n))
     return expm_series(np.asarray(A) * T), G @ np.asarray(B, float)
 
 
@@ -241,7 +241,7 @@ def test_library_modules_print_nothing_and_import_no_cli(path):
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
             assert node.func.id != "print", f"{path.name}:{node.lineno}: print()"
         if isinstance(node, ast.Attribute) and node.attr in ("stdout", "stderr"):
-            assert False, f"{path.name}:{node.lineno}: sys.{node.attr}"
+            pytest.fail(f"{path.name}:{node.lineno}: sys.{node.attr}")
         if isinstance(node, ast.ImportFrom) and node.module:
             assert "cli" not in node.module.split(".") and "command" not in node.module, \
                 f"{path.name}:{node.lineno}: imports {node.module}"

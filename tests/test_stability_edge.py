@@ -66,10 +66,13 @@ def test_thrust_controlled_fmu_loop_of_the_paper_simulations():
 
 def test_drag_heights_follow_the_paper_formula():
     T, theta, drag = 0.03, -0.05, 0.5
-    p_of_z = lambda z: 2 * drag * abs(theta * z)
+
+    def p_of_z(z):
+        return 2 * drag * abs(theta * z)
+
     line = edge_of_oscillation_line(HOVER_HEIGHTS, T, theta_ref=theta, drag=drag,
                                     plant=vertical(theta, p_of_z))
-    for z, k in zip(line.heights, line.critical_gains):
+    for z, k in zip(line.heights, line.critical_gains, strict=True):
         p, vz, E = p_of_z(z), theta * z, math.exp(p_of_z(z) * T)
         ref = (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz
                                                   + (2 * p * E - 2 * p) * z)

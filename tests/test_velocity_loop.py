@@ -14,14 +14,20 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from pyco.analysis.velocity import (
+    continuous_critical_gain,
+    critical_gain,
+    lag_samples,
+    linearize_fmu,
+    plant_matrices,
+    spectral_radius,
+)
 from pyco.components.filters import LowPassFilter
 from pyco.components.observer import IdealObserver
 from pyco.components.velocity import VelocityController
 from pyco.export import default_fmu_path
 from pyco.fmu import FmuPlant
 from pyco.master import Connection, Master, System
-from pyco.analysis.velocity import (continuous_critical_gain, critical_gain, lag_samples,
-                                linearize_fmu, plant_matrices, spectral_radius)
 
 T = 1 / 15          # the robot's image rate
 TAU = 0.3

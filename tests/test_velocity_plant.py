@@ -8,12 +8,11 @@ The schedule drives the command saturation and both thrust limits.
 """
 from __future__ import annotations
 
+import fmpy
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
-import fmpy
 from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
 
 from pyco.export import default_fmu_path
 
@@ -114,7 +113,7 @@ def test_the_schedule_exercises_the_saturation_and_both_thrust_limits():
     """The reference itself hits every limit (so the trajectory test covers them)."""
     ref = reference(GRID)
     cmd = command(GRID)
-    limited, thrust = np.array([forces(t, v, c, PARAMS)[:2] for t, v, c in zip(GRID, ref[1], cmd)]).T
+    limited, thrust = np.array([forces(t, v, c, PARAMS)[:2] for t, v, c in zip(GRID, ref[1], cmd, strict=True)]).T
     assert np.any(np.abs(cmd) > PARAMS["vz_cmd_max"]) and np.max(np.abs(limited)) == 0.75
     assert np.any(thrust == PARAMS["thrust_min"]) and np.any(thrust == PARAMS["thrust_max"])
     assert np.any((thrust > PARAMS["thrust_min"]) & (thrust < PARAMS["thrust_max"]))
@@ -125,7 +124,7 @@ def test_outputs_follow_the_equations():
     t, vz = res["time"], res["vz"]
     cmd = command(t)
     ok = ~np.isin(np.round(t, 10), [s[0] for s in SCHEDULE[1:]])  # FMPy records before the switch
-    expected = np.array([forces(ti, v, c, PARAMS) for ti, v, c in zip(t, vz, cmd)]).T
+    expected = np.array([forces(ti, v, c, PARAMS) for ti, v, c in zip(t, vz, cmd, strict=True)]).T
     limited, thrust, eff, drag, v_air = expected
     np.testing.assert_allclose(res["vz_cmd_limited"][ok], limited[ok], atol=1e-12)
     np.testing.assert_allclose(res["thrust"][ok], thrust[ok], atol=1e-9)
@@ -160,7 +159,7 @@ def test_first_order_velocity_response_in_vacuum(version):
     np.testing.assert_allclose(res["z"], p["z0"] + c * t + p["tau"] * (p["vz0"] - c) * (1 - e),
                                atol=1e-9)
     # hover thrust m g plus the loop's correction; the default limits stay inactive
-    assert 0.0 < res["thrust"].min() and res["thrust"].max() < 8.2
+    assert res["thrust"].min() > 0.0 and res["thrust"].max() < 8.2
 
 
 def test_default_parameters_are_the_documented_choices():

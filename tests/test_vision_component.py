@@ -40,7 +40,7 @@ def test_tracks_theta_along_a_descent(prime):
     if not prime:
         assert out[0][2] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)   # first frame: no estimate
     # primed: the first frame is compared with one rendered a period earlier
-    for t, (x, z, vx, vz), y in out[0 if prime else 1:]:
+    for t, (_x, z, vx, vz), y in out[0 if prime else 1:]:
         assert y[5] == 1.0
         # truth at the frame instant; tolerance: the constant-velocity relation is exact and
         # the exponential descent changes vz/z by theta_z**2 dt = 0.0013 1/s over a frame
@@ -52,7 +52,7 @@ def test_tracks_theta_along_a_descent(prime):
 
 def test_corner_reuse_also_tracks_theta():
     cam = CameraObserver("cam", 1 / FPS, redetect_below=25)
-    for t, (x, z, vx, vz), y in _run(cam, 30)[1:]:
+    for _t, (_x, z, vx, vz), y in _run(cam, 30)[1:]:
         assert y[0] == pytest.approx(vz / z, abs=0.01)
         assert y[1] == pytest.approx(vx / z, abs=0.01)
 
@@ -79,7 +79,7 @@ def test_motion_blur_still_tracks_theta():
     out = _run(cam, 10)
     _run(sharp, 10)
     assert cam.last_image.tobytes() != sharp.last_image.tobytes()
-    for t, (x, z, vx, vz), y in out[1:]:
+    for _t, (_x, z, vx, vz), y in out[1:]:
         assert y[5] == 1.0
         assert y[0] == pytest.approx(vz / z, abs=0.01)
         assert y[1] == pytest.approx(vx / z, abs=0.01)
@@ -112,7 +112,7 @@ def test_image_file_texture_tracks_theta(tmp_path):
     path = tmp_path / "gravel.png"
     cv2.imwrite(str(path), img)
     cam = CameraObserver("cam", 1 / FPS, texture=path, texture_extent=20.0)
-    for t, (x, z, vx, vz), y in _run(cam, 10, z0=4.0)[1:]:
+    for _t, (_x, z, vx, vz), y in _run(cam, 10, z0=4.0)[1:]:
         assert y[5] == 1.0
         assert y[0] == pytest.approx(vz / z, abs=0.01)
         assert y[1] == pytest.approx(vx / z, abs=0.01)

@@ -349,11 +349,11 @@ def _trim(session, x, spec, method, step, tol=1e-11, max_iter=30):
         except np.linalg.LinAlgError:
             raise PycoError(f"{session.md.modelName}: cannot trim {', '.join(names)} "
                             "(the thrust has no effect on the velocity)") from None
-        inputs = {n: inputs[n] + d for n, d in zip(names, du)}
+        inputs = {n: inputs[n] + d for n, d in zip(names, du, strict=True)}
     f = session.derivatives(x, inputs)[rows]
     if np.max(np.abs(f)) > 1e3 * tol:
         raise PycoError(f"{session.md.modelName}: trim did not converge "
-                        f"(residual {np.max(np.abs(f)):.3g}) at {dict(zip(session.state_names, x))}")
+                        f"(residual {np.max(np.abs(f)):.3g}) at {dict(zip(session.state_names, x, strict=True))}")
     return inputs
 
 
@@ -436,7 +436,7 @@ def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, w
     v = x[names.index(spec.velocity)]
     C[0, names.index("z")] = -v / z**2
     C[0, names.index(spec.velocity)] += 1.0 / z
-    op = OperatingPoint(states=dict(zip(names, map(float, x))),
+    op = OperatingPoint(states=dict(zip(names, map(float, x), strict=True)),
                         inputs={k: float(v) for k, v in inputs.items()},
                         parameters=params, mass=float(mass))
     return LinearPlant(A=A, B=b_thrust * mass, C=C, D=np.zeros((1, 1)), state_names=names,

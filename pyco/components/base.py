@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 
 class Component(abc.ABC):

@@ -51,7 +51,7 @@ def sample_cov(xs, ys) -> float:
     n = len(xs)
     mx = sum(xs) / n
     my = sum(ys) / n
-    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / (n - 1)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / (n - 1)
 
 
 class CovarianceMonitor(Component):

@@ -69,20 +69,17 @@ HOVER, LANDING, FINAL = 0, 1, 2
 PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}
 
 
-D = _Table.default
-
-
 class Supervisor(Component):
     inputs = ("cov", "gain", "theta", "z", "detected")
     input_defaults = {"theta": 0.0, "detected": 0.0}
     outputs = ("theta_ref", "cov_ref", "phase", "i", "adapt")
     units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N", "adapt": "1"}
 
-    def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=D("epsilon"), start_cov=None,
-                 landing=D("landing"), landing_method=D("landing_method"), landing_theta_ref=D("landing_theta_ref"), landing_cov_ref=None,
-                 ramp_time=D("ramp_time"), gain_min=D("gain_min"), min_hover_time=D("min_hover_time"),
-                 hover_i=0.0, landing_i=None, hold_time=D("hold_time"), gain_tolerance=D("gain_tolerance"),
-                 theta_tolerance=D("theta_tolerance"), offset=0.0):
+    def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=_Table.default("epsilon"), start_cov=None,
+                 landing=_Table.default("landing"), landing_method=_Table.default("landing_method"), landing_theta_ref=_Table.default("landing_theta_ref"), landing_cov_ref=None,
+                 ramp_time=_Table.default("ramp_time"), gain_min=_Table.default("gain_min"), min_hover_time=_Table.default("min_hover_time"),
+                 hover_i=0.0, landing_i=None, hold_time=_Table.default("hold_time"), gain_tolerance=_Table.default("gain_tolerance"),
+                 theta_tolerance=_Table.default("theta_tolerance"), offset=0.0):
         super().__init__(name, period, offset)
         check_options(_Table, name, epsilon=epsilon, start_cov=start_cov, landing=landing, landing_method=landing_method,
                       landing_theta_ref=landing_theta_ref, landing_cov_ref=landing_cov_ref, ramp_time=ramp_time,
@@ -154,10 +151,9 @@ class Supervisor(Component):
                 else:
                     self.events.append((t, "converged", {"height": z, "gain": gain, "cov": cov}))
                     self.stop_request = "converged"
-        elif self._phase == LANDING:
-            if gain <= self.gain_min or detected > 0.5:
-                self._enter(FINAL, t, z, gain)
-                self.stop_request = "final_landing"
+        elif self._phase == LANDING and (gain <= self.gain_min or detected > 0.5):
+            self._enter(FINAL, t, z, gain)
+            self.stop_request = "final_landing"
         if self._phase == HOVER:
             return (0.0, self.hover_cov_ref, float(HOVER), self.hover_i, 1.0)
         ref = self.landing_theta_ref

@@ -411,7 +411,7 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     alg_names = [s.name() for s in algs]
     alias = {}
     for x in states:
-        for s, n in zip(algs, alg_names):
+        for n in alg_names:
             if public(n) and n not in alias.values() and ca.is_equal(solution[n], x, 2):
                 alias[x.name()] = n
                 break
@@ -666,7 +666,7 @@ def check_class_name(lib: ModelicaLibrary, full_name: str) -> None:
                     "digits and '_' (no quoted names)")
 
 
-def check_text(lib: ModelicaLibrary, full_name: str, model: "ExplicitModel") -> None:
+def check_text(lib: ModelicaLibrary, full_name: str, model: ExplicitModel) -> None:
     """Refuse any name, description or unit that may not reach C or XML as it is.
 
     Names (the model's qualified name and every exported variable) must be

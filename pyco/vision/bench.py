@@ -17,7 +17,6 @@ core (``cv2.setNumThreads(1)``).
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 

@@ -78,7 +78,7 @@ class GroundTexture:
     mean: float = GROUND_MEAN
 
     @classmethod
-    def from_array(cls, image, texel: float, *, pad_to_pow2: bool = False) -> "GroundTexture":
+    def from_array(cls, image, texel: float, *, pad_to_pow2: bool = False) -> GroundTexture:
         """Make a one-layer texture from a 2-D array of grey levels.
 
         Parameters
