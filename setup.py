@@ -4,6 +4,7 @@ The checkout keeps them at the top (``fmus/``, ``scenarios/``: the layout is fix
 installed, they are the data packages ``pyco/fmus`` and ``pyco/scenarios``, where
 :mod:`pyco.paths` looks first.  Everything else is configured in ``pyproject.toml``.
 """
+
 from setuptools import find_namespace_packages, setup
 
 setup(

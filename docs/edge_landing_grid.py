@@ -12,6 +12,7 @@ Usage::
     python docs/edge_landing_grid.py --feedforward        # with the feed-forward of the descent
     python docs/edge_landing_grid.py --method exponential # exponential-gain landing
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,8 +58,12 @@ def fits(runs):
     K = np.concatenate([r["K"] for r in runs]) if runs else np.zeros(0)
     Z = np.concatenate([r["z"] for r in runs]) if runs else np.zeros(0)
     lo, hi = Z < SPLIT, Z >= SPLIT
-    return {"below": fit(K[lo], Z[lo]), "above": fit(K[hi], Z[hi]), "all": fit(K, Z),
-            "n": (int(lo.sum()), int(hi.sum()))}
+    return {
+        "below": fit(K[lo], Z[lo]),
+        "above": fit(K[hi], Z[hi]),
+        "all": fit(K, Z),
+        "n": (int(lo.sum()), int(hi.sum())),
+    }
 
 
 def overrides_for(feedforward=False, method="adaptive"):
@@ -76,8 +81,7 @@ def main(argv=None):
     with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as ex:
         runs = list(ex.map(run_one, args.heights, [ov] * len(args.heights)))
     for r in runs:
-        print(f"z0 = {r['z0']:5.1f} m  stop = {r['stop']:14s} final z = {r['final_z']:7.3f} m  "
-              f"pairs = {len(r['K'])}")
+        print(f"z0 = {r['z0']:5.1f} m  stop = {r['stop']:14s} final z = {r['final_z']:7.3f} m  pairs = {len(r['K'])}")
     f = fits(runs)
     (a1, b1), (a2, b2), (a, b) = f["below"], f["above"], f["all"]
     print(f"below {SPLIT:g} m: z = {a1:.4f} K {b1:+.3f}  (n = {f['n'][0]})")

@@ -6,6 +6,7 @@ FMU stepped the same number of times with a constant input, in the same
 process and run.  Each figure is the best of ``repeats`` runs (the machines are
 shared and noisy; the best run is the least disturbed one).
 """
+
 from __future__ import annotations
 
 import time
@@ -54,10 +55,22 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
     inp = np.array([(0.0, 9.81), (stop, 9.81)], dtype=[("time", float), ("thrust", float)])
 
     def run_fmpy():
-        fmpy.simulate_fmu(fmu, stop_time=stop, output_interval=PERIOD, fmi_type="CoSimulation",
-                          input=inp, start_values={"z0": 10.0}, output=["z", "vz"])
+        fmpy.simulate_fmu(
+            fmu,
+            stop_time=stop,
+            output_interval=PERIOD,
+            fmi_type="CoSimulation",
+            input=inp,
+            start_values={"z0": 10.0},
+            output=["z", "vz"],
+        )
 
     t_pyco = _best(run_pyco, repeats)
     t_fmpy = _best(run_fmpy, repeats)
-    return {"steps": steps, "pyco_us_per_step": 1e6 * t_pyco / steps, "fmpy_us_per_step": 1e6 * t_fmpy / steps,
-            "ratio": t_pyco / t_fmpy, "events": n_events[-1]}
+    return {
+        "steps": steps,
+        "pyco_us_per_step": 1e6 * t_pyco / steps,
+        "fmpy_us_per_step": 1e6 * t_fmpy / steps,
+        "ratio": t_pyco / t_fmpy,
+        "events": n_events[-1],
+    }

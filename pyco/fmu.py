@@ -6,6 +6,7 @@ functions through FMPy's ctypes bindings with pre-allocated buffers; one choke
 point, :meth:`FmuPlant._check`, turns every status above *warning* into a
 :class:`~pyco.errors.SimulationError` naming the function and the status.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -60,8 +61,14 @@ class FmuPlant:
     plant as a context manager or call :meth:`close` in a ``finally``.
     """
 
-    def __init__(self, path, inputs=None, outputs=None, parameters: Mapping[str, float] | None = None,
-                 instance_name: str = "plant"):
+    def __init__(
+        self,
+        path,
+        inputs=None,
+        outputs=None,
+        parameters: Mapping[str, float] | None = None,
+        instance_name: str = "plant",
+    ):
         self.path = Path(path)
         self.md = read_description(self.path)
         if self.md.coSimulation is None:
@@ -122,6 +129,7 @@ class FmuPlant:
             par_val = [float(self.parameters[n]) for n in self.parameters]
             if self.fmi_version.startswith("2"):
                 from fmpy.fmi2 import FMU2Slave
+
                 fmu = FMU2Slave(guid=self.md.guid, **kw)
                 fmu.instantiate()
                 self._fmu = fmu
@@ -134,6 +142,7 @@ class FmuPlant:
                 self._c_set, self._c_get, self._c_step = f["fmi2SetReal"], f["fmi2GetReal"], f["fmi2DoStep"]
             else:
                 from fmpy.fmi3 import FMU3Slave
+
                 fmu = FMU3Slave(guid=self.md.instantiationToken, **kw)
                 fmu.instantiate()
                 self._fmu = fmu
@@ -166,8 +175,13 @@ class FmuPlant:
         if self.fmi_version.startswith("3"):
             self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             self._last = ctypes.c_double()
-            self._step_args = (True, ctypes.byref(self._b1), ctypes.byref(self._b2),
-                               ctypes.byref(self._b3), ctypes.byref(self._last))
+            self._step_args = (
+                True,
+                ctypes.byref(self._b1),
+                ctypes.byref(self._b2),
+                ctypes.byref(self._b3),
+                ctypes.byref(self._last),
+            )
             self._get_args = (self._comp, self._vr_out, nout, self._val_out, nout)
             self._set_args = (self._comp, self._vr_in, nin, self._val_in, nin)
         else:
@@ -202,8 +216,8 @@ class FmuPlant:
     def _check(self, status: int, function: str, t: float) -> None:
         if status > 1:
             raise SimulationError(
-                f"{function} returned {_STATUS.get(status, status)} at t = {t:.6g} s",
-                time=t, component="plant")
+                f"{function} returned {_STATUS.get(status, status)} at t = {t:.6g} s", time=t, component="plant"
+            )
 
     def set_inputs(self, values: Sequence[float], t: float) -> None:
         """Set the inputs (in the order of :attr:`inputs`)."""

@@ -33,6 +33,7 @@ is not connected is wired to a constant holding that default.  The system
 declares its main signals (``z``, ``theta_measured``, ``thrust`` ...), so a
 :class:`~pyco.results.Result` knows what to summarise and plot.
 """
+
 from __future__ import annotations
 
 import math
@@ -102,9 +103,16 @@ class System:
         The main settings of the system (``{"gain": 20.0, ...}``), kept in the result.
     """
 
-    def __init__(self, plant, components: Sequence[Component], connections: Sequence[Connection],
-                 ticks_per_second: int | None = None, *, main: dict | None = None,
-                 parameters: dict | None = None):
+    def __init__(
+        self,
+        plant,
+        components: Sequence[Component],
+        connections: Sequence[Connection],
+        ticks_per_second: int | None = None,
+        *,
+        main: dict | None = None,
+        parameters: dict | None = None,
+    ):
         self.plant = plant
         self.components = list(components)
         self.connections = list(connections)
@@ -137,20 +145,26 @@ class System:
                 raise SystemBuildError(f"{con.target} is connected twice")
             if tc == PLANT:
                 if ti not in plant.inputs:
-                    raise SystemBuildError(f"connection target {con.target!r}: the plant has no input {ti!r} "
-                                           f"(inputs: {', '.join(plant.inputs)})")
+                    raise SystemBuildError(
+                        f"connection target {con.target!r}: the plant has no input {ti!r} "
+                        f"(inputs: {', '.join(plant.inputs)})"
+                    )
             elif tc not in self.by_name:
                 raise SystemBuildError(f"connection target {con.target!r}: no component {tc!r}")
             elif ti not in self.by_name[tc].inputs:
-                raise SystemBuildError(f"connection target {con.target!r}: {tc} has no input {ti!r} "
-                                       f"(inputs: {', '.join(self.by_name[tc].inputs)})")
+                raise SystemBuildError(
+                    f"connection target {con.target!r}: {tc} has no input {ti!r} "
+                    f"(inputs: {', '.join(self.by_name[tc].inputs)})"
+                )
             if con.source not in index:
                 raise SystemBuildError(f"connection source {con.source!r} is not a signal of the system")
             if not (isinstance(con.delay, (int, float)) and math.isfinite(con.delay) and con.delay >= 0):
                 raise SystemBuildError(f"{con.target}: delay must be >= 0 s, got {con.delay!r}")
             if con.delay > 0 and sc == PLANT:
-                raise SystemBuildError(f"{con.target}: a delay on a continuous plant output is not "
-                                       f"defined; sample it with a component first")
+                raise SystemBuildError(
+                    f"{con.target}: a delay on a continuous plant output is not "
+                    f"defined; sample it with a component first"
+                )
             targets[con.target] = con
         #: unconnected inputs wired to their declared default value
         self.input_constants: dict[str, float] = {}
@@ -212,8 +226,9 @@ class System:
         while remaining:
             ready = [n for n in remaining if hard[n] <= set(done)]
             if not ready:
-                raise SystemBuildError("algebraic loop without delay or sampling between "
-                                       + " -> ".join(self._cycle(hard, remaining)))
+                raise SystemBuildError(
+                    "algebraic loop without delay or sampling between " + " -> ".join(self._cycle(hard, remaining))
+                )
             best = next((n for n in ready if soft[n] <= set(done)), ready[0])
             done.append(best)
             remaining.remove(best)
@@ -226,7 +241,7 @@ class System:
         while node not in path:
             path.append(node)
             node = next(p for p in sorted(hard[node]) if p in remaining)
-        return path[path.index(node):] + [node]
+        return path[path.index(node) :] + [node]
 
 
 class _Fire:
@@ -238,10 +253,10 @@ class _Fire:
         self.comp = comp
         self.next_tick = next_tick
         self.period = period
-        self.inputs = inputs      # value indices of the inputs, in order
-        self.base = base          # value index of the first output
-        self.n = n                # number of outputs
-        self.delayed = delayed    # [(output k, [_DelayLine, ...]), ...]
+        self.inputs = inputs  # value indices of the inputs, in order
+        self.base = base  # value index of the first output
+        self.n = n  # number of outputs
+        self.delayed = delayed  # [(output k, [_DelayLine, ...]), ...]
 
 
 class _DelayLine:
@@ -262,8 +277,15 @@ class Master:
     def __init__(self, system: System):
         self.system = system
 
-    def run(self, end_time: float, *, stops: Sequence[StopBelow] = (), recorder: Recorder | None = None,
-            metadata: dict | None = None, progress=None) -> Result:
+    def run(
+        self,
+        end_time: float,
+        *,
+        stops: Sequence[StopBelow] = (),
+        recorder: Recorder | None = None,
+        metadata: dict | None = None,
+        progress=None,
+    ) -> Result:
         """Simulate from 0 to ``end_time`` seconds (or an earlier stop).
 
         Parameters
@@ -326,14 +348,24 @@ class Master:
             c.reset()
             out0 = list(c.initial_outputs())
             if len(out0) != len(c.outputs):
-                raise SystemBuildError(f"{c.name}: initial_outputs() gave {len(out0)} values "
-                                       f"for {len(c.outputs)} outputs")
+                raise SystemBuildError(
+                    f"{c.name}: initial_outputs() gave {len(out0)} values for {len(c.outputs)} outputs"
+                )
             base = index[f"{c.name}.{c.outputs[0]}"] if c.outputs else 0
-            vals[base:base + len(out0)] = out0
+            vals[base : base + len(out0)] = out0
             in_idx = [slot_of_target[f"{c.name}.{i}"] for i in c.inputs]
             dly = [(k, out_lines[base + k]) for k in range(len(c.outputs)) if base + k in out_lines]
-            fires.append(_Fire(c, sysm.ticks.get(f"{c.name}.offset", 0), sysm.ticks[f"{c.name}.period"],
-                               in_idx, base, len(c.outputs), dly))
+            fires.append(
+                _Fire(
+                    c,
+                    sysm.ticks.get(f"{c.name}.offset", 0),
+                    sysm.ticks[f"{c.name}.period"],
+                    in_idx,
+                    base,
+                    len(c.outputs),
+                    dly,
+                )
+            )
         for line in lines:
             vals[line.slot] = vals[line.source]
         plant_in_idx = []
@@ -375,9 +407,10 @@ class Master:
                         out = c.step(t, [vals[i] for i in f.inputs])
                         base, n = f.base, f.n
                         if len(out) != n:
-                            raise SimulationError(f"{c.name}.step returned {len(out)} values for {n} outputs",
-                                                  time=t, component=c.name)
-                        vals[base:base + n] = out
+                            raise SimulationError(
+                                f"{c.name}.step returned {len(out)} values for {n} outputs", time=t, component=c.name
+                            )
+                        vals[base : base + n] = out
                         self._check_finite(vals, names, base, base + n, t, c.name)
                         for k, lst in f.delayed:
                             v = out[k]
@@ -422,12 +455,13 @@ class Master:
                         break
             except SimulationError as exc:
                 stop_reason = "error"
-                error = {"message": str(exc), "time": exc.time, "component": exc.component,
-                         "signal": exc.signal}
+                error = {"message": str(exc), "time": exc.time, "component": exc.component, "signal": exc.signal}
         finally:
             plant.close()
-        events = sorted(((te, c.name, kind, details) for c in sysm.components for (te, kind, details) in c.events),
-                        key=lambda e: e[0])
+        events = sorted(
+            ((te, c.name, kind, details) for c in sysm.components for (te, kind, details) in c.events),
+            key=lambda e: e[0],
+        )
         meta = dict(metadata or {})
         meta.setdefault("ticks_per_second", N)
         if hasattr(plant, "token"):
@@ -436,14 +470,28 @@ class Master:
             meta.setdefault("fmu", str(plant.path))
         ticks, data = recorder.arrays()
         aliases = {t: s for t, s in sysm.target_source.items() if t != s}
-        return Result(ticks, N, {n: data[:, i] for i, n in enumerate(names)}, units, events=events,
-                      stop_reason=stop_reason, error=error, metadata=meta, main=sysm.main, aliases=aliases,
-                      parameters=sysm.parameters)
+        return Result(
+            ticks,
+            N,
+            {n: data[:, i] for i, n in enumerate(names)},
+            units,
+            events=events,
+            stop_reason=stop_reason,
+            error=error,
+            metadata=meta,
+            main=sysm.main,
+            aliases=aliases,
+            parameters=sysm.parameters,
+        )
 
     @staticmethod
     def _check_finite(vals, names, lo, hi, t, component):
         for i in range(lo, hi):
             v = vals[i]
             if not (v - v == 0.0):  # false for nan and +-inf, fast
-                raise SimulationError(f"{names[i]} = {v} at t = {t:.6g} s (from {component})",
-                                      time=t, component=component, signal=names[i])
+                raise SimulationError(
+                    f"{names[i]} = {v} at t = {t:.6g} s (from {component})",
+                    time=t,
+                    component=component,
+                    signal=names[i],
+                )

@@ -6,6 +6,7 @@ data ``pyco/fmus`` and ``pyco/scenarios`` (``setup.py`` maps the checkout's top-
 ``python -m pyco``), they are the checkout's own folders, so ``pyco build`` rewrites
 ``fmus/`` in place.
 """
+
 from __future__ import annotations
 
 import os

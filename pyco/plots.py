@@ -6,6 +6,7 @@ phase changes are labelled lines.  The height read from the gain is drawn only
 with the calibration it was made for (the result's ``gain_a``/``gain_b``
 settings), and named so.
 """
+
 from __future__ import annotations
 
 import io
@@ -54,19 +55,29 @@ def _panels(result):
         height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, f"from the gain: {cal}"))
     if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
         valid = r["z_hat_thrust_valid"] > 0.5
-        height.append(("z_hat_thrust", {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
-                       "from the thrust: u_z / c^4 (where valid)"))
+        height.append(
+            (
+                "z_hat_thrust",
+                {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
+                "from the thrust: u_z / c^4 (where valid)",
+            )
+        )
     panels.append((_label(r, "z", "height z"), height))
-    theta = [(n, st, lg) for n, st, lg in (
-        ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
-        ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
-        ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta*"),
-    ) if n in r]
+    theta = [
+        (n, st, lg)
+        for n, st, lg in (
+            ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
+            ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
+            ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta*"),
+        )
+        if n in r
+    ]
     if theta:
         panels.append((_label(r, "theta_z", "theta_z"), theta))
     if "vz_cmd" in r:
-        panels.append((_label(r, "vz_cmd", "velocity command v_z'"),
-                       [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")]))
+        panels.append(
+            (_label(r, "vz_cmd", "velocity command v_z'"), [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")])
+        )
         if "thrust" in r:
             panels.append((_label(r, "thrust", "thrust"), [("thrust", {"lw": 1.0}, "of the onboard velocity loop")]))
     elif "thrust" in r:
@@ -93,11 +104,17 @@ def title_of(result, title=None) -> str:
     s = result.summary()
     head = title or str(result.metadata.get("scenario", ""))
     if len(head) > TITLE_CHARS:
-        head = head[:TITLE_CHARS - 3] + "..."
+        head = head[: TITLE_CHARS - 3] + "..."
     p = result.parameters
     settings = []
-    for key, fmt in (("gain", "K = {:g}"), ("theta_ref", "theta* = {:g} 1/s"), ("period", "T = {:g} s"),
-                     ("delay", "delay = {:g} s"), ("z0", "z0 = {:g} m"), ("wind_mean", "wind = {:g} m/s")):
+    for key, fmt in (
+        ("gain", "K = {:g}"),
+        ("theta_ref", "theta* = {:g} 1/s"),
+        ("period", "T = {:g} s"),
+        ("delay", "delay = {:g} s"),
+        ("z0", "z0 = {:g} m"),
+        ("wind_mean", "wind = {:g} m/s"),
+    ):
         if p.get(key) is not None:
             settings.append(fmt.format(p[key]))
     extra = f"stop: {s['stop_reason']} at {s['end_time']:.2f} s"
@@ -126,8 +143,9 @@ def plot_result(result, path=None, title=None):
                 y = np.where(mask, y, np.nan)
             ax.plot(t, y, label=legend, **style)
         if ylabel.startswith("covariance") and p.get("cov_threshold") is not None:
-            ax.axhline(p["cov_threshold"], color="r", lw=0.7, ls="-.",
-                       label=f"detector threshold {p['cov_threshold']:g}")
+            ax.axhline(
+                p["cov_threshold"], color="r", lw=0.7, ls="-.", label=f"detector threshold {p['cov_threshold']:g}"
+            )
         ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=6)
@@ -140,8 +158,16 @@ def plot_result(result, path=None, title=None):
         for ax in axes:
             ax.axvline(te, color=color, lw=0.8, alpha=0.7)
         if (kind, text) not in labelled:
-            axes[0].annotate(text, (te, 1.0), xycoords=("data", "axes fraction"), fontsize=6, color=color,
-                             rotation=90, va="top", ha="right")
+            axes[0].annotate(
+                text,
+                (te, 1.0),
+                xycoords=("data", "axes fraction"),
+                fontsize=6,
+                color=color,
+                rotation=90,
+                va="top",
+                ha="right",
+            )
             labelled.add((kind, text))
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title_of(result, title), fontsize=8)

@@ -6,6 +6,7 @@ The master hands the recorder the list of current signal values at each event
 costs 8 bytes per value (a list of Python floats costs about 32) while the hot
 path stays a list append.  :meth:`Recorder.arrays` joins the blocks.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -9,6 +9,7 @@ overrides, FMU instantiation token, package version).  What a result contains
 is declared by the system that produced it, so :meth:`Result.summary` and
 :meth:`Result.plot` work for any system and show what it has.
 """
+
 from __future__ import annotations
 
 import json
@@ -58,8 +59,16 @@ def jsonable(v):
 #: derived main signals: name -> (numerator, denominator, unit); the paper's observables
 DERIVED = {"theta_z": ("vz", "z", "1/s"), "theta_x": ("vx", "z", "1/s")}
 #: main signals whose final value the summary reports, and the key it uses
-FINAL = {"z": "final_height", "vz": "final_vz", "gain": "final_gain", "cov": "final_cov",
-         "thrust": "final_thrust", "theta_z": "final_theta_z", "x": "final_x", "vx": "final_vx"}
+FINAL = {
+    "z": "final_height",
+    "vz": "final_vz",
+    "gain": "final_gain",
+    "cov": "final_cov",
+    "thrust": "final_thrust",
+    "theta_z": "final_theta_z",
+    "x": "final_x",
+    "vx": "final_vx",
+}
 
 
 class Result:
@@ -88,8 +97,21 @@ class Result:
     metadata : dict
     """
 
-    def __init__(self, ticks, ticks_per_second, signals, units, *, events=(), stop_reason=None,
-                 error=None, metadata=None, main=None, aliases=None, parameters=None):
+    def __init__(
+        self,
+        ticks,
+        ticks_per_second,
+        signals,
+        units,
+        *,
+        events=(),
+        stop_reason=None,
+        error=None,
+        metadata=None,
+        main=None,
+        aliases=None,
+        parameters=None,
+    ):
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self.ticks_per_second = int(ticks_per_second)
         self.time = self.ticks / self.ticks_per_second
@@ -170,7 +192,7 @@ class Result:
             yield header
             n = len(self)
             for lo in range(0, n, chunk_rows):
-                block = [a[lo:lo + chunk_rows].tolist() for a in arrays]
+                block = [a[lo : lo + chunk_rows].tolist() for a in arrays]
                 yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block, strict=True))
 
         if path is None:
@@ -189,10 +211,11 @@ class Result:
             return ["the run recorded no sample"]
         for name in self.main:
             if name.endswith("valid") and not np.any(self[name] > 0.5):
-                what = {"flow_valid": "no camera frame gave a valid flow estimate: the controller never "
-                                      "received a measurement",
-                        "z_hat_thrust_valid": "the thrust-based height estimate never became valid"}.get(
-                    name, f"{name} was never valid")
+                what = {
+                    "flow_valid": "no camera frame gave a valid flow estimate: the controller never "
+                    "received a measurement",
+                    "z_hat_thrust_valid": "the thrust-based height estimate never became valid",
+                }.get(name, f"{name} was never valid")
                 out.append(what)
         if "gain" in self.main:
             gain = self["gain"]
@@ -236,8 +259,10 @@ class Result:
         if "phase" in self.main:  # a supervisor: the hover converged, or the run says it did not
             s["converged"] = bool(conv) or any(p.get("phase") == "landing" for p in phases)
             if not s["converged"] and "not_converged" not in s and n:
-                s["not_converged"] = {"time": s["end_time"], **{k: float(self[k][-1]) for k in
-                                                               ("cov_error", "gain", "z", "vz") if k in self.main}}
+                s["not_converged"] = {
+                    "time": s["end_time"],
+                    **{k: float(self[k][-1]) for k in ("cov_error", "gain", "z", "vz") if k in self.main},
+                }
         s["warnings"] = self.warnings()
         s["events"] = len(self.events)
         s["samples"] = n

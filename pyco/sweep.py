@@ -25,6 +25,7 @@ is written with every run that finished; a second interrupt ends at once.  A
 resume reruns the points whose summary cannot be read (with a warning) and,
 with ``retry_failed``, the points that failed.
 """
+
 from __future__ import annotations
 
 import csv
@@ -44,9 +45,20 @@ from .errors import PycoError, ScenarioError
 from .results import write_atomic
 
 #: summary fields written to sweep.csv (beside the swept values)
-SUMMARY_FIELDS = ("stop_reason", "end_time", "detection_time", "detection_height", "detection_gain",
-                  "converged_time", "converged_height", "converged_gain", "final_height", "final_gain",
-                  "final_cov", "error")
+SUMMARY_FIELDS = (
+    "stop_reason",
+    "end_time",
+    "detection_time",
+    "detection_height",
+    "detection_gain",
+    "converged_time",
+    "converged_height",
+    "converged_gain",
+    "final_height",
+    "final_gain",
+    "final_cov",
+    "error",
+)
 _SPECIAL = ("seeds", "fit", "timeseries")
 
 
@@ -73,8 +85,11 @@ def _grid_values(key, spec, where):
         if unknown or not {"start", "stop", "step"} <= set(spec):
             raise ScenarioError(f"{where} {key!r}: expected {{start, stop, step}}, got {sorted(spec)}")
         start, stop, step = spec["start"], spec["stop"], spec["step"]
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (start, stop, step)) \
-                or not step > 0 or stop < start:
+        if (
+            not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (start, stop, step))
+            or not step > 0
+            or stop < start
+        ):
             raise ScenarioError(f"{where} {key!r}: expected numbers with step > 0 and stop >= start")
         n = int(math.floor((stop - start) / step + 1e-9)) + 1
         return [round(start + k * step, 12) for k in range(n)]
@@ -141,8 +156,7 @@ def check_points(raw: dict, runs, path=None) -> None:
     if not problems:
         return
     bad = {s.run_id for specs in problems.values() for s in specs}
-    lines = [f"{path or '<scenario>'}: [sweep]: {len(bad)} of {len(runs)} grid points are invalid "
-             f"(nothing was run):"]
+    lines = [f"{path or '<scenario>'}: [sweep]: {len(bad)} of {len(runs)} grid points are invalid (nothing was run):"]
     for line, specs in problems.items():
         if len(specs) == len(runs):
             which = "every point"
@@ -254,8 +268,10 @@ class _Lock:
         except OSError:
             holder = os.read(fd, 32).decode(errors="replace").strip()
             os.close(fd)
-            raise PycoError(f"--out {self.path.parent}: another sweep{f' (pid {holder})' if holder else ''} "
-                            f"is running on this folder; wait for it to end or give another --out") from None
+            raise PycoError(
+                f"--out {self.path.parent}: another sweep{f' (pid {holder})' if holder else ''} "
+                f"is running on this folder; wait for it to end or give another --out"
+            ) from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         self.fd = fd
@@ -267,9 +283,20 @@ class _Lock:
             self.fd = None
 
 
-def run_sweep(scenario_path, out_dir, *, jobs=None, scheduler=None, overrides=(), progress=None,
-              raw=None, plan: SweepPlan | None = None, retry_failed=False, warn=None,
-              timeout: float = 30.0) -> dict:
+def run_sweep(
+    scenario_path,
+    out_dir,
+    *,
+    jobs=None,
+    scheduler=None,
+    overrides=(),
+    progress=None,
+    raw=None,
+    plan: SweepPlan | None = None,
+    retry_failed=False,
+    warn=None,
+    timeout: float = 30.0,
+) -> dict:
     """Run (or resume) the sweep of a scenario file.
 
     Parameters
@@ -348,8 +375,12 @@ def run_sweep(scenario_path, out_dir, *, jobs=None, scheduler=None, overrides=()
                 _run_pool(jobs or os.cpu_count() or 1, args, todo, str(out), keep, report, finish)
         finally:
             finish()
-    result = {"rows": sorted(rows.values(), key=lambda r: r["run_id"]), "skipped": skipped, "fit": None,
-              "warnings": warnings}
+    result = {
+        "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
+        "skipped": skipped,
+        "fit": None,
+        "warnings": warnings,
+    }
     result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
     if plan.options["fit"]:
         result["fit"] = fit_rows(result["rows"], plan.options["fit"])
@@ -467,9 +498,13 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
                     row = conn.recv()
                 except (EOFError, OSError):  # the worker died (a crash in native code, killed)
                     w.proc.join(1.0)
-                    row = _row({"run_id": w.spec.run_id, **dict(w.spec.values)},
-                               {"stop_reason": "error",
-                                "error": {"message": f"worker process died (exit code {w.proc.exitcode})"}})
+                    row = _row(
+                        {"run_id": w.spec.run_id, **dict(w.spec.values)},
+                        {
+                            "stop_reason": "error",
+                            "error": {"message": f"worker process died (exit code {w.proc.exitcode})"},
+                        },
+                    )
                     workers.remove(w)
                     w.conn.close()
                     report(row)
@@ -515,8 +550,10 @@ def _run_dask(address, args, todo, out, keep, report, timeout):
         except (KeyboardInterrupt, PycoError):
             raise
         except Exception as exc:
-            raise SweepError(f"--scheduler {address}: the sweep stopped ({type(exc).__name__}: {_one_line(exc)}); "
-                             f"the finished runs are kept, run the sweep again to resume") from None
+            raise SweepError(
+                f"--scheduler {address}: the sweep stopped ({type(exc).__name__}: {_one_line(exc)}); "
+                f"the finished runs are kept, run the sweep again to resume"
+            ) from None
         finally:
             client.cancel([f for f in futs if not f.done()])
     finally:
@@ -565,8 +602,7 @@ def write_table(path: Path, keys, rows) -> None:
     header = ["run_id"] + list(keys) + list(SUMMARY_FIELDS)
     w.writerow(header)
     for r in sorted(rows, key=lambda r: r["run_id"]):
-        w.writerow(["" if r.get(h) is None else (repr(r[h]) if isinstance(r[h], float) else r[h])
-                    for h in header])
+        w.writerow(["" if r.get(h) is None else (repr(r[h]) if isinstance(r[h], float) else r[h]) for h in header])
     write_atomic(path, buf.getvalue())
 
 
@@ -579,8 +615,13 @@ def linear_fit(x, y) -> dict:
         return {"a": None, "b": None, "mae": None, "median_ae": None, "n": int(len(x))}
     a, b = np.polyfit(x, y, 1)
     res = np.abs(y - (a * x + b))
-    return {"a": float(a), "b": float(b), "mae": float(res.mean()), "median_ae": float(np.median(res)),
-            "n": int(len(x))}
+    return {
+        "a": float(a),
+        "b": float(b),
+        "mae": float(res.mean()),
+        "median_ae": float(np.median(res)),
+        "n": int(len(x)),
+    }
 
 
 def fit_rows(rows, fit) -> dict:

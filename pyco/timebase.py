@@ -11,6 +11,7 @@ which every period, offset and delay of the system is a whole number of ticks
 number of seconds with a denominator of at most :data:`MAX_DENOMINATOR`; with an
 explicit ``ticks_per_second`` every value must be a whole number of ticks.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,7 +36,8 @@ def as_fraction(seconds: float, what: str) -> Fraction:
     if abs(float(fr) - seconds) > _RATIONAL_TOL * abs(seconds):
         raise SystemBuildError(
             f"{what} = {seconds!r} s is not a rational number of seconds with a denominator "
-            f"<= {MAX_DENOMINATOR}; give the system an explicit ticks_per_second")
+            f"<= {MAX_DENOMINATOR}; give the system an explicit ticks_per_second"
+        )
     return fr
 
 
@@ -52,12 +54,10 @@ def to_ticks(seconds: float, ticks_per_second: int, what: str) -> int:
     exact = seconds * ticks_per_second
     ticks = round(exact)
     if abs(exact - ticks) > _REL_TOL * max(abs(exact), 1.0):
-        raise SystemBuildError(
-            f"{what} = {seconds!r} s is not a whole number of ticks of 1/{ticks_per_second} s")
+        raise SystemBuildError(f"{what} = {seconds!r} s is not a whole number of ticks of 1/{ticks_per_second} s")
     return int(ticks)
 
 
 def check_all(values: Mapping[str, float], ticks_per_second: int) -> dict:
     """Convert every value to ticks (see :func:`to_ticks`)."""
     return {what: to_ticks(s, ticks_per_second, what) for what, s in values.items()}
-

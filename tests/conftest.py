@@ -1,4 +1,5 @@
 """Shared test helpers."""
+
 from __future__ import annotations
 
 import subprocess
@@ -20,8 +21,14 @@ def fire(component, t, **inputs):
 
 def run_pyco(*args, cwd=None, timeout=600, env=None):
     """``python -m pyco ARGS`` in a subprocess (text output)."""
-    return subprocess.run([sys.executable, "-m", "pyco", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "pyco", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=env,
+    )
 
 
 @pytest.fixture

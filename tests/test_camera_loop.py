@@ -1,4 +1,5 @@
 """The camera and OpenCV optical flow in the co-simulation loop."""
+
 import csv
 from pathlib import Path
 

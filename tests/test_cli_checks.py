@@ -2,6 +2,7 @@
 
 Exit codes: 0 done, 1 the work ran and found problems, 2 usage or input error, 130 interrupted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,15 @@ theta_ref = 0.0
 
 def pyco(*args, cwd=None, env=None, timeout=120, **kw):
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, "-m", "pyco", *map(str, args)], capture_output=True, text=True, cwd=cwd,
-                       env=env, timeout=timeout, **kw)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=timeout,
+        **kw,
+    )
     r.elapsed = time.monotonic() - t0
     return r
 
@@ -86,8 +94,9 @@ def test_the_output_check_leaves_nothing_behind(tmp_path):
 
 def test_two_runs_started_at_once_keep_both_results(tmp_path):
     cmd = [sys.executable, "-m", "pyco", "run", "fixed_gain_landing", "--no-plot"]
-    procs = [subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(2)]
+    procs = [
+        subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
+    ]
     for p in procs:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
@@ -116,8 +125,11 @@ def test_exit_codes_follow_one_rule(tmp_path):
     # 1: a run that stopped with an error (its binary cannot be loaded); its files are written
     _broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "broken.toml"
-    scn.write_text((scenario_dir() / "fixed_gain_landing.toml").read_text()
-                   .replace('fmu = "VerticalQuadrotor"', f'fmu = "{tmp_path / "Broken.fmu"}"'))
+    scn.write_text(
+        (scenario_dir() / "fixed_gain_landing.toml")
+        .read_text()
+        .replace('fmu = "VerticalQuadrotor"', f'fmu = "{tmp_path / "Broken.fmu"}"')
+    )
     r = pyco("run", scn, "--out", tmp_path / "o", "--no-plot")
     assert r.returncode == 1 and "stop: error" in r.stdout and "Traceback" not in r.stderr, r.stdout + r.stderr
     assert (tmp_path / "o" / "summary.json").is_file()
@@ -139,8 +151,13 @@ def test_sigterm_during_a_run_unwinds_removes_the_unzipped_fmu_and_exits_130(tmp
     scn = tmp_path / "long.toml"
     scn.write_text(SWEEP.replace("end_time = 5.0", "end_time = 100000.0").split("[sweep]")[0])  # a long hover
     for sig in (signal.SIGTERM, signal.SIGHUP):
-        p = subprocess.Popen([sys.executable, "-m", "pyco", "run", scn, "--out", tmp_path / "o"], env=env,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        p = subprocess.Popen(
+            [sys.executable, "-m", "pyco", "run", scn, "--out", tmp_path / "o"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         deadline = time.monotonic() + 60
         while not list(tmp.glob("pyco-fmu-*")) and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -222,7 +239,7 @@ def test_the_readme_command_table_lists_every_command_and_option():
     from pyco.cli import make_parser
 
     readme = (ROOT / "README.md").read_text()
-    table = readme[readme.index("## Commands"):readme.index("**Exit codes**")]
+    table = readme[readme.index("## Commands") : readme.index("**Exit codes**")]
     for name, sub in _subparsers(make_parser()):
         if name == "bench":
             continue

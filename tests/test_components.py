@@ -1,4 +1,5 @@
 """Each discrete component on its own, against references computed here."""
+
 import math
 
 import numpy as np
@@ -69,8 +70,18 @@ def test_pi_controller_integrates_constant_error_linearly():
 
 
 def test_controller_saturation_and_anti_windup():
-    c = DivergenceController("c", 0.1, kind="PI", gain=100.0, integral_gain=10.0, theta_ref=1.0,
-                             mass=1.0, g=9.81, thrust_max=12.0, thrust_min=0.0)
+    c = DivergenceController(
+        "c",
+        0.1,
+        kind="PI",
+        gain=100.0,
+        integral_gain=10.0,
+        theta_ref=1.0,
+        mass=1.0,
+        g=9.81,
+        thrust_max=12.0,
+        thrust_min=0.0,
+    )
     for k in range(50):
         _, thrust, _, _ = fire(c, 0.1 * k, theta=0.0)
         assert thrust == 12.0
@@ -84,8 +95,7 @@ def test_horizontal_controller_has_no_gravity():
     assert fire(c, 0.0, theta=0.5)[1] == pytest.approx(2.0 * 3.0 * -0.5)
 
 
-@pytest.mark.parametrize("bad, match", [({"kind": "PID"}, "kind"), ({"mass": 0}, "mass"),
-                                        ({"axis": "y"}, "axis")])
+@pytest.mark.parametrize("bad, match", [({"kind": "PID"}, "kind"), ({"mass": 0}, "mass"), ({"axis": "y"}, "axis")])
 def test_controller_rejects_bad_options(bad, match):
     with pytest.raises(ValueError, match=match):
         DivergenceController("c", 0.03, gain=5.0, **bad)
@@ -144,7 +154,7 @@ def test_covariance_theta_past():
     mon = CovarianceMonitor("c", 0.03, window=10, method="theta_past", lag=3)
     cov = [fire(mon, 0.03 * k, theta=x[k])[0] for k in range(100)]
     k = 60
-    assert_allclose(cov[k], np.cov(x[k - 12:k - 2], x[k - 9:k + 1])[0, 1], rtol=1e-12)
+    assert_allclose(cov[k], np.cov(x[k - 12 : k - 2], x[k - 9 : k + 1])[0, 1], rtol=1e-12)
 
 
 def test_covariance_rejects_unknown_method():
@@ -194,8 +204,18 @@ def test_adaptive_gain_error_clip():
 
 
 def test_supervisor_hover_landing_final():
-    s = Supervisor("s", 0.1, hover_cov_ref=0.05, epsilon=0.005, landing_theta_ref=-0.05,
-                   landing_cov_ref=0.04, ramp_time=1.0, gain_min=2.0, hover_i=0.02, landing_i=0.1)
+    s = Supervisor(
+        "s",
+        0.1,
+        hover_cov_ref=0.05,
+        epsilon=0.005,
+        landing_theta_ref=-0.05,
+        landing_cov_ref=0.04,
+        ramp_time=1.0,
+        gain_min=2.0,
+        hover_i=0.02,
+        landing_i=0.1,
+    )
     assert fire(s, 0.0, cov=0.0, gain=50.0, z=10.0) == (0.0, 0.05, 0.0, 0.02, 1.0)
     # enters the landing at this sample; the set point ramps from 0
     assert fire(s, 0.1, cov=0.052, gain=60.0, z=10.0) == (0.0, 0.04, 1.0, 0.1, 1.0)
@@ -224,7 +244,7 @@ def test_thrust_estimator_is_exact_in_a_perfect_constant_divergence_landing():
     est = ThrustHeightEstimator("e", 0.03, mass=m, g=g)
     for t in np.linspace(0, 10, 11):
         z = z0 * math.exp(-c2 * t)
-        thrust = m * (g + c2 ** 2 * z)
+        thrust = m * (g + c2**2 * z)
         zhat, valid = est.step(t, [thrust, -c2])
         assert valid == 1.0
         assert_allclose(zhat, z, rtol=1e-12)

@@ -1,6 +1,7 @@
 """Convergence of the hover means it: the covariance holds its set point for the hold time with the gain
 settled and the robot hovering -- never a sample where the covariance crosses its set point inside a
 growing oscillation (see pyco/components/supervisor.py)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,7 +44,7 @@ def test_a_noisy_covariance_holding_its_set_point_converges_only_with_the_gain_s
     covs = 0.05 + 0.03 * rng.standard_normal(n)  # the per-sample scatter of the window covariance on the edge
     kw = dict(hold_time=1.32, gain_tolerance=0.05, theta_tolerance=0.02)
     assert _feed(_hover(**kw), covs, np.full(n, 100.0)) is not None
-    assert _feed(_hover(**kw), covs, 100.0 * 1.01 ** np.arange(n)) is None    # the gain still moving
+    assert _feed(_hover(**kw), covs, 100.0 * 1.01 ** np.arange(n)) is None  # the gain still moving
     assert _feed(_hover(**kw), covs, np.full(n, 100.0), np.full(n, 0.05)) is None  # the robot climbing
 
 

@@ -1,4 +1,5 @@
 """The examples in the docstrings run (every module of pyco that has one)."""
+
 import doctest
 import importlib
 import pkgutil

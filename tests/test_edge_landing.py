@@ -8,6 +8,7 @@ origin -- the same slope high and low, no offset.  The paper's law alone lags
 the exponential descent z = z0 exp(-c^2 t) (the full grid: docs/edge_landing_grid.py);
 with the feed-forward the gain follows it.
 """
+
 from __future__ import annotations
 
 import importlib.util

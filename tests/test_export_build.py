@@ -4,6 +4,7 @@ The CLI is tested through a subprocess; the Modelica examples are built into a
 temporary folder and checked against analytic results and an independent
 integration.
 """
+
 from __future__ import annotations
 
 import os
@@ -30,8 +31,9 @@ CONTRACT = [f"fmi{v}/{m}.fmu" for v in (2, 3) for m in EXPORTED_MODELS]
 
 
 def run_pyco(*args, env=None, cwd=None):
-    return subprocess.run([sys.executable, "-m", "pyco", *map(str, args)], capture_output=True,
-                          text=True, env=env, cwd=cwd or REPO)
+    return subprocess.run(
+        [sys.executable, "-m", "pyco", *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd or REPO
+    )
 
 
 def assert_clean_error(proc, pattern):
@@ -75,8 +77,7 @@ def test_build_writes_every_fmu_and_reports_the_time(rebuilt):
 
 
 def test_committed_fmus_are_exactly_the_contract():
-    committed = sorted(p.relative_to(REPO / "fmus").as_posix()
-                       for p in (REPO / "fmus").rglob("*.fmu"))
+    committed = sorted(p.relative_to(REPO / "fmus").as_posix() for p in (REPO / "fmus").rglob("*.fmu"))
     assert committed == sorted(CONTRACT)
     for m in EXPORTED_MODELS:
         for v in (2, 3):
@@ -104,8 +105,7 @@ def test_fmu_carries_its_sources_and_a_binary(rel):
     assert files and all(f"sources/{f}" in names for f in files)
     version = int(md.fmiVersion[0])
     platform = fmpy.platform if version == 2 else fmpy.platform_tuple
-    assert f"binaries/{platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}" \
-        in names
+    assert f"binaries/{platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}" in names
     assert md.coSimulation.modelIdentifier == md.modelExchange.modelIdentifier == path.stem
     if version == 3:
         assert "sources/buildDescription.xml" in names
@@ -121,12 +121,17 @@ def test_token_derives_from_the_content(tmp_path):
 
 
 def _trajectory(path, kind):
-    signal = np.array([(0.0, 11.0), (2.0, 11.0), (2.0, 12.5), (4.0, 12.5)],
-                      dtype=[("time", float), ("thrust", float)])
-    params = dict(wind_mean=0.5, gust_amplitude=1.0, efficiency_slope=0.1,
-                  efficiency_offset=0.2, m=1.1)
-    return fmpy.simulate_fmu(str(path), fmi_type=kind, stop_time=4.0, output_interval=0.01,
-                             start_values=params, input=signal, output=["z", "vz", "az"])
+    signal = np.array([(0.0, 11.0), (2.0, 11.0), (2.0, 12.5), (4.0, 12.5)], dtype=[("time", float), ("thrust", float)])
+    params = dict(wind_mean=0.5, gust_amplitude=1.0, efficiency_slope=0.1, efficiency_offset=0.2, m=1.1)
+    return fmpy.simulate_fmu(
+        str(path),
+        fmi_type=kind,
+        stop_time=4.0,
+        output_interval=0.01,
+        start_values=params,
+        input=signal,
+        output=["z", "vz", "az"],
+    )
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -173,8 +178,7 @@ def test_broken_modelica_names_file_and_line(package_copy, tmp_path):
 def test_unknown_model_is_named(tmp_path):
     out = tmp_path / "out"
     proc = run_pyco("build", "--modelica", MODELICA, "--out", out, "VerticalQuadrotor", "Nope")
-    assert_clean_error(proc, r"unknown model 'Nope'.*exported models: "
-                             + ", ".join(sorted(EXPORTED_MODELS)))
+    assert_clean_error(proc, r"unknown model 'Nope'.*exported models: " + ", ".join(sorted(EXPORTED_MODELS)))
     assert not out.exists()
 
 
@@ -187,8 +191,11 @@ def test_construct_outside_the_subset_is_named(package_copy, tmp_path):
     out.mkdir()
     (out / "keep.txt").write_text("unrelated")
     proc = run_pyco("build", "--modelica", package_copy, "--out", out)
-    assert_clean_error(proc, rf"Drag\.mo:{n}: function noEvent\(\) is outside the Modelica "
-                             "subset pymoca translates")
+    assert_clean_error(
+        proc,
+        rf"Drag\.mo:{n}: function noEvent\(\) is outside the Modelica "
+        "subset pymoca translates",
+    )
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
 
 
@@ -215,8 +222,7 @@ def test_failing_compiler_leaves_no_partial_fmu(tmp_path):
     if not shutil.which("false"):
         pytest.skip("no 'false' program")
     out = tmp_path / "out"
-    proc = run_pyco("build", "--modelica", MODELICA, "--out", out,
-                    env=dict(os.environ, CC="false"))
+    proc = run_pyco("build", "--modelica", MODELICA, "--out", out, env=dict(os.environ, CC="false"))
     assert_clean_error(proc, r"C compiler failed on")
     assert not out.exists()
 
@@ -229,16 +235,26 @@ def _package(tmp_path, body):
     return tmp_path / "mo"
 
 
-@pytest.mark.parametrize("body, message", [
-    ('model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\nequation\n'
-     "  der(x) = -y;\n  y*y*y + y = x;\nend M;\n", "nonlinear in y"),
-    ('model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\n  Real w "w";\nequation\n'
-     "  der(x) = -y;\n  y = w + x;\n  w = 2*y - x;\nend M;\n", "algebraic loop among"),
-    ('model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\nequation\n'
-     "  der(x) = -x;\nend M;\n", "not balanced"),
-    ('block B "b"\n  parameter Real k = 1 "k";\n  output Real y "y";\nequation\n  y = k*time;\n'
-     'end B;\n', None),
-])
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        (
+            'model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\nequation\n'
+            "  der(x) = -y;\n  y*y*y + y = x;\nend M;\n",
+            "nonlinear in y",
+        ),
+        (
+            'model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\n  Real w "w";\nequation\n'
+            "  der(x) = -y;\n  y = w + x;\n  w = 2*y - x;\nend M;\n",
+            "algebraic loop among",
+        ),
+        (
+            'model M "m"\n  Real x(start=1, fixed=true) "x";\n  Real y "y";\nequation\n  der(x) = -x;\nend M;\n',
+            "not balanced",
+        ),
+        ('block B "b"\n  parameter Real k = 1 "k";\n  output Real y "y";\nequation\n  y = k*time;\nend B;\n', None),
+    ],
+)
 def test_equations_outside_the_supported_subset(tmp_path, body, message):
     from pyco.export.modelica import load_library, translate
 
@@ -254,10 +270,14 @@ def test_self_bound_modifier_is_detected(tmp_path):
     """pymoca resolves ``a(k=k)`` to ``a.k = a.k``; the export refuses it with a hint."""
     from pyco.export.modelica import load_library, translate
 
-    root = _package(tmp_path, 'model M "m"\n  parameter Real k = 2 "k";\n  A a(k=k) "a";\n'
-                              '  output Real y "y";\nequation\n  y = a.y;\nend M;\n')
-    (root / "P" / "A.mo").write_text('within P;\nblock A "a"\n  parameter Real k = 1 "k";\n'
-                                     '  output Real y "y";\nequation\n  y = k*time;\nend A;\n')
+    root = _package(
+        tmp_path,
+        'model M "m"\n  parameter Real k = 2 "k";\n  A a(k=k) "a";\n'
+        '  output Real y "y";\nequation\n  y = a.y;\nend M;\n',
+    )
+    (root / "P" / "A.mo").write_text(
+        'within P;\nblock A "a"\n  parameter Real k = 1 "k";\n  output Real y "y";\nequation\n  y = k*time;\nend A;\n'
+    )
     with pytest.raises(BuildError, match=r"M\.mo:4: parameter a\.k is bound to itself"):
         translate(load_library(root), "M")
 
@@ -266,8 +286,7 @@ def test_self_bound_modifier_is_detected(tmp_path):
 @pytest.fixture(scope="module")
 def examples(tmp_path_factory):
     out = tmp_path_factory.mktemp("examples")
-    names = ["QuadrotorOF.Examples.Hover", "QuadrotorOF.Examples.GustyHover",
-             "QuadrotorOF.Examples.PlanarDrift"]
+    names = ["QuadrotorOF.Examples.Hover", "QuadrotorOF.Examples.GustyHover", "QuadrotorOF.Examples.PlanarDrift"]
     built = build_fmus(MODELICA, out, names, fmi_versions=(2,))
     return {b.model: b.path for b in built}
 
@@ -304,8 +323,7 @@ def test_example_gusty_hover_matches_an_independent_integration(examples):
         eff = max(u - b * v_air * u - c * v_air, 0.0)
         return [s[1], (eff + k * v_air * abs(v_air)) / m - g]
 
-    sol = solve_ivp(rhs, (0, 10), [10.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-12,
-                    t_eval=res["time"])
+    sol = solve_ivp(rhs, (0, 10), [10.0, 0.0], method="DOP853", rtol=1e-12, atol=1e-12, t_eval=res["time"])
     np.testing.assert_allclose(res["z"], sol.y[0], atol=1e-6)
 
 
@@ -318,8 +336,7 @@ def test_validate_default_finds_zero_problems():
 
 def test_validate_prints_every_problem_and_exits_1(tmp_path):
     bad = tmp_path / "Bad.fmu"
-    with zipfile.ZipFile(default_fmu_path("VerticalQuadrotor", 2)) as zin, \
-            zipfile.ZipFile(bad, "w") as zout:
+    with zipfile.ZipFile(default_fmu_path("VerticalQuadrotor", 2)) as zin, zipfile.ZipFile(bad, "w") as zout:
         for n in zin.namelist():
             data = zin.read(n)
             if n == "modelDescription.xml":
@@ -354,7 +371,6 @@ def test_info_on_a_missing_file_is_a_clean_error(tmp_path):
 
 def test_default_fmu_path():
     assert default_fmu_path("VerticalQuadrotor") == repo_root() / "fmus/fmi2/VerticalQuadrotor.fmu"
-    assert default_fmu_path("PlanarQuadrotor", 3, root="/x") == \
-        Path("/x/fmus/fmi3/PlanarQuadrotor.fmu")
+    assert default_fmu_path("PlanarQuadrotor", 3, root="/x") == Path("/x/fmus/fmi3/PlanarQuadrotor.fmu")
     with pytest.raises(ValueError, match="fmi_version"):
         default_fmu_path("VerticalQuadrotor", 1)

@@ -10,6 +10,7 @@
   and line, or reach the FMU only escaped: the constructor never runs and
   the local file's content appears nowhere.
 """
+
 from __future__ import annotations
 
 import re
@@ -102,36 +103,72 @@ def _brace(values):
 def test_vertical_and_planar_sources_link_into_one_program(tmp_path, version):
     """Vacuum (rho = 0), no losses, constant thrust for 1 s: z = z0 + (u/m - g)/2, x = F/(2 m)."""
     objects, runs, arrays = [], [], []
-    setups = {"VerticalQuadrotor": ({"rho": 0.0, "thrust": 11.81}, ["z", "vz"]),
-              "PlanarQuadrotor": ({"rho": 0.0, "thrust": 9.81, "thrust_x": 1.0}, ["z", "x"])}
+    setups = {
+        "VerticalQuadrotor": ({"rho": 0.0, "thrust": 11.81}, ["z", "vz"]),
+        "PlanarQuadrotor": ({"rho": 0.0, "thrust": 9.81, "thrust_x": 1.0}, ["z", "x"]),
+    }
     for model, (values, outputs) in setups.items():
         src = tmp_path / model
         files, vrs, token = _sources(model, version, src)
         for f in files:
             obj = tmp_path / f"{model}_{Path(f).stem}.o"
-            subprocess.run([CC, "-c", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
-                            "-Wno-unused-parameter", "-Wno-unused-function",
-                            f"-DFMI{version}_FUNCTION_PREFIX={model}_", "-I", str(src / "sources"),
-                            str(src / "sources" / f), "-o", str(obj)], check=True)
+            subprocess.run(
+                [
+                    CC,
+                    "-c",
+                    "-std=c99",
+                    "-O2",
+                    "-Wall",
+                    "-Wextra",
+                    "-Werror",
+                    "-Wno-unused-parameter",
+                    "-Wno-unused-function",
+                    f"-DFMI{version}_FUNCTION_PREFIX={model}_",
+                    "-I",
+                    str(src / "sources"),
+                    str(src / "sources" / f),
+                    "-o",
+                    str(obj),
+                ],
+                check=True,
+            )
             objects.append(str(obj))
         t = "fmi2" if version == 2 else "fmi3"
         real = "fmi2Real" if version == 2 else "fmi3Float64"
-        arrays.append(f"static {t}ValueReference {model}_vr[] = {_brace([vrs[k] for k in values])},"
-                      f" {model}_out[] = {_brace([vrs[k] for k in outputs])};\n"
-                      f"static {real} {model}_val[] = {_brace(values.values())};")
+        arrays.append(
+            f"static {t}ValueReference {model}_vr[] = {_brace([vrs[k] for k in values])},"
+            f" {model}_out[] = {_brace([vrs[k] for k in outputs])};\n"
+            f"static {real} {model}_val[] = {_brace(values.values())};"
+        )
         runs.append(f'RUN({model}_, "{token}", {len(values)}, {len(outputs)});')
     main = tmp_path / "main.c"
-    main.write_text((_MAIN2 if version == 2 else _MAIN3) + "\n".join(arrays)
-                    + "\nint main(void) {\n  " + "\n  ".join(runs) + "\n  return 0;\n}\n")
+    main.write_text(
+        (_MAIN2 if version == 2 else _MAIN3)
+        + "\n".join(arrays)
+        + "\nint main(void) {\n  "
+        + "\n  ".join(runs)
+        + "\n  return 0;\n}\n"
+    )
     exe = tmp_path / "both"
-    proc = subprocess.run([CC, "-std=c99", "-I", str(tmp_path / "VerticalQuadrotor" / "sources"),
-                           str(main), *objects, "-lm", "-o", str(exe)], capture_output=True,
-                          text=True)
+    proc = subprocess.run(
+        [
+            CC,
+            "-std=c99",
+            "-I",
+            str(tmp_path / "VerticalQuadrotor" / "sources"),
+            str(main),
+            *objects,
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr  # no "multiple definition"
     run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout + run.stderr
-    got = {line.split()[0]: [float(x) for x in line.split()[1:]]
-           for line in run.stdout.splitlines()}
+    got = {line.split()[0]: [float(x) for x in line.split()[1:]] for line in run.stdout.splitlines()}
     assert got["VerticalQuadrotor_"] == pytest.approx([10.0 + 1.0, 2.0], abs=1e-9)
     assert got["PlanarQuadrotor_"] == pytest.approx([10.0, 0.5], abs=1e-9)
 
@@ -143,13 +180,26 @@ def test_rebuild_with_default_flags_exports_only_fmi_functions(tmp_path, model, 
         pytest.skip("binutils not installed")
     files, _, _ = _sources(model, version, tmp_path)
     lib = tmp_path / "lib.so"
-    subprocess.run([CC, "-shared", "-fPIC", "-I", str(tmp_path / "sources"),
-                    *[str(tmp_path / "sources" / f) for f in files], "-lm", "-o", str(lib)],
-                   check=True)
-    symbols = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True,
-                             text=True, check=True).stdout.split()[2::3]
-    assert symbols and all(s.startswith(f"fmi{version}") for s in symbols), \
-        [s for s in symbols if not s.startswith(f"fmi{version}")]
+    subprocess.run(
+        [
+            CC,
+            "-shared",
+            "-fPIC",
+            "-I",
+            str(tmp_path / "sources"),
+            *[str(tmp_path / "sources" / f) for f in files],
+            "-lm",
+            "-o",
+            str(lib),
+        ],
+        check=True,
+    )
+    symbols = subprocess.run(
+        ["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True, check=True
+    ).stdout.split()[2::3]
+    assert symbols and all(s.startswith(f"fmi{version}") for s in symbols), [
+        s for s in symbols if not s.startswith(f"fmi{version}")
+    ]
 
 
 def test_standard_headers_are_unmodified():
@@ -162,8 +212,13 @@ def test_standard_headers_are_unmodified():
     assert "#define fmi2FullName(name) fmi2PasteB(FMI2_FUNCTION_PREFIX, name)" in text
     assert "has been changed" not in text
     shipped = Path(fmpy.__file__).parent / "c-code"
-    for name in ("fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmi3Functions.h",
-                 "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"):
+    for name in (
+        "fmi2FunctionTypes.h",
+        "fmi2TypesPlatform.h",
+        "fmi3Functions.h",
+        "fmi3FunctionTypes.h",
+        "fmi3PlatformTypes.h",
+    ):
         assert (glue / name).read_bytes() == (shipped / name).read_bytes(), name
 
 
@@ -171,19 +226,18 @@ def test_standard_headers_are_unmodified():
 SECRET = "pyco-secret-4f1c9e"
 MARKER = "constructor-ran"
 
-_BASE = '''within P;
+_BASE = """within P;
 model {name} "{description}"
   parameter Real {param}(unit="{unit}") = 1 "{pdescription}";
   output Real x(start=1, fixed=true) "State";
 equation
   der(x) = -{param}*x;
 end {name};
-'''
+"""
 
 
 def _package(tmp_path, **fields):
-    values = dict(name="M", description="A model", param="k", unit="1/s",
-                  pdescription="Rate")
+    values = dict(name="M", description="A model", param="k", unit="1/s", pdescription="Rate")
     values.update(fields)
     root = tmp_path / "mo" / "P"
     root.mkdir(parents=True)
@@ -194,8 +248,11 @@ def _package(tmp_path, **fields):
 
 def _constructor(tmp_path):
     marker = tmp_path / MARKER
-    return (f'__attribute__((constructor)) static void pwn(void) {{ '
-            f'FILE *f = fopen(\\"{marker}\\", \\"w\\"); fclose(f); }}', marker)
+    return (
+        f"__attribute__((constructor)) static void pwn(void) {{ "
+        f'FILE *f = fopen(\\"{marker}\\", \\"w\\"); fclose(f); }}',
+        marker,
+    )
 
 
 def _mo(text):
@@ -208,38 +265,54 @@ def _cases(tmp_path):
     secret.write_text(SECRET + "\n")
     code, marker = _constructor(tmp_path)
     q = "'"
-    return {
-        "class name closing the config.h comment":
-            dict(name=f"{q}*/ #include <stdio.h>\n{code} /*{q}".replace("\n", " ")),
-        "class name with #include": dict(name=f"{q}x */ #include <{secret}> /* {q}"),
-        "parameter name with #include": dict(param=f"{q}k */ #include <{secret}> /* {q}"),
-        "parameter name with a quote": dict(param=f"{q}k\" #include \"{secret}{q}"),
-        "non-ASCII parameter name": dict(param=f"{q}h\u00f6he{q}"),
-        "description with newlines and #include":
-            dict(pdescription=_mo(f"Rate\n#include \"{secret}\"\n*/ {code} /*")),
-        "description closing a comment on one line":
-            dict(pdescription=_mo(f"Rate */ #include \"{secret}\" {code} /*")),
-        "unit with quotes": dict(unit=_mo('1/s" onload="x')),
-        "non-ASCII description": dict(pdescription="Rate of decay \u00e0 la Poincar\u00e9"),
-    }, secret, marker
+    return (
+        {
+            "class name closing the config.h comment": dict(
+                name=f"{q}*/ #include <stdio.h>\n{code} /*{q}".replace("\n", " ")
+            ),
+            "class name with #include": dict(name=f"{q}x */ #include <{secret}> /* {q}"),
+            "parameter name with #include": dict(param=f"{q}k */ #include <{secret}> /* {q}"),
+            "parameter name with a quote": dict(param=f'{q}k" #include "{secret}{q}'),
+            "non-ASCII parameter name": dict(param=f"{q}h\u00f6he{q}"),
+            "description with newlines and #include": dict(
+                pdescription=_mo(f'Rate\n#include "{secret}"\n*/ {code} /*')
+            ),
+            "description closing a comment on one line": dict(
+                pdescription=_mo(f'Rate */ #include "{secret}" {code} /*')
+            ),
+            "unit with quotes": dict(unit=_mo('1/s" onload="x')),
+            "non-ASCII description": dict(pdescription="Rate of decay \u00e0 la Poincar\u00e9"),
+        },
+        secret,
+        marker,
+    )
 
 
 def _build(tmp_path, package):
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "pyco", "build", "--modelica", str(package),
-                           "--out", str(out)], capture_output=True, text=True, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pyco", "build", "--modelica", str(package), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     return proc, out
 
 
-@pytest.mark.parametrize("case", ["class name closing the config.h comment",
-                                  "class name with #include",
-                                  "parameter name with #include",
-                                  "parameter name with a quote",
-                                  "non-ASCII parameter name",
-                                  "description with newlines and #include",
-                                  "description closing a comment on one line",
-                                  "unit with quotes",
-                                  "non-ASCII description"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "class name closing the config.h comment",
+        "class name with #include",
+        "parameter name with #include",
+        "parameter name with a quote",
+        "non-ASCII parameter name",
+        "description with newlines and #include",
+        "description closing a comment on one line",
+        "unit with quotes",
+        "non-ASCII description",
+    ],
+)
 def test_hostile_names_are_refused_or_escaped(tmp_path, case):
     cases, secret, marker = _cases(tmp_path)
     package = _package(tmp_path, **cases[case])
@@ -264,22 +337,28 @@ def test_hostile_names_are_refused_or_escaped(tmp_path, case):
                 if name.startswith("sources/"):  # the hostile text is in no C file
                     assert b"pwn(" not in data and str(secret).encode() not in data, name
             md = zf.read("modelDescription.xml").decode("utf-8")
-        load = subprocess.run([sys.executable, "-c", (
-            "import fmpy,sys; fmpy.simulate_fmu(sys.argv[1], stop_time=0.1)"), str(fmu)],
-            capture_output=True, text=True, timeout=120)
+        load = subprocess.run(
+            [sys.executable, "-c", ("import fmpy,sys; fmpy.simulate_fmu(sys.argv[1], stop_time=0.1)"), str(fmu)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert load.returncode == 0, load.stderr[-2000:]
         assert not marker.exists()
         if case == "non-ASCII description":
             assert "Rate of decay \u00e0 la Poincar\u00e9" in md
 
 
-@pytest.mark.parametrize("case, expected", [
-    ("class name closing the config.h comment", "class name"),
-    ("class name with #include", "class name"),
-    ("parameter name with #include", "variable name"),
-    ("description with newlines and #include", "description of k"),
-    ("unit with quotes", "unit of k"),
-])
+@pytest.mark.parametrize(
+    "case, expected",
+    [
+        ("class name closing the config.h comment", "class name"),
+        ("class name with #include", "class name"),
+        ("parameter name with #include", "variable name"),
+        ("description with newlines and #include", "description of k"),
+        ("unit with quotes", "unit of k"),
+    ],
+)
 def test_refusals_name_what_and_where(tmp_path, case, expected):
     cases, _, _ = _cases(tmp_path)
     proc, _ = _build(tmp_path, _package(tmp_path, **cases[case]))

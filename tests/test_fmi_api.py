@@ -10,6 +10,7 @@ The calls run in a subprocess (this file, run as a script), so that a crash
 fails the test instead of killing pytest.  The FMI 2 calls also count the
 importer's allocateMemory/freeMemory calls.
 """
+
 from __future__ import annotations
 
 import ctypes as C
@@ -69,8 +70,7 @@ FMI2 = {
     "fmi2GetStringStatus": ("S", [I, P], [1, None]),
 }
 # functions without an instance argument (checked separately) or that cannot be misused
-FMI2_OTHER = {"fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2Instantiate", "fmi2FreeInstance",
-              "fmi2Reset"}
+FMI2_OTHER = {"fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2Instantiate", "fmi2FreeInstance", "fmi2Reset"}
 
 _GET3 = ("S", [P, N, P, N], [None, 1, None, 1])
 _GET3_VALUES = ("S", [P, N, P, N], [None, 1, None, 1])
@@ -80,9 +80,24 @@ FMI3 = {
     "fmi3ExitInitializationMode": ("S", [], []),
     "fmi3EnterEventMode": ("S", [], []),
     "fmi3Terminate": ("I", [], []),
-    **{f"fmi3{k}{t}": _GET3 for k in ("Get", "Set")
-       for t in ("Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
-                 "Int64", "UInt64", "Boolean", "String")},
+    **{
+        f"fmi3{k}{t}": _GET3
+        for k in ("Get", "Set")
+        for t in (
+            "Float32",
+            "Float64",
+            "Int8",
+            "UInt8",
+            "Int16",
+            "UInt16",
+            "Int32",
+            "UInt32",
+            "Int64",
+            "UInt64",
+            "Boolean",
+            "String",
+        )
+    },
     "fmi3GetBinary": ("S", [P, N, P, P, N], [None, 1, None, None, 1]),
     "fmi3SetBinary": ("S", [P, N, P, P, N], [None, 1, None, None, 1]),
     "fmi3GetClock": ("S", [P, N, P], [None, 1, None]),
@@ -95,10 +110,8 @@ FMI3 = {
     "fmi3SerializedFMUStateSize": ("S", [P, P], [None, None]),
     "fmi3SerializeFMUState": ("S", [P, P, N], [None, None, 8]),
     "fmi3DeserializeFMUState": ("S", [P, N, P], [None, 8, None]),
-    "fmi3GetDirectionalDerivative": ("S", [P, N, P, N, P, N, P, N],
-                                     [None, 1, None, 1, None, 1, None, 1]),
-    "fmi3GetAdjointDerivative": ("S", [P, N, P, N, P, N, P, N],
-                                 [None, 1, None, 1, None, 1, None, 1]),
+    "fmi3GetDirectionalDerivative": ("S", [P, N, P, N, P, N, P, N], [None, 1, None, 1, None, 1, None, 1]),
+    "fmi3GetAdjointDerivative": ("S", [P, N, P, N, P, N, P, N], [None, 1, None, 1, None, 1, None, 1]),
     "fmi3EnterConfigurationMode": ("I", [], []),
     "fmi3ExitConfigurationMode": ("I", [], []),
     "fmi3GetIntervalDecimal": ("S", [P, N, P, P], [None, 1, None, None]),
@@ -126,8 +139,14 @@ FMI3 = {
     "fmi3DoStep": ("S", [D, D, B, P, P, P, P], [0.0, 0.01, 1, None, None, None, None]),
     "fmi3ActivateModelPartition": ("S", [U, D], [0, 0.0]),
 }
-FMI3_OTHER = {"fmi3GetVersion", "fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation",
-              "fmi3InstantiateScheduledExecution", "fmi3FreeInstance", "fmi3Reset"}
+FMI3_OTHER = {
+    "fmi3GetVersion",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3Reset",
+}
 
 _CTYPE = {P: C.c_void_p, N: C.c_size_t, D: C.c_double, U: C.c_uint, I: C.c_int, B: C.c_bool}
 
@@ -155,8 +174,8 @@ class Harness:
             self._callbacks = self._fmi2_callbacks()
         else:
             self._log3 = C.CFUNCTYPE(None, C.c_void_p, C.c_int, C.c_char_p, C.c_char_p)(
-                lambda env, status, category, message: self.messages.append(
-                    (status, message.decode())))
+                lambda env, status, category, message: self.messages.append((status, message.decode()))
+            )
 
     def _fmi2_callbacks(self):
         logger_t = C.CFUNCTYPE(None, C.c_void_p, C.c_char_p, C.c_int, C.c_char_p, C.c_char_p)
@@ -181,12 +200,21 @@ class Harness:
             libc.free(p)
 
         class Callbacks(C.Structure):
-            _fields_ = [("logger", logger_t), ("allocateMemory", alloc_t),
-                        ("freeMemory", free_t), ("stepFinished", C.c_void_p),
-                        ("componentEnvironment", C.c_void_p)]
+            _fields_ = [
+                ("logger", logger_t),
+                ("allocateMemory", alloc_t),
+                ("freeMemory", free_t),
+                ("stepFinished", C.c_void_p),
+                ("componentEnvironment", C.c_void_p),
+            ]
 
-        cb = Callbacks(logger_t(lambda env, name, status, category, message: self.messages.append(
-            (status, message.decode()))), alloc_t(allocate), free_t(release), None, None)
+        cb = Callbacks(
+            logger_t(lambda env, name, status, category, message: self.messages.append((status, message.decode()))),
+            alloc_t(allocate),
+            free_t(release),
+            None,
+            None,
+        )
         return cb
 
     def fn(self, name, argtypes, restype=C.c_int):
@@ -198,24 +226,54 @@ class Harness:
     def instantiate(self, kind="CS", name=b"plant", fmu_type=None, token=None, **kw):
         token = self.token if token is None else token
         if self.version == 2:
-            f = self.fn("fmi2Instantiate", [C.c_char_p, C.c_int, C.c_char_p, C.c_char_p,
-                                            C.c_void_p, C.c_int, C.c_int], C.c_void_p)
+            f = self.fn(
+                "fmi2Instantiate",
+                [C.c_char_p, C.c_int, C.c_char_p, C.c_char_p, C.c_void_p, C.c_int, C.c_int],
+                C.c_void_p,
+            )
             fmu_type = (1 if kind == "CS" else 0) if fmu_type is None else fmu_type
-            return f(name, fmu_type, token, b"", C.cast(C.pointer(self._callbacks), C.c_void_p),
-                     0, 0)
+            return f(name, fmu_type, token, b"", C.cast(C.pointer(self._callbacks), C.c_void_p), 0, 0)
         if kind == "ME":
-            f = self.fn("fmi3InstantiateModelExchange", [C.c_char_p, C.c_char_p, C.c_char_p,
-                                                         C.c_bool, C.c_bool, C.c_void_p,
-                                                         C.c_void_p], C.c_void_p)
+            f = self.fn(
+                "fmi3InstantiateModelExchange",
+                [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, C.c_void_p, C.c_void_p],
+                C.c_void_p,
+            )
             return f(name, token, None, False, False, None, C.cast(self._log3, C.c_void_p))
-        f = self.fn("fmi3InstantiateCoSimulation",
-                    [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, C.c_bool, C.c_bool,
-                     C.c_void_p, C.c_size_t, C.c_void_p, C.c_void_p, C.c_void_p], C.c_void_p)
+        f = self.fn(
+            "fmi3InstantiateCoSimulation",
+            [
+                C.c_char_p,
+                C.c_char_p,
+                C.c_char_p,
+                C.c_bool,
+                C.c_bool,
+                C.c_bool,
+                C.c_bool,
+                C.c_void_p,
+                C.c_size_t,
+                C.c_void_p,
+                C.c_void_p,
+                C.c_void_p,
+            ],
+            C.c_void_p,
+        )
         vrs = kw.get("intermediate", [])
         array = (C.c_uint * max(1, len(vrs)))(*vrs)
-        return f(name, token, None, False, False, False, False,
-                 C.cast(array, C.c_void_p) if vrs else None, len(vrs), None,
-                 C.cast(self._log3, C.c_void_p), None)
+        return f(
+            name,
+            token,
+            None,
+            False,
+            False,
+            False,
+            False,
+            C.cast(array, C.c_void_p) if vrs else None,
+            len(vrs),
+            None,
+            C.cast(self._log3, C.c_void_p),
+            None,
+        )
 
     def free(self, c):
         self.fn(f"fmi{self.version}FreeInstance", [C.c_void_p], None)(c)
@@ -228,10 +286,10 @@ class Harness:
         vr = (C.c_uint * 1)(self.vr[name])
         val = (C.c_double * 1)(value)
         if self.version == 2:
-            return self.call("fmi2SetReal", (P, c), (P, C.cast(vr, C.c_void_p)), (N, 1),
-                             (P, C.cast(val, C.c_void_p)))
-        return self.call("fmi3SetFloat64", (P, c), (P, C.cast(vr, C.c_void_p)), (N, 1),
-                         (P, C.cast(val, C.c_void_p)), (N, 1))
+            return self.call("fmi2SetReal", (P, c), (P, C.cast(vr, C.c_void_p)), (N, 1), (P, C.cast(val, C.c_void_p)))
+        return self.call(
+            "fmi3SetFloat64", (P, c), (P, C.cast(vr, C.c_void_p)), (N, 1), (P, C.cast(val, C.c_void_p)), (N, 1)
+        )
 
     def in_state(self, state):
         """A new instance in ``state`` (I, E, C or S); asserts every call on the way."""
@@ -241,12 +299,10 @@ class Harness:
             return c
         v = self.version
         if v == 2:
-            assert self.call("fmi2SetupExperiment", (P, c), (I, 0), (D, 0.0), (D, 0.0), (I, 0),
-                             (D, 0.0)) == 0
+            assert self.call("fmi2SetupExperiment", (P, c), (I, 0), (D, 0.0), (D, 0.0), (I, 0), (D, 0.0)) == 0
             assert self.call("fmi2EnterInitializationMode", (P, c)) == 0
         else:
-            assert self.call("fmi3EnterInitializationMode", (P, c), (B, 0), (D, 0.0), (D, 0.0),
-                             (B, 0), (D, 0.0)) == 0
+            assert self.call("fmi3EnterInitializationMode", (P, c), (B, 0), (D, 0.0), (D, 0.0), (B, 0), (D, 0.0)) == 0
         assert self.call(f"fmi{v}ExitInitializationMode", (P, c)) == 0, self.messages
         if state == "C":
             assert self.call(f"fmi{v}EnterContinuousTimeMode", (P, c)) == 0
@@ -284,17 +340,18 @@ def _specific(h: Harness) -> dict:
     vr0 = (C.c_uint * 1)(0)
     n = len(h.messages)
     if v == 2:
-        st = h.call("fmi2GetReal", (P, c), (P, C.cast(vr0, C.c_void_p)), (N, 1),
-                    (P, C.cast(buf, C.c_void_p)))
+        st = h.call("fmi2GetReal", (P, c), (P, C.cast(vr0, C.c_void_p)), (N, 1), (P, C.cast(buf, C.c_void_p)))
     else:
         bad_vr = (C.c_uint * 1)(9999)
-        st = h.call("fmi3GetFloat64", (P, c), (P, C.cast(bad_vr, C.c_void_p)), (N, 1),
-                    (P, C.cast(buf, C.c_void_p)), (N, 1))
+        st = h.call(
+            "fmi3GetFloat64", (P, c), (P, C.cast(bad_vr, C.c_void_p)), (N, 1), (P, C.cast(buf, C.c_void_p)), (N, 1)
+        )
     out["unknown_vr"] = [st, errors_since(n)]
     # time (value reference 0) is declared in FMI 3 only
     if v == 3:
-        st = h.call("fmi3GetFloat64", (P, c), (P, C.cast(vr0, C.c_void_p)), (N, 1),
-                    (P, C.cast(buf, C.c_void_p)), (N, 1))
+        st = h.call(
+            "fmi3GetFloat64", (P, c), (P, C.cast(vr0, C.c_void_p)), (N, 1), (P, C.cast(buf, C.c_void_p)), (N, 1)
+        )
         out["time_vr0_fmi3"] = [st, buf[0]]
     h.free(c)
 
@@ -346,23 +403,27 @@ def _states(h: Harness, other: Harness) -> dict:
     mine_cs, state_cs, raw_cs = saved(h, "S")
     mine_me, state_me, raw_me = saved(h, "E")
     theirs, state_other, raw_other = saved(other, "S")
-    for label, c, s in (("other_model", mine_cs, state_other), ("cs_in_me", mine_me, state_cs),
-                        ("own", mine_cs, state_cs)):
+    for label, c, s in (
+        ("other_model", mine_cs, state_other),
+        ("cs_in_me", mine_me, state_cs),
+        ("own", mine_cs, state_cs),
+    ):
         n = len(h.messages)
-        out[f"set_{label}"] = [h.call(set_, (P, c), (P, s)),
-                               [m for st, m in h.messages[n:] if st >= 3]]
-    for label, c, raw in (("other_model", mine_cs, raw_other), ("cs_in_me", mine_me, raw_cs),
-                          ("truncated", mine_cs, raw_cs[:20]), ("own", mine_cs, raw_cs)):
+        out[f"set_{label}"] = [h.call(set_, (P, c), (P, s)), [m for st, m in h.messages[n:] if st >= 3]]
+    for label, c, raw in (
+        ("other_model", mine_cs, raw_other),
+        ("cs_in_me", mine_me, raw_cs),
+        ("truncated", mine_cs, raw_cs[:20]),
+        ("own", mine_cs, raw_cs),
+    ):
         n = len(h.messages)
         s = C.c_void_p()
         buf = C.create_string_buffer(raw, len(raw))
-        st = h.call(deser, (P, c), (P, C.cast(buf, C.c_void_p)), (N, len(raw)),
-                    (P, C.cast(C.pointer(s), C.c_void_p)))
+        st = h.call(deser, (P, c), (P, C.cast(buf, C.c_void_p)), (N, len(raw)), (P, C.cast(C.pointer(s), C.c_void_p)))
         out[f"deserialize_{label}"] = [st, [m for x, m in h.messages[n:] if x >= 3]]
         if st == 0:
             h.call(free, (P, c), (P, C.cast(C.pointer(s), C.c_void_p)))
-    for harness, c, s in ((h, mine_cs, state_cs), (h, mine_me, state_me),
-                          (other, theirs, state_other)):
+    for harness, c, s in ((h, mine_cs, state_cs), (h, mine_me, state_me), (other, theirs, state_other)):
         assert harness.call(free, (P, c), (P, C.cast(C.pointer(s), C.c_void_p))) == 0
         harness.free(c)
     return out
@@ -379,16 +440,21 @@ def harness_main(fmu: str, other_fmu: str) -> None:
                 zf.extractall(d)
             dirs.append(d)
         h, other = Harness(dirs[0]), Harness(dirs[1])
-        result = {"bad": _bad_calls(h), "specific": _specific(h), "states": _states(h, other),
-                  "exported": exported_functions(dirs[0]),
-                  "memory": [h.allocations, h.frees, len(h.live)]}
+        result = {
+            "bad": _bad_calls(h),
+            "specific": _specific(h),
+            "states": _states(h, other),
+            "exported": exported_functions(dirs[0]),
+            "memory": [h.allocations, h.frees, len(h.live)],
+        }
     print(json.dumps(result))
 
 
 def exported_functions(unzipdir: Path) -> list[str]:
     so = next((unzipdir / "binaries").rglob("*.so"))
-    out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True,
-                         text=True, check=True).stdout.split()
+    out = subprocess.run(
+        ["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True
+    ).stdout.split()
     return sorted(out[2::3])
 
 
@@ -403,10 +469,10 @@ def _run_harness(v: int) -> dict:
     if v not in _reports:
         fmu = REPO / "fmus" / f"fmi{v}" / "VerticalQuadrotor.fmu"
         other = REPO / "fmus" / f"fmi{v}" / "PlanarQuadrotor.fmu"
-        proc = subprocess.run([sys.executable, __file__, str(fmu), str(other)],
-                              capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0, \
-            f"the harness crashed ({proc.returncode}): {proc.stderr[-2000:]}"
+        proc = subprocess.run(
+            [sys.executable, __file__, str(fmu), str(other)], capture_output=True, text=True, timeout=300
+        )
+        assert proc.returncode == 0, f"the harness crashed ({proc.returncode}): {proc.stderr[-2000:]}"
         _reports[v] = json.loads(proc.stdout)
     return _reports[v]
 
@@ -455,8 +521,7 @@ def test_named_refusals(report):
         assert refused
         assert "z (value reference" in messages[0] and "vz (value reference" in messages[0]
         assert "event mode" not in messages[0]
-    for key in ("domain_m_0.0", "domain_m_-1.0", "domain_rho_-0.1", "domain_C_D_-1.0",
-                "domain_A_-2.0"):
+    for key in ("domain_m_0.0", "domain_m_-1.0", "domain_rho_-0.1", "domain_C_D_-1.0", "domain_A_-2.0"):
         status, messages = s[key]
         assert status == 3 and "out of its domain" in messages[0], (key, messages)
     assert "m = 0 is out of its domain: it must be > 0" in s["domain_m_0.0"][1][0]

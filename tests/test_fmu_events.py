@@ -11,6 +11,7 @@ thrust again and again: the master computes ``thrust = m (g - K vz)`` from
 the FMU's vz every 10 ms (zero-order hold).  Before the solver located the
 kink, this run was 9.6e-8 m off the reference with 41 clip transitions.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -24,8 +25,20 @@ from scipy.integrate import solve_ivp
 from pyco.export import default_fmu_path
 
 # the paper's drag values; gusts of 6 m/s at 3 rad/s; thrust loss c v_air (c = 2 N s/m)
-P = dict(m=1.0, g=9.81, rho=1.204, C_D=0.25, A=0.25, wind_mean=0.0, gust_amplitude=6.0,
-         gust_frequency=3.0, efficiency_slope=0.0, efficiency_offset=2.0, z0=10.0, vz0=0.0)
+P = dict(
+    m=1.0,
+    g=9.81,
+    rho=1.204,
+    C_D=0.25,
+    A=0.25,
+    wind_mean=0.0,
+    gust_amplitude=6.0,
+    gust_frequency=3.0,
+    efficiency_slope=0.0,
+    efficiency_offset=2.0,
+    z0=10.0,
+    vz0=0.0,
+)
 K, DT, STOP = 4.0, 0.01, 10.0
 
 
@@ -52,13 +65,24 @@ def integrate_with_clip(s, t0, t1, u, p=P, t_eval=None):
     on = thrust_available(t0, s, u, p) > 0
     t, transitions, samples = t0, 0, []
     while True:
+
         def event(t, s, u, on, p):
             return thrust_available(t, s, u, p)
+
         event.terminal = True
         event.direction = -1.0 if on else 1.0
         sel = None if t_eval is None else t_eval[(t_eval >= t) & (t_eval <= t1)]
-        sol = solve_ivp(rhs, (t, t1), s, args=(u, on, p), method="DOP853", rtol=1e-13,
-                        atol=1e-13, events=event, dense_output=t_eval is not None)
+        sol = solve_ivp(
+            rhs,
+            (t, t1),
+            s,
+            args=(u, on, p),
+            method="DOP853",
+            rtol=1e-13,
+            atol=1e-13,
+            events=event,
+            dense_output=t_eval is not None,
+        )
         if t_eval is not None:
             end = sol.t[-1]
             samples += [(tt, *sol.sol(tt)) for tt in sel if tt <= end]
@@ -90,8 +114,9 @@ def fmu_loop(version, tolerance=None):
     md = read_model_description(path)
     unzipdir = fmpy.extract(path)
     cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
-    s = cls(guid=md.guid, unzipDirectory=unzipdir,
-            modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant")
+    s = cls(
+        guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant"
+    )
     s.instantiate()
     vr = {v.name: v.valueReference for v in md.modelVariables}
     get = s.getReal if version == 2 else s.getFloat64
@@ -146,14 +171,16 @@ def test_model_exchange_handles_the_clip_as_events(version):
     """FMPy's CVode stops at each root of the indicator; the states match the reference."""
     u = 9.81
     grid = np.round(np.arange(0.0, 6.0 + DT / 2, DT), 10)
-    res = fmpy.simulate_fmu(str(default_fmu_path("VerticalQuadrotor", version)),
-                            fmi_type="ModelExchange", stop_time=6.0, output_interval=DT,
-                            start_values=P,
-                            input=np.array([(0.0, u), (6.0, u)],
-                                           dtype=[("time", float), ("thrust", float)]),
-                            output=["z", "vz", "propeller.thrust_available"])
-    _, transitions, samples = integrate_with_clip(np.array([P["z0"], P["vz0"]]), 0.0, 6.0, u,
-                                                  t_eval=grid)
+    res = fmpy.simulate_fmu(
+        str(default_fmu_path("VerticalQuadrotor", version)),
+        fmi_type="ModelExchange",
+        stop_time=6.0,
+        output_interval=DT,
+        start_values=P,
+        input=np.array([(0.0, u), (6.0, u)], dtype=[("time", float), ("thrust", float)]),
+        output=["z", "vz", "propeller.thrust_available"],
+    )
+    _, transitions, samples = integrate_with_clip(np.array([P["z0"], P["vz0"]]), 0.0, 6.0, u, t_eval=grid)
     samples = np.array(samples)
     assert transitions >= 3
     z = np.interp(samples[:, 0], res["time"], res["z"])

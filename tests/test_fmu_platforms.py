@@ -14,6 +14,7 @@
 The tools (MinGW-w64, Wine, binutils) are Debian packages that ``.ci/run`` installs:
 a missing tool is a failure here, not a skip.
 """
+
 from __future__ import annotations
 
 import os
@@ -46,8 +47,14 @@ MAX_GLIBC = (2, 17)
 
 #: 10 s of a gusty hover: mean updraft, gusts, efficiency loss, steps of the thrust
 HOVER_STEP, HOVER_STEPS = 0.01, 1000
-HOVER_PARAMETERS = {"z0": 10.0, "wind_mean": 0.5, "gust_amplitude": 2.0, "gust_frequency": 1.5,
-                    "efficiency_slope": 0.02, "efficiency_offset": 0.05}
+HOVER_PARAMETERS = {
+    "z0": 10.0,
+    "wind_mean": 0.5,
+    "gust_amplitude": 2.0,
+    "gust_frequency": 1.5,
+    "efficiency_slope": 0.02,
+    "efficiency_offset": 0.05,
+}
 PLANAR_PARAMETERS = {"wind_x_mean": 1.0, "gust_x_amplitude": 1.5, "gust_x_frequency": 0.7}
 THRUST = [(0.0, 9.81), (2.0, 10.3), (5.0, 9.5), (7.5, 9.9)]
 THRUST_X = [(0.0, 0.0), (3.0, 0.4), (6.0, -0.2)]
@@ -59,8 +66,7 @@ SCHEDULES = (("thrust", THRUST), ("thrust_x", THRUST_X), ("vz_cmd", VZ_CMD))
 def _tool(name: str, package: str) -> str:
     path = shutil.which(name)
     if not path:
-        pytest.fail(f"{name} not found: install the Debian package {package} "
-                    "(.ci/run does)", pytrace=False)
+        pytest.fail(f"{name} not found: install the Debian package {package} (.ci/run does)", pytrace=False)
     return path
 
 
@@ -100,39 +106,40 @@ def _dll_exports(objdump_p: str) -> list[str]:
 def test_committed_fmu_carries_linux_and_windows_binaries(model, version):
     with zipfile.ZipFile(default_fmu_path(model, version)) as zf:
         binaries = sorted(n for n in zf.namelist() if n.startswith("binaries/"))
-    assert binaries == [f"binaries/{LINUX[version]}/{model}.so",
-                        f"binaries/{WINDOWS[version]}/{model}.dll"]
+    assert binaries == [f"binaries/{LINUX[version]}/{model}.so", f"binaries/{WINDOWS[version]}/{model}.dll"]
 
 
 @pytest.mark.parametrize("model, version", COMMITTED)
 def test_linux_binary_needs_no_glibc_newer_than_2_17(tmp_path, model, version):
     objdump = _tool("objdump", "binutils")
-    so = _read_binary(default_fmu_path(model, version),
-                      f"binaries/{LINUX[version]}/{model}.so", tmp_path / f"{model}.so")
-    out = subprocess.run([objdump, "-T", str(so)], capture_output=True, text=True,
-                         check=True).stdout
+    so = _read_binary(
+        default_fmu_path(model, version), f"binaries/{LINUX[version]}/{model}.so", tmp_path / f"{model}.so"
+    )
+    out = subprocess.run([objdump, "-T", str(so)], capture_output=True, text=True, check=True).stdout
     versions = _glibc_versions(out)
     assert {"sin", "strlen"} <= set(versions), out  # the parse sees the libc/libm imports
     too_new = {s: ".".join(map(str, v)) for s, v in versions.items() if v[:2] > MAX_GLIBC}
     assert not too_new, f"{so.name} needs symbols newer than GLIBC_2.17: {too_new}"
-    defined = [line.split()[-1] for line in out.splitlines()
-               if re.match(r"[0-9a-f]+ g\s+DF ", line) and "*UND*" not in line]
+    defined = [
+        line.split()[-1] for line in out.splitlines() if re.match(r"[0-9a-f]+ g\s+DF ", line) and "*UND*" not in line
+    ]
     assert len(defined) > 40 and all(n.startswith(f"fmi{version}") for n in defined), defined
 
 
 @pytest.mark.parametrize("model, version", COMMITTED)
 def test_windows_dll_exports_only_fmi_functions(tmp_path, model, version):
     objdump = _tool("x86_64-w64-mingw32-objdump", "binutils-mingw-w64-x86-64")
-    dll = _read_binary(default_fmu_path(model, version),
-                       f"binaries/{WINDOWS[version]}/{model}.dll", tmp_path / f"{model}.dll")
-    out = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True,
-                         check=True).stdout
-    assert "file format pei-x86-64" in subprocess.run(
-        [objdump, "-f", str(dll)], capture_output=True, text=True, check=True).stdout
+    dll = _read_binary(
+        default_fmu_path(model, version), f"binaries/{WINDOWS[version]}/{model}.dll", tmp_path / f"{model}.dll"
+    )
+    out = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
+    assert (
+        "file format pei-x86-64"
+        in subprocess.run([objdump, "-f", str(dll)], capture_output=True, text=True, check=True).stdout
+    )
     exports = _dll_exports(out)
     assert len(exports) > 40 and all(n.startswith(f"fmi{version}") for n in exports), exports
-    for name in ("fmi2Instantiate", "fmi2DoStep") if version == 2 else (
-            "fmi3InstantiateCoSimulation", "fmi3DoStep"):
+    for name in ("fmi2Instantiate", "fmi2DoStep") if version == 2 else ("fmi3InstantiateCoSimulation", "fmi3DoStep"):
         assert name in exports
     assert sorted(re.findall(r"DLL Name: (\S+)", out)) == ["KERNEL32.dll", "msvcrt.dll"]
     assert re.search(r"Time/Date\s+Thu Jan  1 00:00:00 1970", out)  # no build timestamp
@@ -147,8 +154,10 @@ def harness(tmp_path_factory):
     out = tmp_path_factory.mktemp("harness")
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(GLUE_DIR)]
     native, exe = out / "fmu_harness", out / "fmu_harness.exe"
-    for cmd in (find_compiler() + [*flags, str(HARNESS), "-o", str(native), "-ldl"],
-                [_tool(MINGW, "gcc-mingw-w64-x86-64"), *flags, str(HARNESS), "-o", str(exe)]):
+    for cmd in (
+        find_compiler() + [*flags, str(HARNESS), "-o", str(native), "-ldl"],
+        [_tool(MINGW, "gcc-mingw-w64-x86-64"), *flags, str(HARNESS), "-o", str(exe)],
+    ):
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
     return native, exe
@@ -163,17 +172,16 @@ def wine(tmp_path_factory):
     """
     wine = _tool("wine", "wine")
     logs = tmp_path_factory.mktemp("winelogs")
-    env = dict(os.environ, WINEDEBUG="-all",
-               WINEPREFIX=str(tmp_path_factory.mktemp("wineprefix")))
+    env = dict(os.environ, WINEDEBUG="-all", WINEPREFIX=str(tmp_path_factory.mktemp("wineprefix")))
     env.pop("DISPLAY", None)
 
     def run(*args):
         out, err = logs / "stdout", logs / "stderr"
         with open(out, "w") as fout, open(err, "w") as ferr:
-            proc = subprocess.run([wine, *map(str, args)], env=env, stdout=fout, stderr=ferr,
-                                  stdin=subprocess.DEVNULL, timeout=120)
-        return subprocess.CompletedProcess(proc.args, proc.returncode, out.read_text(),
-                                           err.read_text())
+            proc = subprocess.run(
+                [wine, *map(str, args)], env=env, stdout=fout, stderr=ferr, stdin=subprocess.DEVNULL, timeout=120
+            )
+        return subprocess.CompletedProcess(proc.args, proc.returncode, out.read_text(), err.read_text())
 
     t0 = time.perf_counter()
     boot = run("cmd", "/c", "exit")
@@ -181,8 +189,12 @@ def wine(tmp_path_factory):
     assert boot.returncode == 0, boot.stderr
     yield run
     # stop the wineserver of this test's own prefix (and the services it started)
-    subprocess.run([shutil.which("wineserver") or "wineserver", "-k"], env=env,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(
+        [shutil.which("wineserver") or "wineserver", "-k"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def _windows_path(path: Path) -> str:
@@ -213,8 +225,7 @@ def _harness_args(fmu: Path, version: int) -> tuple[list[str], list[str]]:
 
 
 def _trajectory(stdout: str, n_outputs: int) -> np.ndarray:
-    rows = np.array([[float(x) for x in line.split()] for line in stdout.splitlines()
-                     if line.strip()])
+    rows = np.array([[float(x) for x in line.split()] for line in stdout.splitlines() if line.strip()])
     assert rows.shape == (HOVER_STEPS + 1, n_outputs + 1)
     return rows
 
@@ -232,10 +243,9 @@ def _fmpy_trajectory(fmu: Path, unzipdir: Path, version: int, outputs: list[str]
     names = {v.name for v in md.modelVariables if v.causality == "input"}
     inputs = [(n, s) for n, s in SCHEDULES if n in names]
     slave = (FMU2Slave if version == 2 else FMU3Slave)(
-        guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="fmpy")
-    get, set_ = (slave.getReal, slave.setReal) if version == 2 else (slave.getFloat64,
-                                                                      slave.setFloat64)
+        guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fmpy"
+    )
+    get, set_ = (slave.getReal, slave.setReal) if version == 2 else (slave.getFloat64, slave.setFloat64)
     rows = []
     try:
         slave.instantiate()
@@ -264,16 +274,14 @@ def _fmpy_trajectory(fmu: Path, unzipdir: Path, version: int, outputs: list[str]
 
 
 @pytest.mark.parametrize("model, version", COMMITTED)
-def test_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, wine, model,
-                                                           version):
+def test_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, wine, model, version):
     fmu = default_fmu_path(model, version)
     so = _read_binary(fmu, f"binaries/{LINUX[version]}/{model}.so", tmp_path / f"{model}.so")
     dll = _read_binary(fmu, f"binaries/{WINDOWS[version]}/{model}.dll", tmp_path / f"{model}.dll")
     args, outputs = _harness_args(fmu, version)
     native, exe = harness
 
-    linux = subprocess.run([str(native), str(so), str(version), *args], capture_output=True,
-                           text=True, timeout=60)
+    linux = subprocess.run([str(native), str(so), str(version), *args], capture_output=True, text=True, timeout=60)
     assert linux.returncode == 0, linux.stderr
     reference = _trajectory(linux.stdout, len(outputs))
 
@@ -292,9 +300,11 @@ def test_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, w
     assert np.ptp(reference[:, z]) > 0.5  # ... moved by the gusts and the thrust steps
     np.testing.assert_array_equal(trajectory[:, 0], reference[:, 0])
     diff = np.abs(trajectory[:, 1:] - reference[:, 1:]).max(axis=0)
-    print(f"{model} FMI {version}: Wine vs Linux, max |difference| "
-          + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff, strict=True))
-          + f"; wine run {elapsed:.2f} s")
+    print(
+        f"{model} FMI {version}: Wine vs Linux, max |difference| "
+        + ", ".join(f"{n} {d:.3g}" for n, d in zip(outputs, diff, strict=True))
+        + f"; wine run {elapsed:.2f} s"
+    )
     np.testing.assert_allclose(trajectory[:, 1:], reference[:, 1:], rtol=0, atol=1e-12)
 
 
@@ -307,10 +317,8 @@ def test_build_with_windows_binaries_is_byte_identical(tmp_path):
         built = build_fmus(MODELICA, tmp_path / name, ["VerticalQuadrotor"], windows=True)
         runs.append((built, time.perf_counter() - t0))
     (first, t_first), (second, t_second) = runs
-    print(f"pyco build of VerticalQuadrotor (FMI 2 + 3) with Windows binaries: {t_first:.2f} s, "
-          f"{t_second:.2f} s")
-    assert [b.platforms for b in first] == [(LINUX[b.fmi_version], WINDOWS[b.fmi_version])
-                                            for b in first]
+    print(f"pyco build of VerticalQuadrotor (FMI 2 + 3) with Windows binaries: {t_first:.2f} s, {t_second:.2f} s")
+    assert [b.platforms for b in first] == [(LINUX[b.fmi_version], WINDOWS[b.fmi_version]) for b in first]
     assert len(first) == 2
     for a, b in zip(first, second, strict=True):
         assert a.path.read_bytes() == b.path.read_bytes(), f"{a.path.name} differs between builds"
@@ -336,36 +344,52 @@ def test_build_without_cross_compiler_skips_windows_in_one_line(tmp_path, monkey
     lines = []
     t0 = time.perf_counter()
     built = build_fmus(MODELICA, tmp_path / "out", ["VerticalQuadrotor"], progress=lines.append)
-    print(f"pyco build of VerticalQuadrotor (FMI 2 + 3) without Windows binaries: "
-          f"{time.perf_counter() - t0:.2f} s")
+    print(f"pyco build of VerticalQuadrotor (FMI 2 + 3) without Windows binaries: {time.perf_counter() - t0:.2f} s")
     skipped = [line for line in lines if "skipped" in line]
-    assert skipped == ["skipped the Windows binaries (win64, x86_64-windows): no MinGW-w64 "
-                       "cross compiler (x86_64-w64-mingw32-gcc not on PATH; install "
-                       "gcc-mingw-w64-x86-64 or set $PYCO_MINGW_CC)"]
+    assert skipped == [
+        "skipped the Windows binaries (win64, x86_64-windows): no MinGW-w64 "
+        "cross compiler (x86_64-w64-mingw32-gcc not on PATH; install "
+        "gcc-mingw-w64-x86-64 or set $PYCO_MINGW_CC)"
+    ]
     assert [b.platforms for b in built] == [("linux64",), ("x86_64-linux",)]
     with zipfile.ZipFile(built[0].path) as zf:
         assert not [n for n in zf.namelist() if n.endswith(".dll")]
-    with pytest.raises(BuildError, match=r"^cannot build the Windows binaries \(win64, "
-                                         r"x86_64-windows\): no MinGW-w64 cross compiler"):
+    with pytest.raises(
+        BuildError,
+        match=r"^cannot build the Windows binaries \(win64, "
+        r"x86_64-windows\): no MinGW-w64 cross compiler",
+    ):
         build_fmus(MODELICA, tmp_path / "required", ["VerticalQuadrotor"], windows=True)
     assert not (tmp_path / "required").exists()
 
 
-@pytest.mark.parametrize("value, message", [
-    ("/nonexistent/x86_64-w64-mingw32-gcc",
-     r"MinGW-w64 cross compiler '/nonexistent/x86_64-w64-mingw32-gcc' \(from \$PYCO_MINGW_CC\) "
-     r"not found"),
-    ("false", r"MinGW-w64 cross compiler 'false' \(from \$PYCO_MINGW_CC\) does not run"),
-    ("gcc", r"compiler 'gcc' \(from \$PYCO_MINGW_CC\) targets x86_64-\S*linux-gnu, not "
-            r"x86_64 Windows"),
-])
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        (
+            "/nonexistent/x86_64-w64-mingw32-gcc",
+            r"MinGW-w64 cross compiler '/nonexistent/x86_64-w64-mingw32-gcc' \(from \$PYCO_MINGW_CC\) "
+            r"not found",
+        ),
+        ("false", r"MinGW-w64 cross compiler 'false' \(from \$PYCO_MINGW_CC\) does not run"),
+        (
+            "gcc",
+            r"compiler 'gcc' \(from \$PYCO_MINGW_CC\) targets x86_64-\S*linux-gnu, not "
+            r"x86_64 Windows",
+        ),
+    ],
+)
 def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message):
     if value in ("false", "gcc") and not shutil.which(value):
         pytest.fail(f"{value} not on PATH", pytrace=False)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "pyco", "build", "--modelica", str(MODELICA),
-                           "--out", str(out)], capture_output=True, text=True, cwd=REPO,
-                          env=dict(os.environ, PYCO_MINGW_CC=value))
+    proc = subprocess.run(
+        [sys.executable, "-m", "pyco", "build", "--modelica", str(MODELICA), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env=dict(os.environ, PYCO_MINGW_CC=value),
+    )
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pyco: error: "), proc.stderr
@@ -376,10 +400,24 @@ def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message):
 def test_no_windows_flag_skips_the_cross_compiler(tmp_path):
     """--no-windows builds only the native binaries, even with a broken $PYCO_MINGW_CC."""
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "pyco", "build", "--modelica", str(MODELICA),
-                           "--out", str(out), "--no-windows", "PlanarQuadrotor"],
-                          capture_output=True, text=True, cwd=REPO,
-                          env=dict(os.environ, PYCO_MINGW_CC="/nonexistent/cc"))
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pyco",
+            "build",
+            "--modelica",
+            str(MODELICA),
+            "--out",
+            str(out),
+            "--no-windows",
+            "PlanarQuadrotor",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env=dict(os.environ, PYCO_MINGW_CC="/nonexistent/cc"),
+    )
     assert proc.returncode == 0, proc.stderr
     assert f"wrote {out / 'fmi2' / 'PlanarQuadrotor.fmu'} (linux64)" in proc.stdout
     assert "skipped" not in proc.stdout

@@ -4,6 +4,7 @@ The references are written here from the paper (sections "Dealing with wind",
 "Wind Gusts and Actuator Efficiency" and the appendix), integrated with
 scipy's DOP853 at tight tolerances — never values taken from the FMUs' code.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -28,9 +29,20 @@ STOP = 20.0
 DT = 0.01
 
 # non-zero wind, gust and efficiency losses (vertical and horizontal)
-PARAMS = dict(m=1.2, g=9.81, rho=1.204, C_D=0.25, A=0.25, wind_mean=0.6, gust_amplitude=1.5,
-              gust_frequency=1.3, efficiency_slope=0.1, efficiency_offset=0.2, z0=10.0,
-              vz0=0.5)
+PARAMS = dict(
+    m=1.2,
+    g=9.81,
+    rho=1.204,
+    C_D=0.25,
+    A=0.25,
+    wind_mean=0.6,
+    gust_amplitude=1.5,
+    gust_frequency=1.3,
+    efficiency_slope=0.1,
+    efficiency_offset=0.2,
+    z0=10.0,
+    vz0=0.5,
+)
 PARAMS_X = dict(x0=-1.0, vx0=0.3, wind_x_mean=-1.0, gust_x_amplitude=0.8, gust_x_frequency=0.7)
 # piecewise-constant thrust: (start time, thrust, thrust_x)
 SCHEDULE = [(0.0, 11.0, 0.5), (5.0, 12.6, -0.4), (12.0, 11.6, 0.0)]
@@ -46,8 +58,7 @@ def paper_rhs(t, s, thrust, thrust_x, p, planar):
     wind = p["wind_mean"] + p["gust_amplitude"] * np.sin(p["gust_frequency"] * t)
     v_air = wind - vz
     f_d = 0.5 * p["rho"] * p["C_D"] * p["A"] * v_air * abs(v_air)
-    thrust_eff = max(thrust - p["efficiency_slope"] * v_air * thrust
-                     - p["efficiency_offset"] * v_air, 0.0)
+    thrust_eff = max(thrust - p["efficiency_slope"] * v_air * thrust - p["efficiency_offset"] * v_air, 0.0)
     out = [vz, (thrust_eff + f_d - p["m"] * p["g"]) / p["m"]]
     if planar:
         vx = s[3]
@@ -69,8 +80,17 @@ def reference(model, t_out, params=None, schedule=SCHEDULE):
         t1 = edges[k + 1]
         last = k == len(schedule) - 1
         sel = t_out[(t_out >= t0) & ((t_out <= t1) if last else (t_out < t1))]
-        sol = solve_ivp(paper_rhs, (t0, t1), s, args=(thrust, thrust_x, p, planar),
-                        method="DOP853", rtol=1e-12, atol=1e-12, t_eval=sel, dense_output=True)
+        sol = solve_ivp(
+            paper_rhs,
+            (t0, t1),
+            s,
+            args=(thrust, thrust_x, p, planar),
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-12,
+            t_eval=sel,
+            dense_output=True,
+        )
         chunks.append(sol.y)
         s = sol.sol(t1)
     return np.concatenate(chunks, axis=1)
@@ -96,9 +116,16 @@ def simulate(model, version, kind, **kw):
     outputs = ["z", "vz", "az", "v_air", "thrust_effective"]
     if model == "PlanarQuadrotor":
         outputs += ["x", "vx"]
-    return fmpy.simulate_fmu(fmu(model, version), fmi_type=kind, stop_time=STOP,
-                             output_interval=DT, start_values=params_for(model),
-                             input=input_signal(model), output=outputs, **kw)
+    return fmpy.simulate_fmu(
+        fmu(model, version),
+        fmi_type=kind,
+        stop_time=STOP,
+        output_interval=DT,
+        start_values=params_for(model),
+        input=input_signal(model),
+        output=outputs,
+        **kw,
+    )
 
 
 _cache = {}
@@ -143,14 +170,12 @@ def test_outputs_follow_the_paper_equations(model):
     thrust = np.select([t < 5, t < 12], [11.0, 12.6], 11.6)
     wind = p["wind_mean"] + p["gust_amplitude"] * np.sin(p["gust_frequency"] * t)
     v_air = wind - vz
-    eff = np.maximum(thrust - p["efficiency_slope"] * v_air * thrust
-                     - p["efficiency_offset"] * v_air, 0)
+    eff = np.maximum(thrust - p["efficiency_slope"] * v_air * thrust - p["efficiency_offset"] * v_air, 0)
     f_d = 0.5 * p["rho"] * p["C_D"] * p["A"] * v_air * np.abs(v_air)
     ok = ~np.isin(np.round(t, 10), [5.0, 12.0])  # at a switch FMPy records before the new input
     np.testing.assert_allclose(res["v_air"][ok], v_air[ok], atol=1e-12)
     np.testing.assert_allclose(res["thrust_effective"][ok], eff[ok], atol=1e-9)
-    np.testing.assert_allclose(res["az"][ok], (eff + f_d - p["m"] * p["g"])[ok] / p["m"],
-                               atol=1e-9)
+    np.testing.assert_allclose(res["az"][ok], (eff + f_d - p["m"] * p["g"])[ok] / p["m"], atol=1e-9)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -167,8 +192,9 @@ def _slave(version, model="VerticalQuadrotor", log=None):
     md = read_model_description(path)
     unzipdir = fmpy.extract(path)
     cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
-    s = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName="plant")
+    s = cls(
+        guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant"
+    )
     kwargs = {"callbacks": None} if version == 2 else {}
     if log is not None:
         if version == 2:
@@ -217,8 +243,9 @@ def _setup(s, version, vrs, params, t0=0.0):
 def test_zero_order_hold_is_exact_in_vacuum(version):
     """rho = 0, no losses: z+ = z + T vz + T^2/2 a, vz+ = vz + T a with a = u/m - g."""
     s, vrs, unzipdir = _slave(version)
-    params = dict(m=0.8, g=9.81, rho=0.0, efficiency_slope=0.0, efficiency_offset=0.0,
-                  gust_amplitude=0.0, z0=10.0, vz0=-0.3)
+    params = dict(
+        m=0.8, g=9.81, rho=0.0, efficiency_slope=0.0, efficiency_offset=0.0, gust_amplitude=0.0, z0=10.0, vz0=-0.3
+    )
     _setup(s, version, vrs, params)
     get = s.getReal if version == 2 else s.getFloat64
     set_ = s.setReal if version == 2 else s.setFloat64
@@ -290,8 +317,12 @@ def test_wrong_instantiation_token_is_rejected(version):
     md = read_model_description(path)
     unzipdir = fmpy.extract(path)
     cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
-    s = cls(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipdir,
-            modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant")
+    s = cls(
+        guid="{00000000-0000-0000-0000-000000000000}",
+        unzipDirectory=unzipdir,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="plant",
+    )
     with pytest.raises(Exception, match="(?i)instantiat"):
         s.instantiate()
     shutil.rmtree(unzipdir, ignore_errors=True)
@@ -304,8 +335,7 @@ def test_directional_derivatives_match_the_analytic_jacobian(version):
     md = read_model_description(path)
     unzipdir = fmpy.extract(path)
     cls = fmpy.fmi2.FMU2Model if version == 2 else fmpy.fmi3.FMU3Model
-    m = cls(guid=md.guid, unzipDirectory=unzipdir,
-            modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    m = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
     m.instantiate()
     vrs = {v.name: v.valueReference for v in md.modelVariables}
     p = dict(PARAMS)
@@ -364,8 +394,9 @@ def test_libcosim_runs_the_fmi2_cs_fmu_with_the_same_trajectory():
     execution = CosimExecution.from_step_size(step_size=step_ns)
     slave = CosimLocalSlave(fmu_path=fmu(model, 2), instance_name="plant")
     index = execution.add_local_slave(slave)
-    vrs = {v.name.decode() if isinstance(v.name, bytes) else v.name: v.reference
-           for v in execution.slave_variables(index)}
+    vrs = {
+        v.name.decode() if isinstance(v.name, bytes) else v.name: v.reference for v in execution.slave_variables(index)
+    }
     for name, value in PARAMS.items():
         execution.real_initial_value(index, vrs[name], value)
     observer = CosimObserver.create_last_value()
@@ -397,8 +428,7 @@ def test_binary_depends_on_libc_and_libm_only_and_exports_only_fmi(version, tmp_
     needed = subprocess.run([readelf, "-d", str(lib)], capture_output=True, text=True).stdout
     libs = {line.split("[")[1].split("]")[0] for line in needed.splitlines() if "NEEDED" in line}
     assert libs <= {"libc.so.6", "libm.so.6"}
-    symbols = subprocess.run([nm, "-D", "--defined-only", str(lib)], capture_output=True,
-                             text=True).stdout.split()
+    symbols = subprocess.run([nm, "-D", "--defined-only", str(lib)], capture_output=True, text=True).stdout.split()
     exported = [s for s in symbols[2::3]]
     assert exported and all(s.startswith(f"fmi{version}") for s in exported), exported
 

@@ -10,6 +10,7 @@ interpreter's -- so one ``.pth`` line lends it this environment's site-packages
 for the dependencies; ``.pth`` files found there (the editable install's finder)
 are not executed, so the ``pyco`` imported is the wheel's.
 """
+
 from __future__ import annotations
 
 import json
@@ -49,8 +50,22 @@ def installed(tmp_path_factory):
         else:
             shutil.copy2(p, src / name)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PIP_FIND_LINKS")}
-    _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "--no-index",
-          "-w", base / "dist", src], env=env)
+    _run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-w",
+            base / "dist",
+            src,
+        ],
+        env=env,
+    )
     (wheel,) = (base / "dist").glob("pyco-*.whl")
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv])

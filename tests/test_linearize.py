@@ -2,6 +2,7 @@
 
 The FMUs in ``fmus/`` are part of the repository: a missing one is a failure.
 """
+
 import math
 
 import numpy as np
@@ -15,8 +16,15 @@ VERTICAL = default_fmu("z")
 PLANAR = default_fmu("x")
 
 # an operating point with drag on both signs of v_air, no efficiency loss, no gusts
-PARAMS = {"m": 1.3, "rho": 1.204, "C_D": 0.25, "A": 0.25, "gust_amplitude": 0.0,
-          "efficiency_slope": 0.0, "efficiency_offset": 0.0}
+PARAMS = {
+    "m": 1.3,
+    "rho": 1.204,
+    "C_D": 0.25,
+    "A": 0.25,
+    "gust_amplitude": 0.0,
+    "efficiency_slope": 0.0,
+    "efficiency_offset": 0.0,
+}
 
 
 def analytic_vertical(z, vz, wind, m, rho, C_D, A, **_):
@@ -47,7 +55,8 @@ def test_vertical_matches_analytic_jacobian(z, vz, wind):
 
 def test_finite_differences_match_directional_derivatives():
     from fmpy import read_model_description
-    for fmu in (VERTICAL, PLANAR):       # both FMUs export fmi2GetDirectionalDerivative
+
+    for fmu in (VERTICAL, PLANAR):  # both FMUs export fmi2GetDirectionalDerivative
         assert read_model_description(str(fmu)).modelExchange.providesDirectionalDerivative, fmu
     a = linearize(VERTICAL, 10.0, -0.5, wind=0.3, parameters=PARAMS, method="directional")
     b = linearize(VERTICAL, 10.0, -0.5, wind=0.3, parameters=PARAMS, method="finite-difference")
@@ -58,14 +67,13 @@ def test_finite_differences_match_directional_derivatives():
 
 def test_drag_mapping_uses_model_defaults():
     from fmpy import read_model_description
+
     md = read_model_description(str(VERTICAL))
-    start = {v.name: float(v.start) for v in md.modelVariables
-             if v.causality == "parameter" and v.start is not None}
+    start = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.start is not None}
     rho = drag_parameters(md, 0.5)["rho"]
     assert_allclose(0.5 * rho * start["C_D"] * start["A"] / start["m"], 0.5, rtol=1e-14)
     # the drag pole realized by the FMU: p = 2 drag |v_air|
-    plant = linearize(VERTICAL, 10.0, -0.1, parameters={"rho": rho, "efficiency_slope": 0.0,
-                                                         "efficiency_offset": 0.0})
+    plant = linearize(VERTICAL, 10.0, -0.1, parameters={"rho": rho, "efficiency_slope": 0.0, "efficiency_offset": 0.0})
     assert_allclose(plant.drag_pole(), 2 * 0.5 * 0.1, rtol=1e-7)
 
 
@@ -84,9 +92,12 @@ def test_planar_matches_analytic_jacobian(vx, wind_x):
     assert_allclose(plant.B[order].ravel(), [0, 0, 0, 1], atol=1e-8)
     assert_allclose(plant.C[:, order].ravel(), [-vx / z**2, 0, 0, 1 / z], atol=1e-12)
     v_air = wind_x - vx
-    assert_allclose(plant.operating_point.inputs["thrust_x"],
-                    -0.5 * PARAMS["rho"] * PARAMS["C_D"] * PARAMS["A"] * v_air * abs(v_air),
-                    rtol=1e-9, atol=1e-12)
+    assert_allclose(
+        plant.operating_point.inputs["thrust_x"],
+        -0.5 * PARAMS["rho"] * PARAMS["C_D"] * PARAMS["A"] * v_air * abs(v_air),
+        rtol=1e-9,
+        atol=1e-12,
+    )
 
 
 def test_unknown_parameter_is_an_error():

@@ -3,6 +3,7 @@
 The plant is a double integrator in vacuum, stepped exactly (z+ = z + h vz +
 h^2/2 a); the FMU-based exactness tests are in test_master_fmu.py.
 """
+
 from fractions import Fraction
 
 import numpy as np
@@ -68,10 +69,16 @@ class Probe(Component):
 
 
 def loop(plant, T=0.03, delay=0.0, gain=5.0, ref=-0.1):
-    return System(plant, [DivergenceController("controller", T, gain=gain, theta_ref=ref),
-                          IdealObserver("observer", T)],
-                  [C("observer.z", "plant.z"), C("observer.vz", "plant.vz"),
-                   C("controller.theta", "observer.theta_z", delay), C("plant.thrust", "controller.thrust")])
+    return System(
+        plant,
+        [DivergenceController("controller", T, gain=gain, theta_ref=ref), IdealObserver("observer", T)],
+        [
+            C("observer.z", "plant.z"),
+            C("observer.vz", "plant.vz"),
+            C("controller.theta", "observer.theta_z", delay),
+            C("plant.thrust", "controller.thrust"),
+        ],
+    )
 
 
 def test_components_fire_in_dependency_order_whatever_the_list_order():
@@ -129,10 +136,13 @@ def test_algebraic_loop_is_rejected_when_built():
     System(VacuumPlant(), [a, b], [C("a.x", "b.count", 0.1), C("b.x", "a.count")])
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(ticks_per_second=1000, period=0.0005), r"a.period = 0.0005 s is not a whole number of ticks"),
-    (dict(ticks_per_second=None, period=np.pi / 10), r"not a rational number of seconds"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(ticks_per_second=1000, period=0.0005), r"a.period = 0.0005 s is not a whole number of ticks"),
+        (dict(ticks_per_second=None, period=np.pi / 10), r"not a rational number of seconds"),
+    ],
+)
 def test_periods_must_be_whole_ticks(kwargs, match):
     p = Probe("a", kwargs["period"], inputs=())
     with pytest.raises(SystemBuildError, match=match):
@@ -146,13 +156,16 @@ def test_end_time_must_be_whole_ticks():
         Master(sysm).run(0.15)
 
 
-@pytest.mark.parametrize("cons, match", [
-    ([], "input a.x is not connected"),
-    ([C("a.x", "plant.nope")], "not a signal"),
-    ([C("a.y", "plant.z")], "a has no input 'y'"),
-    ([C("a.x", "plant.z"), C("a.x", "plant.vz")], "connected twice"),
-    ([C("a.x", "plant.z", 0.1)], "delay on a continuous plant output"),
-])
+@pytest.mark.parametrize(
+    "cons, match",
+    [
+        ([], "input a.x is not connected"),
+        ([C("a.x", "plant.nope")], "not a signal"),
+        ([C("a.y", "plant.z")], "a has no input 'y'"),
+        ([C("a.x", "plant.z"), C("a.x", "plant.vz")], "connected twice"),
+        ([C("a.x", "plant.z", 0.1)], "delay on a continuous plant output"),
+    ],
+)
 def test_bad_connections(cons, match):
     with pytest.raises(SystemBuildError, match=match):
         System(VacuumPlant(), [Probe("a", 0.1)], cons)
@@ -221,7 +234,7 @@ def test_delayed_p_loop_matches_recurrence_with_python_plant():
         z.append(z[k] + T * vz[k] + T * T / 2 * a)
         vz.append(vz[k] + T * a)
     tk, zk = r.at_samples("plant.z", T)
-    np.testing.assert_allclose(zk, z[:len(zk)], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(zk, z[: len(zk)], rtol=0, atol=1e-9)
 
 
 def test_without_a_touchdown_stop_the_run_goes_below_the_ground():

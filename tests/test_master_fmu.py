@@ -1,4 +1,5 @@
 """The master with the plant FMU: ZOH and delay exactness against recurrences computed here."""
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -9,13 +10,18 @@ T = 0.03
 
 
 def vacuum_loop(delay, K=8.0, ref=-0.1, z0=10.0, vz0=-1.0, end=6.0, fmi="2"):
-    return sc.from_dict({
-        "run": {"end_time": end, "seed": 0},
-        "plant": {"fmu": "VerticalQuadrotor", "fmi_version": fmi,
-                  "parameters": {"rho": 0.0, "z0": z0, "vz0": vz0, "m": 1.0}},
-        "observer": {"period": T, "delay": delay},
-        "controller": {"kind": "P", "gain": K, "theta_ref": ref},
-    })
+    return sc.from_dict(
+        {
+            "run": {"end_time": end, "seed": 0},
+            "plant": {
+                "fmu": "VerticalQuadrotor",
+                "fmi_version": fmi,
+                "parameters": {"rho": 0.0, "z0": z0, "vz0": vz0, "m": 1.0},
+            },
+            "observer": {"period": T, "delay": delay},
+            "controller": {"kind": "P", "gain": K, "theta_ref": ref},
+        }
+    )
 
 
 def recurrence(lag, K=8.0, ref=-0.1, z0=10.0, vz0=-1.0, n=200):
@@ -48,10 +54,10 @@ def test_delay_exactness(delay, lag):
     r = sc.run(vacuum_loop(delay))
     t, z = r.at_samples("z", T)
     zr, _ = recurrence(lag)
-    assert_allclose(z, zr[:len(z)], rtol=0, atol=1e-9)
+    assert_allclose(z, zr[: len(z)], rtol=0, atol=1e-9)
     # and the other lag is measurably different (the test can fail)
     zo, _ = recurrence(lag + 1)
-    assert np.max(np.abs(z - zo[:len(z)])) > 1e-4
+    assert np.max(np.abs(z - zo[: len(z)])) > 1e-4
 
 
 def test_delayed_release_instants_are_events():

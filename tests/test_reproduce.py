@@ -1,4 +1,5 @@
 """`pyco reproduce --quick`: the report, and our numbers against the paper's with stated tolerances."""
+
 import json
 import signal
 import subprocess
@@ -7,9 +8,19 @@ import time
 
 import pytest
 
-NAMES = ["perfect_landing_thrust", "root_locus", "fixed_gain_landing", "detection_p", "detection_pi",
-         "detection_gusts", "hover_adaptive", "edge_landing", "horizontal_hover", "thrust_vs_stability",
-         "camera_hover_adaptive"]
+NAMES = [
+    "perfect_landing_thrust",
+    "root_locus",
+    "fixed_gain_landing",
+    "detection_p",
+    "detection_pi",
+    "detection_gusts",
+    "hover_adaptive",
+    "edge_landing",
+    "horizontal_hover",
+    "thrust_vs_stability",
+    "camera_hover_adaptive",
+]
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +39,12 @@ def interrupted_then_resumed(tmp_path_factory):
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
-    first = {"rc": p.returncode, "stderr": err, "report": (out / "report.md").read_text(),
-             "results": json.loads((out / "results.json").read_text())}
+    first = {
+        "rc": p.returncode,
+        "stderr": err,
+        "report": (out / "report.md").read_text(),
+        "results": json.loads((out / "results.json").read_text()),
+    }
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return out, first, r.stdout
@@ -75,7 +90,7 @@ def test_perfect_landing_reading(reproduction):
     # paper: the -1 m/s thrust at 0 m equals the still-air thrust at about 4.5 m
     assert e["ours"]["still_air_height_equivalent_to_wind_-1_at_0m"] == pytest.approx(4.5, abs=0.3)
     # vacuum: thrust = m (g + c^4 z), linear
-    assert e["fit"]["a"] == pytest.approx(0.1 ** 2, rel=1e-6) and e["fit"]["b"] == pytest.approx(9.81, rel=1e-9)
+    assert e["fit"]["a"] == pytest.approx(0.1**2, rel=1e-6) and e["fit"]["b"] == pytest.approx(9.81, rel=1e-9)
 
 
 def test_root_locus_numbers(reproduction):

@@ -1,4 +1,5 @@
 """Results of any system: CSV readable by the usual tools, summary and plot, overrides, warnings."""
+
 import json
 
 import numpy as np
@@ -9,8 +10,12 @@ from pyco import scenario as sc
 from pyco.master import Connection, Master, System
 from pyco.results import Result
 
-MINIMAL = {"run": {"end_time": 3.0, "seed": 0}, "plant": {"parameters": {"z0": 10.0, "vz0": -1.0}},
-           "observer": {"kind": "ideal", "period": 0.03}, "controller": {"gain": 5.0, "theta_ref": -0.1}}
+MINIMAL = {
+    "run": {"end_time": 3.0, "seed": 0},
+    "plant": {"parameters": {"z0": 10.0, "vz0": -1.0}},
+    "observer": {"kind": "ideal", "period": 0.03},
+    "controller": {"gain": 5.0, "theta_ref": -0.1},
+}
 
 
 @pytest.mark.parametrize("delay", [0.0, 0.15, 0.1])
@@ -32,7 +37,7 @@ def test_minimal_scenario_csv_reads_as_floats_with_the_main_columns(tmp_path, de
     _, z = r.at_samples("z", 0.03)
     _, vz = r.at_samples("vz", 0.03)
     k = int(np.ceil(delay / 0.03 - 1e-9))  # the latest capture at or before t - delay
-    np.testing.assert_allclose(theta[k + 1:], (vz / z)[1:len(theta) - k], rtol=1e-12)
+    np.testing.assert_allclose(theta[k + 1 :], (vz / z)[1 : len(theta) - k], rtol=1e-12)
     # the zero-delay target and the delayed one are both named signals
     assert "controller.theta" in r
 
@@ -60,8 +65,9 @@ def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path):
     from pyco.plots import title_of
 
     path = scenario_dir() / "fixed_gain_landing.toml"
-    r = run_pyco("run", path, "--set", "controller.gain=30", "--set", "run.end_time=2.0", "--no-plot",
-                 "--out", tmp_path / "o")
+    r = run_pyco(
+        "run", path, "--set", "controller.gain=30", "--set", "run.end_time=2.0", "--no-plot", "--out", tmp_path / "o"
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["metadata"]["overrides"] == ["controller.gain=30", "run.end_time=2.0"]
@@ -81,8 +87,9 @@ def test_a_run_that_fails_at_t0_writes_a_valid_summary(tmp_path):
             data = zin.read(item.filename)
             zout.writestr(item, b"\0" * 64 if item.filename.startswith("binaries/") else data)
     scn = tmp_path / "s.toml"
-    scn.write_text(f'[run]\nend_time = 1.0\n[plant]\nfmu = "{broken}"\n[observer]\nperiod = 0.03\n'
-                   '[controller]\ngain = 5.0\n')
+    scn.write_text(
+        f'[run]\nend_time = 1.0\n[plant]\nfmu = "{broken}"\n[observer]\nperiod = 0.03\n[controller]\ngain = 5.0\n'
+    )
     r = run_pyco("run", scn, "--out", tmp_path / "o")
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -94,24 +101,47 @@ def test_a_run_that_fails_at_t0_writes_a_valid_summary(tmp_path):
 def test_warnings_name_meaningless_results():
     n = 50
     t = np.arange(n)
-    sig = {"plant.z": np.full(n, 2.0), "plant.vz": np.zeros(n), "obs.valid": np.zeros(n),
-           "ad.gain": np.linspace(1.0, -1.0, n)}
-    r = Result(t, 10, sig, {}, main={"z": "plant.z", "vz": "plant.vz", "flow_valid": "obs.valid",
-                                     "gain": "ad.gain"}, parameters={"gain_max": 0.5})
+    sig = {
+        "plant.z": np.full(n, 2.0),
+        "plant.vz": np.zeros(n),
+        "obs.valid": np.zeros(n),
+        "ad.gain": np.linspace(1.0, -1.0, n),
+    }
+    r = Result(
+        t,
+        10,
+        sig,
+        {},
+        main={"z": "plant.z", "vz": "plant.vz", "flow_valid": "obs.valid", "gain": "ad.gain"},
+        parameters={"gain_max": 0.5},
+    )
     w = r.warnings()
     assert any("no camera frame gave a valid flow estimate" in x for x in w)
     assert any("gain was <= 0" in x for x in w)
     assert any("exceeded gain_max = 0.5" in x for x in w)
-    ok = Result(t, 10, {**sig, "obs.valid": np.ones(n), "ad.gain": np.full(n, 0.3)}, {},
-                main={"z": "plant.z", "flow_valid": "obs.valid", "gain": "ad.gain"}, parameters={"gain_max": 0.5})
+    ok = Result(
+        t,
+        10,
+        {**sig, "obs.valid": np.ones(n), "ad.gain": np.full(n, 0.3)},
+        {},
+        main={"z": "plant.z", "flow_valid": "obs.valid", "gain": "ad.gain"},
+        parameters={"gain_max": 0.5},
+    )
     assert ok.warnings() == []
 
 
 def test_a_sweep_scenario_run_says_it_runs_the_base_point(tmp_path):
     from pyco.paths import scenario_dir
 
-    r = run_pyco("run", scenario_dir() / "paper" / "detection_p.toml", "--set", "run.end_time=0.3",
-                 "--no-plot", "--out", tmp_path / "o")
+    r = run_pyco(
+        "run",
+        scenario_dir() / "paper" / "detection_p.toml",
+        "--set",
+        "run.end_time=0.3",
+        "--no-plot",
+        "--out",
+        tmp_path / "o",
+    )
     assert r.returncode == 0, r.stderr
     assert "runs the base point only" in r.stderr
 

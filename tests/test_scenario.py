@@ -1,4 +1,5 @@
 """Scenario files: validation, overrides and the CLI's handling of bad input."""
+
 import re
 import subprocess
 import sys
@@ -38,20 +39,30 @@ def test_minimal_scenario_fills_defaults(tmp_path):
     assert scn["run"]["seed"] == 0 and not scn.has("adaptive")
 
 
-@pytest.mark.parametrize("edit, message", [
-    (("[controller]\ngain = 5.0", "[controller]\ngain = 5.0\ngian = 3"), r"\[controller\] gian: unknown key"),
-    (("gain = 5.0", 'gain = "high"'), r"\[controller\] gain: got 'high', expected a number > 0 and <= 10000 m/s"),
-    (("period = 0.03", "period = -0.03"), r"\[observer\] period: got -0.03, expected a number >= 0.0001 and <= 10 s"),
-    (("period = 0.03", "period = 0"), r"\[observer\] period: got 0, expected a number >= 0.0001"),
-    (('fmu = "VerticalQuadrotor"', 'fmu = "nowhere/Missing.fmu"'), r"\[plant\] fmu: FMU not found"),
-    (("[run]", "[rnu]"), r"\[rnu\]: unknown table"),
-    (("end_time = 1.0", "end_time = 1.0\n[covariance]\nmethod = \"fft\""),
-     r"\[covariance\] method: got 'fft', expected one of \"aligned\", \"current\", \"theta_past\""),
-    (("end_time = 1.0", "end_time = 1.0\n[adaptive]\np = 0.1\ni = 0.1"), r"\[adaptive\]: needs a \[covariance\]"),
-    (("gain = 5.0", "gain = 5.0 ]]"), r"invalid TOML"),
-    (('fmu = "VerticalQuadrotor"', 'fmu = "VerticalQuadrotor"\nparameters = {m = "x"}'),
-     r"\[plant\] parameters: m: got 'x', expected a table of numbers"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (("[controller]\ngain = 5.0", "[controller]\ngain = 5.0\ngian = 3"), r"\[controller\] gian: unknown key"),
+        (("gain = 5.0", 'gain = "high"'), r"\[controller\] gain: got 'high', expected a number > 0 and <= 10000 m/s"),
+        (
+            ("period = 0.03", "period = -0.03"),
+            r"\[observer\] period: got -0.03, expected a number >= 0.0001 and <= 10 s",
+        ),
+        (("period = 0.03", "period = 0"), r"\[observer\] period: got 0, expected a number >= 0.0001"),
+        (('fmu = "VerticalQuadrotor"', 'fmu = "nowhere/Missing.fmu"'), r"\[plant\] fmu: FMU not found"),
+        (("[run]", "[rnu]"), r"\[rnu\]: unknown table"),
+        (
+            ("end_time = 1.0", 'end_time = 1.0\n[covariance]\nmethod = "fft"'),
+            r"\[covariance\] method: got 'fft', expected one of \"aligned\", \"current\", \"theta_past\"",
+        ),
+        (("end_time = 1.0", "end_time = 1.0\n[adaptive]\np = 0.1\ni = 0.1"), r"\[adaptive\]: needs a \[covariance\]"),
+        (("gain = 5.0", "gain = 5.0 ]]"), r"invalid TOML"),
+        (
+            ('fmu = "VerticalQuadrotor"', 'fmu = "VerticalQuadrotor"\nparameters = {m = "x"}'),
+            r"\[plant\] parameters: m: got 'x', expected a table of numbers",
+        ),
+    ],
+)
 def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
     p = write(tmp_path, MINIMAL.replace(*edit))
     with pytest.raises(ScenarioError, match=message):
@@ -68,8 +79,9 @@ def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
 
 
 def test_unknown_fmu_parameter_is_an_error(tmp_path):
-    p = write(tmp_path, MINIMAL.replace('fmu = "VerticalQuadrotor"',
-                                        'fmu = "VerticalQuadrotor"\nparameters = {mass = 1.0}'))
+    p = write(
+        tmp_path, MINIMAL.replace('fmu = "VerticalQuadrotor"', 'fmu = "VerticalQuadrotor"\nparameters = {mass = 1.0}')
+    )
     r = pyco("run", str(p), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "[plant] parameters.mass: VerticalQuadrotor.fmu has no parameter 'mass'" in r.stderr
@@ -94,8 +106,12 @@ def test_overrides(tmp_path):
 
 
 def test_period_not_representable_in_ticks(tmp_path):
-    p = write(tmp_path, MINIMAL.replace("end_time = 1.0", "end_time = 1.0\nticks_per_second = 1000")
-              .replace("period = 0.03", "period = 0.0333333"))
+    p = write(
+        tmp_path,
+        MINIMAL.replace("end_time = 1.0", "end_time = 1.0\nticks_per_second = 1000").replace(
+            "period = 0.03", "period = 0.0333333"
+        ),
+    )
     r = pyco("run", str(p), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "not a whole number of ticks" in r.stderr
 

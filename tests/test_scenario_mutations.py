@@ -6,6 +6,7 @@ scenario to hostile values (zero, negative, huge, non-finite, wrong types, huge 
 validates each mutant, and runs a seeded sample of the valid ones for a short time.  A second set of
 mutations is applied to the TOML text and run through the command line.
 """
+
 from __future__ import annotations
 
 import copy
@@ -22,8 +23,24 @@ from pyco.paths import scenario_dir
 from pyco.scenario import schema
 
 SHIPPED = sorted(scenario_dir().rglob("*.toml"))
-HOSTILE = [0, -1, 1, 0.5, -1e-9, 1e308, -1e308, 2**62, float("inf"), True, "abc", "x" * 100_000,
-           [1, [2, [3]]], {"a": 1}, [160], [10**6, 10**6]]
+HOSTILE = [
+    0,
+    -1,
+    1,
+    0.5,
+    -1e-9,
+    1e308,
+    -1e308,
+    2**62,
+    float("inf"),
+    True,
+    "abc",
+    "x" * 100_000,
+    [1, [2, [3]]],
+    {"a": 1},
+    [160],
+    [10**6, 10**6],
+]
 STOPS = {"end_time", "touchdown", "detector", "converged", "final_landing", "error"}
 
 
@@ -98,11 +115,11 @@ def test_every_mutant_is_valid_or_a_clean_error():
 
 BASE = SHIPPED[0].read_text() if SHIPPED else ""
 TEXT_MUTATIONS = [
-    ("end_time", "end_time = 1" + "0" * 10000),                   # an integer of 10000 digits
-    ("end_time", "end_time = " + "[" * 200 + "]" * 200),           # deeply nested arrays
+    ("end_time", "end_time = 1" + "0" * 10000),  # an integer of 10000 digits
+    ("end_time", "end_time = " + "[" * 200 + "]" * 200),  # deeply nested arrays
     ("end_time", 'end_time = 1.0\nname = "' + "n" * 1_000_000 + '"'),  # a 1 MB string
     ("end_time", "end_time = 1e308"),
-    ("end_time", "end_time = 9223372036854775808"),                # beyond TOML's integers
+    ("end_time", "end_time = 9223372036854775808"),  # beyond TOML's integers
     ("end_time", "end_time = nan"),
 ]
 
@@ -128,17 +145,20 @@ def test_text_mutations_give_one_line_errors_and_exit_2(tmp_path, capsys, key, r
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("override, expected", [
-    ("covariance.window=1", r"\[covariance\] window: got 1, expected an integer >= 2"),
-    ("plant.parameters.m=0", r"parameters.m: got 0, expected"),
-    ("plant.parameters.z0=0", r"parameters.z0: got 0, expected an initial height > 0 m"),
-    ("controller.thrust_min=20", r"thrust_min: got 20.0 >= thrust_max"),
-    ("covariance.pairing_offset=-1", r"pairing_offset: got -1, expected an integer >= 0"),
-    ("controller.gain=1e308", r"\[controller\] gain: got 1e\+308"),
-    ("adaptive.cov_ref=1e308", r"\[adaptive\] cov_ref: got 1e\+308"),
-    ("estimators.gain_a=1e308", r"\[estimators\] gain_a: got 1e\+308"),
-    ("covariance.window=9223372036854775807", r"\[covariance\] window: got 9223372036854775807"),
-])
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        ("covariance.window=1", r"\[covariance\] window: got 1, expected an integer >= 2"),
+        ("plant.parameters.m=0", r"parameters.m: got 0, expected"),
+        ("plant.parameters.z0=0", r"parameters.z0: got 0, expected an initial height > 0 m"),
+        ("controller.thrust_min=20", r"thrust_min: got 20.0 >= thrust_max"),
+        ("covariance.pairing_offset=-1", r"pairing_offset: got -1, expected an integer >= 0"),
+        ("controller.gain=1e308", r"\[controller\] gain: got 1e\+308"),
+        ("adaptive.cov_ref=1e308", r"\[adaptive\] cov_ref: got 1e\+308"),
+        ("estimators.gain_a=1e308", r"\[estimators\] gain_a: got 1e\+308"),
+        ("covariance.window=9223372036854775807", r"\[covariance\] window: got 9223372036854775807"),
+    ],
+)
 def test_the_reported_mutations_are_one_line_errors(tmp_path, capsys, override, expected):
     import re
 

@@ -1,4 +1,5 @@
 """Every shipped scenario runs (shortened where needed), and the paper's claims on them hold."""
+
 import json
 import subprocess
 import sys
@@ -44,8 +45,17 @@ def test_same_seed_same_bytes_other_seed_differs(tmp_path):
     scn = ROOT / "scenarios" / "hover_adaptive.toml"
     outs = []
     for seed, name in ((3, "a"), (3, "b"), (4, "c")):
-        r = pyco("run", str(scn), "--set", "run.end_time=6.0", "--set", f"run.seed={seed}", "--no-plot",
-                 "--out", str(tmp_path / name))
+        r = pyco(
+            "run",
+            str(scn),
+            "--set",
+            "run.end_time=6.0",
+            "--set",
+            f"run.seed={seed}",
+            "--no-plot",
+            "--out",
+            str(tmp_path / name),
+        )
         assert r.returncode == 0, r.stderr
         outs.append((tmp_path / name / "timeseries.csv").read_bytes())
     assert outs[0] == outs[1]

@@ -7,6 +7,7 @@ loop, the paper's drag formula, the unit-circle condition of a delayed integrato
 Routh-Hurwitz for the Pade-delayed continuous loop, root counting on a polynomial
 built here, and the exact-delay (Lambert W) limits.
 """
+
 import math
 
 import numpy as np
@@ -27,8 +28,7 @@ from pyco.analysis import (
 
 def vertical(z, vz, p=0.0):
     """The paper's vertical model: A = [[0, 1], [0, -p]], B = [0, 1], C = [-vz/z^2, 1/z]."""
-    return LinearPlant(A=[[0, 1], [0, -p]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]], D=[[0]],
-                       state_names=("z", "vz"))
+    return LinearPlant(A=[[0, 1], [0, -p]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]], D=[[0]], state_names=("z", "vz"))
 
 
 def planar(z, vx, p=0.0):
@@ -37,8 +37,15 @@ def planar(z, vx, p=0.0):
     A[0, 1] = A[2, 3] = 1.0
     A[3, 3] = -p
     C = [[-vx / z**2, 0, 0, 1 / z]]
-    return LinearPlant(A=A, B=[[0], [0], [0], [1]], C=C, D=[[0]], state_names=("z", "vz", "x", "vx"),
-                       input_name="u_x", output_name="theta_x")
+    return LinearPlant(
+        A=A,
+        B=[[0], [0], [0], [1]],
+        C=C,
+        D=[[0]],
+        state_names=("z", "vz", "x", "vx"),
+        input_name="u_x",
+        output_name="theta_x",
+    )
 
 
 def jury_critical_gain(z, T, vz):
@@ -61,6 +68,7 @@ def jury_critical_gain(z, T, vz):
 
 # ------------------------------------------------------------------ discretization
 
+
 def test_zoh_matches_paper_matrices():
     p, T = 0.7, 0.03
     Phi, Gamma = discretize_zoh([[0, 1], [0, -p]], [[0], [1]], T)
@@ -71,6 +79,7 @@ def test_zoh_matches_paper_matrices():
 
 # ---------------------------------------------------------------- vacuum, ZOH loop
 
+
 @pytest.mark.parametrize("z", [0.5, 1.0, 10.0, 37.0])
 @pytest.mark.parametrize("T", [0.01, 0.03, 0.1])
 @pytest.mark.parametrize("theta", [0.0, -0.01, -0.2, -1.0])
@@ -78,10 +87,10 @@ def test_vacuum_critical_gain_is_2z_over_T(z, T, theta):
     vz = theta * z
     r = critical_gain_discrete(z, T, vz=vz, plant=vertical(z, vz))
     ref = jury_critical_gain(z, T, vz)
-    assert ref == 2 * z / T        # the truth derived above: exactly 2z/T for vz <= 0
+    assert ref == 2 * z / T  # the truth derived above: exactly 2z/T for vz <= 0
     assert_allclose(r.critical_gain, ref, rtol=1e-8)
     assert_allclose(r.analytic_gain, 2 * z / T, rtol=1e-15)
-    assert_allclose(r.flip_gain, 2 * z / T, rtol=1e-12)   # the pole leaves through w = -1
+    assert_allclose(r.flip_gain, 2 * z / T, rtol=1e-12)  # the pole leaves through w = -1
     poles = r.loop.poles(r.critical_gain)
     assert_allclose(poles[np.argmax(np.abs(poles))], -1.0, atol=1e-7)
 
@@ -106,19 +115,19 @@ def test_vacuum_climbing_is_unstable_for_every_gain():
 
 # ------------------------------------------------------------------ drag, ZOH loop
 
+
 def paper_drag_gain(z, T, vz, p):
     """Eq. drag_instable_K of the paper, written as printed."""
     E = math.exp(p * T)
-    return (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz
-                                                 + (2 * p * E - 2 * p) * z)
+    return (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz + (2 * p * E - 2 * p) * z)
 
 
 @pytest.mark.parametrize("z", [1.0, 3.0, 10.0])
 @pytest.mark.parametrize("T", [0.01, 0.03, 0.1])
 @pytest.mark.parametrize("vz, wind", [(-0.1, 0.0), (-1.0, 0.0), (-2.0, 1.0), (-0.5, -3.0)])
 def test_drag_critical_gain_matches_paper_formula(z, T, vz, wind):
-    drag = 0.5                                   # 1/2 rho C_D A / m
-    p = 2 * drag * abs(wind - vz)               # p = rho C_D A |v_air| / m
+    drag = 0.5  # 1/2 rho C_D A / m
+    p = 2 * drag * abs(wind - vz)  # p = rho C_D A |v_air| / m
     r = critical_gain_discrete(z, T, vz=vz, drag=drag, wind=wind, plant=vertical(z, vz, p))
     ref = paper_drag_gain(z, T, vz, p)
     assert_allclose(r.critical_gain, ref, rtol=1e-6)
@@ -143,6 +152,7 @@ def test_drag_formula_is_2z_over_T_when_zero_cancels_drag_pole():
 
 # --------------------------------------------------------------- delay, ZOH loop
 
+
 @pytest.mark.parametrize("d", [1, 2, 5])
 def test_discrete_delay_critical_gain(d):
     # hover in vacuum: w^d (w - 1) + K T / z = 0; on |w| = 1 with K > 0 real this
@@ -160,13 +170,14 @@ def test_discrete_delay_zero_is_no_delay():
 
 # ------------------------------------------------------------- horizontal (appendix)
 
+
 @pytest.mark.parametrize("z", [1.0, 10.0])
 @pytest.mark.parametrize("T", [0.01, 0.03])
 @pytest.mark.parametrize("vx", [0.0, 0.5, -2.0])
 def test_horizontal_critical_gain_is_2z_over_T(z, T, vx):
     r = critical_gain_discrete(z, T, vx=vx, axis="x", plant=planar(z, vx))
     assert_allclose(r.critical_gain, 2 * z / T, rtol=1e-8)
-    assert r.loop.order == 1          # only vx is driven by u_x and seen in theta_x
+    assert r.loop.order == 1  # only vx is driven by u_x and seen in theta_x
 
 
 def test_horizontal_with_drag():
@@ -180,6 +191,7 @@ def test_horizontal_with_drag():
 
 
 # ---------------------------------------------------------------- continuous loop
+
 
 def test_pade_order2_closed_form():
     tau = 0.15
@@ -223,9 +235,11 @@ def hurwitz_instability_gain(den, num):
 
 def onset_by_root_counting(den, num, k_u):
     """Last gain below k_u at which all four roots are real (bisection on the count)."""
+
     def n_real(K):
         r = np.roots(np.polyadd(den, K * num))
         return int(np.sum(np.abs(r.imag) <= 1e-6 * np.abs(r)))
+
     grid = np.geomspace(1e-3 * k_u, k_u, 4000)
     counts = [n_real(K) for K in grid]
     i = max(j for j, c in enumerate(counts) if c == 4)
@@ -265,13 +279,14 @@ def test_continuous_onset_reproduces_paper_figure():
 def test_continuous_gains_proportional_to_z():
     tau = 0.15
     # without drag: s^2 D + (K/z)(s - theta) N = 0 depends on K/z only -> exactly proportional
-    g = {z: continuous_gains(z, tau, 2, drag=0.0, theta_ref=-0.01,
-                             plant=vertical(z, -0.01 * z)) for z in (1.0, 10.0)}
+    g = {z: continuous_gains(z, tau, 2, drag=0.0, theta_ref=-0.01, plant=vertical(z, -0.01 * z)) for z in (1.0, 10.0)}
     assert_allclose(g[10.0].onset_gain / g[1.0].onset_gain, 10.0, rtol=1e-8)
     assert_allclose(g[10.0].instability_gain / g[1.0].instability_gain, 10.0, rtol=1e-8)
     # with drag p = 2 drag |theta| z grows with z: nearly proportional (within 2 %)
-    g = {z: continuous_gains(z, tau, 2, drag=0.5, theta_ref=-0.01,
-                             plant=vertical(z, -0.01 * z, 0.01 * z)) for z in (1.0, 10.0)}
+    g = {
+        z: continuous_gains(z, tau, 2, drag=0.5, theta_ref=-0.01, plant=vertical(z, -0.01 * z, 0.01 * z))
+        for z in (1.0, 10.0)
+    }
     assert g[10.0].onset_gain / g[1.0].onset_gain == pytest.approx(10.0, rel=0.02)
     assert g[10.0].instability_gain / g[1.0].instability_gain == pytest.approx(10.0, rel=0.02)
 
@@ -292,6 +307,7 @@ def test_high_order_pade_tends_to_exact_delay():
 
 # ------------------------------------------------------------------- root locus
 
+
 def test_root_locus_map_starts_at_open_loop_poles():
     loop = discrete_loop(vertical(10.0, -0.1), 0.03)
     gains = np.concatenate([[0.0], np.geomspace(1e-2, 1e3, 50)])
@@ -306,9 +322,11 @@ def test_root_locus_map_starts_at_open_loop_poles():
 
 def test_plot_root_locus(tmp_path):
     from pyco.analysis import plot_root_locus
+
     loop = continuous_loop(vertical(10.0, -0.1, 0.1), 0.15)
-    rl = root_locus_map(loop, np.geomspace(1e-2, 300, 100), label="z = 10 m",
-                        markers={"oscillation": 24.2, "unstable": 106.0})
+    rl = root_locus_map(
+        loop, np.geomspace(1e-2, 300, 100), label="z = 10 m", markers={"oscillation": 24.2, "unstable": 106.0}
+    )
     fig = plot_root_locus([rl], title="test")
     fig.savefig(tmp_path / "rl.png")
     assert (tmp_path / "rl.png").stat().st_size > 1000

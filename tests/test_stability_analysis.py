@@ -3,6 +3,7 @@ discretization (scipy) against the paper's closed form and a matrix exponential
 summed in this file, the Pade state space (scipy's tf2ss) against its polynomials
 and exp(-s tau), the scipy gain searches, the root-locus plots, and the package's
 habits (library modules print nothing, docstring examples run)."""
+
 import ast
 import doctest
 import importlib
@@ -30,8 +31,7 @@ PACKAGE = pathlib.Path(an.__file__).parent
 
 
 def vertical(z, vz, p=0.0):
-    return LinearPlant(A=[[0, 1], [0, -p]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]], D=[[0]],
-                       state_names=("z", "vz"))
+    return LinearPlant(A=[[0, 1], [0, -p]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]], D=[[0]], state_names=("z", "vz"))
 
 
 def expm_series(M, terms=60):
@@ -59,16 +59,17 @@ def zoh_by_quadrature(A, B, T, n=4000):
 
 # ---------------------------------------------------------------------- ZOH (scipy)
 
+
 @pytest.mark.parametrize("p", [0.0, 1e-6, 0.2, 3.0])
 @pytest.mark.parametrize("T", [0.001, 0.03, 0.5])
 def test_zoh_matches_paper_closed_form(p, T):
     Phi, Gamma = discretize_zoh([[0, 1], [0, -p]], [[0], [1]], T)
-    if p == 0:      # the paper's vacuum matrices
+    if p == 0:  # the paper's vacuum matrices
         ref_phi, ref_gamma = [[1, T], [0, 1]], [T**2 / 2, T]
-    else:           # the paper's drag matrices, with expm1 for small pT
-        e = -math.expm1(-p * T)                      # 1 - e^{-pT}
+    else:  # the paper's drag matrices, with expm1 for small pT
+        e = -math.expm1(-p * T)  # 1 - e^{-pT}
         x = p * T
-        if x < 0.1:     # T/p - (1-e^{-pT})/p^2 cancels: its series T^2 sum (-x)^k/(k+2)!
+        if x < 0.1:  # T/p - (1-e^{-pT})/p^2 cancels: its series T^2 sum (-x)^k/(k+2)!
             g0 = T**2 * sum((-x) ** k / math.factorial(k + 2) for k in range(12))
         else:
             g0 = T / p - e / p**2
@@ -80,8 +81,7 @@ def test_zoh_matches_paper_closed_form(p, T):
 
 def test_zoh_matches_independent_matrix_exponential():
     # a planar-like plant with coupled, non-normal dynamics and two inputs
-    A = np.array([[0.0, 1.0, 0.0, 0.0], [-0.3, -0.7, 0.2, 0.0],
-                  [0.0, 0.0, 0.0, 1.0], [0.1, 0.0, -2.0, -0.4]])
+    A = np.array([[0.0, 1.0, 0.0, 0.0], [-0.3, -0.7, 0.2, 0.0], [0.0, 0.0, 0.0, 1.0], [0.1, 0.0, -2.0, -0.4]])
     B = np.array([[0.0, 0.0], [1.0, 0.2], [0.0, 0.0], [0.0, 1.0]])
     for T in (0.01, 0.03, 0.2):
         Phi, Gamma = discretize_zoh(A, B, T)
@@ -101,6 +101,7 @@ def test_zoh_rejects_bad_period():
 
 
 # ------------------------------------------------------------- Pade state space
+
 
 @pytest.mark.parametrize("order", [1, 2, 3, 6])
 @pytest.mark.parametrize("tau", [0.03, 0.15, 1.0])
@@ -130,6 +131,7 @@ def test_pade_rejects_bad_order():
 
 # ------------------------------------------------------------------- gain searches
 
+
 def test_first_instability_solves_the_margin_to_machine_precision():
     # hover, vacuum, one sample of delay: w (w - 1) + K T / z = 0 has |w| = 1 at K = z/T
     z, T = 10.0, 0.03
@@ -140,7 +142,7 @@ def test_first_instability_solves_the_margin_to_machine_precision():
 
 
 def test_first_instability_none_below_k_max():
-    loop = continuous_loop(vertical(10.0, -0.1, 0.1), 0.0)       # stable for every gain
+    loop = continuous_loop(vertical(10.0, -0.1, 0.1), 0.0)  # stable for every gain
     assert first_instability(loop, 1e-3, 1e4) is None
 
 
@@ -157,13 +159,15 @@ def test_onset_is_a_maximum_of_the_real_axis_gain():
 
 # ----------------------------------------------------------------- root-locus plots
 
+
 def _loci(domain):
     if domain == "discrete":
-        results = [an.critical_gain_discrete(z, 0.03, vz=-0.01 * z, plant=vertical(z, -0.01 * z))
-                   for z in (1.0, 10.0)]
+        results = [an.critical_gain_discrete(z, 0.03, vz=-0.01 * z, plant=vertical(z, -0.01 * z)) for z in (1.0, 10.0)]
         return an.discrete_root_loci(results)[0.03]
-    results = [an.continuous_gains(z, 0.15, 2, drag=0.5, theta_ref=-0.01,
-                                   plant=vertical(z, -0.01 * z, 0.01 * z)) for z in (1.0, 10.0)]
+    results = [
+        an.continuous_gains(z, 0.15, 2, drag=0.5, theta_ref=-0.01, plant=vertical(z, -0.01 * z, 0.01 * z))
+        for z in (1.0, 10.0)
+    ]
     return an.continuous_root_loci(results)[0.15]
 
 
@@ -184,8 +188,7 @@ def test_root_locus_keeps_every_curve_visible(domain):
     loci = _loci(domain)
     # the two heights give the same curve in the plane (the paper's "equal in shape"):
     # the least stable pole at the end of the sweep
-    ends = [lc.poles[-1][np.argmax(np.abs(lc.poles[-1]) if domain == "discrete"
-                                   else lc.poles[-1].real)] for lc in loci]
+    ends = [lc.poles[-1][np.argmax(np.abs(lc.poles[-1]) if domain == "discrete" else lc.poles[-1].real)] for lc in loci]
     assert_allclose(ends[0], ends[1], rtol=0.05)
     ax = an.plot_root_locus(loci).axes[0]
     lines = {ln.get_label(): ln for ln in ax.get_lines()}
@@ -201,8 +204,7 @@ def test_root_locus_keeps_every_curve_visible(domain):
 
 def test_root_locus_plot_method(tmp_path):
     loop = discrete_loop(vertical(10.0, -0.1), 0.03)
-    rl = root_locus_map(loop, np.geomspace(1e-2, 1e3, 50), label="z = 10 m",
-                        markers={"unstable": 666.0})
+    rl = root_locus_map(loop, np.geomspace(1e-2, 1e3, 50), label="z = 10 m", markers={"unstable": 666.0})
     assert rl.plane == "w"
     fig = rl.plot(title="one locus")
     assert fig.axes[0].get_title() == "one locus"
@@ -223,12 +225,15 @@ def test_write_root_locus_plots(tmp_path):
     c = [an.continuous_gains(z, 0.15, 2, theta_ref=-0.01, plant=vertical(z, -0.1, 0.1))]
     paths = an.write_root_locus_plots(tmp_path / "sub", "z", d, c)
     assert [pathlib.Path(p).name for p in paths] == [
-        "root_locus_discrete_z_T0.01.png", "root_locus_discrete_z_T0.03.png",
-        "root_locus_continuous_z_tau0.15.png"]
+        "root_locus_discrete_z_T0.01.png",
+        "root_locus_discrete_z_T0.03.png",
+        "root_locus_continuous_z_tau0.15.png",
+    ]
     assert all(pathlib.Path(p).stat().st_size > 1000 for p in paths)
 
 
 # --------------------------------------------------------------------- the package
+
 
 def _modules():
     return sorted(p for p in PACKAGE.glob("*.py"))
@@ -243,8 +248,9 @@ def test_library_modules_print_nothing_and_import_no_cli(path):
         if isinstance(node, ast.Attribute) and node.attr in ("stdout", "stderr"):
             pytest.fail(f"{path.name}:{node.lineno}: sys.{node.attr}")
         if isinstance(node, ast.ImportFrom) and node.module:
-            assert "cli" not in node.module.split(".") and "command" not in node.module, \
+            assert "cli" not in node.module.split(".") and "command" not in node.module, (
                 f"{path.name}:{node.lineno}: imports {node.module}"
+            )
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: p.name)

@@ -2,6 +2,7 @@
 (:func:`pyco.analysis.edge_of_oscillation_line`) against references derived here:
 ``K* = 2 z / T`` in vacuum without delay (Jury, see test_stability.py), the unit-circle
 condition of the delayed integrator in hover, and the paper's drag formula."""
+
 import json
 import math
 
@@ -12,15 +13,18 @@ from numpy.testing import assert_allclose
 from pyco.analysis import LinearPlant, edge_of_oscillation_line
 from pyco.errors import PycoError
 
-HOVER_HEIGHTS = np.arange(5.0, 51.0, 5.0)          # the paper's hover experiment
+HOVER_HEIGHTS = np.arange(5.0, 51.0, 5.0)  # the paper's hover experiment
 
 
 def vertical(theta, p_of_z=lambda z: 0.0):
     """plant(z) of the paper's vertical model at vz = theta z."""
+
     def plant(z):
         vz = theta * z
-        return LinearPlant(A=[[0, 1], [0, -p_of_z(z)]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]],
-                           D=[[0]], state_names=("z", "vz"))
+        return LinearPlant(
+            A=[[0, 1], [0, -p_of_z(z)]], B=[[0], [1]], C=[[-vz / z**2, 1 / z]], D=[[0]], state_names=("z", "vz")
+        )
+
     return plant
 
 
@@ -55,11 +59,10 @@ def test_thrust_controlled_fmu_loop_of_the_paper_simulations():
     # the paper's simulations: T = 0.03 s, 0.15 s delay (5 samples), 1/2 rho C_D A = 0.5,
     # hover (theta_ref = 0) at 5 ... 50 m; without wind the drag has no effect in hover
     line = edge_of_oscillation_line(HOVER_HEIGHTS, 0.03, 5, drag=0.5)
-    assert_allclose(line.slope, 0.03 / (2 * math.sin(math.pi / 22)), rtol=1e-6)   # 0.1054
+    assert_allclose(line.slope, 0.03 / (2 * math.sin(math.pi / 22)), rtol=1e-6)  # 0.1054
     assert abs(line.intercept) < 1e-5
     # wind gives a drag pole p = 2 drag |wind| that lowers the slope the same for both signs
-    up, down = (edge_of_oscillation_line(HOVER_HEIGHTS[::3], 0.03, 5, drag=0.5, wind=w)
-                for w in (3.0, -3.0))
+    up, down = (edge_of_oscillation_line(HOVER_HEIGHTS[::3], 0.03, 5, drag=0.5, wind=w) for w in (3.0, -3.0))
     assert_allclose(up.slope, down.slope, rtol=1e-6)
     assert up.slope < line.slope
 
@@ -70,12 +73,10 @@ def test_drag_heights_follow_the_paper_formula():
     def p_of_z(z):
         return 2 * drag * abs(theta * z)
 
-    line = edge_of_oscillation_line(HOVER_HEIGHTS, T, theta_ref=theta, drag=drag,
-                                    plant=vertical(theta, p_of_z))
+    line = edge_of_oscillation_line(HOVER_HEIGHTS, T, theta_ref=theta, drag=drag, plant=vertical(theta, p_of_z))
     for z, k in zip(line.heights, line.critical_gains, strict=True):
         p, vz, E = p_of_z(z), theta * z, math.exp(p_of_z(z) * T)
-        ref = (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz
-                                                  + (2 * p * E - 2 * p) * z)
+        ref = (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz + (2 * p * E - 2 * p) * z)
         assert_allclose(k, ref, rtol=1e-8)
     # the least-squares line through them, computed here
     a, b = np.polyfit(line.critical_gains, line.heights, 1)
@@ -90,12 +91,15 @@ def test_as_dict_is_json():
     assert record["heights"] == [1.0, 2.0] and record["delay_samples"] == 0
 
 
-@pytest.mark.parametrize("heights, message", [
-    ([10.0], "heights: expected at least two distinct heights"),
-    ([10.0, 10.0], "heights: expected at least two distinct heights"),
-    ([1.0, -2.0], "heights: expected a positive number, got -2.0"),
-    (["a", "b"], "heights: expected positive numbers"),
-])
+@pytest.mark.parametrize(
+    "heights, message",
+    [
+        ([10.0], "heights: expected at least two distinct heights"),
+        ([10.0, 10.0], "heights: expected at least two distinct heights"),
+        ([1.0, -2.0], "heights: expected a positive number, got -2.0"),
+        (["a", "b"], "heights: expected positive numbers"),
+    ],
+)
 def test_bad_heights(heights, message):
     with pytest.raises(PycoError, match=message):
         edge_of_oscillation_line(heights, 0.03, plant=vertical(0.0))

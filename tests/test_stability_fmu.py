@@ -1,6 +1,7 @@
 """Critical gains with the plant linearized from the FMUs, and ``pyco stability``
 through a subprocess.  The FMUs in ``fmus/`` are part of the repository: a missing
 one is a failure."""
+
 import json
 import math
 import subprocess
@@ -22,12 +23,10 @@ def test_fmus_are_in_the_repository():
 
 def paper_drag_gain(z, T, vz, p):
     E = math.exp(p * T)
-    return (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz
-                                                 + (2 * p * E - 2 * p) * z)
+    return (2 * p**2 + 2 * p**2 * E) * z**2 / ((2 * E - 2 - T * p - T * p * E) * vz + (2 * p * E - 2 * p) * z)
 
 
-@pytest.mark.parametrize("z, T, vz", [(1.0, 0.03, 0.0), (10.0, 0.03, -0.1), (5.0, 0.1, -2.0),
-                                      (2.0, 0.01, -0.02)])
+@pytest.mark.parametrize("z, T, vz", [(1.0, 0.03, 0.0), (10.0, 0.03, -0.1), (5.0, 0.1, -2.0), (2.0, 0.01, -0.02)])
 def test_fmu_vacuum_critical_gain(z, T, vz):
     r = critical_gain_discrete(z, T, vz=vz, drag=0.0)
     assert_allclose(r.critical_gain, 2 * z / T, rtol=1e-6)
@@ -40,12 +39,12 @@ def test_fmu_drag_critical_gain(z, T, vz):
     p = 2 * drag * abs(vz)
     assert_allclose(r.p_fmu, p, rtol=1e-6)
     assert_allclose(r.critical_gain, paper_drag_gain(z, T, vz, p), rtol=1e-6)
-    assert abs(r.critical_gain / (2 * z / T) - 1) < 1e-3      # pT <= 0.1 here
+    assert abs(r.critical_gain / (2 * z / T) - 1) < 1e-3  # pT <= 0.1 here
 
 
 def test_fmu_continuous_gains():
     g = {z: continuous_gains(z, 0.15, 2, drag=0.5, theta_ref=-0.01) for z in (1.0, 10.0)}
-    assert g[10.0].onset_gain == pytest.approx(24.3, abs=0.1)        # the paper's figure
+    assert g[10.0].onset_gain == pytest.approx(24.3, abs=0.1)  # the paper's figure
     assert g[10.0].onset_gain / g[1.0].onset_gain == pytest.approx(10.0, rel=0.02)
     assert g[10.0].instability_gain / g[1.0].instability_gain == pytest.approx(10.0, rel=0.02)
     assert continuous_gains(10.0, 0.0, drag=0.5, theta_ref=-0.01).instability_gain is None
@@ -58,17 +57,21 @@ def test_fmu_horizontal_critical_gain(z, T, vx):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "pyco", "stability", *args], check=False,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "pyco", "stability", *args], check=False, capture_output=True, text=True, timeout=120
+    )
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--z", "abc"], "--z: expected comma-separated positive numbers, got 'abc'"),
-    (["--z", "1,-2"], "--z: expected comma-separated positive numbers, got '1,-2'"),
-    (["--period", "0"], "--period: expected comma-separated positive numbers, got '0'"),
-    (["--delay", "-0.1"], "--delay: expected comma-separated non-negative numbers, got '-0.1'"),
-    (["--pade-order", "0"], "--pade-order: expected an integer from 1 to 10, got 0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--z", "abc"], "--z: expected comma-separated positive numbers, got 'abc'"),
+        (["--z", "1,-2"], "--z: expected comma-separated positive numbers, got '1,-2'"),
+        (["--period", "0"], "--period: expected comma-separated positive numbers, got '0'"),
+        (["--delay", "-0.1"], "--delay: expected comma-separated non-negative numbers, got '-0.1'"),
+        (["--pade-order", "0"], "--pade-order: expected an integer from 1 to 10, got 0"),
+    ],
+)
 def test_cli_bad_input(args, message):
     res = run_cli(*args)
     assert res.returncode == 2
@@ -77,8 +80,7 @@ def test_cli_bad_input(args, message):
 
 
 def test_cli_json(tmp_path):
-    res = run_cli("--z", "1,10", "--period", "0.03", "--delay", "0.15", "--json",
-                  "--out", str(tmp_path))
+    res = run_cli("--z", "1,10", "--period", "0.03", "--delay", "0.15", "--json", "--out", str(tmp_path))
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)
     assert len(data["discrete"]) == 2 and len(data["continuous"]) == 2

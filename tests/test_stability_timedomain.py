@@ -28,6 +28,7 @@ closed form ``K_c = 2 sin(pi / (2 (2d + 1))) z / T`` of the delayed integrator, 
 ``|w - 1| = K T / z`` and the phase condition on ``|w| = 1``) and
 :func:`pyco.analysis.continuous_gains` (Pade-approximated delay).
 """
+
 import math
 
 import numpy as np
@@ -37,8 +38,8 @@ from numpy.testing import assert_allclose
 from pyco import scenario as sc
 from pyco.analysis import continuous_gains, critical_gain_discrete
 
-VZ0 = 1e-3          # initial velocity (m/s): tiny, the loop stays linear
-LINEAR_LIMIT = 100.0   # |v| / |v(0)| above which a run counts as diverged
+VZ0 = 1e-3  # initial velocity (m/s): tiny, the loop stays linear
+LINEAR_LIMIT = 100.0  # |v| / |v(0)| above which a run counts as diverged
 
 
 def cosim(K, T, z, d=0, samples=600, horizontal=None):
@@ -47,14 +48,18 @@ def cosim(K, T, z, d=0, samples=600, horizontal=None):
     ``horizontal=(K_x, K_z)``: the planar plant, ``K`` ignored; the vertical loop
     holds the height with ``K_z``, the horizontal loop starts at ``vx = VZ0``.
     """
-    raw = {"run": {"end_time": round(samples * T, 9), "seed": 0, "stop_on_touchdown": False},
-           "plant": {"fmu": "VerticalQuadrotor", "parameters": {"rho": 0.0, "z0": z, "vz0": VZ0}},
-           "observer": {"period": T, "delay": round(d * T, 12)},
-           "controller": {"kind": "P", "gain": K, "theta_ref": 0.0}}
+    raw = {
+        "run": {"end_time": round(samples * T, 9), "seed": 0, "stop_on_touchdown": False},
+        "plant": {"fmu": "VerticalQuadrotor", "parameters": {"rho": 0.0, "z0": z, "vz0": VZ0}},
+        "observer": {"period": T, "delay": round(d * T, 12)},
+        "controller": {"kind": "P", "gain": K, "theta_ref": 0.0},
+    }
     if horizontal is not None:
         kx, kz = horizontal
-        raw["plant"] = {"fmu": "PlanarQuadrotor",
-                        "parameters": {"rho": 0.0, "z0": z, "vz0": 0.0, "x0": 0.0, "vx0": VZ0}}
+        raw["plant"] = {
+            "fmu": "PlanarQuadrotor",
+            "parameters": {"rho": 0.0, "z0": z, "vz0": 0.0, "x0": 0.0, "vx0": VZ0},
+        }
         raw["controller"]["gain"] = kz
         raw["horizontal"] = {"gain": kx, "theta_ref": 0.0}
     return sc.run(sc.from_dict(raw))
@@ -75,7 +80,7 @@ def growth_rate(r, T, signal="vz", skip=0, window=4):
     _, v = r.at_samples(signal, T)
     if not np.all(np.isfinite(v)) or np.max(np.abs(v)) > LINEAR_LIMIT * abs(v[0]):
         return math.inf
-    early = np.sqrt(np.mean(v[skip:skip + window] ** 2))
+    early = np.sqrt(np.mean(v[skip : skip + window] ** 2))
     late = np.sqrt(np.mean(v[-window:] ** 2))
     n = len(v) - window - skip
     return (late / early) ** (1.0 / n)
@@ -106,6 +111,7 @@ def delayed_integrator_gain(z, T, d):
 
 # ------------------------------------------------------------- no delay: K_c = 2 z / T
 
+
 @pytest.mark.parametrize("z", [2.0, 10.0])
 @pytest.mark.parametrize("T", [0.02, 0.05])
 def test_vacuum_hover_threshold_is_2z_over_T(z, T):
@@ -127,6 +133,7 @@ def test_vacuum_hover_threshold_is_2z_over_T(z, T):
 
 # ------------------------------------------------------------------ delay of d samples
 
+
 @pytest.mark.parametrize("z, T, d", [(10.0, 0.03, 5), (2.0, 0.03, 5), (10.0, 0.03, 2)])
 def test_delay_threshold_matches_discrete_prediction(z, T, d):
     """Bisection over co-simulations versus critical_gain_discrete(delay_samples=d)
@@ -145,7 +152,7 @@ def test_delay_threshold_matches_discrete_prediction(z, T, d):
 
     k_td = bisect_threshold(lambda k: is_stable(k, T, z, d, **kw), 0.8 * kd, 1.2 * kd)
     assert abs(k_td / kd - 1) < 0.02, (k_td, kd)
-    assert abs(k_td / kd - 1) < 3e-4, (k_td, kd)     # what is achieved (bisection: 1e-4)
+    assert abs(k_td / kd - 1) < 3e-4, (k_td, kd)  # what is achieved (bisection: 1e-4)
 
     # Continuous loop with the delay tau = d T (Pade 2).  The ZOH adds about T/2 of
     # delay, so the sampled loop's threshold is *lower*: about d / (d + 1/2) of it
@@ -175,17 +182,17 @@ def test_delay_growth_rate_matches_spectral_radius():
 
 # ------------------------------------------------------------------- horizontal loop
 
+
 @pytest.mark.parametrize("z, T", [(2.0, 0.05), (10.0, 0.02)])
 def test_horizontal_threshold_is_2z_over_T(z, T):
     """Planar plant: the vertical loop holds the height (K_z = 0.25 * 2z/T, hover,
     vz0 = 0), the theta_x loop has K_x = 0.9 / 1.1 * 2z/T."""
     kc = 2.0 * z / T
-    assert_allclose(critical_gain_discrete(z, T, vx=0.0, axis="x", drag=0.0).critical_gain,
-                    kc, rtol=1e-6)
+    assert_allclose(critical_gain_discrete(z, T, vx=0.0, axis="x", drag=0.0).critical_gain, kc, rtol=1e-6)
     rates = {}
     for f in (0.9, 1.1):
         r = cosim(None, T, z, samples=20, horizontal=(f * kc, 0.25 * kc))
-        assert np.max(np.abs(r["z"] - z)) < 1e-9          # the height is held
+        assert np.max(np.abs(r["z"] - z)) < 1e-9  # the height is held
         rates[f] = growth_rate(r, T, signal="plant.vx")
     assert rates[0.9] < 1.0 < rates[1.1]
     assert_allclose([rates[0.9], rates[1.1]], [0.8, 1.2], rtol=1e-4)

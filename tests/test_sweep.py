@@ -1,4 +1,5 @@
 """Sweeps: the grid, parallel and distributed execution, resume, failures, fits."""
+
 import csv
 import json
 import subprocess
@@ -55,7 +56,8 @@ def test_grid_is_the_product_in_written_order():
         (("controller.gain", 15.0), ("plant.parameters.wind_mean", -1.0)),
         (("controller.gain", 15.0), ("plant.parameters.wind_mean", 0.0)),
         (("controller.gain", 15.0), ("plant.parameters.wind_mean", 1.0)),
-        (("controller.gain", 25.0), ("plant.parameters.wind_mean", -1.0))]
+        (("controller.gain", 25.0), ("plant.parameters.wind_mean", -1.0)),
+    ]
     assert len(runs) == 9 and len({r.run_id for r in runs}) == 9
     _, again, _ = parse_sweep(tomllib.loads(SCENARIO))
     assert [r.run_id for r in again] == [r.run_id for r in runs]
@@ -77,14 +79,23 @@ def test_local_pool_and_dask_give_the_same_table(scenario, tmp_path):
     assert ta == (tmp_path / "b" / "sweep.csv").read_text()
     assert len(a["rows"]) == 9 and all(r["stop_reason"] == "detector" for r in a["rows"])
     # higher gain, higher detection (the paper's claim, on this grid)
-    h = {g: np.mean([float(r["detection_height"]) for r in read_rows(tmp_path / "a" / "sweep.csv")
-                     if float(r["controller.gain"]) == g]) for g in (15.0, 25.0, 40.0)}
+    h = {
+        g: np.mean(
+            [
+                float(r["detection_height"])
+                for r in read_rows(tmp_path / "a" / "sweep.csv")
+                if float(r["controller.gain"]) == g
+            ]
+        )
+        for g in (15.0, 25.0, 40.0)
+    }
     assert h[15.0] < h[25.0] < h[40.0]
 
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         run_sweep(scenario, tmp_path / "c", scheduler=cluster.scheduler_address, progress=False)
     assert ta == (tmp_path / "c" / "sweep.csv").read_text()
     assert b["fit"] == a["fit"]
@@ -133,8 +144,10 @@ def _broken_fmu(tmp_path):
 def test_a_failing_run_is_recorded_and_the_others_finish(scenario, tmp_path):
     broken = _broken_fmu(tmp_path)
     good_fmu = "VerticalQuadrotor"
-    text = scenario.read_text().replace('"controller.gain" = [15.0, 25.0, 40.0]',
-                                        f'"controller.gain" = [15.0, 25.0, 40.0]\n"plant.fmu" = ["{good_fmu}", "{broken}"]')
+    text = scenario.read_text().replace(
+        '"controller.gain" = [15.0, 25.0, 40.0]',
+        f'"controller.gain" = [15.0, 25.0, 40.0]\n"plant.fmu" = ["{good_fmu}", "{broken}"]',
+    )
     scenario.write_text(text)
     res = run_sweep(scenario, tmp_path / "out", jobs=2, progress=False)
     rows = res["rows"]
@@ -148,8 +161,7 @@ def test_a_failing_run_is_recorded_and_the_others_finish(scenario, tmp_path):
 
 def test_interrupted_sweep_keeps_finished_runs_and_a_whole_table(scenario, tmp_path):
     # a child process runs the sweep and is killed mid-way; then the sweep resumes
-    code = ("import sys; from pyco.sweep import run_sweep; "
-            "run_sweep(sys.argv[1], sys.argv[2], jobs=1, progress=False)")
+    code = "import sys; from pyco.sweep import run_sweep; run_sweep(sys.argv[1], sys.argv[2], jobs=1, progress=False)"
     proc = subprocess.Popen([sys.executable, "-c", code, str(scenario), str(tmp_path)])
     import time
 
@@ -168,13 +180,17 @@ def test_interrupted_sweep_keeps_finished_runs_and_a_whole_table(scenario, tmp_p
 
 
 def test_cli_sweep(scenario, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", str(scenario), "--out", str(tmp_path / "o"),
-                        "--jobs", "2"], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", str(scenario), "--out", str(tmp_path / "o"), "--jobs", "2"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     assert "9 runs" in r.stdout and "fit detection_height" in r.stdout
     bad = tmp_path / "bad.toml"
     bad.write_text(SCENARIO.replace('"controller.gain"', '"controller.gian"'))
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", str(bad), "--out", str(tmp_path / "b")],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", str(bad), "--out", str(tmp_path / "b")], capture_output=True, text=True
+    )
     assert r.returncode == 2 and "[controller] gian: unknown key" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "b").exists()

@@ -4,6 +4,7 @@ Each test drives ``pyco sweep`` in a subprocess, as a user's shell or a job
 scheduler would, and checks what is left: the exit code, the time to stop, no
 process of the sweep alive, and a ``sweep.csv`` with every run that finished.
 """
+
 from __future__ import annotations
 
 import csv
@@ -45,8 +46,13 @@ def slow(tmp_path):
 
 
 def sweep(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "pyco", "sweep", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "pyco", "sweep", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
 
 
 def children(pid):
@@ -159,8 +165,9 @@ def test_a_second_sweep_on_the_same_folder_is_refused(slow, tmp_path):
         while not (out / ".sweep.lock").exists() and time.time() < deadline:
             time.sleep(0.05)
         time.sleep(0.5)
-        second = subprocess.run([sys.executable, "-m", "pyco", "sweep", slow, "--out", out], capture_output=True,
-                                text=True, timeout=60)
+        second = subprocess.run(
+            [sys.executable, "-m", "pyco", "sweep", slow, "--out", out], capture_output=True, text=True, timeout=60
+        )
         assert second.returncode == 2, second.stderr
         assert second.stderr.startswith(f"pyco: error: --out {out}: another sweep (pid {first.pid}) is running")
         assert len(second.stderr.splitlines()) == 1
@@ -177,8 +184,12 @@ def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
     scn = tmp_path / "fast.toml"
     scn.write_text(FAST)
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     whole = (out / "sweep.csv").read_text()
     victim = sorted((out / "runs").iterdir())[3] / "summary.json"
@@ -191,8 +202,12 @@ def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
     else:
         victim.unlink()
         victim.mkdir()
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     assert f"pyco: warning: runs/{victim.parent.name}/summary.json" in r.stderr
@@ -204,12 +219,17 @@ def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
 
 def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path):
     scn = tmp_path / "bad.toml"
-    scn.write_text(FAST.replace('"controller.gain" = [2.0, 3.0, 4.0, 5.0]',
-                                '"controller.gain" = [2.0, -3.0, 4.0]\n"plant.parameters.nope" = [1.0]'))
+    scn.write_text(
+        FAST.replace(
+            '"controller.gain" = [2.0, 3.0, 4.0, 5.0]',
+            '"controller.gain" = [2.0, -3.0, 4.0]\n"plant.parameters.nope" = [1.0]',
+        )
+    )
     out = tmp_path / "out"
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out], capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out], capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     lines = r.stderr.splitlines()
     assert lines[0] == f"pyco: error: {scn}: [sweep]: 15 of 15 grid points are invalid (nothing was run):"
@@ -241,18 +261,32 @@ def test_failed_runs_are_explained_and_retried(tmp_path, monkeypatch):
     scn = tmp_path / "s.toml"
     scn.write_text(FAST.replace('fmu = "VerticalQuadrotor"', f'fmu = "{fmu}"'))
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 1, r.stderr
     assert "20 of 20 runs failed; the first 3:" in r.stdout
     reasons = [line for line in r.stdout.splitlines() if line.startswith("  0")]
-    assert len(reasons) == 3 and all("controller.gain=" in line and "Plant.fmu: initialization failed" in line for line in reasons)
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
-                       capture_output=True, text=True, timeout=120)
+    assert len(reasons) == 3 and all(
+        "controller.gain=" in line and "Plant.fmu: initialization failed" in line for line in reasons
+    )
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 1 and "(20 already done, 20 failed)" in r.stdout  # a plain resume keeps the failures
     fmu.write_bytes(good)
-    r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2", "--retry-failed"],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2", "--retry-failed"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "(0 already done, 0 failed)" in r.stdout
     assert all(row["stop_reason"] == "end_time" for row in table(out / "sweep.csv"))
@@ -274,8 +308,24 @@ def test_dask_addresses_that_do_not_work_end_in_one_line_within_the_timeout(tmp_
 
     def attempt(address):
         t0 = time.monotonic()
-        r = subprocess.run([sys.executable, "-m", "pyco", "sweep", scn, "--out", tmp_path / "o", "--scheduler",
-                            address, "--timeout", "2"], capture_output=True, text=True, timeout=120)
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pyco",
+                "sweep",
+                scn,
+                "--out",
+                tmp_path / "o",
+                "--scheduler",
+                address,
+                "--timeout",
+                "2",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         return r, time.monotonic() - t0
 
     try:

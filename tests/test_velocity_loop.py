@@ -6,6 +6,7 @@ characteristic polynomials solved with numpy.roots, and time-domain runs of the
 master with the VelocityQuadrotor FMU, whose measured growth rates are compared
 with the predicted spectral radius.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,13 +30,14 @@ from pyco.export import default_fmu_path
 from pyco.fmu import FmuPlant
 from pyco.master import Connection, Master, System
 
-T = 1 / 15          # the robot's image rate
+T = 1 / 15  # the robot's image rate
 TAU = 0.3
 
 
 def polynomial_critical_gain(z, n, a, alpha=1.0):
     """K at which a root of w^(n-1) (w - a)(w - (1 - alpha)) + (K/z)(1 - a) alpha reaches
     |w| = 1 (n >= 1), or of w^n (w - a) + (K/z)(1 - a) without a filter."""
+
     def radius(k):
         if alpha == 1.0:
             p = np.polymul(np.r_[1.0, np.zeros(n)], [1.0, -a])
@@ -113,17 +115,16 @@ def test_fast_sampling_tends_to_the_textbook_delayed_integrator(delay):
     got = critical_gain(z, period=period, delay=delay, command="acceleration")
     assert got.gain * delay / z == pytest.approx(math.pi / 2, rel=6e-3)
     assert got.gain * (delay + period / 2) / z == pytest.approx(math.pi / 2, rel=1e-4)
-    assert continuous_critical_gain(z, delay, command="acceleration")[0] * delay / z \
-        == pytest.approx(math.pi / 2, rel=1e-12)
+    assert continuous_critical_gain(z, delay, command="acceleration")[0] * delay / z == pytest.approx(
+        math.pi / 2, rel=1e-12
+    )
 
 
 def test_critical_gain_is_proportional_to_height_in_hover_and_descent():
-    ratios = [critical_gain(z, period=T, delay=1.25, tau=TAU, filter_tau=0.2).gain / z
-              for z in (0.5, 2.0, 9.0)]
+    ratios = [critical_gain(z, period=T, delay=1.25, tau=TAU, filter_tau=0.2).gain / z for z in (0.5, 2.0, 9.0)]
     np.testing.assert_allclose(ratios, ratios[0], rtol=1e-9)
     # a constant-divergence descent v0 = theta* z (no drag): C scales with 1/z as well
-    ratios = [critical_gain(z, period=T, delay=1.25, tau=TAU, vz=-0.1 * z).gain / z
-              for z in (0.5, 2.0, 9.0)]
+    ratios = [critical_gain(z, period=T, delay=1.25, tau=TAU, vz=-0.1 * z).gain / z for z in (0.5, 2.0, 9.0)]
     np.testing.assert_allclose(ratios, ratios[0], rtol=1e-9)
 
 
@@ -142,7 +143,8 @@ def test_fmu_linearization_is_the_documented_plant():
     assert trim == pytest.approx(-0.3 - TAU * 0.5 * k * 0.3**2 / m, abs=1e-10)
     loop = dict(period=T, delay=1.0, vz=-0.3)
     assert critical_gain(3.0, plant=(A, B), **loop).gain == pytest.approx(
-        critical_gain(3.0, tau=TAU, drag_pole=k * 0.3 / m, **loop).gain, rel=1e-6)
+        critical_gain(3.0, tau=TAU, drag_pole=k * 0.3 / m, **loop).gain, rel=1e-6
+    )
 
 
 def test_errors_are_named():
@@ -158,11 +160,15 @@ def test_errors_are_named():
 def run_fixed_gain(z0, gain, *, delay=1.0, filter_tau=0.0, end=80.0):
     """Master + VelocityQuadrotor FMU + ideal observer (+ filter) + velocity controller;
     the saturation is lifted so that the loop is linear."""
-    plant = FmuPlant(default_fmu_path("VelocityQuadrotor", 2),
-                     parameters=dict(z0=z0, vz0=0.01, tau=TAU, vz_cmd_max=100.0))
+    plant = FmuPlant(
+        default_fmu_path("VelocityQuadrotor", 2), parameters=dict(z0=z0, vz0=0.01, tau=TAU, vz_cmd_max=100.0)
+    )
     comps = [IdealObserver("observer", T), VelocityController("controller", T, gain=gain)]
-    cons = [Connection("observer.z", "plant.z"), Connection("observer.vz", "plant.vz"),
-            Connection("plant.vz_cmd", "controller.vz_cmd")]
+    cons = [
+        Connection("observer.z", "plant.z"),
+        Connection("observer.vz", "plant.vz"),
+        Connection("plant.vz_cmd", "controller.vz_cmd"),
+    ]
     meas = "observer.theta_z"
     if filter_tau:
         comps.append(LowPassFilter("filter", T, tau=filter_tau, unit="1/s"))
@@ -191,8 +197,7 @@ def test_oscillation_grows_just_above_and_decays_just_below_the_critical_gain(z0
     rate = measured_growth_rate(r, crit.oscillation_period)
     assert np.sign(rate) == np.sign(factor - 1)
     assert rate == pytest.approx(predicted, rel=0.1)
-    print(f"z0 = {z0} m, K = {factor} K* = {gain:.4f} m: growth {rate:+.4f} 1/s "
-          f"(predicted {predicted:+.4f})")
+    print(f"z0 = {z0} m, K = {factor} K* = {gain:.4f} m: growth {rate:+.4f} 1/s (predicted {predicted:+.4f})")
 
 
 @pytest.mark.parametrize("factor", [0.95, 1.05])
@@ -200,10 +205,8 @@ def test_filtered_loop_in_the_time_domain(factor):
     z0, delay, ftau = 3.5, 1.25, 0.2
     crit = critical_gain(z0, period=T, delay=delay, tau=TAU, filter_tau=ftau)
     gain = factor * crit.gain
-    predicted = math.log(spectral_radius(gain, z0, period=T, delay=delay, tau=TAU,
-                                         filter_tau=ftau)) / T
-    rate = measured_growth_rate(run_fixed_gain(z0, gain, delay=delay, filter_tau=ftau),
-                                crit.oscillation_period)
+    predicted = math.log(spectral_radius(gain, z0, period=T, delay=delay, tau=TAU, filter_tau=ftau)) / T
+    rate = measured_growth_rate(run_fixed_gain(z0, gain, delay=delay, filter_tau=ftau), crit.oscillation_period)
     assert np.sign(rate) == np.sign(factor - 1)
     assert rate == pytest.approx(predicted, rel=0.1)
 
@@ -215,10 +218,10 @@ def test_robot_study_runs():
 
     from pyco.export import repo_root
 
-    proc = subprocess.run([sys.executable, str(repo_root() / "docs" / "robot_study.py")],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, str(repo_root() / "docs" / "robot_study.py")], capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, proc.stderr
-    for head in ("1. Critical gain", "2. The thrust-controlled loop", "3. cov(v_z', theta)",
-                 "4. Adaptive-gain hover"):
+    for head in ("1. Critical gain", "2. The thrust-controlled loop", "3. cov(v_z', theta)", "4. Adaptive-gain hover"):
         assert head in proc.stdout
     assert "nan" not in proc.stdout

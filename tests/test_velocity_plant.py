@@ -6,6 +6,7 @@ thrust_min, thrust_max)`` on the point mass with drag, wind, gust and propeller
 efficiency of the paper; scipy's DOP853 integrates them at tight tolerances.
 The schedule drives the command saturation and both thrust limits.
 """
+
 from __future__ import annotations
 
 import fmpy
@@ -19,9 +20,24 @@ from pyco.export import default_fmu_path
 MODEL = "VelocityQuadrotor"
 STOP = 20.0
 DT = 0.01
-PARAMS = dict(m=0.5, g=9.81, rho=1.204, C_D=0.25, A=0.25, wind_mean=0.4, gust_amplitude=1.0,
-              gust_frequency=1.3, efficiency_slope=0.05, efficiency_offset=0.1, tau=0.25,
-              vz_cmd_max=0.75, thrust_min=3.0, thrust_max=7.0, z0=3.5, vz0=0.2)
+PARAMS = dict(
+    m=0.5,
+    g=9.81,
+    rho=1.204,
+    C_D=0.25,
+    A=0.25,
+    wind_mean=0.4,
+    gust_amplitude=1.0,
+    gust_frequency=1.3,
+    efficiency_slope=0.05,
+    efficiency_offset=0.1,
+    tau=0.25,
+    vz_cmd_max=0.75,
+    thrust_min=3.0,
+    thrust_max=7.0,
+    z0=3.5,
+    vz0=0.2,
+)
 # piecewise-constant command (start time, vz_cmd): within the limits, saturated down
 # (thrust_min active at the switch), saturated up (thrust_max active), back to 0
 SCHEDULE = [(0.0, 0.4), (4.0, -1.5), (9.0, 1.2), (14.0, 0.0)]
@@ -31,8 +47,7 @@ OUTPUTS = ["z", "vz", "az", "v_air", "vz_cmd_limited", "thrust", "thrust_effecti
 def forces(t, vz, cmd, p):
     """(limited command, onboard thrust, effective thrust, drag) at one instant."""
     limited = min(max(cmd, -p["vz_cmd_max"]), p["vz_cmd_max"])
-    thrust = min(max(p["m"] * (p["g"] + (limited - vz) / p["tau"]), p["thrust_min"]),
-                 p["thrust_max"])
+    thrust = min(max(p["m"] * (p["g"] + (limited - vz) / p["tau"]), p["thrust_min"]), p["thrust_max"])
     wind = p["wind_mean"] + p["gust_amplitude"] * np.sin(p["gust_frequency"] * t)
     v_air = wind - vz
     eff = max(thrust - p["efficiency_slope"] * v_air * thrust - p["efficiency_offset"] * v_air, 0.0)
@@ -54,16 +69,16 @@ def reference(t_out, p=PARAMS, schedule=SCHEDULE):
         t1 = edges[k + 1]
         last = k == len(schedule) - 1
         sel = t_out[(t_out >= t0) & ((t_out <= t1) if last else (t_out < t1))]
-        sol = solve_ivp(rhs, (t0, t1), s, args=(cmd, p), method="DOP853", rtol=1e-12,
-                        atol=1e-12, t_eval=sel, dense_output=True)
+        sol = solve_ivp(
+            rhs, (t0, t1), s, args=(cmd, p), method="DOP853", rtol=1e-12, atol=1e-12, t_eval=sel, dense_output=True
+        )
         chunks.append(sol.y)
         s = sol.sol(t1)
     return np.concatenate(chunks, axis=1)
 
 
 def command(t, schedule=SCHEDULE):
-    return np.select([t < b for b in [s[0] for s in schedule[1:]]],
-                     [s[1] for s in schedule[:-1]], schedule[-1][1])
+    return np.select([t < b for b in [s[0] for s in schedule[1:]]], [s[1] for s in schedule[:-1]], schedule[-1][1])
 
 
 def input_signal(schedule=SCHEDULE, stop=STOP):
@@ -86,9 +101,15 @@ _cache = {}
 def simulated(version, kind):
     key = (version, kind)
     if key not in _cache:
-        _cache[key] = fmpy.simulate_fmu(fmu(version), fmi_type=kind, stop_time=STOP,
-                                        output_interval=DT, start_values=PARAMS,
-                                        input=input_signal(), output=OUTPUTS)
+        _cache[key] = fmpy.simulate_fmu(
+            fmu(version),
+            fmi_type=kind,
+            stop_time=STOP,
+            output_interval=DT,
+            start_values=PARAMS,
+            input=input_signal(),
+            output=OUTPUTS,
+        )
     return _cache[key]
 
 
@@ -130,8 +151,7 @@ def test_outputs_follow_the_equations():
     np.testing.assert_allclose(res["thrust"][ok], thrust[ok], atol=1e-9)
     np.testing.assert_allclose(res["thrust_effective"][ok], eff[ok], atol=1e-9)
     np.testing.assert_allclose(res["v_air"][ok], v_air[ok], atol=1e-12)
-    np.testing.assert_allclose(res["az"][ok], ((eff + drag) / PARAMS["m"] - PARAMS["g"])[ok],
-                               atol=1e-9)
+    np.testing.assert_allclose(res["az"][ok], ((eff + drag) / PARAMS["m"] - PARAMS["g"])[ok], atol=1e-9)
 
 
 @pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
@@ -148,16 +168,19 @@ def test_first_order_velocity_response_in_vacuum(version):
     z = z0 + c t + tau (vz0 - c)(1 - exp(-t/tau)) for a constant command c."""
     p = dict(m=0.42, rho=0.0, tau=0.3, z0=2.0, vz0=-0.4)
     c = 0.6
-    res = fmpy.simulate_fmu(fmu(version), fmi_type="CoSimulation", stop_time=3.0,
-                            output_interval=0.05, start_values=p,
-                            input=np.array([(0.0, c), (3.0, c)],
-                                           dtype=[("time", float), ("vz_cmd", float)]),
-                            output=["z", "vz", "thrust"])
+    res = fmpy.simulate_fmu(
+        fmu(version),
+        fmi_type="CoSimulation",
+        stop_time=3.0,
+        output_interval=0.05,
+        start_values=p,
+        input=np.array([(0.0, c), (3.0, c)], dtype=[("time", float), ("vz_cmd", float)]),
+        output=["z", "vz", "thrust"],
+    )
     t = res["time"]
     e = np.exp(-t / p["tau"])
     np.testing.assert_allclose(res["vz"], c + (p["vz0"] - c) * e, atol=1e-9)
-    np.testing.assert_allclose(res["z"], p["z0"] + c * t + p["tau"] * (p["vz0"] - c) * (1 - e),
-                               atol=1e-9)
+    np.testing.assert_allclose(res["z"], p["z0"] + c * t + p["tau"] * (p["vz0"] - c) * (1 - e), atol=1e-9)
     # hover thrust m g plus the loop's correction; the default limits stay inactive
     assert res["thrust"].min() > 0.0 and res["thrust"].max() < 8.2
 
@@ -181,14 +204,32 @@ def test_example_velocity_sine_matches_an_independent_integration(tmp_path):
     from pyco.export import repo_root
     from pyco.export.build import build_fmus
 
-    built = build_fmus(repo_root() / "modelica", tmp_path, ["QuadrotorOF.Examples.VelocitySine"],
-                       fmi_versions=(2,))
-    res = fmpy.simulate_fmu(str(built[0].path), stop_time=20.0, output_interval=0.01,
-                            output=["z", "vz", "vz_cmd_limited"])
-    p = dict(PARAMS, m=0.42, wind_mean=0.0, gust_amplitude=0.0, efficiency_slope=0.0,
-             efficiency_offset=0.0, tau=0.3, thrust_min=0.0, thrust_max=8.2, z0=3.5, vz0=0.0)
-    sol = solve_ivp(lambda t, s: rhs(t, s, np.sin(0.8 * t), p), (0, 20), [3.5, 0.0],
-                    method="DOP853", rtol=1e-12, atol=1e-12, t_eval=res["time"])
+    built = build_fmus(repo_root() / "modelica", tmp_path, ["QuadrotorOF.Examples.VelocitySine"], fmi_versions=(2,))
+    res = fmpy.simulate_fmu(
+        str(built[0].path), stop_time=20.0, output_interval=0.01, output=["z", "vz", "vz_cmd_limited"]
+    )
+    p = dict(
+        PARAMS,
+        m=0.42,
+        wind_mean=0.0,
+        gust_amplitude=0.0,
+        efficiency_slope=0.0,
+        efficiency_offset=0.0,
+        tau=0.3,
+        thrust_min=0.0,
+        thrust_max=8.2,
+        z0=3.5,
+        vz0=0.0,
+    )
+    sol = solve_ivp(
+        lambda t, s: rhs(t, s, np.sin(0.8 * t), p),
+        (0, 20),
+        [3.5, 0.0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        t_eval=res["time"],
+    )
     np.testing.assert_allclose(res["z"], sol.y[0], atol=1e-6)
     np.testing.assert_allclose(res["vz"], sol.y[1], atol=1e-6)
     assert res["vz_cmd_limited"].max() == pytest.approx(0.75, abs=1e-12)

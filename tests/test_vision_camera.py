@@ -1,4 +1,5 @@
 """Camera model and ground textures: geometry against the pinhole formula."""
+
 import math
 
 import cv2
@@ -23,13 +24,13 @@ def test_dot_lands_where_the_pinhole_formula_says(dx, dy, z):
     cam = Camera(resolution=(160, 120), fov_deg=60.0)
     f = 80.0 / math.tan(math.radians(30.0))
     X, Y = col * texel, row * texel
-    x, y = X + dx, Y + dy                            # camera position near the dot
+    x, y = X + dx, Y + dy  # camera position near the dot
     u_expect = 79.5 + f * (X - x) / z
     v_expect = 59.5 - f * (Y - y) / z
     img = Renderer(cam, _dot_texture(texel=texel, at=(row, col))).render_float(x, z, y)
     # the bilinear texel is a separable tent, symmetric about the dot: its centroid is the dot
     w = np.clip(img - img.min(), 0, None)
-    vv, uu = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    vv, uu = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
     u_c, v_c = (w * uu).sum() / w.sum(), (w * vv).sum() / w.sum()
     assert u_c == pytest.approx(u_expect, abs=0.02)
     assert v_c == pytest.approx(v_expect, abs=0.02)
@@ -79,19 +80,22 @@ def test_texture_from_image_file(tmp_path):
     tex = load_texture(path, extent=8.0)
     (layer,) = tex.layers
     h, w = layer.levels[0].shape
-    assert (w, h) == (256, 256)                      # resampled to powers of two
+    assert (w, h) == (256, 256)  # resampled to powers of two
     assert tex.mean == pytest.approx(img.mean(), abs=1.0)
-    assert layer.texel * w == pytest.approx(8.0)     # the ground extent is kept
+    assert layer.texel * w == pytest.approx(8.0)  # the ground extent is kept
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(resolution=(-160, 120)), "resolution"),
-    (dict(resolution=(160,)), "resolution"),
-    (dict(fov_deg=0.0), "fov_deg"),
-    (dict(fov_deg=180.0), "fov_deg"),
-    (dict(pixel_noise_std=-1.0), "pixel_noise_std"),
-    (dict(exposure=-0.01), "exposure"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(resolution=(-160, 120)), "resolution"),
+        (dict(resolution=(160,)), "resolution"),
+        (dict(fov_deg=0.0), "fov_deg"),
+        (dict(fov_deg=180.0), "fov_deg"),
+        (dict(pixel_noise_std=-1.0), "pixel_noise_std"),
+        (dict(exposure=-0.01), "exposure"),
+    ],
+)
 def test_bad_camera_options(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Camera(**kwargs)

@@ -1,4 +1,5 @@
 """CameraObserver through the master's step interface."""
+
 import math
 
 import cv2
@@ -38,9 +39,9 @@ def test_tracks_theta_along_a_descent(prime):
     cam = CameraObserver("cam", 1 / FPS, prime=prime)
     out = _run(cam, 45)
     if not prime:
-        assert out[0][2] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)   # first frame: no estimate
+        assert out[0][2] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # first frame: no estimate
     # primed: the first frame is compared with one rendered a period earlier
-    for t, (_x, z, vx, vz), y in out[0 if prime else 1:]:
+    for t, (_x, z, vx, vz), y in out[0 if prime else 1 :]:
         assert y[5] == 1.0
         # truth at the frame instant; tolerance: the constant-velocity relation is exact and
         # the exponential descent changes vz/z by theta_z**2 dt = 0.0013 1/s over a frame
@@ -89,11 +90,11 @@ def test_no_ground_holds_the_last_estimate():
     cam = CameraObserver("cam", 1 / FPS)
     out = _run(cam, 5)
     last = out[-1][2]
-    y = tuple(cam.step(5 / FPS, (0.0, 0.0, 0.0, -1.0)))       # touchdown: z = 0
+    y = tuple(cam.step(5 / FPS, (0.0, 0.0, 0.0, -1.0)))  # touchdown: z = 0
     assert y == (last[0], last[1], 0.0, 0.0, 0.0, 0.0)
     y = tuple(cam.step(6 / FPS, (0.0, float("nan"), 0.0, 0.0)))
     assert y[:2] == last[:2] and y[5] == 0.0
-    y = tuple(cam.step(7 / FPS, (0.0, 5.0, 0.0, 0.0)))          # first frame again: no pair yet
+    y = tuple(cam.step(7 / FPS, (0.0, 5.0, 0.0, 0.0)))  # first frame again: no pair yet
     assert y[5] == 0.0 and y[:2] == last[:2]
 
 
@@ -118,15 +119,18 @@ def test_image_file_texture_tracks_theta(tmp_path):
         assert y[1] == pytest.approx(vx / z, abs=0.01)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(resolution=(-160, 120)), "resolution"),
-    (dict(resolution=(160, 0)), "resolution"),
-    (dict(fov_deg=0), "fov_deg"),
-    (dict(fov_deg=190.0), "fov_deg"),
-    (dict(max_corners=10, min_corners=20), "min_corners"),
-    (dict(texture="/nonexistent/dir/ground_tex.png"), "/nonexistent/dir/ground_tex.png"),
-    (dict(pixel_noise_std=-1), "pixel_noise_std"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(resolution=(-160, 120)), "resolution"),
+        (dict(resolution=(160, 0)), "resolution"),
+        (dict(fov_deg=0), "fov_deg"),
+        (dict(fov_deg=190.0), "fov_deg"),
+        (dict(max_corners=10, min_corners=20), "min_corners"),
+        (dict(texture="/nonexistent/dir/ground_tex.png"), "/nonexistent/dir/ground_tex.png"),
+        (dict(pixel_noise_std=-1), "pixel_noise_std"),
+    ],
+)
 def test_bad_options_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         CameraObserver("cam", 1 / FPS, **kwargs)

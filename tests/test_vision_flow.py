@@ -1,4 +1,5 @@
 """Optical-flow estimate of theta_z = vz/z and theta_x = vx/z against the analytic truth."""
+
 import numpy as np
 import pytest
 
@@ -82,12 +83,15 @@ def test_estimate_is_deterministic(renderer):
     assert (a.theta_z, a.theta_x, a.tracked, a.residual) == (b.theta_z, b.theta_x, b.tracked, b.residual)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(max_corners=0), "max_corners"),
-    (dict(min_corners=50), "min_corners"),
-    (dict(fb_max=-1.0), "fb_max"),
-    (dict(win_size=2), "win_size"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(max_corners=0), "max_corners"),
+        (dict(min_corners=50), "min_corners"),
+        (dict(fb_max=-1.0), "fb_max"),
+        (dict(win_size=2), "win_size"),
+    ],
+)
 def test_bad_flow_options(kwargs, match):
     with pytest.raises(ValueError, match=match):
         FlowOptions(**kwargs)

@@ -38,6 +38,7 @@ Examples
 >>> round(r.critical_gain, 6), round(r.analytic_gain, 6)       # 2 z / T
 (666.666667, 666.666667)
 """
+
 from .critical import (
     ContinuousStability,
     DiscreteStability,

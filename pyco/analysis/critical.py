@@ -11,6 +11,7 @@
   :attr:`ContinuousStability.onset_gain` and cross the imaginary axis at
   :attr:`ContinuousStability.instability_gain`, both about proportional to ``z``.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,7 +32,7 @@ __all__ = [
     "first_instability",
 ]
 
-_RTOL = 1e-12           # relative tolerance of the gain searches
+_RTOL = 1e-12  # relative tolerance of the gain searches
 
 
 def first_instability(loop, k_lo, k_max, rtol=_RTOL):
@@ -97,7 +98,7 @@ def analytic_critical_gain(z, period, vz=0.0, p=0.0, approximate=False):
     if p == 0:
         return 2.0 * z / T
     x = p * T
-    em1 = math.expm1(x)                       # e^{pT} - 1
+    em1 = math.expm1(x)  # e^{pT} - 1
     num = 2.0 * p * p * (2.0 + em1) * z * z
     den = 2.0 * p * em1 * z
     if not approximate:
@@ -173,16 +174,36 @@ class DiscreteStability:
 
     def as_dict(self):
         """The JSON record of ``pyco stability --json``."""
-        d = {"z": self.z, "period": self.period, "vz": self.vz, "drag": self.drag,
-             "critical_gain": self.critical_gain, "analytic_gain": self.analytic_gain}
+        d = {
+            "z": self.z,
+            "period": self.period,
+            "vz": self.vz,
+            "drag": self.drag,
+            "critical_gain": self.critical_gain,
+            "analytic_gain": self.analytic_gain,
+        }
         if self.axis == "x":
             d["vx"] = self.vx
         return d
 
 
-def critical_gain_discrete(z, period, vz=0.0, drag=0.0, delay_samples=0, *, vx=0.0, wind=0.0,
-                           axis="z", integral_gain=0.0, plant=None, fmu=None, parameters=None,
-                           method="auto", k_max=1e9) -> DiscreteStability:
+def critical_gain_discrete(
+    z,
+    period,
+    vz=0.0,
+    drag=0.0,
+    delay_samples=0,
+    *,
+    vx=0.0,
+    wind=0.0,
+    axis="z",
+    integral_gain=0.0,
+    plant=None,
+    fmu=None,
+    parameters=None,
+    method="auto",
+    k_max=1e9,
+) -> DiscreteStability:
     """Critical gain of the ZOH-discretized fixed-gain loop, numeric and analytic.
 
     The plant is linearized from its FMU at ``(z, vz)`` (``axis="z"``) or
@@ -243,17 +264,30 @@ def critical_gain_discrete(z, period, vz=0.0, drag=0.0, delay_samples=0, *, vx=0
     p = 2.0 * drag * abs(wind - v)
     analytic = approx = None
     if delay_samples == 0 and integral_gain == 0:
-        if axis == "x":     # the height is not driven by u_x: no vz term (exact)
+        if axis == "x":  # the height is not driven by u_x: no vz term (exact)
             analytic = approx = analytic_critical_gain(z, T, 0.0, p)
         else:
             analytic = analytic_critical_gain(z, T, v, p)
             approx = analytic_critical_gain(z, T, v, p, approximate=True)
-    return DiscreteStability(z=z, period=T, vz=float(vz) if axis == "z" else 0.0, vx=float(vx),
-                             drag=float(drag), wind=float(wind), axis=axis,
-                             delay_samples=int(delay_samples), integral_gain=float(integral_gain),
-                             critical_gain=crit, flip_gain=_flip_gain(loop),
-                             analytic_gain=analytic, analytic_approx=approx, p=p,
-                             p_fmu=plant.drag_pole(), loop=loop, plant=plant)
+    return DiscreteStability(
+        z=z,
+        period=T,
+        vz=float(vz) if axis == "z" else 0.0,
+        vx=float(vx),
+        drag=float(drag),
+        wind=float(wind),
+        axis=axis,
+        delay_samples=int(delay_samples),
+        integral_gain=float(integral_gain),
+        critical_gain=crit,
+        flip_gain=_flip_gain(loop),
+        analytic_gain=analytic,
+        analytic_approx=approx,
+        p=p,
+        p_fmu=plant.drag_pole(),
+        loop=loop,
+        plant=plant,
+    )
 
 
 def _breakaways(loop):
@@ -275,6 +309,7 @@ def _breakaways(loop):
                 return loop.gain_at(x).real
             except np.linalg.LinAlgError:
                 return math.nan
+
         s = _polish_maximum(k_of, s, 1e-4 * max(abs(s), 1e-3 * scale))
         k = k_of(s)
         h = 1e-3 * max(abs(s), 1e-3 * scale)
@@ -291,8 +326,10 @@ def _polish_maximum(f, x, h):
     def neg(t):
         v = f(t)
         return -v if math.isfinite(v) else math.inf
-    res = minimize_scalar(neg, bounds=(x - h, x + h), method="bounded",
-                          options={"xatol": 1e-3 * _RTOL * h, "maxiter": 200})
+
+    res = minimize_scalar(
+        neg, bounds=(x - h, x + h), method="bounded", options={"xatol": 1e-3 * _RTOL * h, "maxiter": 200}
+    )
     return float(res.x)
 
 
@@ -339,14 +376,32 @@ class ContinuousStability:
 
     def as_dict(self):
         """The JSON record of ``pyco stability --json``."""
-        return {"z": self.z, "delay": self.delay, "pade_order": self.pade_order,
-                "drag": self.drag, "onset_gain": self.onset_gain,
-                "instability_gain": self.instability_gain}
+        return {
+            "z": self.z,
+            "delay": self.delay,
+            "pade_order": self.pade_order,
+            "drag": self.drag,
+            "onset_gain": self.onset_gain,
+            "instability_gain": self.instability_gain,
+        }
 
 
-def continuous_gains(z, delay, pade_order=2, drag=0.5, theta_ref=-0.01, *, wind=0.0, axis="z",
-                     integral_gain=0.0, plant=None, fmu=None, parameters=None, method="auto",
-                     k_max=1e6) -> ContinuousStability:
+def continuous_gains(
+    z,
+    delay,
+    pade_order=2,
+    drag=0.5,
+    theta_ref=-0.01,
+    *,
+    wind=0.0,
+    axis="z",
+    integral_gain=0.0,
+    plant=None,
+    fmu=None,
+    parameters=None,
+    method="auto",
+    k_max=1e6,
+) -> ContinuousStability:
     """Onset-of-oscillation and instability gains of the continuous loop with delay.
 
     The plant is linearized from its FMU at ``v = theta_ref * z`` (``vz`` for the
@@ -404,8 +459,18 @@ def continuous_gains(z, delay, pade_order=2, drag=0.5, theta_ref=-0.01, *, wind=
         below = [b for b in breaks if not k_u or b[1] < k_u]
         if below:
             onset = below[-1] if k_u else below[0]
-    return ContinuousStability(z=z, delay=float(delay), pade_order=int(pade_order),
-                               drag=float(drag), theta_ref=float(theta_ref), wind=float(wind),
-                               axis=axis, onset_gain=onset[1] if onset else None,
-                               onset_pole=onset[0] if onset else None, instability_gain=k_u,
-                               crossing_frequency=freq, loop=loop, plant=plant)
+    return ContinuousStability(
+        z=z,
+        delay=float(delay),
+        pade_order=int(pade_order),
+        drag=float(drag),
+        theta_ref=float(theta_ref),
+        wind=float(wind),
+        axis=axis,
+        onset_gain=onset[1] if onset else None,
+        onset_pole=onset[0] if onset else None,
+        instability_gain=k_u,
+        crossing_frequency=freq,
+        loop=loop,
+        plant=plant,
+    )

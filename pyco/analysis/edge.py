@@ -8,6 +8,7 @@ heights it is nearly proportional to ``z``, and the least-squares line
 pairs.  In vacuum without delay ``K* = 2 z / T`` exactly, so ``a = T / 2`` and
 ``b = 0``; with a delay of ``d`` samples in hover ``K* = (z / T) 2 sin(pi / (2 (2d + 1)))``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -68,16 +69,36 @@ class GainHeightLine:
 
     def as_dict(self):
         """A JSON-ready record (lists and floats)."""
-        return {"heights": self.heights.tolist(), "critical_gains": self.critical_gains.tolist(),
-                "slope": self.slope, "intercept": self.intercept,
-                "max_residual": self.max_residual, "period": self.period,
-                "delay_samples": self.delay_samples, "drag": self.drag,
-                "theta_ref": self.theta_ref, "wind": self.wind, "axis": self.axis}
+        return {
+            "heights": self.heights.tolist(),
+            "critical_gains": self.critical_gains.tolist(),
+            "slope": self.slope,
+            "intercept": self.intercept,
+            "max_residual": self.max_residual,
+            "period": self.period,
+            "delay_samples": self.delay_samples,
+            "drag": self.drag,
+            "theta_ref": self.theta_ref,
+            "wind": self.wind,
+            "axis": self.axis,
+        }
 
 
-def edge_of_oscillation_line(heights, period, delay_samples=0, *, drag=0.0, theta_ref=0.0,
-                             wind=0.0, axis="z", integral_gain=0.0, plant=None, fmu=None,
-                             parameters=None, method="auto") -> GainHeightLine:
+def edge_of_oscillation_line(
+    heights,
+    period,
+    delay_samples=0,
+    *,
+    drag=0.0,
+    theta_ref=0.0,
+    wind=0.0,
+    axis="z",
+    integral_gain=0.0,
+    plant=None,
+    fmu=None,
+    parameters=None,
+    method="auto",
+) -> GainHeightLine:
     """Predict the slope of the gain-to-height relation on the edge of oscillation.
 
     At each height the plant is linearized at ``v = theta_ref * z`` (the FMU's,
@@ -138,20 +159,43 @@ def edge_of_oscillation_line(heights, period, delay_samples=0, *, drag=0.0, thet
     for zi in z:
         v = float(theta_ref) * zi
         lin = plant(zi) if plant is not None else None
-        rows.append(critical_gain_discrete(
-            zi, T, vz=v if axis == "z" else 0.0, vx=v if axis == "x" else 0.0, drag=drag,
-            delay_samples=delay_samples, wind=wind, axis=axis, integral_gain=integral_gain,
-            plant=lin, fmu=fmu, parameters=parameters, method=method))
+        rows.append(
+            critical_gain_discrete(
+                zi,
+                T,
+                vz=v if axis == "z" else 0.0,
+                vx=v if axis == "x" else 0.0,
+                drag=drag,
+                delay_samples=delay_samples,
+                wind=wind,
+                axis=axis,
+                integral_gain=integral_gain,
+                plant=lin,
+                fmu=fmu,
+                parameters=parameters,
+                method=method,
+            )
+        )
     bad = [f"{r.z:g} m" for r in rows if not r.critical_gain]
     if bad:
-        raise PycoError(f"no critical gain at {', '.join(bad)} (the loop is unstable at every "
-                        "gain, or stable up to the largest gain searched)")
+        raise PycoError(
+            f"no critical gain at {', '.join(bad)} (the loop is unstable at every "
+            "gain, or stable up to the largest gain searched)"
+        )
     k = np.array([r.critical_gain for r in rows])
     a, b = np.polyfit(k, z, 1)
     resid = z - (a * k + b)
-    return GainHeightLine(heights=z, critical_gains=k, slope=float(a), intercept=float(b),
-                          max_residual=float(np.max(np.abs(resid))), period=T,
-                          delay_samples=int(delay_samples), drag=float(drag),
-                          theta_ref=float(theta_ref), wind=float(wind), axis=axis,
-                          results=tuple(rows))
-
+    return GainHeightLine(
+        heights=z,
+        critical_gains=k,
+        slope=float(a),
+        intercept=float(b),
+        max_residual=float(np.max(np.abs(resid))),
+        period=T,
+        delay_samples=int(delay_samples),
+        drag=float(drag),
+        theta_ref=float(theta_ref),
+        wind=float(wind),
+        axis=axis,
+        results=tuple(rows),
+    )

@@ -16,6 +16,7 @@ The loop's control is the acceleration command ``u`` with ``thrust = m (g + u)``
 :func:`plant_at` is the analysis's entry point: the paper's model (drag only, no
 gusts, no propeller-efficiency model) linearized for one loop at one height.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -41,26 +42,29 @@ __all__ = [
 
 #: FMU parameters fixed for the stability analysis (the paper's model: drag only).
 #: Only those the FMU has are set; ``parameters=`` overrides them.
-ANALYSIS_PARAMETERS = {"gust_amplitude": 0.0, "gust_x_amplitude": 0.0,
-                       "efficiency_slope": 0.0, "efficiency_offset": 0.0}
+ANALYSIS_PARAMETERS = {
+    "gust_amplitude": 0.0,
+    "gust_x_amplitude": 0.0,
+    "efficiency_slope": 0.0,
+    "efficiency_offset": 0.0,
+}
 
 
 @dataclass(frozen=True)
 class _Axis:
     """Which states, inputs and FMU belong to one control loop."""
 
-    model: str                # FMU model name (= modelIdentifier)
-    position: str             # state name of the loop's position
-    velocity: str             # state name of the loop's velocity
-    control_input: str        # FMU input the loop drives [N]
-    trim: tuple               # ((input, state whose derivative it zeroes), ...)
-    output: str               # observation name
+    model: str  # FMU model name (= modelIdentifier)
+    position: str  # state name of the loop's position
+    velocity: str  # state name of the loop's velocity
+    control_input: str  # FMU input the loop drives [N]
+    trim: tuple  # ((input, state whose derivative it zeroes), ...)
+    output: str  # observation name
 
 
 AXES = {
     "z": _Axis("VerticalQuadrotor", "z", "vz", "thrust", (("thrust", "vz"),), "theta_z"),
-    "x": _Axis("PlanarQuadrotor", "x", "vx", "thrust_x",
-               (("thrust", "vz"), ("thrust_x", "vx")), "theta_x"),
+    "x": _Axis("PlanarQuadrotor", "x", "vx", "thrust_x", (("thrust", "vz"), ("thrust_x", "vx")), "theta_x"),
 }
 
 
@@ -210,6 +214,7 @@ def drag_parameters(model_description, drag: float, parameters: dict | None = No
 def _model_description(md_or_path):
     if isinstance(md_or_path, (str, Path)):
         from fmpy import read_model_description
+
         return read_model_description(str(_check_fmu(md_or_path)))
     return md_or_path
 
@@ -239,8 +244,9 @@ class _ModelExchange:
         params = {v.name for v in md.modelVariables if v.causality == "parameter"}
         unknown = sorted(set(parameters) - params)
         if unknown:
-            raise PycoError(f"{path.name}: unknown parameter(s) {', '.join(unknown)}; "
-                            f"known: {', '.join(sorted(params))}")
+            raise PycoError(
+                f"{path.name}: unknown parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(params))}"
+            )
         self.states = [d.variable.derivative for d in md.derivatives]
         self.state_names = tuple(s.name for s in self.states)
         self.x_refs = [s.valueReference for s in self.states]
@@ -250,9 +256,12 @@ class _ModelExchange:
         self._dir = extract(str(path))
         self.fmu = None
         try:
-            self.fmu = FMU2Model(guid=md.guid, unzipDirectory=self._dir,
-                                 modelIdentifier=md.modelExchange.modelIdentifier,
-                                 instanceName="pyco_linearize")
+            self.fmu = FMU2Model(
+                guid=md.guid,
+                unzipDirectory=self._dir,
+                modelIdentifier=md.modelExchange.modelIdentifier,
+                instanceName="pyco_linearize",
+            )
             self.fmu.instantiate()
             self._instantiated = True
             for name, value in parameters.items():
@@ -347,18 +356,22 @@ def _trim(session, x, spec, method, step, tol=1e-11, max_iter=30):
         try:
             du = np.linalg.solve(J, -f)
         except np.linalg.LinAlgError:
-            raise PycoError(f"{session.md.modelName}: cannot trim {', '.join(names)} "
-                            "(the thrust has no effect on the velocity)") from None
+            raise PycoError(
+                f"{session.md.modelName}: cannot trim {', '.join(names)} (the thrust has no effect on the velocity)"
+            ) from None
         inputs = {n: inputs[n] + d for n, d in zip(names, du, strict=True)}
     f = session.derivatives(x, inputs)[rows]
     if np.max(np.abs(f)) > 1e3 * tol:
-        raise PycoError(f"{session.md.modelName}: trim did not converge "
-                        f"(residual {np.max(np.abs(f)):.3g}) at {dict(zip(session.state_names, x, strict=True))}")
+        raise PycoError(
+            f"{session.md.modelName}: trim did not converge "
+            f"(residual {np.max(np.abs(f)):.3g}) at {dict(zip(session.state_names, x, strict=True))}"
+        )
     return inputs
 
 
-def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, wind_x=0.0,
-              method="auto", step=1e-6) -> LinearPlant:
+def linearize(
+    fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, wind_x=0.0, method="auto", step=1e-6
+) -> LinearPlant:
     """Linearize a plant FMU and the observation ``theta = v / z`` at an operating point.
 
     The FMU is instantiated for Model Exchange, its parameters set, and the trim
@@ -421,8 +434,10 @@ def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, w
             raise PycoError(f"{Path(fmu_path).name}: the FMU does not provide directional derivatives")
         missing = [n for n in (spec.position, spec.velocity, "z") if n not in session.state_names]
         if missing:
-            raise PycoError(f"{Path(fmu_path).name}: states {session.state_names} lack "
-                            f"{', '.join(missing)} (wrong FMU for axis {axis!r}?)")
+            raise PycoError(
+                f"{Path(fmu_path).name}: states {session.state_names} lack "
+                f"{', '.join(missing)} (wrong FMU for axis {axis!r}?)"
+            )
         x = np.array([state_values.get(n, session.get(n)) for n in session.state_names])
         inputs = _trim(session, x, spec, method, step)
         A = _jacobian(session, x, inputs, list(session.state_names), method, step)
@@ -436,12 +451,24 @@ def linearize(fmu_path, z, vz, wind=0.0, axis="z", parameters=None, *, vx=0.0, w
     v = x[names.index(spec.velocity)]
     C[0, names.index("z")] = -v / z**2
     C[0, names.index(spec.velocity)] += 1.0 / z
-    op = OperatingPoint(states=dict(zip(names, map(float, x), strict=True)),
-                        inputs={k: float(v) for k, v in inputs.items()},
-                        parameters=params, mass=float(mass))
-    return LinearPlant(A=A, B=b_thrust * mass, C=C, D=np.zeros((1, 1)), state_names=names,
-                       input_name="u_" + axis, output_name=spec.output, operating_point=op,
-                       method=method, meta={"fmu": str(fmu_path), "B_thrust": b_thrust})
+    op = OperatingPoint(
+        states=dict(zip(names, map(float, x), strict=True)),
+        inputs={k: float(v) for k, v in inputs.items()},
+        parameters=params,
+        mass=float(mass),
+    )
+    return LinearPlant(
+        A=A,
+        B=b_thrust * mass,
+        C=C,
+        D=np.zeros((1, 1)),
+        state_names=names,
+        input_name="u_" + axis,
+        output_name=spec.output,
+        operating_point=op,
+        method=method,
+        meta={"fmu": str(fmu_path), "B_thrust": b_thrust},
+    )
 
 
 def _analysis_parameters(fmu, drag, parameters):
@@ -457,8 +484,7 @@ def _analysis_parameters(fmu, drag, parameters):
     return params
 
 
-def plant_at(z, v, drag=0.0, wind=0.0, axis="z", fmu=None, parameters=None,
-             method="auto") -> LinearPlant:
+def plant_at(z, v, drag=0.0, wind=0.0, axis="z", fmu=None, parameters=None, method="auto") -> LinearPlant:
     """Linearize the project's plant FMU for a loop at height ``z`` and loop velocity ``v``.
 
     ``drag`` (``1/2 rho C_D A / m``, 1/m) sets the FMU's ``rho``; gusts and the
@@ -491,6 +517,5 @@ def plant_at(z, v, drag=0.0, wind=0.0, axis="z", fmu=None, parameters=None,
     fmu = _check_fmu(default_fmu(axis) if fmu is None else fmu)
     params = _analysis_parameters(fmu, drag, parameters)
     if axis == "x":
-        return linearize(fmu, z, 0.0, axis="x", parameters=params, vx=v, wind_x=wind,
-                         method=method)
+        return linearize(fmu, z, 0.0, axis="x", parameters=params, vx=v, wind_x=wind, method=method)
     return linearize(fmu, z, v, wind=wind, axis=axis, parameters=params, method=method)

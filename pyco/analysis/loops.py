@@ -13,6 +13,7 @@ Modes that the gain cannot move (uncontrollable from ``u`` or unobservable in
 when ``vz = 0``) are split off first (:attr:`FeedbackLoop.fixed_poles`); the
 stability margins are those of the remaining, minimal loop.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,7 +27,7 @@ from .lti import discretize_zoh, krylov_basis, orthogonal_complement, pade_state
 
 __all__ = ["FeedbackLoop", "continuous_loop", "discrete_loop"]
 
-_RANK_TOL = 1e-10       # relative tolerance of the controllable/observable subspaces
+_RANK_TOL = 1e-10  # relative tolerance of the controllable/observable subspaces
 
 
 @dataclass(frozen=True)
@@ -76,8 +77,9 @@ class FeedbackLoop:
             fixed.append(np.linalg.eigvals(Qu.T @ Mc @ Qu))
         M, bm, cm = Qo.T @ Mc @ Qo, Qo.T @ bc, cc @ Qo
         fixed = np.concatenate(fixed) if fixed else np.zeros(0)
-        return cls(M=M, b=bm, c=cm, domain=domain, period=period,
-                   fixed_poles=np.sort_complex(fixed), description=description)
+        return cls(
+            M=M, b=bm, c=cm, domain=domain, period=period, fixed_poles=np.sort_complex(fixed), description=description
+        )
 
     @property
     def order(self) -> int:
@@ -168,7 +170,7 @@ def discrete_loop(plant: LinearPlant, period, delay_samples=0, integral_gain=0.0
     N = n + d + int(has_i)
     M0 = np.zeros((N, N))
     M0[:n, :n] = Phi
-    b = np.zeros(N)                       # where the command u[k] enters
+    b = np.zeros(N)  # where the command u[k] enters
     if d == 0:
         b[:n] = Gamma.ravel()
     else:
@@ -183,8 +185,7 @@ def discrete_loop(plant: LinearPlant, period, delay_samples=0, integral_gain=0.0
         M0[k, :n] = -T * C
         M0[k, k] = 1.0
         M0[:, k] += float(integral_gain) * b
-    desc = f"ZOH T={T:g} s" + (f", delay {d} samples" if d else "") + \
-        (f", I={integral_gain:g}" if has_i else "")
+    desc = f"ZOH T={T:g} s" + (f", delay {d} samples" if d else "") + (f", I={integral_gain:g}" if has_i else "")
     return FeedbackLoop.from_matrices(M0, b, c, "discrete", period=T, description=desc)
 
 
@@ -221,17 +222,20 @@ def continuous_loop(plant: LinearPlant, delay=0.0, pade_order=2, integral_gain=0
     N = n + q + int(has_i)
     M0 = np.zeros((N, N))
     M0[:n, :n] = A
-    M0[n:n + q, :n] = Bp @ C.reshape(1, n)
-    M0[n:n + q, n:n + q] = Ap
+    M0[n : n + q, :n] = Bp @ C.reshape(1, n)
+    M0[n : n + q, n : n + q] = Ap
     b = np.zeros(N)
     b[:n] = B
-    c = np.zeros(N)                        # delayed measurement y_d = Cp xp + Dp C x
+    c = np.zeros(N)  # delayed measurement y_d = Cp xp + Dp C x
     c[:n] = Dp * C
-    c[n:n + q] = Cp.ravel()
+    c[n : n + q] = Cp.ravel()
     if has_i:
         k = N - 1
         M0[k, :] -= c
         M0[:, k] += float(integral_gain) * b
-    desc = "continuous" + (f", delay {tau:g} s (Pade {int(pade_order)})" if tau else "") + \
-        (f", I={integral_gain:g}" if has_i else "")
+    desc = (
+        "continuous"
+        + (f", delay {tau:g} s (Pade {int(pade_order)})" if tau else "")
+        + (f", I={integral_gain:g}" if has_i else "")
+    )
     return FeedbackLoop.from_matrices(M0, b, c, "continuous", description=desc)

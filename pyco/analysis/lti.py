@@ -7,6 +7,7 @@ pieces it lacks: the Pade approximant of a pure delay as polynomials, and the
 controllable (Krylov) subspace used to split off the modes a feedback gain cannot
 move (:meth:`pyco.analysis.FeedbackLoop.from_matrices`).
 """
+
 from __future__ import annotations
 
 import math
@@ -62,8 +63,7 @@ def discretize_zoh(A, B, period):
     B = np.asarray(B, float).reshape(A.shape[0], -1)
     T = positive("period", period)
     n, m = B.shape
-    Phi, Gamma, _, _, _ = cont2discrete((A, B, np.zeros((1, n)), np.zeros((1, m))), T,
-                                        method="zoh")
+    Phi, Gamma, _, _, _ = cont2discrete((A, B, np.zeros((1, n)), np.zeros((1, m))), T, method="zoh")
     return Phi, Gamma
 
 
@@ -96,8 +96,9 @@ def pade(delay, order=2):
         raise PycoError(f"pade order: expected a positive integer, got {order!r}")
     if delay == 0:
         return np.array([1.0]), np.array([1.0])
-    c = [factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k) * factorial(n - k))
-         for k in range(n + 1)]
+    c = [
+        factorial(2 * n - k) * factorial(n) / (factorial(2 * n) * factorial(k) * factorial(n - k)) for k in range(n + 1)
+    ]
     den = np.array([c[k] * delay**k for k in range(n, -1, -1)])
     num = np.array([(-1) ** k * c[k] * delay**k for k in range(n, -1, -1)])
     return num / den[0], den / den[0]
@@ -127,7 +128,7 @@ def pade_state_space(delay, order=2):
 
     A, B, C, D = tf2ss(*pade(delay, order))
     _, (scale, _) = matrix_balance(A, permute=False, separate=True)
-    A = A * (1.0 / scale)[:, None] * scale[None, :]      # S^-1 A S: well scaled
+    A = A * (1.0 / scale)[:, None] * scale[None, :]  # S^-1 A S: well scaled
     return A, B / scale[:, None], C * scale[None, :], float(D[0, 0])
 
 
@@ -151,7 +152,7 @@ def krylov_basis(M, v, tol):
     Q = [v / nv]
     while len(Q) < n:
         w = M @ Q[-1]
-        for _ in range(2):                  # re-orthogonalize for accuracy
+        for _ in range(2):  # re-orthogonalize for accuracy
             for q in Q:
                 w = w - (q @ w) * q
         if np.linalg.norm(w) <= tol * scale:

@@ -6,6 +6,7 @@ the curve differs), so they lie on top of each other; every locus is drawn with
 its own line style and width, the first ones wider and translucent under the
 later, narrower ones, so that every curve stays visible.
 """
+
 from __future__ import annotations
 
 import os
@@ -14,15 +15,16 @@ import numpy as np
 
 __all__ = ["plot_root_locus", "write_root_locus_plots"]
 
-_MARKERS = {"unstable": ("x", "red", "unstable (critical gain)"),
-            "oscillation": ("D", "darkorange", "onset of oscillation")}
+_MARKERS = {
+    "unstable": ("x", "red", "unstable (critical gain)"),
+    "oscillation": ("D", "darkorange", "onset of oscillation"),
+}
 _COLORS = ["tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan"]
 _STYLES = ["-", "--", ":", "-."]
 
 #: axis labels per plane: which plane, which variable, which unit
 AXIS_LABELS = {
-    "discrete": ("Re(w), z-plane (w: Z-transform variable, w = exp(sT))",
-                 "Im(w), z-plane"),
+    "discrete": ("Re(w), z-plane (w: Z-transform variable, w = exp(sT))", "Im(w), z-plane"),
     "continuous": ("Re(s), s-plane [1/s]", "Im(s), s-plane [rad/s]"),
 }
 
@@ -56,6 +58,7 @@ def plot_root_locus(loci, title="", ax=None):
     if ax is None:
         matplotlib.use("Agg", force=False)
         from matplotlib.figure import Figure
+
         fig = Figure(figsize=(7.5, 6.5))
         ax = fig.add_subplot(1, 1, 1)
     else:
@@ -66,37 +69,66 @@ def plot_root_locus(loci, title="", ax=None):
     discrete = domains == {"discrete"}
     if discrete:
         t = np.linspace(0, 2 * np.pi, 400)
-        ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.8, ls="--", zorder=1,
-                label="|w| = 1 (stability boundary)")
+        ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.8, ls="--", zorder=1, label="|w| = 1 (stability boundary)")
     else:
-        ax.axvline(0.0, color="0.6", lw=0.8, ls="--", zorder=1,
-                   label="Re(s) = 0 (stability boundary)")
+        ax.axvline(0.0, color="0.6", lw=0.8, ls="--", zorder=1, label="Re(s) = 0 (stability boundary)")
     ax.axhline(0.0, color="0.85", lw=0.6, zorder=0)
     n = len(loci)
     for i, lc in enumerate(loci):
         col = _COLORS[i % len(_COLORS)]
-        under = n - 1 - i                  # how many loci are drawn on top of this one
+        under = n - 1 - i  # how many loci are drawn on top of this one
         lw = 1.4 + 2.2 * under
         alpha = 1.0 if under == 0 else 0.45
         z = 2 + i
         for j in range(lc.poles.shape[1]):
-            ax.plot(lc.poles[:, j].real, lc.poles[:, j].imag, color=col, lw=lw, alpha=alpha,
-                    ls=_STYLES[i % len(_STYLES)], zorder=z, solid_capstyle="butt",
-                    label=lc.label if j == 0 else None)
+            ax.plot(
+                lc.poles[:, j].real,
+                lc.poles[:, j].imag,
+                color=col,
+                lw=lw,
+                alpha=alpha,
+                ls=_STYLES[i % len(_STYLES)],
+                zorder=z,
+                solid_capstyle="butt",
+                label=lc.label if j == 0 else None,
+            )
         ms = 8 + 4 * under
-        ax.plot(lc.open_loop_poles.real, lc.open_loop_poles.imag, "x", color=col, ms=ms,
-                mew=1.5, alpha=max(alpha, 0.7), zorder=z + 0.5)
+        ax.plot(
+            lc.open_loop_poles.real,
+            lc.open_loop_poles.imag,
+            "x",
+            color=col,
+            ms=ms,
+            mew=1.5,
+            alpha=max(alpha, 0.7),
+            zorder=z + 0.5,
+        )
         if lc.zeros.size:
-            ax.plot(lc.zeros.real, lc.zeros.imag, "o", mfc="none", color=col, ms=ms, mew=1.5,
-                    alpha=max(alpha, 0.7), zorder=z + 0.5)
+            ax.plot(
+                lc.zeros.real,
+                lc.zeros.imag,
+                "o",
+                mfc="none",
+                color=col,
+                ms=ms,
+                mew=1.5,
+                alpha=max(alpha, 0.7),
+                zorder=z + 0.5,
+            )
         for name, (gain, poles) in lc.markers.items():
             marker, mcol, _ = _MARKERS.get(name, ("s", "black", name))
             ax.plot(poles.real, poles.imag, marker, color=mcol, ms=7, mew=1.5, zorder=n + 5)
             if poles.size:
                 k = int(np.argmax(poles.imag))
-                ax.annotate(f"{lc.label}: K={gain:.4g}", (poles[k].real, poles[k].imag),
-                            textcoords="offset points", xytext=(6, 6 + 11 * i), fontsize=8,
-                            color=col, zorder=n + 6)
+                ax.annotate(
+                    f"{lc.label}: K={gain:.4g}",
+                    (poles[k].real, poles[k].imag),
+                    textcoords="offset points",
+                    xytext=(6, 6 + 11 * i),
+                    fontsize=8,
+                    color=col,
+                    zorder=n + 6,
+                )
     # legend entries for the symbols (once, in black)
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Line2D([], [], ls="none", marker="x", color="0.2", ms=8, mew=1.5))
@@ -116,8 +148,7 @@ def plot_root_locus(loci, title="", ax=None):
         ax.set_ylim(-1.4, 1.4)
         ax.set_aspect("equal")
     else:
-        finite = np.concatenate([lc.open_loop_poles for lc in loci] +
-                                [lc.zeros for lc in loci if lc.zeros.size])
+        finite = np.concatenate([lc.open_loop_poles for lc in loci] + [lc.zeros for lc in loci if lc.zeros.size])
         r = 1.5 * float(np.max(np.abs(finite))) if finite.size else 10.0
         ax.set_xlim(-r, 0.6 * r)
         ax.set_ylim(-0.8 * r, 0.8 * r)
@@ -157,8 +188,10 @@ def write_root_locus_plots(out, axis, discrete, continuous):
         save_figure(fig, path)
         written.append(path)
     for tau, loci in continuous_root_loci(continuous).items():
-        fig = plot_root_locus(loci, title=f"continuous loop ({axis}), delay {tau:g} s "
-                              f"(Pade {continuous[0].pade_order}): poles in the s-plane")
+        fig = plot_root_locus(
+            loci,
+            title=f"continuous loop ({axis}), delay {tau:g} s (Pade {continuous[0].pade_order}): poles in the s-plane",
+        )
         path = os.path.join(out, f"root_locus_continuous_{axis}_tau{tau:g}.png")
         save_figure(fig, path)
         written.append(path)

@@ -7,6 +7,7 @@ loops in the ``s``-plane (stable left of the imaginary axis).  The gain grids of
 the paper's two root-locus figures are :func:`discrete_root_loci` and
 :func:`continuous_root_loci`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -91,16 +92,23 @@ def root_locus_map(loop: FeedbackLoop, gains, label="", markers=None) -> RootLoc
     rows = []
     for k in gains:
         p = loop.poles(k)
-        if rows:        # keep branches continuous: match to the previous poles
+        if rows:  # keep branches continuous: match to the previous poles
             cost = np.abs(rows[-1][:, None] - p[None, :])
             _, j = linear_sum_assignment(cost)
             p = p[j]
         rows.append(p)
     poles = np.array(rows) if rows else np.zeros((0, loop.order), complex)
-    marks = {name: (float(k), _marked_poles(loop, name, k))
-             for name, k in (markers or {}).items() if k}
-    return RootLocus(gains=gains, poles=poles, open_loop_poles=loop.poles(0.0), zeros=loop.zeros(),
-                     fixed_poles=loop.fixed_poles, domain=loop.domain, label=label, markers=marks)
+    marks = {name: (float(k), _marked_poles(loop, name, k)) for name, k in (markers or {}).items() if k}
+    return RootLocus(
+        gains=gains,
+        poles=poles,
+        open_loop_poles=loop.poles(0.0),
+        zeros=loop.zeros(),
+        fixed_poles=loop.fixed_poles,
+        domain=loop.domain,
+        label=label,
+        markers=marks,
+    )
 
 
 def _marked_poles(loop, name, gain):
@@ -138,8 +146,7 @@ def discrete_root_loci(results):
         for r in (r for r in results if r.period == T):
             kc = r.critical_gain or r.flip_gain or r.loop.scale() / T
             gains = np.concatenate([[0.0], np.geomspace(1e-4 * kc, 2.0 * kc, 400)])
-            loci.append(root_locus_map(r.loop, gains, label=f"z = {r.z:g} m",
-                                       markers={"unstable": r.critical_gain}))
+            loci.append(root_locus_map(r.loop, gains, label=f"z = {r.z:g} m", markers={"unstable": r.critical_gain}))
         out[T] = loci
     return out
 
@@ -163,8 +170,13 @@ def continuous_root_loci(results):
         for r in (r for r in results if r.delay == tau):
             top = r.instability_gain or (r.onset_gain or 1.0) * 10 or 1e3
             gains = np.concatenate([[0.0], np.geomspace(1e-4 * top, 3.0 * top, 600)])
-            loci.append(root_locus_map(r.loop, gains, label=f"z = {r.z:g} m",
-                                       markers={"oscillation": r.onset_gain,
-                                                "unstable": r.instability_gain}))
+            loci.append(
+                root_locus_map(
+                    r.loop,
+                    gains,
+                    label=f"z = {r.z:g} m",
+                    markers={"oscillation": r.onset_gain, "unstable": r.instability_gain},
+                )
+            )
         out[tau] = loci
     return out

@@ -60,6 +60,7 @@ thrust-controlled drone with the robot's 1-1.5 s delay would also have
 in the oscillation period, about ``2 (d + tau)`` instead of ``4 d``, and in how weakly its
 slope depends on the delay.)
 """
+
 from __future__ import annotations
 
 import math
@@ -116,9 +117,18 @@ def _zoh(A, B, T):
     return Phi, Gamma.ravel()
 
 
-def loop_matrices(z: float, *, period: float, delay: float = 0.0, tau: float = 0.0,
-                  filter_tau: float = 0.0, vz: float = 0.0, drag_pole: float = 0.0,
-                  command: str = "velocity", plant=None):
+def loop_matrices(
+    z: float,
+    *,
+    period: float,
+    delay: float = 0.0,
+    tau: float = 0.0,
+    filter_tau: float = 0.0,
+    vz: float = 0.0,
+    drag_pole: float = 0.0,
+    command: str = "velocity",
+    plant=None,
+):
     """``(M0, b, c)`` of the sampled loop ``X+ = (M0 - K b c) X`` (see the module docstring).
 
     Parameters
@@ -155,11 +165,11 @@ def loop_matrices(z: float, *, period: float, delay: float = 0.0, tau: float = 0
         Phi, Gamma, C = Phi[1:, 1:], Gamma[1:], C[1:]
     p = Phi.shape[0]
     alpha = 1.0 - math.exp(-T / filter_tau) if filter_tau > 0 else 1.0
-    m = max(n, 1)                       # registers y_{k-1} .. y_{k-m}
+    m = max(n, 1)  # registers y_{k-1} .. y_{k-m}
     N = p + m
     M0 = np.zeros((N, N))
     M0[:p, :p] = Phi
-    M0[p, :p] = alpha * C               # y_k = (1 - alpha) y_{k-1} + alpha theta_k
+    M0[p, :p] = alpha * C  # y_k = (1 - alpha) y_{k-1} + alpha theta_k
     M0[p, p] = 1.0 - alpha
     for j in range(1, m):
         M0[p + j, p + j - 1] = 1.0
@@ -249,13 +259,19 @@ def critical_gain(z: float, **loop) -> CriticalGain:
     k = brentq(margin, lo, hi, xtol=1e-14 * hi, rtol=1e-12)
     poles = np.linalg.eigvals(M0 - k * bc)
     w = poles[np.argmax(np.abs(poles))]
-    return CriticalGain(z=float(z), gain=float(k), slope=float(z / k),
-                        lag=lag_samples(loop.get("delay", 0.0), loop["period"]),
-                        frequency=abs(float(np.angle(w))) / loop["period"], command=command)
+    return CriticalGain(
+        z=float(z),
+        gain=float(k),
+        slope=float(z / k),
+        lag=lag_samples(loop.get("delay", 0.0), loop["period"]),
+        frequency=abs(float(np.angle(w))) / loop["period"],
+        command=command,
+    )
 
 
-def continuous_critical_gain(z: float, delay: float, *, tau: float = 0.0, filter_tau: float = 0.0,
-                             command: str = "velocity") -> tuple[float, float]:
+def continuous_critical_gain(
+    z: float, delay: float, *, tau: float = 0.0, filter_tau: float = 0.0, command: str = "velocity"
+) -> tuple[float, float]:
     """``(K*, omega)`` of the continuous loop with a pure delay (Nyquist crossing of -1).
 
     ``velocity``: ``L(s) = (K/z) e^{-sd} / ((1 + s tau)(1 + s tau_f))``;
@@ -296,8 +312,9 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
     md = fmpy.read_model_description(path)
     vrs = {v.name: v.valueReference for v in md.modelVariables}
     unzip = fmpy.extract(path)
-    m = FMU2Model(guid=md.guid, unzipDirectory=unzip,
-                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearize")
+    m = FMU2Model(
+        guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearize"
+    )
     try:
         m.instantiate()
         m.setupExperiment(startTime=0.0)

@@ -15,6 +15,7 @@ Exit codes, the same for every command:
   be written): one line ``pyco: error: ...``, never a traceback, nothing run;
 * 130 -- interrupted (SIGINT, SIGTERM and SIGHUP alike); what finished is kept.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,54 +27,65 @@ EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 def _build(args):
     from .build import cmd_build
+
     return cmd_build(args)
 
 
 def _validate(args):
     from .build import cmd_validate
+
     return cmd_validate(args)
 
 
 def _info(args):
     from .build import cmd_info
+
     return cmd_info(args)
 
 
 def _run(args):
     from .run import cmd_run
+
     return cmd_run(args)
 
 
 def _sweep(args):
     from .sweep import cmd_sweep
+
     return cmd_sweep(args)
 
 
 def _scenarios(args):
     from .scenarios import cmd_scenarios
+
     return cmd_scenarios(args)
 
 
 def _stability(args):
     if args.out:
         from .output import check_out_dir
+
         check_out_dir(args.out)
     from .stability import cmd_stability
+
     return cmd_stability(args)
 
 
 def _reproduce(args):
     from .reproduce import cmd_reproduce
+
     return cmd_reproduce(args)
 
 
 def _bench_master(args):
     from .bench import cmd_bench_master
+
     return cmd_bench_master(args)
 
 
 def _bench_vision(args):
     from .bench import cmd_bench_vision
+
     return cmd_bench_vision(args)
 
 
@@ -96,13 +108,18 @@ def _at_least(minimum: int):
         if value < minimum:
             raise argparse.ArgumentTypeError(f"expected at least {minimum}, got {value}")
         return value
+
     return parse
 
 
-_SCENARIO_HELP = ("scenario TOML file, or the name of a shipped scenario such as edge_landing or "
-                  "paper/detection_p (pyco scenarios lists them)")
-_SET_HELP = ("override a scenario key, e.g. --set controller.gain=30 or --set 'sweep.controller.gain=[10, 20]' "
-             "(TOML value; repeatable; default: none)")
+_SCENARIO_HELP = (
+    "scenario TOML file, or the name of a shipped scenario such as edge_landing or "
+    "paper/detection_p (pyco scenarios lists them)"
+)
+_SET_HELP = (
+    "override a scenario key, e.g. --set controller.gain=30 or --set 'sweep.controller.gain=[10, 20]' "
+    "(TOML value; repeatable; default: none)"
+)
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -110,26 +127,32 @@ def make_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(
         prog="pyco",
-        description="Modelica/FMU co-simulation of optical-flow landing and "
-        "stability-based distance estimation.",
-        epilog="exit codes: 0 done, 1 the work ran and found problems, 2 usage or input error, "
-               "130 interrupted",
+        description="Modelica/FMU co-simulation of optical-flow landing and stability-based distance estimation.",
+        epilog="exit codes: 0 done, 1 the work ran and found problems, 2 usage or input error, 130 interrupted",
     )
     p.add_argument("--version", action="version", version=f"pyco {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     s = sub.add_parser("build", help="export the Modelica plant models as FMUs (FMI 2.0 and 3.0)")
-    s.add_argument("--modelica", default=None, metavar="DIR",
-                   help="folder holding the Modelica package (default: the checkout's modelica/)")
-    s.add_argument("--out", default=None, metavar="DIR",
-                   help="output folder, gets fmi2/ and fmi3/ (default: the checkout's fmus/)")
-    s.add_argument("--windows", action=argparse.BooleanOptionalAction, default=None,
-                   help="Windows x86_64 binaries (MinGW-w64, $PYCO_MINGW_CC or "
-                   "x86_64-w64-mingw32-gcc): required with --windows, skipped with "
-                   "--no-windows (default: built if the cross compiler is found)")
-    s.add_argument("models", nargs="*", metavar="MODEL",
-                   help="models to export (default: every exported model)")
+    s.add_argument(
+        "--modelica",
+        default=None,
+        metavar="DIR",
+        help="folder holding the Modelica package (default: the checkout's modelica/)",
+    )
+    s.add_argument(
+        "--out", default=None, metavar="DIR", help="output folder, gets fmi2/ and fmi3/ (default: the checkout's fmus/)"
+    )
+    s.add_argument(
+        "--windows",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="Windows x86_64 binaries (MinGW-w64, $PYCO_MINGW_CC or "
+        "x86_64-w64-mingw32-gcc): required with --windows, skipped with "
+        "--no-windows (default: built if the cross compiler is found)",
+    )
+    s.add_argument("models", nargs="*", metavar="MODEL", help="models to export (default: every exported model)")
     s.set_defaults(func=_build)
 
     s = sub.add_parser("validate", help="validate FMUs with FMPy; exit 1 if any has a problem")
@@ -145,26 +168,39 @@ def make_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("run", help="run a co-simulation scenario")
     s.add_argument("scenario", metavar="SCENARIO", help=_SCENARIO_HELP)
-    s.add_argument("--out", metavar="DIR",
-                   help="output folder (default: a new folder results/<scenario>-<timestamp>)")
+    s.add_argument("--out", metavar="DIR", help="output folder (default: a new folder results/<scenario>-<timestamp>)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.add_argument("--no-plot", action="store_true", help="do not write plot.png (default: write it)")
     s.set_defaults(func=_run)
 
     s = sub.add_parser("sweep", help="run a scenario's [sweep] grid in parallel, resumable")
     s.add_argument("scenario", metavar="SCENARIO", help=_SCENARIO_HELP + "; it needs a [sweep] table")
-    s.add_argument("--out", metavar="DIR",
-                   help="output folder; give an existing one to resume it "
-                        "(default: a new folder results/<scenario>-sweep-<timestamp>)")
-    s.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
-                   help="parallel processes (default: number of cores)")
-    s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786 (default: local processes)")
-    s.add_argument("--timeout", type=float, default=30.0, metavar="SECONDS",
-                   help="Dask only: how long to wait for the scheduler to answer and for a worker to "
-                        "appear, in s (default: 30)")
-    s.add_argument("--retry-failed", action="store_true",
-                   help="on resume, run again the points that failed (default: keep their error)")
+    s.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder; give an existing one to resume it "
+        "(default: a new folder results/<scenario>-sweep-<timestamp>)",
+    )
+    s.add_argument(
+        "--jobs", type=_positive_int, default=None, metavar="N", help="parallel processes (default: number of cores)"
+    )
+    s.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask distributed cluster, e.g. tcp://127.0.0.1:8786 (default: local processes)",
+    )
+    s.add_argument(
+        "--timeout",
+        type=float,
+        default=30.0,
+        metavar="SECONDS",
+        help="Dask only: how long to wait for the scheduler to answer and for a worker to appear, in s (default: 30)",
+    )
+    s.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="on resume, run again the points that failed (default: keep their error)",
+    )
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_sweep)
 
@@ -172,41 +208,63 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--z", default="1,10", help="heights in m, comma-separated (default: 1,10)")
     s.add_argument("--period", default="0.03", help="control periods in s, comma-separated (default: 0.03)")
     s.add_argument("--delay", default="0.15", help="delays in s, comma-separated (default: 0.15)")
-    s.add_argument("--drag", type=float, default=0.5,
-                   help="1/2 rho C_D A per unit mass in 1/m (default: 0.5)")
-    s.add_argument("--theta-ref", type=float, default=-0.01,
-                   help="operating point vz = theta_ref * z in 1/s (default: -0.01)")
+    s.add_argument("--drag", type=float, default=0.5, help="1/2 rho C_D A per unit mass in 1/m (default: 0.5)")
+    s.add_argument(
+        "--theta-ref", type=float, default=-0.01, help="operating point vz = theta_ref * z in 1/s (default: -0.01)"
+    )
     s.add_argument("--pade-order", type=int, default=2, help="Pade order of the delay, 1 to 10 (default: 2)")
-    s.add_argument("--axis", choices=("z", "x"), default="z",
-                   help="vertical (z) or horizontal (x) loop (default: z)")
+    s.add_argument("--axis", choices=("z", "x"), default="z", help="vertical (z) or horizontal (x) loop (default: z)")
     s.add_argument("--json", action="store_true", help="print the results as one JSON line (default: a table)")
     s.add_argument("--out", metavar="DIR", help="write root-locus plots (PNG) into DIR (default: no plots)")
     s.set_defaults(func=_stability)
 
     s = sub.add_parser("reproduce", help="reproduce every simulation result of the paper")
-    s.add_argument("--out", metavar="DIR",
-                   help="output folder; give an existing one to resume it "
-                        "(default: a new folder results/reproduce[-quick]-<timestamp>)")
-    s.add_argument("--quick", action="store_true",
-                   help="reduced grids (default: the full grids); the report gives each experiment's time")
-    s.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
-                   help="parallel processes of the sweeps (default: number of cores)")
-    s.add_argument("--fresh", action="store_true",
-                   help="redo every experiment (default: reuse those --out already finished with the same "
-                        "settings)")
+    s.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder; give an existing one to resume it "
+        "(default: a new folder results/reproduce[-quick]-<timestamp>)",
+    )
+    s.add_argument(
+        "--quick",
+        action="store_true",
+        help="reduced grids (default: the full grids); the report gives each experiment's time",
+    )
+    s.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="parallel processes of the sweeps (default: number of cores)",
+    )
+    s.add_argument(
+        "--fresh",
+        action="store_true",
+        help="redo every experiment (default: reuse those --out already finished with the same settings)",
+    )
     s.set_defaults(func=_reproduce)
 
     s = sub.add_parser("bench", help="benchmarks: master overhead, optical-flow accuracy and speed")
     bench = s.add_subparsers(dest="what", metavar="{master,vision}")
     bench.required = True
     b = bench.add_parser("master", help="cost per control step of the master next to fmpy.simulate_fmu")
-    b.add_argument("--steps", type=_at_least(100), default=20000, metavar="N",
-                   help="control steps of 0.03 s per timed run, at least 100 (default: 20000)")
+    b.add_argument(
+        "--steps",
+        type=_at_least(100),
+        default=20000,
+        metavar="N",
+        help="control steps of 0.03 s per timed run, at least 100 (default: 20000)",
+    )
     b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
     b.set_defaults(func=_bench_master)
     b = bench.add_parser("vision", help="accuracy and speed of the camera and optical flow")
-    b.add_argument("--frames", type=_at_least(10), default=600, metavar="N",
-                   help="frames rendered and processed per speed measurement, at least 10 (default: 600)")
+    b.add_argument(
+        "--frames",
+        type=_at_least(10),
+        default=600,
+        metavar="N",
+        help="frames rendered and processed per speed measurement, at least 10 (default: 600)",
+    )
     b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
     b.set_defaults(func=_bench_vision)
     return p
@@ -218,6 +276,7 @@ _STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP"
 def _exit_now(signum, frame):
     sys.stderr.flush()
     import os
+
     os._exit(EXIT_INTERRUPTED)
 
 
@@ -227,6 +286,7 @@ class _Stop(KeyboardInterrupt):
 
 def _signals_as_interrupt():
     """Make SIGTERM and SIGHUP unwind like SIGINT (finally blocks run, temp files go)."""
+
     def handler(signum, frame):
         raise _Stop(signal.Signals(signum).name)
 

@@ -1,4 +1,5 @@
 """``pyco bench master`` and ``pyco bench vision``: benchmarks printing their figures."""
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,10 @@ def cmd_bench_master(args) -> int:
         print(json.dumps({k: round(r[k], 3) for k in ("pyco_us_per_step", "fmpy_us_per_step", "ratio")}))
     else:
         print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3):")
-        print(f"  pyco master      {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
-              f" adaptive gain, plant FMU)")
+        print(
+            f"  pyco master      {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
+            f" adaptive gain, plant FMU)"
+        )
         print(f"  fmpy.simulate_fmu{r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
         print(f"  ratio            {r['ratio']:8.2f}   (target <= 2)")
     return 0
@@ -25,33 +28,53 @@ def cmd_bench_vision(args) -> int:
     """``pyco bench vision [--frames N] [--json]``."""
     res = run_bench(frames=args.frames)
     if getattr(args, "json", False):
-        print(json.dumps({
-            "fps": {k: round(v, 1) for k, v in res["fps"].items()},
-            "theta_z": {"bias_rel": round(res["theta_z"]["bias_rel"], 5), "rmse": round(res["theta_z"]["rmse"], 5)},
-            "theta_x": {"bias_rel": round(res["theta_x"]["bias_rel"], 5), "rmse": round(res["theta_x"]["rmse"], 5)},
-        }))
+        print(
+            json.dumps(
+                {
+                    "fps": {k: round(v, 1) for k, v in res["fps"].items()},
+                    "theta_z": {
+                        "bias_rel": round(res["theta_z"]["bias_rel"], 5),
+                        "rmse": round(res["theta_z"]["rmse"], 5),
+                    },
+                    "theta_x": {
+                        "bias_rel": round(res["theta_x"]["bias_rel"], 5),
+                        "rmse": round(res["theta_x"]["rmse"], 5),
+                    },
+                }
+            )
+        )
         return 0
     print("pyco bench vision: camera + optical flow (Shi-Tomasi, pyramidal LK, flow-field fit)")
     print(f"  frame pairs at {FRAME_RATE:g} frames/s, 160x120, fov 60 deg, max 40 corners, constant velocity;")
     print("  truth = v/z at the newer frame; bias_rel = sum(e*theta)/sum(theta^2); rmse in 1/s")
     print()
-    hdr = f"  {'|theta|<=':>9} {'z [lo,hi)':>12} {'valid':>6}  {'tz bias_rel':>11} {'tz bias':>8} {'tz rmse':>8}" \
-          f"  {'tx bias_rel':>11} {'tx bias':>8} {'tx rmse':>8}"
+    hdr = (
+        f"  {'|theta|<=':>9} {'z [lo,hi)':>12} {'valid':>6}  {'tz bias_rel':>11} {'tz bias':>8} {'tz rmse':>8}"
+        f"  {'tx bias_rel':>11} {'tx bias':>8} {'tx rmse':>8}"
+    )
     print(hdr)
     for (tmax, lo, hi), b in res["bands"].items():
         z, x = b["theta_z"], b["theta_x"]
-        print(f"  {tmax:>9g} {f'{lo:g}-{hi:g}':>12} {b['valid']:>6.1%}  {z['bias_rel']:>+11.4f} {z['bias']:>+8.4f}"
-              f" {z['rmse']:>8.4f}  {x['bias_rel']:>+11.4f} {x['bias']:>+8.4f} {x['rmse']:>8.4f}")
+        print(
+            f"  {tmax:>9g} {f'{lo:g}-{hi:g}':>12} {b['valid']:>6.1%}  {z['bias_rel']:>+11.4f} {z['bias']:>+8.4f}"
+            f" {z['rmse']:>8.4f}  {x['bias_rel']:>+11.4f} {x['bias']:>+8.4f} {x['rmse']:>8.4f}"
+        )
     print()
     z, x = res["theta_z"], res["theta_x"]
-    print(f"  summary (|theta| <= {SUMMARY_THETA:g}, z {SUMMARY_Z[0]:g}-{SUMMARY_Z[1]:g} m, {z['n']} pairs, "
-          f"valid {res['valid']:.1%}):")
+    print(
+        f"  summary (|theta| <= {SUMMARY_THETA:g}, z {SUMMARY_Z[0]:g}-{SUMMARY_Z[1]:g} m, {z['n']} pairs, "
+        f"valid {res['valid']:.1%}):"
+    )
     ok = lambda c: "ok" if c else "MISSED"  # noqa: E731
-    print(f"    theta_z: bias_rel {z['bias_rel']:+.4f}  rmse {z['rmse']:.4f} 1/s   "
-          f"[target |bias_rel| < 0.02: {ok(abs(z['bias_rel']) < 0.02)}, rmse < 0.01: {ok(z['rmse'] < 0.01)}]")
+    print(
+        f"    theta_z: bias_rel {z['bias_rel']:+.4f}  rmse {z['rmse']:.4f} 1/s   "
+        f"[target |bias_rel| < 0.02: {ok(abs(z['bias_rel']) < 0.02)}, rmse < 0.01: {ok(z['rmse'] < 0.01)}]"
+    )
     rel = "; ".join(f"{k} {a:+.4f} / {b:+.4f}" for k, (a, b) in res["relations"].items())
-    print(f"    theta_x: bias_rel {x['bias_rel']:+.4f}  rmse {x['rmse']:.4f} 1/s   "
-          f"[target |bias_rel| < 0.02: {ok(abs(x['bias_rel']) < 0.02)}, rmse < 0.01: {ok(x['rmse'] < 0.01)}]")
+    print(
+        f"    theta_x: bias_rel {x['bias_rel']:+.4f}  rmse {x['rmse']:.4f} 1/s   "
+        f"[target |bias_rel| < 0.02: {ok(abs(x['bias_rel']) < 0.02)}, rmse < 0.01: {ok(x['rmse'] < 0.01)}]"
+    )
     print("  discrete relation, relative error of theta_z at -0.5 / +0.5 1/s (z 1-30 m):")
     print(f"    {rel}")
     print(f"  speed (render + estimate, one core, {args.frames} frames):")

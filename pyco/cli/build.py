@@ -5,6 +5,7 @@ The defaults come from :mod:`pyco.paths`: in a checkout (editable install),
 ``pyco validate`` checks them; installed, ``pyco validate`` checks the FMUs
 shipped as package data and ``pyco build`` needs ``--modelica`` and ``--out``.
 """
+
 from __future__ import annotations
 
 import time
@@ -21,8 +22,9 @@ def cmd_build(args) -> int:
     if args.modelica is None:
         found = modelica_dir()
         if found is None:
-            raise PycoError("--modelica: required outside a source checkout (pyco is installed without "
-                            "its Modelica sources)")
+            raise PycoError(
+                "--modelica: required outside a source checkout (pyco is installed without its Modelica sources)"
+            )
         args.modelica = str(found)
     if args.out is None:
         if checkout() is None:
@@ -54,8 +56,7 @@ def cmd_validate(args) -> int:
         else:
             print(f"{path}: OK")
         total += len(problems)
-    print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU"
-          f"{'s' if len(paths) != 1 else ''}")
+    print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU{'s' if len(paths) != 1 else ''}")
     return 1 if total else 0
 
 

@@ -7,6 +7,7 @@ not a traceback after the work.  The check creates the folder and writes (and
 removes) a probe file in it: that is the only test that also holds for root,
 read-only mounts and pseudo file systems such as ``/proc``.
 """
+
 from __future__ import annotations
 
 import os
@@ -69,6 +70,7 @@ def output_dir(out, default_name: str, option: str = "--out") -> Path:
     try:
         new = new_output_dir(default_name)
     except OSError as exc:
-        raise PycoError(f"cannot create an output folder under results/ ({exc.strerror or exc}); "
-                        f"give {option} DIR") from None
+        raise PycoError(
+            f"cannot create an output folder under results/ ({exc.strerror or exc}); give {option} DIR"
+        ) from None
     return check_out_dir(new, option)

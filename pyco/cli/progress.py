@@ -4,6 +4,7 @@ Logs and CI output get no carriage returns: when stderr is not a terminal, a lin
 ``pyco: <what>: <done>/<total> <unit> (<percent>%, <elapsed> s)`` is printed at
 most every ``every`` seconds, and once at the end.
 """
+
 from __future__ import annotations
 
 import sys
@@ -13,8 +14,7 @@ import time
 class Progress:
     """``update(done)`` with an absolute count; ``close()`` at the end (also used as a context manager)."""
 
-    def __init__(self, total: float, desc: str, unit: str, *, every: float = 5.0, stream=None,
-                 fmt: str = "g"):
+    def __init__(self, total: float, desc: str, unit: str, *, every: float = 5.0, stream=None, fmt: str = "g"):
         self.total, self.desc, self.unit, self.every, self.fmt = total, desc, unit, every, fmt
         self.stream = stream if stream is not None else sys.stderr
         self.done = 0.0
@@ -25,9 +25,14 @@ class Progress:
         if isatty is not None and isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=desc, unit=unit, leave=False, file=self.stream,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} {unit} "
-                                       "[{elapsed}<{remaining}]")
+            self.bar = tqdm(
+                total=total,
+                desc=desc,
+                unit=unit,
+                leave=False,
+                file=self.stream,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} {unit} [{elapsed}<{remaining}]",
+            )
 
     def update(self, done: float) -> None:
         if self.bar is not None:
@@ -41,8 +46,12 @@ class Progress:
 
     def _line(self, done) -> None:
         pct = 100.0 * done / self.total if self.total else 100.0
-        print(f"pyco: {self.desc}: {done:{self.fmt}}/{self.total:{self.fmt}} {self.unit} ({pct:.0f} %, "
-              f"{time.monotonic() - self.t0:.0f} s)", file=self.stream, flush=True)
+        print(
+            f"pyco: {self.desc}: {done:{self.fmt}}/{self.total:{self.fmt}} {self.unit} ({pct:.0f} %, "
+            f"{time.monotonic() - self.t0:.0f} s)",
+            file=self.stream,
+            flush=True,
+        )
 
     def close(self) -> None:
         if self.bar is not None:

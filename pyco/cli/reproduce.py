@@ -1,4 +1,5 @@
 """``pyco reproduce``: every simulation result of the paper -> report.md, results.json."""
+
 from __future__ import annotations
 
 import sys
@@ -14,12 +15,20 @@ def cmd_reproduce(args) -> int:
     out = output_dir(args.out, "reproduce-quick" if args.quick else "reproduce")
     t0 = time.perf_counter()
     try:
-        reproduce(out, quick=args.quick, jobs=args.jobs, fresh=args.fresh,
-                  progress=lambda desc, total, unit: Progress(total, desc, unit),
-                  log=lambda text: print(text, flush=True))
+        reproduce(
+            out,
+            quick=args.quick,
+            jobs=args.jobs,
+            fresh=args.fresh,
+            progress=lambda desc, total, unit: Progress(total, desc, unit),
+            log=lambda text: print(text, flush=True),
+        )
     except KeyboardInterrupt:
-        print(f"pyco: report (incomplete): {out / 'report.md'}; pyco reproduce{' --quick' if args.quick else ''} "
-              f"--out {out} resumes", file=sys.stderr)
+        print(
+            f"pyco: report (incomplete): {out / 'report.md'}; pyco reproduce{' --quick' if args.quick else ''} "
+            f"--out {out} resumes",
+            file=sys.stderr,
+        )
         raise
     print(f"report: {out / 'report.md'} ({time.perf_counter() - t0:.1f} s)")
     return 0

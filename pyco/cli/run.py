@@ -1,4 +1,5 @@
 """``pyco run``: one scenario -> timeseries.csv, summary.json, plot.png."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -18,16 +19,24 @@ def format_summary(s: dict) -> str:
     if "error" in s:
         lines.append(f"error: {s['error']['message']}")
     if "detection_time" in s:
-        lines.append(f"oscillation detected at t = {s['detection_time']:.3f} s, "
-                     f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}")
+        lines.append(
+            f"oscillation detected at t = {s['detection_time']:.3f} s, "
+            f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}"
+        )
     if "converged_time" in s:
-        lines.append(f"converged at t = {s['converged_time']:.3f} s, z = {s['converged_height']:.3f} m, "
-                     f"gain = {s['converged_gain']:.3f}")
+        lines.append(
+            f"converged at t = {s['converged_time']:.3f} s, z = {s['converged_height']:.3f} m, "
+            f"gain = {s['converged_gain']:.3f}"
+        )
     for ph in s.get("phases", []):
-        lines.append(f"phase {ph['phase']} at t = {ph['time']:.3f} s, z = {ph['height']:.3f} m, "
-                     f"gain = {ph['gain']:.3f}")
-    fin = [f"{k[6:]} = {s[k]:.4g}" for k in ("final_height", "final_vz", "final_gain", "final_cov") if k in s
-           and s[k] is not None]
+        lines.append(
+            f"phase {ph['phase']} at t = {ph['time']:.3f} s, z = {ph['height']:.3f} m, gain = {ph['gain']:.3f}"
+        )
+    fin = [
+        f"{k[6:]} = {s[k]:.4g}"
+        for k in ("final_height", "final_vz", "final_gain", "final_cov")
+        if k in s and s[k] is not None
+    ]
     if fin:
         lines.append("final: " + ", ".join(fin))
     return "\n".join(lines)
@@ -42,8 +51,11 @@ def cmd_run(args) -> int:
     scn = sc.load(path, args.overrides)
     out = output_dir(args.out, path.stem)
     if "sweep" in scn.raw:
-        print(f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
-              f"(pyco sweep runs the grid)", file=sys.stderr)
+        print(
+            f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
+            f"(pyco sweep runs the grid)",
+            file=sys.stderr,
+        )
     with Progress(scn.run.end_time, f"run {path.stem}", "s simulated") as bar:
         result = sc.run(scn, progress=bar.update)
     summary = write_run(result, out, plot=not args.no_plot)

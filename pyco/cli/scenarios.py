@@ -1,4 +1,5 @@
 """``pyco scenarios``: the shipped scenarios, by the name ``pyco run NAME`` accepts."""
+
 from __future__ import annotations
 
 

@@ -3,6 +3,7 @@ comma-separated options, printing the table or JSON, writing the root-locus plot
 
 A temporary home: it moves to ``pyco/cli/stability.py`` with the CLI package.
 """
+
 from __future__ import annotations
 
 import json
@@ -66,41 +67,61 @@ def cmd_stability(args) -> int:
         v = theta_ref * z
         plant = analysis.plant_at(z, v, drag, 0.0, axis, fmu)
         for T in periods:
-            discrete.append(analysis.critical_gain_discrete(
-                z, T, vz=v if axis == "z" else 0.0, vx=v if axis == "x" else 0.0, drag=drag,
-                axis=axis, plant=plant))
+            discrete.append(
+                analysis.critical_gain_discrete(
+                    z, T, vz=v if axis == "z" else 0.0, vx=v if axis == "x" else 0.0, drag=drag, axis=axis, plant=plant
+                )
+            )
         for tau in delays:
-            continuous.append(analysis.continuous_gains(
-                z, tau, order, drag=drag, theta_ref=theta_ref, axis=axis, plant=plant))
+            continuous.append(
+                analysis.continuous_gains(z, tau, order, drag=drag, theta_ref=theta_ref, axis=axis, plant=plant)
+            )
     written = analysis.write_root_locus_plots(args.out, axis, discrete, continuous) if args.out else []
 
     if args.json:
-        print(json.dumps({"axis": axis, "theta_ref": theta_ref,
-                          "discrete": [r.as_dict() for r in discrete],
-                          "continuous": [r.as_dict() for r in continuous]}))
+        print(
+            json.dumps(
+                {
+                    "axis": axis,
+                    "theta_ref": theta_ref,
+                    "discrete": [r.as_dict() for r in discrete],
+                    "continuous": [r.as_dict() for r in continuous],
+                }
+            )
+        )
         return 0
     w = sys.stdout.write
     vname = "vz" if axis == "z" else "vx"
-    w(f"ZOH-discretized loop (axis {axis}, drag {drag:g} 1/m, theta_ref {theta_ref:g} 1/s, "
-      f"plant linearized from {fmu.name})\n")
-    w(f"{'z [m]':>8} {'T [s]':>7} {vname + ' [m/s]':>10} {'p [1/s]':>9} {'K analytic':>12} "
-      f"{'K numeric':>12} {'rel. diff':>10} {'2z/T':>10}\n")
+    w(
+        f"ZOH-discretized loop (axis {axis}, drag {drag:g} 1/m, theta_ref {theta_ref:g} 1/s, "
+        f"plant linearized from {fmu.name})\n"
+    )
+    w(
+        f"{'z [m]':>8} {'T [s]':>7} {vname + ' [m/s]':>10} {'p [1/s]':>9} {'K analytic':>12} "
+        f"{'K numeric':>12} {'rel. diff':>10} {'2z/T':>10}\n"
+    )
     for r in discrete:
         rd = r.relative_difference
-        w(f"{r.z:8.4g} {r.period:7.4g} {r.vz if axis == 'z' else r.vx:10.4g} {r.p:9.4g} "
-          f"{_fmt(r.analytic_gain, '12.6g')} {_fmt(r.critical_gain, '12.6g')} "
-          f"{_fmt(rd, '10.2e')} {2 * r.z / r.period:10.6g}\n")
+        w(
+            f"{r.z:8.4g} {r.period:7.4g} {r.vz if axis == 'z' else r.vx:10.4g} {r.p:9.4g} "
+            f"{_fmt(r.analytic_gain, '12.6g')} {_fmt(r.critical_gain, '12.6g')} "
+            f"{_fmt(rd, '10.2e')} {2 * r.z / r.period:10.6g}\n"
+        )
     if any(r.critical_gain == 0 for r in discrete) or any(r.instability_gain == 0 for r in continuous):
         w("  0 : unstable at every gain > 0 (climbing operating point: the height drifts)\n")
     w(f"\nContinuous loop with delay (Pade order {order})\n")
-    w(f"{'z [m]':>8} {'delay [s]':>9} {'K onset':>12} {'K unstable':>12} {'w [rad/s]':>10} "
-      f"{'z/(e tau)':>10} {'z pi/(2tau)':>11}\n")
+    w(
+        f"{'z [m]':>8} {'delay [s]':>9} {'K onset':>12} {'K unstable':>12} {'w [rad/s]':>10} "
+        f"{'z/(e tau)':>10} {'z pi/(2tau)':>11}\n"
+    )
     for r in continuous:
         ref1 = r.z / (math.e * r.delay) if r.delay else None
         ref2 = r.z * math.pi / (2 * r.delay) if r.delay else None
-        w(f"{r.z:8.4g} {r.delay:9.4g} {_fmt(r.onset_gain, '12.6g')} "
-          f"{_fmt(r.instability_gain, '12.6g')} {_fmt(r.crossing_frequency, '10.4g')} "
-          f"{_fmt(ref1, '10.4g')} {_fmt(ref2, '11.4g')}\n")
+        w(
+            f"{r.z:8.4g} {r.delay:9.4g} {_fmt(r.onset_gain, '12.6g')} "
+            f"{_fmt(r.instability_gain, '12.6g')} {_fmt(r.crossing_frequency, '10.4g')} "
+            f"{_fmt(ref1, '10.4g')} {_fmt(ref2, '11.4g')}\n"
+        )
     w("  (last two columns: exact delay, no drag, hover -- for comparison)\n")
     for path in written:
         w(f"wrote {path}\n")

@@ -1,4 +1,5 @@
 """``pyco sweep``: a scenario's [sweep] grid in parallel or on a Dask cluster, resumable."""
+
 from __future__ import annotations
 
 import sys
@@ -29,13 +30,24 @@ def cmd_sweep(args) -> int:
         print(f"pyco: warning: {text}", file=sys.stderr)
 
     try:
-        res = run_sweep(path, out, plan=plan, jobs=args.jobs, scheduler=args.scheduler, progress=progress,
-                        retry_failed=args.retry_failed, warn=warn, timeout=args.timeout)
+        res = run_sweep(
+            path,
+            out,
+            plan=plan,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            progress=progress,
+            retry_failed=args.retry_failed,
+            warn=warn,
+            timeout=args.timeout,
+        )
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        print(f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} "
-              f"resumes", file=sys.stderr)
+        print(
+            f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} resumes",
+            file=sys.stderr,
+        )
         raise
     if bar is not None:
         bar.close()
@@ -43,7 +55,9 @@ def cmd_sweep(args) -> int:
     failed = res["failed"]
     print(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {out}/sweep.csv")
     if failed:
-        print(f"{len(failed)} of {n} runs failed{'; the first ' + str(SHOW_FAILED) if len(failed) > SHOW_FAILED else ''}:")
+        print(
+            f"{len(failed)} of {n} runs failed{'; the first ' + str(SHOW_FAILED) if len(failed) > SHOW_FAILED else ''}:"
+        )
         for r in failed[:SHOW_FAILED]:
             values = ", ".join(f"{k}={r[k]!r}" for k in plan.keys)
             print(f"  {r['run_id']} ({values}): {r['error']}")

@@ -35,6 +35,7 @@ after the hover has found the edge gain K_h, ``K(t) = K_h exp(theta* (t - t_l))`
 (with a set-point ramp, the exponent is the integral of the ramped set point,
 which is what the height follows).
 """
+
 from __future__ import annotations
 
 import math
@@ -54,14 +55,38 @@ class AdaptiveGain(Component):
     outputs = ("gain", "gain_state", "cov_error")
     units = {"gain": "m/s", "gain_state": "m/s", "cov_error": "N/s"}
 
-    def __init__(self, name, period, *, gain0, p, i, cov_ref=_Table.default("cov_ref"),
-                 error_clip=None, error_max=None, gain_min=_Table.default("gain_min"), gain_max=None,
-                 feedforward=_Table.default("feedforward"), theta_ref=0.0, offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        gain0,
+        p,
+        i,
+        cov_ref=_Table.default("cov_ref"),
+        error_clip=None,
+        error_max=None,
+        gain_min=_Table.default("gain_min"),
+        gain_max=None,
+        feedforward=_Table.default("feedforward"),
+        theta_ref=0.0,
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
         if not (isinstance(gain0, (int, float)) and 0 < gain0 < math.inf):
             raise ValueError(f"{name}: gain0 must be > 0, got {gain0!r}")
-        check_options(_Table, name, p=p, i=i, cov_ref=cov_ref, error_clip=error_clip, error_max=error_max,
-                      gain_min=gain_min, gain_max=gain_max, feedforward=feedforward)
+        check_options(
+            _Table,
+            name,
+            p=p,
+            i=i,
+            cov_ref=cov_ref,
+            error_clip=error_clip,
+            error_max=error_max,
+            gain_min=gain_min,
+            gain_max=gain_max,
+            feedforward=feedforward,
+        )
         if not (isinstance(theta_ref, (int, float)) and math.isfinite(theta_ref)):
             raise ValueError(f"{name}: theta_ref must be a finite number, got {theta_ref!r}")
         gain_max = math.inf if gain_max is None else gain_max

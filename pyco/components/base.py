@@ -5,6 +5,7 @@ A component is a sampled block: the master calls :meth:`Component.step` at
 it the current values of its inputs (in the order of :attr:`Component.inputs`)
 and holds the returned outputs (zero-order hold) until the next call.
 """
+
 from __future__ import annotations
 
 import abc

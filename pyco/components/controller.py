@@ -15,6 +15,7 @@ they hold the constructor's values.  The output ``stamp`` is the time the
 thrust was computed.  Defaults and bounds of the options are those of the
 scenario table ``[controller]`` (:class:`pyco.scenario.schema.Controller`).
 """
+
 from __future__ import annotations
 
 import math
@@ -52,12 +53,34 @@ class DivergenceController(Component):
     units = {"u": "m/s2", "thrust": "N", "error": "1/s", "stamp": "s"}
     outputs = ("u", "thrust", "error", "stamp")
 
-    def __init__(self, name, period, *, gain, kind=_Table.default("kind"),
-                 integral_gain=_Table.default("integral_gain"), theta_ref=_Table.default("theta_ref"),
-                 mass=1.0, g=9.81, axis="z", thrust_min=None, thrust_max=None, offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        gain,
+        kind=_Table.default("kind"),
+        integral_gain=_Table.default("integral_gain"),
+        theta_ref=_Table.default("theta_ref"),
+        mass=1.0,
+        g=9.81,
+        axis="z",
+        thrust_min=None,
+        thrust_max=None,
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
-        check_options(_Table, name, kind=kind, gain=gain, integral_gain=integral_gain, theta_ref=theta_ref,
-                      mass=mass, thrust_min=thrust_min, thrust_max=thrust_max)
+        check_options(
+            _Table,
+            name,
+            kind=kind,
+            gain=gain,
+            integral_gain=integral_gain,
+            theta_ref=theta_ref,
+            mass=mass,
+            thrust_min=thrust_min,
+            thrust_max=thrust_max,
+        )
         if axis not in ("z", "x"):
             raise ValueError(f"{name}: axis must be 'z' or 'x', got {axis!r}")
         if thrust_min is not None and thrust_max is not None and thrust_min >= thrust_max:

@@ -35,6 +35,7 @@ exist.  The thrust reaches the monitor through a connection delayed by one
 control period (the monitor uses past thrusts only), which breaks the loop
 thrust -> covariance -> adaptive gain -> thrust.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -72,8 +73,17 @@ class CovarianceMonitor(Component):
     outputs = ("cov", "pairs")
     units = {"cov": "N/s", "pairs": "1"}
 
-    def __init__(self, name, period, *, window=_Table.default("window"), method=_Table.default("method"),
-                 lag=_Table.default("lag"), pairing_offset=_Table.default("pairing_offset"), offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        window=_Table.default("window"),
+        method=_Table.default("method"),
+        lag=_Table.default("lag"),
+        pairing_offset=_Table.default("pairing_offset"),
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
         check_options(_Table, name, window=window, method=method, lag=lag, pairing_offset=pairing_offset)
         self.pairing_offset = pairing_offset

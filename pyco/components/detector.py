@@ -8,6 +8,7 @@ they mark the onset of the loop's self-induced oscillation.  The detection is
 recorded as an event with the time, the true height and the gain; with
 ``stop=True`` the run stops (``stop_reason = "detector"``).
 """
+
 from __future__ import annotations
 
 from ..scenario.schema import Detector as _Table
@@ -25,9 +26,17 @@ class OscillationDetector(Component):
     outputs = ("detected",)
     units = {"detected": "1"}
 
-    def __init__(self, name, period, *, cov_threshold=_Table.default("cov_threshold"),
-                 theta_threshold=_Table.default("theta_threshold"), stop=_Table.default("stop"),
-                 gain=float("nan"), offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        cov_threshold=_Table.default("cov_threshold"),
+        theta_threshold=_Table.default("theta_threshold"),
+        stop=_Table.default("stop"),
+        gain=float("nan"),
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
         check_options(_Table, name, cov_threshold=cov_threshold, theta_threshold=theta_threshold, stop=stop)
         self.gain = float(gain)

@@ -14,6 +14,7 @@ oscillation the gain is proportional to the height, ``z_hat = a K + b`` with
 ``a, b`` from a calibration fit (the paper's simulated landings give
 ``z = 0.1 K + 0.1``).
 """
+
 from __future__ import annotations
 
 from ..scenario.schema import Estimators as _Table

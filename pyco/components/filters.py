@@ -7,6 +7,7 @@ The exact zero-order-hold discretization of ``tau dy/dt = x - y`` at period T:
 ``tau = 0`` passes the input through.  The first sample initializes ``y`` to
 the input (no start-up transient from zero).
 """
+
 from __future__ import annotations
 
 import math
@@ -41,4 +42,3 @@ class LowPassFilter(Component):
         y = x if self._y is None else self._y + self.alpha * (x - self._y)
         self._y = y
         return (y,)
-

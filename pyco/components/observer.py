@@ -10,6 +10,7 @@ drawn from ``numpy.random.default_rng(seed)``.  The output ``stamp`` is the
 time the observation was taken, so that a receiver behind a transport delay
 knows which physical instant a value belongs to.
 """
+
 from __future__ import annotations
 
 import numpy as np

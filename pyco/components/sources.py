@@ -5,6 +5,7 @@ point without a supervisor, x = 0 for a camera above a vertical plant).
 ``Clock`` outputs its own firing time; run at an observer's period it stamps
 each capture, so a receiver behind a delay knows which instant a value is of.
 """
+
 from __future__ import annotations
 
 from .base import Component

@@ -55,6 +55,7 @@ covariance error and gain.  Defaults and
 bounds are those of the scenario table ``[supervisor]``
 (:class:`pyco.scenario.schema.Supervisor`).
 """
+
 from __future__ import annotations
 
 import math
@@ -75,16 +76,46 @@ class Supervisor(Component):
     outputs = ("theta_ref", "cov_ref", "phase", "i", "adapt")
     units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N", "adapt": "1"}
 
-    def __init__(self, name, period, *, hover_cov_ref=_Adaptive.default("cov_ref"), epsilon=_Table.default("epsilon"), start_cov=None,
-                 landing=_Table.default("landing"), landing_method=_Table.default("landing_method"), landing_theta_ref=_Table.default("landing_theta_ref"), landing_cov_ref=None,
-                 ramp_time=_Table.default("ramp_time"), gain_min=_Table.default("gain_min"), min_hover_time=_Table.default("min_hover_time"),
-                 hover_i=0.0, landing_i=None, hold_time=_Table.default("hold_time"), gain_tolerance=_Table.default("gain_tolerance"),
-                 theta_tolerance=_Table.default("theta_tolerance"), offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        hover_cov_ref=_Adaptive.default("cov_ref"),
+        epsilon=_Table.default("epsilon"),
+        start_cov=None,
+        landing=_Table.default("landing"),
+        landing_method=_Table.default("landing_method"),
+        landing_theta_ref=_Table.default("landing_theta_ref"),
+        landing_cov_ref=None,
+        ramp_time=_Table.default("ramp_time"),
+        gain_min=_Table.default("gain_min"),
+        min_hover_time=_Table.default("min_hover_time"),
+        hover_i=0.0,
+        landing_i=None,
+        hold_time=_Table.default("hold_time"),
+        gain_tolerance=_Table.default("gain_tolerance"),
+        theta_tolerance=_Table.default("theta_tolerance"),
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
-        check_options(_Table, name, epsilon=epsilon, start_cov=start_cov, landing=landing, landing_method=landing_method,
-                      landing_theta_ref=landing_theta_ref, landing_cov_ref=landing_cov_ref, ramp_time=ramp_time,
-                      gain_min=gain_min, min_hover_time=min_hover_time, landing_i=landing_i, hold_time=hold_time,
-                      gain_tolerance=gain_tolerance, theta_tolerance=theta_tolerance)
+        check_options(
+            _Table,
+            name,
+            epsilon=epsilon,
+            start_cov=start_cov,
+            landing=landing,
+            landing_method=landing_method,
+            landing_theta_ref=landing_theta_ref,
+            landing_cov_ref=landing_cov_ref,
+            ramp_time=ramp_time,
+            gain_min=gain_min,
+            min_hover_time=min_hover_time,
+            landing_i=landing_i,
+            hold_time=hold_time,
+            gain_tolerance=gain_tolerance,
+            theta_tolerance=theta_tolerance,
+        )
         landing_cov_ref = hover_cov_ref if landing_cov_ref is None else landing_cov_ref
         self.hold_time = float(hold_time)
         self.gain_tolerance = float(gain_tolerance)

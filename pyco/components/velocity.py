@@ -19,6 +19,7 @@ The gain ``K`` is in m (m/s per 1/s).  ``theta_ref`` and ``gain`` are inputs
 The output ``stamp`` is the time the command was computed, which the
 covariance monitor pairs by.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,8 +55,7 @@ class VelocityController(Component):
         super().__init__(name, period, offset)
         check_options(_Table, name, gain=gain, theta_ref=theta_ref)
         if vz_cmd_max is not None and not (vz_cmd_max > 0 and math.isfinite(vz_cmd_max)):
-            raise ValueError(f"{name}: vz_cmd_max must be a positive number of m/s or None, "
-                             f"got {vz_cmd_max!r}")
+            raise ValueError(f"{name}: vz_cmd_max must be a positive number of m/s or None, got {vz_cmd_max!r}")
         self.gain = float(gain)
         self.theta_ref = float(theta_ref)
         self.vz_cmd_max = math.inf if vz_cmd_max is None else float(vz_cmd_max)

@@ -6,6 +6,7 @@ CasADi generates its C code, and the project's FMI glue (``pyco/export/c``)
 wraps it for Model Exchange and Co-Simulation.  This module stays import-light
 (no pymoca or CasADi): other parts of pyco only need :func:`default_fmu_path`.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

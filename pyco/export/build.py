@@ -9,6 +9,7 @@ compiler is found (:func:`pyco.export.compiler.windows_target`), one for
 Windows x86_64; without it the Windows binaries are skipped and reported in
 one progress line (``windows=True`` makes them required).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -72,8 +73,9 @@ def _stage(model, fmi_version: int, root: Path) -> tuple[Path, list[str], str]:
 def write_fmu(root: Path, fmu: Path) -> Path:
     """Zip the extracted FMU ``root`` into ``fmu`` (deterministic order and dates)."""
     entries = sorted(p for p in root.rglob("*") if p.is_file())
-    entries.sort(key=lambda p: (p.relative_to(root).as_posix() != "modelDescription.xml",
-                                p.relative_to(root).as_posix()))
+    entries.sort(
+        key=lambda p: (p.relative_to(root).as_posix() != "modelDescription.xml", p.relative_to(root).as_posix())
+    )
     fmu.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
         for p in entries:
@@ -90,9 +92,14 @@ def fmu_content(fmu: str | Path) -> dict[str, bytes]:
         return {n: zf.read(n) for n in zf.namelist() if not n.startswith("binaries/")}
 
 
-def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmus",
-               models: list[str] | None = None, fmi_versions=FMI_VERSIONS,
-               progress=None, windows: bool | None = None) -> list[BuiltFMU]:
+def build_fmus(
+    modelica_dir: str | Path = "modelica",
+    out_dir: str | Path = "fmus",
+    models: list[str] | None = None,
+    fmi_versions=FMI_VERSIONS,
+    progress=None,
+    windows: bool | None = None,
+) -> list[BuiltFMU]:
     """Export Modelica models as FMUs into ``out_dir/fmi2`` and ``out_dir/fmi3``.
 
     Parameters
@@ -130,8 +137,9 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
         import casadi  # noqa: F401
         import pymoca  # noqa: F401
     except ImportError as exc:
-        raise BuildError(f"pyco build needs pymoca and CasADi ({exc.name} is missing): "
-                         "pip install 'pyco[export]'") from None
+        raise BuildError(
+            f"pyco build needs pymoca and CasADi ({exc.name} is missing): pip install 'pyco[export]'"
+        ) from None
     from .compiler import MINGW_CC, compile_sources, native_target, windows_target
     from .modelica import load_library, translate
 
@@ -143,9 +151,11 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
     if windows is not False:
         cross = windows_target()
         if cross is None:
-            skipped = (f"skipped the Windows binaries (win64, x86_64-windows): no MinGW-w64 "
-                       f"cross compiler ({MINGW_CC} not on PATH; install gcc-mingw-w64-x86-64 "
-                       f"or set $PYCO_MINGW_CC)")
+            skipped = (
+                f"skipped the Windows binaries (win64, x86_64-windows): no MinGW-w64 "
+                f"cross compiler ({MINGW_CC} not on PATH; install gcc-mingw-w64-x86-64 "
+                f"or set $PYCO_MINGW_CC)"
+            )
             if windows:
                 raise BuildError(skipped.replace("skipped the", "cannot build the"))
         elif cross.folders != targets[0].folders:  # not already the native platform
@@ -169,8 +179,13 @@ def build_fmus(modelica_dir: str | Path = "modelica", out_dir: str | Path = "fmu
 
         def compile_one(job):
             target, (model, v, root, files, _) = job
-            compile_sources(target, root / "sources", [f for f in files if f.endswith(".c")],
-                            root / target.binary(v, model.name), strict=True)
+            compile_sources(
+                target,
+                root / "sources",
+                [f for f in files if f.endswith(".c")],
+                root / target.binary(v, model.name),
+                strict=True,
+            )
 
         with ThreadPoolExecutor(max_workers=max(1, min(len(jobs), os.cpu_count() or 1))) as ex:
             list(ex.map(compile_one, jobs))

@@ -21,6 +21,7 @@ Names reach the C code only after :func:`pyco.export.modelica.check_text`
 accepted them; the strings and comments written here are escaped all the
 same (:func:`c_string`, :func:`c_comment`).
 """
+
 from __future__ import annotations
 
 import re
@@ -28,8 +29,16 @@ from pathlib import Path
 
 from .modelica import ExplicitModel
 
-__all__ = ["GLUE_DIR", "DEFAULT_TOLERANCE", "TOKEN_PLACEHOLDER", "generate_sources",
-           "glue_sources", "equation_sources", "c_string", "c_comment"]
+__all__ = [
+    "GLUE_DIR",
+    "DEFAULT_TOLERANCE",
+    "TOKEN_PLACEHOLDER",
+    "generate_sources",
+    "glue_sources",
+    "equation_sources",
+    "c_string",
+    "c_comment",
+]
 
 #: folder of the project's FMI glue (C) inside the package
 GLUE_DIR = Path(__file__).with_name("c")
@@ -96,8 +105,7 @@ def _cse(function, name=None):
     outputs = function.call(inputs)
     if hasattr(ca, "cse"):
         outputs = ca.cse(outputs)
-    return ca.Function(name or function.name(), inputs, outputs, function.name_in(),
-                       function.name_out())
+    return ca.Function(name or function.name(), inputs, outputs, function.name_in(), function.name_out())
 
 
 def _config_h(model: ExplicitModel, ode, fwd, start) -> str:
@@ -126,8 +134,7 @@ def _config_h(model: ExplicitModel, ode, fwd, start) -> str:
         "#include <float.h>",
         f"#define VALUE_MIN {_c_array([_c_bound(v.min, '-DBL_MAX') for v in settable])}",
         f"#define VALUE_MAX {_c_array([_c_bound(v.max, 'DBL_MAX') for v in settable])}",
-        "#define VALUE_MIN_EXCLUDED "
-        + _c_array([str(int(v.min_excluded)) for v in settable]),
+        "#define VALUE_MIN_EXCLUDED " + _c_array([str(int(v.min_excluded)) for v in settable]),
         "",
         "/* relative and absolute tolerance of the Co-Simulation integrator when the",
         "   master defines none (fmi2SetupExperiment / fmi3EnterInitializationMode) */",
@@ -139,8 +146,12 @@ def _config_h(model: ExplicitModel, ode, fwd, start) -> str:
         f"#define MODEL_START {start.name()}",
     ]
     for prefix, f in (("ODE", ode), ("FWD", fwd), ("START", start)):
-        lines += [f"#define {prefix}_SZ_ARG {f.sz_arg()}", f"#define {prefix}_SZ_RES {f.sz_res()}",
-                  f"#define {prefix}_SZ_IW {f.sz_iw()}", f"#define {prefix}_SZ_W {f.sz_w()}"]
+        lines += [
+            f"#define {prefix}_SZ_ARG {f.sz_arg()}",
+            f"#define {prefix}_SZ_RES {f.sz_res()}",
+            f"#define {prefix}_SZ_IW {f.sz_iw()}",
+            f"#define {prefix}_SZ_W {f.sz_w()}",
+        ]
     lines += ["", "#endif", ""]
     return "\n".join(lines)
 
@@ -153,21 +164,23 @@ def _internal_symbols(text: str, name: str) -> str:
     name and get hidden visibility (ELF) instead of CasADi's export default —
     on Windows only the FMI functions are ``dllexport``.
     """
-    text, n = re.subn(r"#define CASADI_PREFIX\(ID\) \w* ?## ID",
-                      f"#define CASADI_PREFIX(ID) {name}_casadi_ ## ID", text)
+    text, n = re.subn(
+        r"#define CASADI_PREFIX\(ID\) \w* ?## ID", f"#define CASADI_PREFIX(ID) {name}_casadi_ ## ID", text
+    )
     if n != 1:
         raise RuntimeError("CasADi's generated code has no CASADI_PREFIX definition")
-    text = re.sub(r"^(casadi_real|casadi_int|int|void) (casadi_\w+)\(", r"static \1 \2(", text,
-                  flags=re.MULTILINE)
+    text = re.sub(r"^(casadi_real|casadi_int|int|void) (casadi_\w+)\(", r"static \1 \2(", text, flags=re.MULTILINE)
     marker = "/* Symbol visibility in DLLs */"
     if marker not in text:
         raise RuntimeError("CasADi's generated code has no symbol-visibility block")
-    hidden = ("/* pyco: the generated functions are internal to the FMU */\n"
-              "#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__)\n"
-              "  #define CASADI_SYMBOL_EXPORT __attribute__((visibility(\"hidden\")))\n"
-              "#else\n"
-              "  #define CASADI_SYMBOL_EXPORT\n"
-              "#endif\n\n")
+    hidden = (
+        "/* pyco: the generated functions are internal to the FMU */\n"
+        "#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__)\n"
+        '  #define CASADI_SYMBOL_EXPORT __attribute__((visibility("hidden")))\n'
+        "#else\n"
+        "  #define CASADI_SYMBOL_EXPORT\n"
+        "#endif\n\n"
+    )
     return text.replace(marker, hidden + marker, 1)
 
 
@@ -183,12 +196,12 @@ def generate_sources(model: ExplicitModel, fmi_version: int, out: Path) -> list[
 
     out.mkdir(parents=True, exist_ok=True)
     ode = _cse(model.ode, f"{model.name}_ode")
-    fwd = _cse(ode.forward(1).expand() if not ode.is_a("SXFunction") else ode.forward(1),
-               f"{model.name}_ode_fwd")
+    fwd = _cse(ode.forward(1).expand() if not ode.is_a("SXFunction") else ode.forward(1), f"{model.name}_ode_fwd")
     start = _cse(model.start, f"{model.name}_start")
     eq_c, eq_h = equation_sources(model)
-    cg = ca.CodeGenerator(eq_c, {"with_header": True, "casadi_real": "double",
-                                 "casadi_int": "long long int", "verbose": False})
+    cg = ca.CodeGenerator(
+        eq_c, {"with_header": True, "casadi_real": "double", "casadi_int": "long long int", "verbose": False}
+    )
     for f in (ode, fwd, start):
         cg.add(f)
     cg.generate(str(out) + "/")

@@ -16,6 +16,7 @@ Only the FMI functions are exported: hidden visibility on ELF, and on Windows th
 ``__declspec(dllexport)`` of the FMI headers alone (CasADi's own export macro is
 defined empty).
 """
+
 from __future__ import annotations
 
 import os
@@ -29,9 +30,21 @@ from pathlib import Path
 
 from ..errors import BuildError
 
-__all__ = ["Target", "find_compiler", "native_target", "windows_target", "platform_folder",
-           "shared_library_suffix", "compile_binary", "compile_sources", "GLUE_FLAGS",
-           "GENERATED_FLAGS", "PORTABLE_FLAGS", "GLIBC_PRELUDE", "MINGW_CC"]
+__all__ = [
+    "Target",
+    "find_compiler",
+    "native_target",
+    "windows_target",
+    "platform_folder",
+    "shared_library_suffix",
+    "compile_binary",
+    "compile_sources",
+    "GLUE_FLAGS",
+    "GENERATED_FLAGS",
+    "PORTABLE_FLAGS",
+    "GLIBC_PRELUDE",
+    "MINGW_CC",
+]
 
 _CANDIDATES = ("cc", "gcc", "clang")
 
@@ -39,12 +52,17 @@ _CANDIDATES = ("cc", "gcc", "clang")
 MINGW_CC = "x86_64-w64-mingw32-gcc"
 
 #: flags for the project's FMI glue: every warning is an error, only FMI functions exported
-GLUE_FLAGS = ["-std=c99", "-O2", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wpedantic",
-              "-Werror"]
+GLUE_FLAGS = ["-std=c99", "-O2", "-fvisibility=hidden", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 #: flags for CasADi-generated code (it has unused parameters by design); CasADi marks its
 #: functions ``__declspec(dllexport)`` on Windows unless CASADI_SYMBOL_EXPORT is defined
-GENERATED_FLAGS = ["-std=c99", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
-                   "-DCASADI_SYMBOL_EXPORT="]
+GENERATED_FLAGS = [
+    "-std=c99",
+    "-O2",
+    "-fvisibility=hidden",
+    "-Wall",
+    "-Wno-unused-parameter",
+    "-DCASADI_SYMBOL_EXPORT=",
+]
 #: flags for compiling an FMU's sources elsewhere (no -Werror: other compilers warn differently)
 PORTABLE_FLAGS = ["-std=c99", "-O2", "-fvisibility=hidden", "-DCASADI_SYMBOL_EXPORT="]
 
@@ -122,8 +140,11 @@ def find_compiler() -> list[str]:
         path = shutil.which(name)
         if path:
             return [path]
-    raise BuildError("no C compiler found: pyco build needs a C compiler (looked for "
-                     + ", ".join(_CANDIDATES) + " on PATH; install gcc or set $CC)")
+    raise BuildError(
+        "no C compiler found: pyco build needs a C compiler (looked for "
+        + ", ".join(_CANDIDATES)
+        + " on PATH; install gcc or set $CC)"
+    )
 
 
 def platform_folder(fmi_version: int) -> str:
@@ -141,13 +162,16 @@ def shared_library_suffix() -> str:
 
 def native_target(compiler: list[str] | None = None) -> Target:
     """This machine's platform, compiled with ``compiler`` (default :func:`find_compiler`)."""
-    glibc = sys.platform.startswith("linux") and platform.machine().lower() in ("x86_64",
-                                                                                 "amd64")
+    glibc = sys.platform.startswith("linux") and platform.machine().lower() in ("x86_64", "amd64")
     suffix = shared_library_suffix()
-    return Target(name=platform_folder(3), folders={2: platform_folder(2), 3: platform_folder(3)},
-                  suffix=suffix, compiler=tuple(compiler or find_compiler()),
-                  compile_flags=() if suffix == ".dll" else ("-fPIC",),
-                  prelude=GLIBC_PRELUDE if glibc else "")
+    return Target(
+        name=platform_folder(3),
+        folders={2: platform_folder(2), 3: platform_folder(3)},
+        suffix=suffix,
+        compiler=tuple(compiler or find_compiler()),
+        compile_flags=() if suffix == ".dll" else ("-fPIC",),
+        prelude=GLIBC_PRELUDE if glibc else "",
+    )
 
 
 def windows_target() -> Target | None:
@@ -176,20 +200,25 @@ def windows_target() -> Target | None:
     try:
         proc = subprocess.run(cmd + ["-dumpmachine"], capture_output=True, text=True)
     except OSError as exc:
-        raise BuildError(f"cannot run the MinGW-w64 cross compiler {cmd[0]!r}{origin}: "
-                         f"{exc}") from None
+        raise BuildError(f"cannot run the MinGW-w64 cross compiler {cmd[0]!r}{origin}: {exc}") from None
     machine = proc.stdout.strip()
     if proc.returncode != 0 or not machine:
-        raise BuildError(f"MinGW-w64 cross compiler {cmd[0]!r}{origin} does not run "
-                         f"('{shlex.join(cmd + ['-dumpmachine'])}' exited with "
-                         f"{proc.returncode})")
+        raise BuildError(
+            f"MinGW-w64 cross compiler {cmd[0]!r}{origin} does not run "
+            f"('{shlex.join(cmd + ['-dumpmachine'])}' exited with "
+            f"{proc.returncode})"
+        )
     if not machine.startswith("x86_64") or not ("mingw" in machine or "windows" in machine):
-        raise BuildError(f"compiler {cmd[0]!r}{origin} targets {machine}, not x86_64 Windows "
-                         f"(expected e.g. x86_64-w64-mingw32)")
-    return Target(name="x86_64-windows", folders={2: "win64", 3: "x86_64-windows"},
-                  suffix=".dll", compiler=tuple(cmd),
-                  link_flags=("-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
-                              "-Wl,--disable-auto-image-base"))
+        raise BuildError(
+            f"compiler {cmd[0]!r}{origin} targets {machine}, not x86_64 Windows (expected e.g. x86_64-w64-mingw32)"
+        )
+    return Target(
+        name="x86_64-windows",
+        folders={2: "win64", 3: "x86_64-windows"},
+        suffix=".dll",
+        compiler=tuple(cmd),
+        link_flags=("-static-libgcc", "-s", "-Wl,--no-insert-timestamp", "-Wl,--disable-auto-image-base"),
+    )
 
 
 def _run(cmd: list[str], cwd: Path, what: str) -> None:
@@ -203,8 +232,9 @@ def _run(cmd: list[str], cwd: Path, what: str) -> None:
         raise BuildError(f"C compiler failed on {what}: {detail}")
 
 
-def compile_sources(target: Target | list[str], sources: Path, c_files: list[str], output: Path,
-                    strict: bool = True) -> Path:
+def compile_sources(
+    target: Target | list[str], sources: Path, c_files: list[str], output: Path, strict: bool = True
+) -> Path:
     """Compile ``c_files`` (in ``sources``) for ``target`` into the shared library ``output``.
 
     With ``strict`` the glue is compiled with :data:`GLUE_FLAGS` and the
@@ -227,23 +257,29 @@ def compile_sources(target: Target | list[str], sources: Path, c_files: list[str
         extra += ["-include", str(prelude)]
     objects = []
     try:
-        for files, flags in ((glue, GLUE_FLAGS if strict else PORTABLE_FLAGS),
-                             (generated, GENERATED_FLAGS if strict else PORTABLE_FLAGS)):
+        for files, flags in (
+            (glue, GLUE_FLAGS if strict else PORTABLE_FLAGS),
+            (generated, GENERATED_FLAGS if strict else PORTABLE_FLAGS),
+        ):
             if not files:
                 continue
-            _run(compiler + ["-c", *flags, *extra, "-I", str(sources)]
-                 + [str(sources / f) for f in files], objdir,
-                 f"{', '.join(files)} for {target.name}")
+            _run(
+                compiler + ["-c", *flags, *extra, "-I", str(sources)] + [str(sources / f) for f in files],
+                objdir,
+                f"{', '.join(files)} for {target.name}",
+            )
             objects += [str(objdir / (Path(f).stem + ".o")) for f in files]
-        _run(compiler + ["-shared", "-o", str(output), *objects, *target.link_flags, "-lm"],
-             objdir, f"linking {output.name} for {target.name}")
+        _run(
+            compiler + ["-shared", "-o", str(output), *objects, *target.link_flags, "-lm"],
+            objdir,
+            f"linking {output.name} for {target.name}",
+        )
     finally:
         shutil.rmtree(objdir, ignore_errors=True)
     return output
 
 
-def compile_binary(unzipdir: str | Path, compiler: list[str] | None = None,
-                   strict: bool = False) -> Path:
+def compile_binary(unzipdir: str | Path, compiler: list[str] | None = None, strict: bool = False) -> Path:
     """Build the platform binary of an extracted source-code FMU in place.
 
     Reads the source files from the model description (FMI 2 ``<SourceFiles>``)

@@ -9,6 +9,7 @@ independent variable; the FMI 2 description leaves it out (it is optional
 there, and the FMI Library used by libcosim rejects an independent variable
 without a start value), so an FMI 2 index is the value reference.
 """
+
 from __future__ import annotations
 
 import re
@@ -16,8 +17,7 @@ from xml.sax.saxutils import quoteattr
 
 from .modelica import ExplicitModel, Variable
 
-__all__ = ["model_description", "build_description", "dependencies", "si_base_units",
-           "LOG_CATEGORIES"]
+__all__ = ["model_description", "build_description", "dependencies", "si_base_units", "LOG_CATEGORIES"]
 
 #: log categories of the glue (pyco/export/c/instance.c)
 LOG_CATEGORIES = [
@@ -27,11 +27,21 @@ LOG_CATEGORIES = [
 ]
 
 _SI = {  # symbol -> exponents of (kg, m, s, A, K, mol, cd, rad)
-    "kg": {"kg": 1}, "g": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "A": {"A": 1},
-    "K": {"K": 1}, "mol": {"mol": 1}, "cd": {"cd": 1}, "rad": {"rad": 1},
-    "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2},
-    "W": {"kg": 1, "m": 2, "s": -3}, "Pa": {"kg": 1, "m": -1, "s": -2},
-    "Hz": {"s": -1}, "1": {},
+    "kg": {"kg": 1},
+    "g": {"kg": 1},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "A": {"A": 1},
+    "K": {"K": 1},
+    "mol": {"mol": 1},
+    "cd": {"cd": 1},
+    "rad": {"rad": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Hz": {"s": -1},
+    "1": {},
 }
 _FACTOR = {"g": 1e-3}
 _BASE_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -72,12 +82,17 @@ def dependencies(model: ExplicitModel) -> dict[str, list[str]]:
     ode = model.ode
     t, x, u, p, mode = ode.sx_in()
     xdot, y, z = ode.call([t, x, u, p, mode])
-    knowns = [("time", t)] + [(v.name, x[i]) for i, v in enumerate(model.states)] \
+    knowns = (
+        [("time", t)]
+        + [(v.name, x[i]) for i, v in enumerate(model.states)]
         + [(v.name, u[i]) for i, v in enumerate(model.inputs)]
+    )
     result = {}
-    unknowns = [(v.name, xdot[i]) for i, v in enumerate(model.derivatives)] \
-        + [(v.name, y[i]) for i, v in enumerate(model.outputs)] \
+    unknowns = (
+        [(v.name, xdot[i]) for i, v in enumerate(model.derivatives)]
+        + [(v.name, y[i]) for i, v in enumerate(model.outputs)]
         + [(v.name, z[i]) for i, v in enumerate(model.indicators)]
+    )
     for name, expr in unknowns:
         result[name] = [k for k, sym in knowns if ca.depends_on(expr, sym)]
     for v in model.states:  # a state output depends on itself only
@@ -110,17 +125,19 @@ def _experiment(model: ExplicitModel) -> str:
     attrs.append(f'tolerance="{e.get("Tolerance", DEFAULT_TOLERANCE)!r}"')
     if "Interval" in e:
         attrs.append(f'stepSize="{_fmt(e["Interval"])}"')
-    return f'  <DefaultExperiment {" ".join(attrs)}/>'
+    return f"  <DefaultExperiment {' '.join(attrs)}/>"
 
 
 def _solver_note() -> str:
     from .codegen import DEFAULT_TOLERANCE
 
-    return (" Co-Simulation: inputs are held constant over a communication step (zero-order "
-            "hold); the states are integrated by an embedded Dormand-Prince 5(4) Runge-Kutta "
-            "method with error control, relative and absolute tolerance = the experiment "
-            f"tolerance given by the master (default {DEFAULT_TOLERANCE:g}), landing exactly on "
-            "the end of the step.")
+    return (
+        " Co-Simulation: inputs are held constant over a communication step (zero-order "
+        "hold); the states are integrated by an embedded Dormand-Prince 5(4) Runge-Kutta "
+        "method with error control, relative and absolute tolerance = the experiment "
+        f"tolerance given by the master (default {DEFAULT_TOLERANCE:g}), landing exactly on "
+        "the end of the step."
+    )
 
 
 def _generation_tool() -> str:
@@ -134,8 +151,7 @@ def _generation_tool() -> str:
 
 def _variable_rows(model: ExplicitModel):
     """(value reference, Variable, causality, variability, initial) in value-reference order."""
-    rows = [(0, Variable("time", "time", "s", "Simulation time"), "independent", "continuous",
-             None)]
+    rows = [(0, Variable("time", "time", "s", "Simulation time"), "independent", "continuous", None)]
     for vr, v in enumerate(model.variables, start=1):
         if v.kind == "parameter":
             rows.append((vr, v, "parameter", "fixed", "exact"))
@@ -150,8 +166,7 @@ def _variable_rows(model: ExplicitModel):
     return rows
 
 
-def model_description(model: ExplicitModel, fmi_version: int, token: str,
-                      source_files: list[str]) -> str:
+def model_description(model: ExplicitModel, fmi_version: int, token: str, source_files: list[str]) -> str:
     """The ``modelDescription.xml`` text of ``model`` for FMI ``fmi_version`` (2 or 3)."""
     rows = _variable_rows(model)
     if fmi_version == 2:
@@ -162,33 +177,39 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
     description = model.description.rstrip(".") + "." + _solver_note()
     tool = _generation_tool()
     out = ['<?xml version="1.0" encoding="UTF-8"?>']
-    caps = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true" '
-            'providesDirectionalDerivative="true"')
+    caps = 'canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"'
     if fmi_version == 2:
-        out.append(f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.qualified_name)} '
-                   f'guid={quoteattr(token)} description={quoteattr(description)} '
-                   f'generationTool={quoteattr(tool)} variableNamingConvention="structured" '
-                   f'numberOfEventIndicators="{len(model.indicators)}">')
-        files = "".join(f"\n      <File name={quoteattr(f)}/>" for f in source_files
-                        if f.endswith(".c"))
-        out.append(f'  <ModelExchange modelIdentifier="{model.name}" '
-                   f'completedIntegratorStepNotNeeded="true" {caps}>'
-                   f"\n    <SourceFiles>{files.replace(chr(10), chr(10) + '  ')}\n    </SourceFiles>"
-                   "\n  </ModelExchange>")
-        out.append(f'  <CoSimulation modelIdentifier="{model.name}" '
-                   f'canHandleVariableCommunicationStepSize="true" {caps}>'
-                   f"\n    <SourceFiles>{files.replace(chr(10), chr(10) + '  ')}\n    </SourceFiles>"
-                   "\n  </CoSimulation>")
+        out.append(
+            f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.qualified_name)} '
+            f"guid={quoteattr(token)} description={quoteattr(description)} "
+            f'generationTool={quoteattr(tool)} variableNamingConvention="structured" '
+            f'numberOfEventIndicators="{len(model.indicators)}">'
+        )
+        files = "".join(f"\n      <File name={quoteattr(f)}/>" for f in source_files if f.endswith(".c"))
+        out.append(
+            f'  <ModelExchange modelIdentifier="{model.name}" '
+            f'completedIntegratorStepNotNeeded="true" {caps}>'
+            f"\n    <SourceFiles>{files.replace(chr(10), chr(10) + '  ')}\n    </SourceFiles>"
+            "\n  </ModelExchange>"
+        )
+        out.append(
+            f'  <CoSimulation modelIdentifier="{model.name}" '
+            f'canHandleVariableCommunicationStepSize="true" {caps}>'
+            f"\n    <SourceFiles>{files.replace(chr(10), chr(10) + '  ')}\n    </SourceFiles>"
+            "\n  </CoSimulation>"
+        )
     else:
-        caps3 = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
-                 'providesDirectionalDerivatives="true"')
-        out.append(f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model.qualified_name)} '
-                   f'instantiationToken={quoteattr(token)} description={quoteattr(description)} '
-                   f'generationTool={quoteattr(tool)} variableNamingConvention="structured">')
-        out.append(f'  <ModelExchange modelIdentifier="{model.name}" '
-                   f'needsCompletedIntegratorStep="false" {caps3}/>')
-        out.append(f'  <CoSimulation modelIdentifier="{model.name}" '
-                   f'canHandleVariableCommunicationStepSize="true" hasEventMode="false" {caps3}/>')
+        caps3 = 'canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true"'
+        out.append(
+            f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model.qualified_name)} '
+            f"instantiationToken={quoteattr(token)} description={quoteattr(description)} "
+            f'generationTool={quoteattr(tool)} variableNamingConvention="structured">'
+        )
+        out.append(f'  <ModelExchange modelIdentifier="{model.name}" needsCompletedIntegratorStep="false" {caps3}/>')
+        out.append(
+            f'  <CoSimulation modelIdentifier="{model.name}" '
+            f'canHandleVariableCommunicationStepSize="true" hasEventMode="false" {caps3}/>'
+        )
     out += _units(model)
     out.append("  <LogCategories>")
     for name, text in LOG_CATEGORIES:
@@ -231,29 +252,29 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
         return " ".join(sorted((ref(k) for k in deps[name] if k in vr_of), key=int))
 
     outputs = [v for _, v, causality, *_ in rows if causality == "output"]
-    initial_unknowns = [v for _, v, causality, _, initial in rows
-                        if initial == "calculated" and v.kind != "indicator"]
+    initial_unknowns = [v for _, v, causality, _, initial in rows if initial == "calculated" and v.kind != "indicator"]
     out.append("  <ModelStructure>")
     if fmi_version == 2:
         out.append("    <Outputs>")
-        out += [f'      <Unknown index="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
-                for v in outputs]
+        out += [f'      <Unknown index="{ref(v.name)}" dependencies="{dep(v.name)}"/>' for v in outputs]
         out.append("    </Outputs>")
         out.append("    <Derivatives>")
-        out += [f'      <Unknown index="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
-                for v in model.derivatives]
+        out += [f'      <Unknown index="{ref(v.name)}" dependencies="{dep(v.name)}"/>' for v in model.derivatives]
         out.append("    </Derivatives>")
         out.append("    <InitialUnknowns>")
         out += [f'      <Unknown index="{ref(v.name)}"/>' for v in initial_unknowns]
         out.append("    </InitialUnknowns>")
     else:
-        out += [f'    <Output valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
-                for v in outputs]
-        out += [f'    <ContinuousStateDerivative valueReference="{ref(v.name)}" '
-                f'dependencies="{dep(v.name)}"/>' for v in model.derivatives]
+        out += [f'    <Output valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>' for v in outputs]
+        out += [
+            f'    <ContinuousStateDerivative valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
+            for v in model.derivatives
+        ]
         out += [f'    <InitialUnknown valueReference="{ref(v.name)}"/>' for v in initial_unknowns]
-        out += [f'    <EventIndicator valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
-                for v in model.indicators]
+        out += [
+            f'    <EventIndicator valueReference="{ref(v.name)}" dependencies="{dep(v.name)}"/>'
+            for v in model.indicators
+        ]
     out.append("  </ModelStructure>")
     out.append("</fmiModelDescription>")
     return "\n".join(out) + "\n"
@@ -261,8 +282,7 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str,
 
 def build_description(model: ExplicitModel, source_files: list[str]) -> str:
     """``sources/buildDescription.xml`` of an FMI 3 source-code FMU."""
-    files = "\n".join(f"      <SourceFile name={quoteattr(f)}/>" for f in source_files
-                      if f.endswith(".c"))
+    files = "\n".join(f"      <SourceFile name={quoteattr(f)}/>" for f in source_files if f.endswith(".c"))
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<fmiBuildDescription fmiVersion="3.0">\n'

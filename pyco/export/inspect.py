@@ -1,4 +1,5 @@
 """Inspecting built FMUs: FMPy's validation and the variable table (no printing)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -42,12 +43,14 @@ def variable_table(path) -> tuple[dict, list[dict]]:
     }
     rows = []
     for v in md.modelVariables:
-        rows.append({
-            "name": v.name,
-            "causality": v.causality or "local",
-            "variability": v.variability or "",
-            "unit": v.unit or (v.declaredType.unit if v.declaredType is not None else "") or "",
-            "start": "" if v.start is None else str(v.start),
-            "description": v.description or "",
-        })
+        rows.append(
+            {
+                "name": v.name,
+                "causality": v.causality or "local",
+                "variability": v.variability or "",
+                "unit": v.unit or (v.declaredType.unit if v.declaredType is not None else "") or "",
+                "start": "" if v.start is None else str(v.start),
+                "description": v.description or "",
+            }
+        )
     return header, rows

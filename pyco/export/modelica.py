@@ -25,6 +25,7 @@ model description is checked here (:func:`check_text`): Modelica identifiers
 (no quoted names), printable descriptions, unit strings of SI symbols.  A
 violation is a one-line error naming the file and line.
 """
+
 from __future__ import annotations
 
 import logging
@@ -98,8 +99,7 @@ class ExplicitModel:
     @property
     def variables(self) -> list[Variable]:
         """All interface variables in value-reference order (time excluded)."""
-        return (self.parameters + self.inputs + self.states + self.derivatives + self.outputs
-                + self.indicators)
+        return self.parameters + self.inputs + self.states + self.derivatives + self.outputs + self.indicators
 
 
 @dataclass
@@ -116,8 +116,12 @@ class ModelicaLibrary:
         names = []
         for full, (kind, partial) in self.class_types.items():
             parts = full.split(".")
-            if kind == "model" and not partial and len(parts) == 2 \
-                    and self.class_types.get(parts[0], ("",))[0] == "package":
+            if (
+                kind == "model"
+                and not partial
+                and len(parts) == 2
+                and self.class_types.get(parts[0], ("",))[0] == "package"
+            ):
                 names.append(full)
         return names
 
@@ -126,8 +130,7 @@ class ModelicaLibrary:
         if name in self.class_types:
             kind, partial = self.class_types[name]
             if kind not in ("model", "block") or partial:
-                raise BuildError(f"{name} is a {'partial ' if partial else ''}{kind}, "
-                                 "not a model that can be exported")
+                raise BuildError(f"{name} is a {'partial ' if partial else ''}{kind}, not a model that can be exported")
             return name
         matches = [full for full in self.exported_models() if full.split(".")[-1] == name]
         if len(matches) == 1:
@@ -180,8 +183,7 @@ def load_library(root: str | Path) -> ModelicaLibrary:
             parsed = parser.parse(text, bypass_cache=True)
         except parser.ModelicaSyntaxError as exc:
             _, line, col, *_ = exc.args[1]
-            raise BuildError(f"{_display(path)}:{line}:{col}: Modelica syntax error: {exc.args[0]}") \
-                from None
+            raise BuildError(f"{_display(path)}:{line}:{col}: Modelica syntax error: {exc.args[0]}") from None
         except Exception as exc:  # pymoca rejects a construct while building its AST
             raise BuildError(f"{_display(path)}: pymoca cannot parse this file: {exc}") from None
         _index_file(parsed, text, path, class_files, class_types)
@@ -195,8 +197,7 @@ def load_library(root: str | Path) -> ModelicaLibrary:
 _WITHIN = re.compile(r"^\s*within\s*([\w.]*)\s*;", re.MULTILINE)
 
 
-_BUILTIN_CLASSES = {"Real", "Integer", "Boolean", "String", "StateSelect", "Clock",
-                    "AssertionLevel"}
+_BUILTIN_CLASSES = {"Real", "Integer", "Boolean", "String", "StateSelect", "Clock", "AssertionLevel"}
 
 
 def _index_file(parsed, text: str, path: Path, class_files, class_types):
@@ -217,11 +218,14 @@ def _index_classes(node, prefix, path, class_files, class_types):
         if not prefix and name in _BUILTIN_CLASSES:
             continue
         if not IDENTIFIER.match(name):  # a quoted name: it would reach C and XML
-            line = next((n for n, text in enumerate(path.read_text(encoding="utf-8")
-                                                    .splitlines(), 1) if name in text), 1)
-            raise BuildError(f"{_display(path)}:{line}: class name {ascii(name)} is not allowed "
-                             "in an FMU: use a Modelica identifier of letters, digits and '_' "
-                             "(no quoted names)")
+            line = next(
+                (n for n, text in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if name in text), 1
+            )
+            raise BuildError(
+                f"{_display(path)}:{line}: class name {ascii(name)} is not allowed "
+                "in an FMU: use a Modelica identifier of letters, digits and '_' "
+                "(no quoted names)"
+            )
         class_files.setdefault(full, path)
         class_types[full] = (cls.type, bool(cls.partial))
         _index_classes(cls, f"{full}.", path, class_files, class_types)
@@ -232,8 +236,9 @@ def declaration_order(lib: ModelicaLibrary, full_name: str) -> list[str]:
     cls = _find_class(lib, full_name)
     names: list[str] = []
     for ext in cls.extends:
-        base = _resolve_class_name(lib, full_name, ext.component.name if hasattr(ext.component, "name")
-                                   else str(ext.component))
+        base = _resolve_class_name(
+            lib, full_name, ext.component.name if hasattr(ext.component, "name") else str(ext.component)
+        )
         if base:
             names += [n for n in declaration_order(lib, base) if n not in names]
     names += [n for n in cls.symbols if n not in names]
@@ -272,22 +277,26 @@ def _translation_error(lib: ModelicaLibrary, full_name: str, exc: Exception) -> 
     if m:
         func = m.group(1)
         where = _locate(lib, full_name, rf"\b{re.escape(func)}\s*\(")
-        return BuildError(f"{where}: function {func}() is outside the Modelica subset pymoca "
-                          f"translates (model {full_name})")
+        return BuildError(
+            f"{where}: function {func}() is outside the Modelica subset pymoca translates (model {full_name})"
+        )
     if isinstance(exc, KeyError):
         name = msg.split(".")[-1]
         where = _locate(lib, full_name, rf"(?<![\w.]){re.escape(msg)}\b|\b{re.escape(name)}\b")
-        return BuildError(f"{where}: unknown or unresolved name {msg!r} in model {full_name} "
-                          "(note: pymoca does not resolve short-class connectors such as "
-                          "'connector RealInput = input Real'; declare input/output Real)")
+        return BuildError(
+            f"{where}: unknown or unresolved name {msg!r} in model {full_name} "
+            "(note: pymoca does not resolve short-class connectors such as "
+            "'connector RealInput = input Real'; declare input/output Real)"
+        )
     for construct in ("when", "algorithm", "connect", "initial equation"):
         pattern = rf"^\s*{construct}\b" if construct != "connect" else r"\bconnect\s*\("
         where = _locate(lib, full_name, pattern)
         if re.match(r"^.*:\d+$", where):
-            return BuildError(f"{where}: pymoca cannot translate model {full_name} "
-                              f"(construct '{construct}' is outside the supported subset): {msg}")
-    return BuildError(f"{_display(lib.file_of(full_name))}: pymoca cannot translate model "
-                      f"{full_name}: {msg}")
+            return BuildError(
+                f"{where}: pymoca cannot translate model {full_name} "
+                f"(construct '{construct}' is outside the supported subset): {msg}"
+            )
+    return BuildError(f"{_display(lib.file_of(full_name))}: pymoca cannot translate model {full_name}: {msg}")
 
 
 # --------------------------------------------------------------------------- translation
@@ -333,23 +342,26 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         sym, bounds = meta.get(n), []
         for attr in ("min", "max"):
             value = getattr(getattr(sym, attr, None), "value", None)
-            if value is not None and (isinstance(value, bool)
-                                      or not isinstance(value, (int, float))):
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 where = _find_text(lib, full_name, n)
                 raise BuildError(f"{where}: the {attr} of {ascii(n)} must be a literal number")
             bounds.append(None if value is None or math.isinf(float(value)) else float(value))
         return bounds
 
     if model.initial_equations:
-        raise BuildError(f"{src}: model {full_name}: initial equations are not supported; "
-                         "give states a start value (fixed=true) from a parameter")
+        raise BuildError(
+            f"{src}: model {full_name}: initial equations are not supported; "
+            "give states a start value (fixed=true) from a parameter"
+        )
     for attr in ("delay_states", "discrete_states"):
         if getattr(model, attr, None):
             raise BuildError(f"{src}: model {full_name}: {attr.replace('_', ' ')} are not supported")
     for v in list(model.states) + list(model.alg_states) + list(model.inputs):
         if v.python_type is not float or v.symbol.numel() != 1:
-            raise BuildError(f"{src}: model {full_name}: variable {v.symbol.name()} is not a "
-                             "scalar Real (only scalar Real variables are supported)")
+            raise BuildError(
+                f"{src}: model {full_name}: variable {v.symbol.name()} is not a "
+                "scalar Real (only scalar Real variables are supported)"
+            )
 
     t = model.time
     states = [v.symbol for v in model.states]
@@ -358,8 +370,7 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     inputs = [v for v in model.inputs if public(v.symbol.name())]
     if len(inputs) != len(model.inputs):
         hidden = [v.symbol.name() for v in model.inputs if not public(v.symbol.name())]
-        raise BuildError(f"{src}: model {full_name}: inputs of components are not connected: "
-                         + ", ".join(hidden))
+        raise BuildError(f"{src}: model {full_name}: inputs of components are not connected: " + ", ".join(hidden))
 
     # ---- parameters: top-level ones are free, component ones bound to them
     free_params, bound = [], {}
@@ -373,11 +384,14 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
                 raise BuildError(
                     f"{where}: parameter {pname} is bound to itself (pymoca resolves the "
                     f"modifier '{short}={short}' inside the component): give the component "
-                    "parameter a different name")
+                    "parameter a different name"
+                )
             if public(pname):
-                raise BuildError(f"{src}: model {full_name}: parameter {pname} is bound to an "
-                                 "expression of other parameters; exported parameters must have "
-                                 "literal values")
+                raise BuildError(
+                    f"{src}: model {full_name}: parameter {pname} is bound to an "
+                    "expression of other parameters; exported parameters must have "
+                    "literal values"
+                )
             bound[pname] = (v.symbol, value)
         else:
             value = float(value)
@@ -398,13 +412,16 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         raise BuildError(f"{src}: model {full_name}: cyclic parameter bindings")
 
     # ---- sort and solve the residuals, one equation and one unknown at a time
-    residuals = [ca.substitute(e, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals))
-                 if bound_syms else e for e in model.equations]
+    residuals = [
+        ca.substitute(e, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) if bound_syms else e for e in model.equations
+    ]
     unknowns = ders + algs
     if len(residuals) != len(unknowns):
         missing = ", ".join(u.name() for u in unknowns)
-        raise BuildError(f"{src}: model {full_name} is not balanced: {len(residuals)} equations "
-                         f"for {len(unknowns)} unknowns ({missing})")
+        raise BuildError(
+            f"{src}: model {full_name} is not balanced: {len(residuals)} equations "
+            f"for {len(unknowns)} unknowns ({missing})"
+        )
     solution = _solve_triangular(residuals, unknowns, full_name, src)
 
     # ---- public names: a state aliased by a top-level variable takes its name
@@ -420,10 +437,13 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     state_vars = []
     for x in states:
         n = alias.get(x.name(), x.name())
-        state_vars.append(Variable(n, "state", unit_of(n) or unit_of(x.name()),
-                                   description_of(n) or description_of(x.name())))
-    order = sorted(range(len(states)), key=lambda i: declared.index(state_vars[i].name)
-                   if state_vars[i].name in declared else len(declared) + i)
+        state_vars.append(
+            Variable(n, "state", unit_of(n) or unit_of(x.name()), description_of(n) or description_of(x.name()))
+        )
+    order = sorted(
+        range(len(states)),
+        key=lambda i: declared.index(state_vars[i].name) if state_vars[i].name in declared else len(declared) + i,
+    )
     states = [states[i] for i in order]
     ders = [ders[i] for i in order]
     state_vars = [state_vars[i] for i in order]
@@ -431,14 +451,17 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
     for v in (model.states[i] for i in order):
         start = v.start
         if isinstance(start, ca.MX):
-            start = ca.substitute(start, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) \
-                if bound_syms else start
+            start = ca.substitute(start, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) if bound_syms else start
         else:
             start = ca.MX(float(getattr(start, "value", start)))
         x0_exprs.append(start)
 
-    der_vars = [Variable(f"der({sv.name})", "derivative", _derivative_unit(sv.unit),
-                         f"Time derivative of {sv.name}", state=sv.name) for sv in state_vars]
+    der_vars = [
+        Variable(
+            f"der({sv.name})", "derivative", _derivative_unit(sv.unit), f"Time derivative of {sv.name}", state=sv.name
+        )
+        for sv in state_vars
+    ]
     state_names = {sv.name for sv in state_vars}
     outputs = []
     for n in declared:
@@ -450,15 +473,32 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         if n not in out_syms:
             raise BuildError(f"{src}: model {full_name}: output {n} is not determined by an equation")
 
-    param_vars = [Variable(s.name(), "parameter", unit_of(s.name()), description_of(s.name()),
-                           start=val, min=range_of(s.name())[0], max=range_of(s.name())[1])
-                  for s, val in free_params]
+    param_vars = [
+        Variable(
+            s.name(),
+            "parameter",
+            unit_of(s.name()),
+            description_of(s.name()),
+            start=val,
+            min=range_of(s.name())[0],
+            max=range_of(s.name())[1],
+        )
+        for s, val in free_params
+    ]
     param_vars.sort(key=lambda v: declared.index(v.name))
     psym = {s.name(): s for s, _ in free_params}
-    input_vars = [Variable(v.symbol.name(), "input", unit_of(v.symbol.name()),
-                           description_of(v.symbol.name()), start=_start_value(v.start),
-                           min=range_of(v.symbol.name())[0], max=range_of(v.symbol.name())[1])
-                  for v in inputs]
+    input_vars = [
+        Variable(
+            v.symbol.name(),
+            "input",
+            unit_of(v.symbol.name()),
+            description_of(v.symbol.name()),
+            start=_start_value(v.start),
+            min=range_of(v.symbol.name())[0],
+            max=range_of(v.symbol.name())[1],
+        )
+        for v in inputs
+    ]
     input_vars.sort(key=lambda v: declared.index(v.name))
     output_vars = [Variable(n, "output", unit_of(n), description_of(n)) for n in outputs]
     for v in param_vars + input_vars + state_vars + output_vars:
@@ -467,36 +507,36 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
             raise BuildError(f"{where}: variable {v.name} of {full_name} has no description string")
 
     p = ca.vertcat(*[psym[v.name] for v in param_vars]) if param_vars else ca.MX(0, 1)
-    u = ca.vertcat(*[next(i.symbol for i in inputs if i.symbol.name() == v.name)
-                     for v in input_vars]) if input_vars else ca.MX(0, 1)
+    u = (
+        ca.vertcat(*[next(i.symbol for i in inputs if i.symbol.name() == v.name) for v in input_vars])
+        if input_vars
+        else ca.MX(0, 1)
+    )
     x = ca.vertcat(*states)
     xdot = ca.vertcat(*[solution[d.name()] for d in ders])
     y = ca.vertcat(*[solution[n] for n in outputs]) if outputs else ca.MX(0, 1)
-    ode_mx = ca.Function(f"{full_name.split('.')[-1]}_ode", [t, x, u, p], [xdot, y],
-                         ["t", "x", "u", "p"], ["xdot", "y"])
-    start_mx = ca.Function(f"{full_name.split('.')[-1]}_start", [p], [ca.vertcat(*x0_exprs)],
-                           ["p"], ["x0"])
+    ode_mx = ca.Function(
+        f"{full_name.split('.')[-1]}_ode", [t, x, u, p], [xdot, y], ["t", "x", "u", "p"], ["xdot", "y"]
+    )
+    start_mx = ca.Function(f"{full_name.split('.')[-1]}_start", [p], [ca.vertcat(*x0_exprs)], ["p"], ["x0"])
     try:
         ode = ode_mx.expand()
         start_fn = start_mx.expand()
     except Exception as exc:  # pragma: no cover - defensive
-        raise BuildError(f"{src}: model {full_name}: CasADi cannot expand the equations: {exc}") \
-            from None
+        raise BuildError(f"{src}: model {full_name}: CasADi cannot expand the equations: {exc}") from None
     free = ode.free_sx() if hasattr(ode, "free_sx") else []
     if len(free):
-        raise BuildError(f"{src}: model {full_name}: equations depend on unknown symbols "
-                         + ", ".join(str(f) for f in free))
+        raise BuildError(
+            f"{src}: model {full_name}: equations depend on unknown symbols " + ", ".join(str(f) for f in free)
+        )
     ode, n_kinks = event_form(ode)
-    alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) \
-        if alg_names else None
-    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars,
-                                      meta, declared)
+    alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) if alg_names else None
+    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared)
     param_vars = _excluded_minima(ode, start_fn, param_vars, input_vars)
     result = ExplicitModel(
         name=full_name.split(".")[-1],
         qualified_name=full_name,
-        description=modelica_string((flat_class.comment or "").strip()
-                                    or _class_comment(lib, full_name)),
+        description=modelica_string((flat_class.comment or "").strip() or _class_comment(lib, full_name)),
         source_file=lib.file_of(full_name),
         parameters=param_vars,
         inputs=input_vars,
@@ -539,8 +579,7 @@ def event_form(ode):
             work[o[0]] = ins[i[0]][i[1]]
         elif op == ca.OP_OUTPUT:
             new_outs[o[0]][o[1]] = work[i[0]]
-        elif op in (ca.OP_FMAX, ca.OP_FMIN) and not (work[i[0]].is_constant()
-                                                    and work[i[1]].is_constant()):
+        elif op in (ca.OP_FMAX, ca.OP_FMIN) and not (work[i[0]].is_constant() and work[i[1]].is_constant()):
             a, b = work[i[0]], work[i[1]]
             mode = ca.SX.sym(f"mode_{len(modes)}")
             modes.append(mode)
@@ -555,8 +594,7 @@ def event_form(ode):
     mode = ca.vertcat(*modes) if modes else ca.SX(0, 1)
     z = ca.vertcat(*indicators) if indicators else ca.SX(0, 1)
     t, x, u, p = ins
-    f = ca.Function(ode.name(), [t, x, u, p, mode], new_outs + [z],
-                    ["t", "x", "u", "p", "mode"], ["xdot", "y", "z"])
+    f = ca.Function(ode.name(), [t, x, u, p, mode], new_outs + [z], ["t", "x", "u", "p", "mode"], ["xdot", "y", "z"])
     return f, len(modes)
 
 
@@ -568,9 +606,12 @@ def _sample_points(param_vars, input_vars, n_x, count=4):
     p0 = np.array([v.start for v in param_vars], dtype=float)
     u0 = np.array([v.start for v in input_vars], dtype=float)
     for _ in range(count):
-        yield (rng.uniform(0.1, 10.0), rng.uniform(-3.0, 3.0, n_x),
-               u0 * (1 + 0.2 * rng.uniform(-1, 1, u0.size)) + rng.uniform(-1, 1, u0.size),
-               p0 * (1 + 0.2 * rng.uniform(-1, 1, p0.size)) + 0.1 * rng.uniform(0, 1, p0.size))
+        yield (
+            rng.uniform(0.1, 10.0),
+            rng.uniform(-3.0, 3.0, n_x),
+            u0 * (1 + 0.2 * rng.uniform(-1, 1, u0.size)) + rng.uniform(-1, 1, u0.size),
+            p0 * (1 + 0.2 * rng.uniform(-1, 1, p0.size)) + 0.1 * rng.uniform(0, 1, p0.size),
+        )
 
 
 def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared):
@@ -587,12 +628,13 @@ def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, me
         zs.append(np.array(ode(t, x, u, p, np.ones(n_kinks))[2]).ravel())
         algs.append(np.array(alg_fn(t, x, u, p)).ravel() if alg_fn is not None else np.zeros(0))
     zs, algs = np.array(zs), np.array(algs)
-    order = sorted(range(len(alg_names)), key=lambda j: declared.index(alg_names[j])
-                   if alg_names[j] in declared else len(declared) + j)
+    order = sorted(
+        range(len(alg_names)),
+        key=lambda j: declared.index(alg_names[j]) if alg_names[j] in declared else len(declared) + j,
+    )
     result = []
     for k in range(n_kinks):
-        match = next((j for j in order if np.allclose(algs[:, j], zs[:, k], rtol=1e-10,
-                                                      atol=1e-12)), None)
+        match = next((j for j in order if np.allclose(algs[:, j], zs[:, k], rtol=1e-10, atol=1e-12)), None)
         if match is not None:
             name = alg_names[match]
             sym = meta.get(name)
@@ -604,8 +646,7 @@ def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, me
             description = "Event indicator of a max/min of the equations (switches at its zero)"
         if any(v.name == name for v in result):
             name = f"_eventIndicator{k + 1}"
-        result.append(Variable(name, "indicator", unit if isinstance(unit, str) else None,
-                               description))
+        result.append(Variable(name, "indicator", unit if isinstance(unit, str) else None, description))
     return result
 
 
@@ -653,8 +694,7 @@ def _find_text(lib: ModelicaLibrary, full_name: str, text: str) -> str:
 
 def _refuse(lib: ModelicaLibrary, full_name: str, text: str, what: str, rule: str):
     where = _find_text(lib, full_name, text)
-    raise BuildError(f"{where}: {what} {ascii(text)} is not allowed in an FMU: {rule} "
-                     f"(model {ascii(full_name)})")
+    raise BuildError(f"{where}: {what} {ascii(text)} is not allowed in an FMU: {rule} (model {ascii(full_name)})")
 
 
 def check_class_name(lib: ModelicaLibrary, full_name: str) -> None:
@@ -662,8 +702,13 @@ def check_class_name(lib: ModelicaLibrary, full_name: str) -> None:
     identifier: C function and file names)."""
     for part in full_name.split("."):
         if not IDENTIFIER.match(part):
-            _refuse(lib, full_name, part, "class name", "use a Modelica identifier of letters, "
-                    "digits and '_' (no quoted names)")
+            _refuse(
+                lib,
+                full_name,
+                part,
+                "class name",
+                "use a Modelica identifier of letters, digits and '_' (no quoted names)",
+            )
 
 
 def check_text(lib: ModelicaLibrary, full_name: str, model: ExplicitModel) -> None:
@@ -686,8 +731,7 @@ def check_text(lib: ModelicaLibrary, full_name: str, model: ExplicitModel) -> No
     for v in model.variables:
         name = v.state if v.kind == "derivative" else v.name
         if not all(IDENTIFIER.match(part) for part in name.split(".")):
-            fail(name, "variable name", "use Modelica identifiers of letters, digits and '_' "
-                 "(no quoted names)")
+            fail(name, "variable name", "use Modelica identifiers of letters, digits and '_' (no quoted names)")
         if not v.description.isprintable():
             fail(v.description, f"description of {name}", "printable text on one line")
         if v.unit is not None:
@@ -700,12 +744,10 @@ def check_text(lib: ModelicaLibrary, full_name: str, model: ExplicitModel) -> No
         for value, what in ((v.start, "start"), (v.min, "min"), (v.max, "max")):
             if value is not None and not math.isfinite(value):
                 fail(name, f"{what} value of", "a finite number")
-        if v.start is not None and ((v.min is not None and v.start < v.min)
-                                    or (v.max is not None and v.start > v.max)):
+        if v.start is not None and ((v.min is not None and v.start < v.min) or (v.max is not None and v.start > v.max)):
             fail(name, "start value of", f"within [{v.min}, {v.max}]")
         if v.start is not None and v.min_excluded and v.start == v.min:
-            fail(name, "start value of", f"greater than its minimum {v.min} (the equations are "
-                 "singular there)")
+            fail(name, "start value of", f"greater than its minimum {v.min} (the equations are singular there)")
 
 
 def _solve_triangular(residuals, unknowns, full_name, src):
@@ -727,15 +769,19 @@ def _solve_triangular(residuals, unknowns, full_name, src):
             if len(deps) > 1:
                 continue
             if not deps:
-                raise BuildError(f"{src}: model {full_name}: equation 0 = {residuals[i]} "
-                                 "determines no unknown (redundant or over-determined equations)")
+                raise BuildError(
+                    f"{src}: model {full_name}: equation 0 = {residuals[i]} "
+                    "determines no unknown (redundant or over-determined equations)"
+                )
             name = deps[0]
             v = unsolved.pop(name)
             jac = ca.jacobian(eqs[i], v)
             if ca.depends_on(jac, v):
-                raise BuildError(f"{src}: model {full_name}: equation 0 = {residuals[i]} is "
-                                 f"nonlinear in {name}; only equations linear in the "
-                                 "variable they determine are supported")
+                raise BuildError(
+                    f"{src}: model {full_name}: equation 0 = {residuals[i]} is "
+                    f"nonlinear in {name}; only equations linear in the "
+                    "variable they determine are supported"
+                )
             value = ca.simplify(-ca.substitute(eqs[i], v, ca.MX(0)) / jac)
             del eqs[i]
             for j in eqs:
@@ -746,13 +792,26 @@ def _solve_triangular(residuals, unknowns, full_name, src):
             progress = True
         if not progress:
             names = ", ".join(unsolved)
-            raise BuildError(f"{src}: model {full_name}: algebraic loop among {names}; only "
-                             "equations that can be solved one at a time are supported")
+            raise BuildError(
+                f"{src}: model {full_name}: algebraic loop among {names}; only "
+                "equations that can be solved one at a time are supported"
+            )
     return solution
 
 
-_ESCAPES = {"'": "'", '"': '"', "?": "?", "\\": "\\", "a": "\a", "b": "\b", "f": "\f",
-            "n": "\n", "r": "\r", "t": "\t", "v": "\v"}
+_ESCAPES = {
+    "'": "'",
+    '"': '"',
+    "?": "?",
+    "\\": "\\",
+    "a": "\a",
+    "b": "\b",
+    "f": "\f",
+    "n": "\n",
+    "r": "\r",
+    "t": "\t",
+    "v": "\v",
+}
 
 
 def modelica_string(text: str) -> str:

@@ -14,6 +14,7 @@ Example
 >>> result.stop_reason, result.columns()[:6]
 ('end_time', ['z', 'vz', 'theta_z', 'theta_measured', 'thrust', 'thrust_effective'])
 """
+
 from __future__ import annotations
 
 from .load import Scenario, apply_overrides, from_dict, load, parse_override, read_toml, resolve_fmu, validate
@@ -27,5 +28,15 @@ def build(scn):
     return _build(scn)
 
 
-__all__ = ["Scenario", "apply_overrides", "build", "from_dict", "load", "parse_override", "read_toml",
-           "resolve_fmu", "run", "validate"]
+__all__ = [
+    "Scenario",
+    "apply_overrides",
+    "build",
+    "from_dict",
+    "load",
+    "parse_override",
+    "read_toml",
+    "resolve_fmu",
+    "run",
+    "validate",
+]

@@ -6,6 +6,7 @@ Every problem of a file is collected and reported at once
 text before it is parsed (size, nesting), so that no input makes the parser
 hang or recurse without bound.
 """
+
 from __future__ import annotations
 
 import copy
@@ -115,8 +116,9 @@ def _bracket_depth(text: str) -> int:
 def parse_toml(text: str, where: str) -> dict:
     """Parse TOML text; every failure is a one-line :class:`ScenarioError`."""
     if len(text) > MAX_FILE_BYTES:
-        raise ScenarioError(f"{where}: {len(text)} characters, expected a scenario of at most "
-                            f"{MAX_FILE_BYTES} characters")
+        raise ScenarioError(
+            f"{where}: {len(text)} characters, expected a scenario of at most {MAX_FILE_BYTES} characters"
+        )
     if _bracket_depth(text) > MAX_NESTING + 2:
         raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
     try:
@@ -155,8 +157,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise ScenarioError(f"--set {text!r}: expected a key TABLE.KEY, e.g. controller.gain")
     value = value.strip()
     if len(value) > S.MAX_STRING:
-        raise ScenarioError(f"--set {key.strip()}: a value of {len(value)} characters, expected at most "
-                            f"{S.MAX_STRING}")
+        raise ScenarioError(f"--set {key.strip()}: a value of {len(value)} characters, expected at most {S.MAX_STRING}")
     try:
         parsed = parse_toml(f"v = {value}", f"--set {key.strip()}")["v"]
     except ScenarioError:
@@ -233,8 +234,10 @@ def validate(raw: dict, path=None, overrides=()) -> Scenario:
             continue
         cls = S.TABLES.get(name)
         if cls is None:
-            problems.append(f"{_where(path, name)}: unknown table, expected one of "
-                            f"{', '.join(list(S.TABLES) + list(S.EXTRA_TABLES))}")
+            problems.append(
+                f"{_where(path, name)}: unknown table, expected one of "
+                f"{', '.join(list(S.TABLES) + list(S.EXTRA_TABLES))}"
+            )
             continue
         if not isinstance(content, dict):
             problems.append(f"{_where(path, name)}: got {type(content).__name__}, expected a table")
@@ -265,8 +268,10 @@ def _cross_checks(t, path) -> list[str]:
         out.append(f"{_where(path, 'observer', 'delay')}: got {ob.delay} s, expected a delay shorter than the run")
     cov = t.get("covariance")
     if cov is not None and cov.axis == "x" and "horizontal" not in t:
-        out.append(f'{_where(path, "covariance", "axis")}: got "x", expected "z" or a [horizontal] table '
-                   "(and the planar plant)")
+        out.append(
+            f'{_where(path, "covariance", "axis")}: got "x", expected "z" or a [horizontal] table '
+            "(and the planar plant)"
+        )
     return out
 
 
@@ -311,8 +316,10 @@ def check_plant(scn: Scenario, fmu: Path) -> None:
             continue
         lo, hi = _bound(var.min), _bound(var.max)
         if lo is not None and value < lo or hi is not None and value > hi:
-            rng = f"{'' if lo is None else f'>= {lo:g}'}{' and ' if lo is not None and hi is not None else ''}" \
-                  f"{'' if hi is None else f'<= {hi:g}'}"
+            rng = (
+                f"{'' if lo is None else f'>= {lo:g}'}{' and ' if lo is not None and hi is not None else ''}"
+                f"{'' if hi is None else f'<= {hi:g}'}"
+            )
             problems.append(f"{where}: got {value:g}, expected {rng} {var.unit or ''}".rstrip())
             continue
         values[name] = value

@@ -1,4 +1,5 @@
 """Running a scenario: build its system, declare its stops, run the master, return the result."""
+
 from __future__ import annotations
 
 from ..errors import ScenarioError, SystemBuildError
@@ -31,10 +32,16 @@ def run(scn, progress=None, *, recorder: Recorder | None = None) -> Result:
     try:
         to_ticks(scn.run.end_time, system.ticks_per_second, "end_time")
     except SystemBuildError:
-        raise ScenarioError(f"{scn.where}: [run] end_time: got {scn.run.end_time!r} s, expected a whole number of "
-                            f"ticks of 1/{system.ticks_per_second} s") from None
+        raise ScenarioError(
+            f"{scn.where}: [run] end_time: got {scn.run.end_time!r} s, expected a whole number of "
+            f"ticks of 1/{system.ticks_per_second} s"
+        ) from None
     stops = [touchdown("plant.z")] if scn.run.stop_on_touchdown else []
-    meta = {"scenario": scn.name, "scenario_file": str(scn.path) if scn.path else None, "seed": scn.seed,
-            "overrides": [_override_text(o) for o in scn.overrides],
-            "parameters": dict(scn.plant.parameters)}
+    meta = {
+        "scenario": scn.name,
+        "scenario_file": str(scn.path) if scn.path else None,
+        "seed": scn.seed,
+        "overrides": [_override_text(o) for o in scn.overrides],
+        "parameters": dict(scn.plant.parameters),
+    }
     return Master(system).run(scn.run.end_time, stops=stops, recorder=recorder, metadata=meta, progress=progress)

@@ -15,6 +15,7 @@ the messages must follow the project's one-line format
 validator of 200 lines does that without a dependency that would itself need
 its errors rewritten.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -110,8 +111,11 @@ class Spec:
                 out[str(k)] = conv
             return out, None
         if self.kind == "resolution":
-            ok = (isinstance(value, list) and len(value) == 2
-                  and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 4096 for v in value))
+            ok = (
+                isinstance(value, list)
+                and len(value) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 4096 for v in value)
+            )
             return (list(value), None) if ok else (None, _got(value))
         if self.kind == "int":
             if not isinstance(value, int) or isinstance(value, bool):
@@ -128,7 +132,7 @@ class Spec:
                 return None, f"got {value!r}"
         hi = self.hi if self.hi is not None else (MAX_INT if self.kind == "int" else MAX_MAGNITUDE)
         lo = self.lo if self.lo is not None else -hi
-        if (conv < lo or (self.lo_open and conv == lo) or conv > hi or (self.hi_open and conv == hi)):
+        if conv < lo or (self.lo_open and conv == lo) or conv > hi or (self.hi_open and conv == hi):
             return None, f"got {_short(value)}"
         return conv, None
 
@@ -143,8 +147,14 @@ def _short(value) -> str:
 
 
 def _got(value) -> str:
-    kind = {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
-            dict: "a table"}.get(type(value), type(value).__name__)
+    kind = {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "an array",
+        dict: "a table",
+    }.get(type(value), type(value).__name__)
     if isinstance(value, (bool, int, float)) or (isinstance(value, str) and len(value) <= 40):
         return f"got {_short(value)}"
     return f"got {kind}"
@@ -185,6 +195,7 @@ class Table:
 
 # --- the tables ----------------------------------------------------------------------
 
+
 @dataclass(kw_only=True)
 class Run(Table):
     NAME = "run"
@@ -192,8 +203,9 @@ class Run(Table):
     end_time: float = key(REQUIRED, "float", "simulated time", "s", lo=0.0, lo_open=True, hi=MAX_END_TIME)
     seed: int = key(0, "int", "seed of every random choice of the run", lo=0, hi=2**32 - 1)
     name: str = key("", "str", "a short description (default: the file name)")
-    ticks_per_second: int | None = key(None, "int", "the tick of the master (default: the coarsest exact one)",
-                                       "1/s", lo=1, hi=MAX_TICKS_PER_SECOND)
+    ticks_per_second: int | None = key(
+        None, "int", "the tick of the master (default: the coarsest exact one)", "1/s", lo=1, hi=MAX_TICKS_PER_SECOND
+    )
     stop_on_touchdown: bool = key(True, "bool", "stop when the height z reaches 0")
 
 
@@ -201,39 +213,52 @@ class Run(Table):
 class Plant(Table):
     NAME = "plant"
     DOC = "The plant FMU and its parameter values."
-    fmu: str = key("VerticalQuadrotor", "str",
-                   "a shipped model (VerticalQuadrotor, PlanarQuadrotor) or the path of an .fmu")
+    fmu: str = key(
+        "VerticalQuadrotor", "str", "a shipped model (VerticalQuadrotor, PlanarQuadrotor) or the path of an .fmu"
+    )
     fmi_version: str = key("2", "choice", "FMI version of a shipped model", choices=("2", "3"))
-    parameters: dict = key({}, "numbers", "FMU parameter values, e.g. {z0 = 10, vz0 = -2}; checked against "
-                                          "the FMU's parameters and their min/max")
+    parameters: dict = key(
+        {},
+        "numbers",
+        "FMU parameter values, e.g. {z0 = 10, vz0 = -2}; checked against the FMU's parameters and their min/max",
+    )
 
 
 @dataclass(kw_only=True)
 class Observer(Table):
     NAME = "observer"
     DOC = "The optical-flow observer: ideal (true theta plus noise) or the rendered camera."
-    kind: str = key("ideal", "choice", "ideal: theta = v/z plus noise; camera: rendered images and OpenCV flow",
-                    choices=("ideal", "camera"))
+    kind: str = key(
+        "ideal",
+        "choice",
+        "ideal: theta = v/z plus noise; camera: rendered images and OpenCV flow",
+        choices=("ideal", "camera"),
+    )
     period: float = key(REQUIRED, "float", "sample period (camera: 1/frame rate)", "s", lo=1e-4, hi=10.0)
     delay: float = key(0.0, "float", "transport delay from capture to the controller", "s", lo=0.0, hi=100.0)
     noise_std: float = key(0.0, "float", "ideal: std of the Gaussian noise on theta", "1/s", lo=0.0, hi=100.0)
-    filter_tau: float = key(0.0, "float", "time constant of a first-order low-pass on theta (0: none)", "s",
-                            lo=0.0, hi=100.0)
+    filter_tau: float = key(
+        0.0, "float", "time constant of a first-order low-pass on theta (0: none)", "s", lo=0.0, hi=100.0
+    )
     resolution: list = key([160, 120], "resolution", "camera: [width, height] in pixels")
     fov_deg: float = key(60.0, "float", "camera: horizontal field of view", "deg", lo=1.0, hi=170.0)
     max_corners: int = key(40, "int", "camera: at most this many Shi-Tomasi corners", lo=1, hi=10000)
     min_corners: int = key(6, "int", "camera: fewer tracked corners give no estimate", lo=3, hi=10000)
-    pixel_noise_std: float = key(0.0, "float", "camera: std of the pixel noise in grey levels", "1",
-                                 lo=0.0, hi=255.0)
+    pixel_noise_std: float = key(0.0, "float", "camera: std of the pixel noise in grey levels", "1", lo=0.0, hi=255.0)
     exposure: float = key(0.0, "float", "camera: motion-blur window", "s", lo=0.0, hi=1.0)
     texture: str | None = key(None, "path", "camera: ground texture image (default: procedural, seeded)")
-    texture_extent: float = key(10.0, "float", "camera: ground width covered by the texture image", "m",
-                                lo=0.0, lo_open=True, hi=1e5)
+    texture_extent: float = key(
+        10.0, "float", "camera: ground width covered by the texture image", "m", lo=0.0, lo_open=True, hi=1e5
+    )
 
     def problems(self):
         if self.min_corners > self.max_corners:
-            return [("min_corners", f"got {self.min_corners} > max_corners = {self.max_corners}, "
-                                    "expected min_corners <= max_corners")]
+            return [
+                (
+                    "min_corners",
+                    f"got {self.min_corners} > max_corners = {self.max_corners}, expected min_corners <= max_corners",
+                )
+            ]
         return []
 
 
@@ -245,22 +270,33 @@ class Controller(Table):
     NAME = "controller"
     DOC = "The divergence controller u_z = K (theta_ref - theta), thrust = m (g + u_z) (the efference copy)."
     kind: str = key("P", "choice", "proportional or proportional-integral", choices=("P", "PI"))
-    gain: float = key(REQUIRED, "float", "proportional gain K (the initial gain with [adaptive])", "m/s",
-                      lo=0.0, lo_open=True, hi=_GAIN_MAX)
+    gain: float = key(
+        REQUIRED,
+        "float",
+        "proportional gain K (the initial gain with [adaptive])",
+        "m/s",
+        lo=0.0,
+        lo_open=True,
+        hi=_GAIN_MAX,
+    )
     integral_gain: float = key(0.0, "float", "I of the PI controller", "m", lo=0.0, hi=_GAIN_MAX)
     theta_ref: float = key(0.0, "float", "set point of theta_z (-c^2 for a landing)", "1/s", lo=-100.0, hi=100.0)
-    period: float | None = key(None, "float", "control period (default: the observer's period)", "s",
-                               lo=1e-4, hi=10.0)
-    mass: float | None = key(None, "float", "mass in the efference copy (default: the plant's m)", "kg",
-                             lo=0.0, lo_open=True, hi=1e4)
+    period: float | None = key(None, "float", "control period (default: the observer's period)", "s", lo=1e-4, hi=10.0)
+    mass: float | None = key(
+        None, "float", "mass in the efference copy (default: the plant's m)", "kg", lo=0.0, lo_open=True, hi=1e4
+    )
     thrust_min: float | None = key(None, "float", "lower saturation of the thrust", "N", lo=-1e5, hi=1e5)
     thrust_max: float | None = key(None, "float", "upper saturation of the thrust", "N", lo=-1e5, hi=1e5)
     actuator_delay: float = key(0.0, "float", "delay from the thrust command to the plant", "s", lo=0.0, hi=100.0)
 
     def problems(self):
         if self.thrust_min is not None and self.thrust_max is not None and self.thrust_min >= self.thrust_max:
-            return [("thrust_min", f"got {self.thrust_min} >= thrust_max = {self.thrust_max}, "
-                                   "expected thrust_min < thrust_max")]
+            return [
+                (
+                    "thrust_min",
+                    f"got {self.thrust_min} >= thrust_max = {self.thrust_max}, expected thrust_min < thrust_max",
+                )
+            ]
         return []
 
 
@@ -279,13 +315,19 @@ class Covariance(Table):
     NAME = "covariance"
     DOC = "The covariance monitor cov(thrust, theta) over the last N samples."
     window: int = key(20, "int", "number of samples N", lo=2, hi=100000)
-    method: str = key("aligned", "choice", "pairing of thrust and theta (see pyco/components/covariance.py)",
-                      choices=("aligned", "current", "theta_past"))
+    method: str = key(
+        "aligned",
+        "choice",
+        "pairing of thrust and theta (see pyco/components/covariance.py)",
+        choices=("aligned", "current", "theta_past"),
+    )
     lag: int = key(1, "int", "theta_past: lag in samples", lo=1, hi=100000)
-    axis: str = key("z", "choice", "loop monitored: z (theta_z, thrust) or x (theta_x, thrust_x; planar plant)",
-                    choices=("z", "x"))
-    pairing_offset: int = key(1, "int", "aligned: pair each thrust with the theta captured this many periods "
-                                        "later", lo=0, hi=1000)
+    axis: str = key(
+        "z", "choice", "loop monitored: z (theta_z, thrust) or x (theta_x, thrust_x; planar plant)", choices=("z", "x")
+    )
+    pairing_offset: int = key(
+        1, "int", "aligned: pair each thrust with the theta captured this many periods later", lo=0, hi=1000
+    )
 
 
 @dataclass(kw_only=True)
@@ -304,15 +346,22 @@ class Adaptive(Table):
     cov_ref: float = key(0.05, "float", "covariance set point", "N/s", lo=-1e3, hi=1e3)
     p: float = key(REQUIRED, "float", "P of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
     i: float = key(REQUIRED, "float", "I of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
-    error_clip: float | None = key(None, "float", "clip |cov_ref - cov| to this value", "N/s",
-                                   lo=0.0, lo_open=True, hi=1e3)
-    error_max: float | None = key(None, "float", "upper bound of cov_ref - cov (= cov_ref: a negative cov "
-                                                 "counts as 0)", "N/s", lo=-1e3, hi=1e3)
+    error_clip: float | None = key(
+        None, "float", "clip |cov_ref - cov| to this value", "N/s", lo=0.0, lo_open=True, hi=1e3
+    )
+    error_max: float | None = key(
+        None, "float", "upper bound of cov_ref - cov (= cov_ref: a negative cov counts as 0)", "N/s", lo=-1e3, hi=1e3
+    )
     gain_min: float = key(0.0, "float", "lower bound of the gain state", "m/s", lo=0.0, hi=_GAIN_MAX)
-    gain_max: float | None = key(None, "float", "upper bound of the gain state", "m/s",
-                                 lo=0.0, lo_open=True, hi=_GAIN_MAX)
-    feedforward: bool = key(False, "bool", "feed-forward of the descent: the gain state is also multiplied by "
-                                           "exp(theta_ref T) each period (the loop's current set point)")
+    gain_max: float | None = key(
+        None, "float", "upper bound of the gain state", "m/s", lo=0.0, lo_open=True, hi=_GAIN_MAX
+    )
+    feedforward: bool = key(
+        False,
+        "bool",
+        "feed-forward of the descent: the gain state is also multiplied by "
+        "exp(theta_ref T) each period (the loop's current set point)",
+    )
 
     def problems(self):
         if self.gain_max is not None and self.gain_min >= self.gain_max:
@@ -325,34 +374,52 @@ class Supervisor(Table):
     NAME = "supervisor"
     DOC = "The supervisor of the landing on the edge of oscillation: hover, landing, final landing."
     landing: bool = key(True, "bool", "land after the hover (false: stop when the hover converges)")
-    landing_method: str = key("adaptive", "choice", "adaptive: the covariance loop keeps the gain on the edge "
-                                                    "during the descent; exponential: the gain is scheduled "
-                                                    "K_h exp(theta_ref t) from the edge gain K_h of the hover, "
-                                                    "the covariance loop off (Ho, de Croon et al.)",
-                              choices=("adaptive", "exponential"))
-    epsilon: float = key(0.005, "float", "hover converged when |cov_ref - cov| < epsilon", "N/s",
-                         lo=0.0, lo_open=True, hi=1e3)
-    start_cov: float | None = key(None, "float", "start the landing when cov >= start_cov instead", "N/s",
-                                  lo=-1e3, hi=1e3)
-    min_hover_time: float = key(0.0, "float", "do not leave the hover before this time", "s", lo=0.0,
-                                hi=MAX_END_TIME)
+    landing_method: str = key(
+        "adaptive",
+        "choice",
+        "adaptive: the covariance loop keeps the gain on the edge "
+        "during the descent; exponential: the gain is scheduled "
+        "K_h exp(theta_ref t) from the edge gain K_h of the hover, "
+        "the covariance loop off (Ho, de Croon et al.)",
+        choices=("adaptive", "exponential"),
+    )
+    epsilon: float = key(
+        0.005, "float", "hover converged when |cov_ref - cov| < epsilon", "N/s", lo=0.0, lo_open=True, hi=1e3
+    )
+    start_cov: float | None = key(
+        None, "float", "start the landing when cov >= start_cov instead", "N/s", lo=-1e3, hi=1e3
+    )
+    min_hover_time: float = key(0.0, "float", "do not leave the hover before this time", "s", lo=0.0, hi=MAX_END_TIME)
     landing_theta_ref: float = key(-0.05, "float", "theta_ref of the landing (-c^2)", "1/s", lo=-100.0, hi=100.0)
-    landing_cov_ref: float | None = key(None, "float", "cov_ref of the landing (default: [adaptive] cov_ref)",
-                                        "N/s", lo=-1e3, hi=1e3)
+    landing_cov_ref: float | None = key(
+        None, "float", "cov_ref of the landing (default: [adaptive] cov_ref)", "N/s", lo=-1e3, hi=1e3
+    )
     ramp_time: float = key(0.0, "float", "ramp of the set-point change", "s", lo=0.0, hi=1e4)
-    gain_min: float = key(0.0, "float", "final landing when the gain drops to this value", "m/s",
-                          lo=0.0, hi=_GAIN_MAX)
-    landing_i: float | None = key(None, "float", "I of the outer loop during the landing (default: [adaptive] i)",
-                                  "s/N", lo=0.0, hi=1e4)
-    hold_time: float = key(0.0, "float", "converged only if the mean cov_ref - cov over this time and over "
-                                         "each of its halves is within epsilon (0: the first sample with "
-                                         "|cov_ref - cov| < epsilon, the paper's criterion; take two "
-                                         "oscillation periods)", "s",
-                           lo=0.0, hi=1e4)
-    gain_tolerance: float = key(1e6, "float", "converged only if the gain's range over the hold time "
-                                             "is within this fraction of its mean", "1", lo=0.0)
-    theta_tolerance: float = key(1e6, "float", "converged only if the mean measured theta over the hold time "
-                                              "is within this of 0", "1/s", lo=0.0)
+    gain_min: float = key(0.0, "float", "final landing when the gain drops to this value", "m/s", lo=0.0, hi=_GAIN_MAX)
+    landing_i: float | None = key(
+        None, "float", "I of the outer loop during the landing (default: [adaptive] i)", "s/N", lo=0.0, hi=1e4
+    )
+    hold_time: float = key(
+        0.0,
+        "float",
+        "converged only if the mean cov_ref - cov over this time and over "
+        "each of its halves is within epsilon (0: the first sample with "
+        "|cov_ref - cov| < epsilon, the paper's criterion; take two "
+        "oscillation periods)",
+        "s",
+        lo=0.0,
+        hi=1e4,
+    )
+    gain_tolerance: float = key(
+        1e6,
+        "float",
+        "converged only if the gain's range over the hold time is within this fraction of its mean",
+        "1",
+        lo=0.0,
+    )
+    theta_tolerance: float = key(
+        1e6, "float", "converged only if the mean measured theta over the hold time is within this of 0", "1/s", lo=0.0
+    )
 
 
 @dataclass(kw_only=True)
@@ -365,8 +432,10 @@ class Estimators(Table):
 
 
 #: every table, in the order of a system's data flow
-TABLES: dict[str, type[Table]] = {t.NAME: t for t in (Run, Plant, Observer, Controller, Horizontal, Covariance,
-                                                      Detector, Adaptive, Supervisor, Estimators)}
+TABLES: dict[str, type[Table]] = {
+    t.NAME: t
+    for t in (Run, Plant, Observer, Controller, Horizontal, Covariance, Detector, Adaptive, Supervisor, Estimators)
+}
 #: tables a scenario must have
 REQUIRED_TABLES = ("run", "observer", "controller")
 #: tables that are always part of the system (their defaults when absent)
@@ -397,19 +466,29 @@ def check_options(table: type[Table], owner: str, **values) -> None:
 
 def markdown() -> str:
     """The schema as Markdown (``docs/scenarios.md`` is this text; a test keeps it in sync)."""
-    lines = ["<!-- generated from pyco/scenario/schema.py by `python -m pyco.scenario.schema`; do not edit -->",
-             "# Scenario files", "",
-             "A scenario is a TOML file with one table per part of the system; a part whose table is absent",
-             "is not in the system. Required tables: " + ", ".join(f"`[{t}]`" for t in REQUIRED_TABLES) + ".",
-             "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in NEEDS.items()) + ".",
-             "Unknown tables and keys are errors. Every problem of a file is reported at once, one line each:",
-             "`pyco: error: FILE: [table] key: what was wrong, expected what` (exit code 2, nothing written).",
-             f"Numbers are finite and at most {MAX_MAGNITUDE:g} in magnitude unless a key says otherwise;",
-             f"strings are at most {MAX_STRING} characters. A `[sweep]` table is read by `pyco sweep`",
-             "(see `pyco/sweep.py`); `pyco run` runs the base point only and says so.", ""]
+    lines = [
+        "<!-- generated from pyco/scenario/schema.py by `python -m pyco.scenario.schema`; do not edit -->",
+        "# Scenario files",
+        "",
+        "A scenario is a TOML file with one table per part of the system; a part whose table is absent",
+        "is not in the system. Required tables: " + ", ".join(f"`[{t}]`" for t in REQUIRED_TABLES) + ".",
+        "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in NEEDS.items()) + ".",
+        "Unknown tables and keys are errors. Every problem of a file is reported at once, one line each:",
+        "`pyco: error: FILE: [table] key: what was wrong, expected what` (exit code 2, nothing written).",
+        f"Numbers are finite and at most {MAX_MAGNITUDE:g} in magnitude unless a key says otherwise;",
+        f"strings are at most {MAX_STRING} characters. A `[sweep]` table is read by `pyco sweep`",
+        "(see `pyco/sweep.py`); `pyco run` runs the base point only and says so.",
+        "",
+    ]
     for name, table in TABLES.items():
-        lines += [f"## `[{name}]`", "", table.DOC, "", "| key | default | unit | expected | meaning |",
-                  "|---|---|---|---|---|"]
+        lines += [
+            f"## `[{name}]`",
+            "",
+            table.DOC,
+            "",
+            "| key | default | unit | expected | meaning |",
+            "|---|---|---|---|---|",
+        ]
         for k, spec in table.specs().items():
             d = table.default(k)
             if d is REQUIRED:
@@ -421,15 +500,20 @@ def markdown() -> str:
             unit = spec.unit if spec.unit and spec.unit != "1" else ""
             lines.append(f"| `{k}` | {dtext} | {unit} | {spec.expected()} | {spec.doc} |")
         lines.append("")
-    lines += ["## Outputs", "",
-              "`pyco run` writes into its output folder:", "",
-              "* `timeseries.csv`: one header row (`time` and the signal names), then one row per event of the",
-              "  master; every value is a float. The main signals come first (`z, vz, theta_z, theta_measured,",
-              "  thrust, ...`), then every other signal by its full name (`component.output`); units are in",
-              "  `summary.json` (`units`).",
-              "* `summary.json`: stop reason, end time, detection, convergence, phases, final values, warnings,",
-              "  the overrides given with `--set`, the effective values of the main settings, units and metadata.",
-              "* `plot.png`: the main signals over time.", ""]
+    lines += [
+        "## Outputs",
+        "",
+        "`pyco run` writes into its output folder:",
+        "",
+        "* `timeseries.csv`: one header row (`time` and the signal names), then one row per event of the",
+        "  master; every value is a float. The main signals come first (`z, vz, theta_z, theta_measured,",
+        "  thrust, ...`), then every other signal by its full name (`component.output`); units are in",
+        "  `summary.json` (`units`).",
+        "* `summary.json`: stop reason, end time, detection, convergence, phases, final values, warnings,",
+        "  the overrides given with `--set`, the effective values of the main settings, units and metadata.",
+        "* `plot.png`: the main signals over time.",
+        "",
+    ]
     return "\n".join(lines)
 
 

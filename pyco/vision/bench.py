@@ -15,6 +15,7 @@ Speed: frames per second of :class:`~pyco.vision.component.CameraObserver`
 steps (render + estimate) along a descent, at 160 x 120 and 320 x 240, on one
 core (``cv2.setNumThreads(1)``).
 """
+
 from __future__ import annotations
 
 import math
@@ -80,11 +81,11 @@ def error_stats(truth: np.ndarray, est: np.ndarray) -> dict:
     (0 if every truth is 0), ``bias = mean(e)``, ``rmse = sqrt(mean(e**2))``.
     """
     e = est - truth
-    den = float(np.sum(truth ** 2))
+    den = float(np.sum(truth**2))
     return {
         "bias_rel": float(np.sum(e * truth) / den) if den > 0 else 0.0,
         "bias": float(np.mean(e)) if len(e) else 0.0,
-        "rmse": float(np.sqrt(np.mean(e ** 2))) if len(e) else 0.0,
+        "rmse": float(np.sqrt(np.mean(e**2))) if len(e) else 0.0,
         "n": int(len(e)),
     }
 
@@ -94,7 +95,12 @@ def select(rows: np.ndarray, zlo: float, zhi: float, theta_max: float, *, closed
     ``|theta_z|, |theta_x| <= theta_max``; also the number of cases selected
     before dropping the invalid ones."""
     z, tz, tx, valid = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 5]
-    m = (z >= zlo) & ((z <= zhi) if closed else (z < zhi)) & (np.abs(tz) <= theta_max + 1e-12) & (np.abs(tx) <= theta_max + 1e-12)
+    m = (
+        (z >= zlo)
+        & ((z <= zhi) if closed else (z < zhi))
+        & (np.abs(tz) <= theta_max + 1e-12)
+        & (np.abs(tx) <= theta_max + 1e-12)
+    )
     return rows[m & (valid > 0)], int(np.count_nonzero(m))
 
 
@@ -105,8 +111,7 @@ def frames_per_second(resolution, *, frames: int = 600, texture_seed: int = 0) -
     theta_x = 0.1 1/s, at 30 frames/s; the first (untimed) frames warm the
     renderer's caches.
     """
-    cam = CameraObserver("camera", 1.0 / FRAME_RATE, resolution=tuple(resolution),
-                         texture_seed=texture_seed)
+    cam = CameraObserver("camera", 1.0 / FRAME_RATE, resolution=tuple(resolution), texture_seed=texture_seed)
     cam.reset()
     z0, theta_z, theta_x = 20.0, -0.3, 0.1
 
@@ -142,8 +147,11 @@ def run_bench(*, frames: int = 600) -> dict:
     # relative error at theta_z = -0.5 and +0.5 (the candidates differ by even powers of theta_z,
     # which the gain bias sum(e theta)/sum(theta^2) cannot see)
     out["relations"] = {}
-    for name, fn in (("(1 - s)/dt", lambda s: (1.0 - s) / dt), ("-ln(s)/dt", lambda s: -np.log(s) / dt),
-                     ("(1/s - 1)/dt", lambda s: (1.0 / s - 1.0) / dt)):
+    for name, fn in (
+        ("(1 - s)/dt", lambda s: (1.0 - s) / dt),
+        ("-ln(s)/dt", lambda s: -np.log(s) / dt),
+        ("(1/s - 1)/dt", lambda s: (1.0 / s - 1.0) / dt),
+    ):
         est = fn(s)
         out["relations"][name] = tuple(float(np.mean(est[allv[:, 1] == th]) / th - 1.0) for th in (-0.5, 0.5))
     for theta_max in (SUMMARY_THETA, 0.5):

@@ -30,6 +30,7 @@ theta_z gain bias measured 2.6 % with ``lod_bias=0`` against 1.6 % with 1 at
 ending at the frame instant; pixel noise is Gaussian, added before the
 8-bit quantization.
 """
+
 from __future__ import annotations
 
 import math
@@ -70,15 +71,20 @@ class Camera:
 
     def __post_init__(self):
         res = self.resolution
-        if (not isinstance(res, (tuple, list)) or len(res) != 2
-                or not all(isinstance(r, (int, np.integer)) and not isinstance(r, bool) for r in res)
-                or min(res) < 16):
+        if (
+            not isinstance(res, (tuple, list))
+            or len(res) != 2
+            or not all(isinstance(r, (int, np.integer)) and not isinstance(r, bool) for r in res)
+            or min(res) < 16
+        ):
             raise ValueError(f"resolution must be two integers (width, height) of at least 16 pixels, got {res!r}")
         object.__setattr__(self, "resolution", (int(res[0]), int(res[1])))
         if not (_is_number(self.fov_deg) and 0.0 < self.fov_deg < 180.0):
             raise ValueError(f"fov_deg must be a number of degrees in (0, 180), got {self.fov_deg!r}")
         if not (_is_number(self.pixel_noise_std) and self.pixel_noise_std >= 0):
-            raise ValueError(f"pixel_noise_std must be a non-negative number of grey levels, got {self.pixel_noise_std!r}")
+            raise ValueError(
+                f"pixel_noise_std must be a non-negative number of grey levels, got {self.pixel_noise_std!r}"
+            )
         if not (_is_number(self.exposure) and self.exposure >= 0):
             raise ValueError(f"exposure must be a non-negative number of seconds, got {self.exposure!r}")
 
@@ -161,17 +167,17 @@ class Renderer:
         camera, texture = self.camera, self.texture
         w, h = camera.resolution
         cx, cy = camera.center
-        g = z / camera.focal_px                  # ground-sample distance, m per pixel
+        g = z / camera.focal_px  # ground-sample distance, m per pixel
         acc = np.full((h, w), texture.mean, dtype=np.float32)
         tmp = self._tmp
         for k, layer in enumerate(texture.layers):
             nlev = len(layer.levels)
             lod = math.log2(g / layer.texel) + self.lod_bias  # level of detail: log2(level-0 texels per pixel)
-            if lod >= nlev:                      # finer than every level: its mean, 0
+            if lod >= nlev:  # finer than every level: its mean, 0
                 continue
             if lod <= 0:
                 picks = ((0, 1.0),)
-            else:                                # trilinear: blend the two nearest levels
+            else:  # trilinear: blend the two nearest levels
                 l0 = int(lod)
                 frac = lod - l0
                 picks = ((l0, 1.0 - frac), (l0 + 1, frac))
@@ -188,14 +194,28 @@ class Renderer:
                 bu = (((x - cx * g) / layer.texel + 0.5) / scale - 0.5) % tw
                 qmin = (((y + cy * g) / layer.texel + 0.5) / scale - 0.5 - a * (h - 1)) % th
                 m = np.array([[a, 0.0, bu], [0.0, -a, qmin + a * (h - 1)]])
-                cv2.warpAffine(self._tile(k, level), m, (w, h), dst=tmp,
-                               flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                               borderMode=cv2.BORDER_REPLICATE)
+                cv2.warpAffine(
+                    self._tile(k, level),
+                    m,
+                    (w, h),
+                    dst=tmp,
+                    flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                    borderMode=cv2.BORDER_REPLICATE,
+                )
                 cv2.scaleAdd(tmp, weight, acc, dst=acc)
         return acc
 
-    def render(self, x: float, z: float, *, y: float = 0.0, vx: float = 0.0, vz: float = 0.0,
-               vy: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
+    def render(
+        self,
+        x: float,
+        z: float,
+        *,
+        y: float = 0.0,
+        vx: float = 0.0,
+        vz: float = 0.0,
+        vy: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
         """8-bit image at the end of the exposure; see :func:`render`."""
         camera = self.camera
         e = camera.exposure
@@ -211,7 +231,7 @@ class Renderer:
         else:
             img = np.zeros((camera.height, camera.width), np.float32)
             for i in range(n):
-                dt = e * (1.0 - (i + 0.5) / n)   # time before the frame instant
+                dt = e * (1.0 - (i + 0.5) / n)  # time before the frame instant
                 img += self.render_float(x - vx * dt, z - vz * dt, y - vy * dt)
             img *= 1.0 / n
         if camera.pixel_noise_std > 0:
@@ -222,9 +242,18 @@ class Renderer:
         return cv2.addWeighted(img, 1.0, img, 0.0, 0.0, dtype=cv2.CV_8U)
 
 
-def render(camera: Camera, texture: GroundTexture, x: float, z: float, *, y: float = 0.0,
-           vx: float = 0.0, vz: float = 0.0, vy: float = 0.0,
-           rng: np.random.Generator | None = None) -> np.ndarray:
+def render(
+    camera: Camera,
+    texture: GroundTexture,
+    x: float,
+    z: float,
+    *,
+    y: float = 0.0,
+    vx: float = 0.0,
+    vz: float = 0.0,
+    vy: float = 0.0,
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
     """Render the 8-bit image taken at the end of the exposure at ``(x, y, z)``.
 
     With ``camera.exposure > 0`` the image is the mean of sub-frames taken at

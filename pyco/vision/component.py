@@ -10,6 +10,7 @@ delay is not modelled here: the master releases the outputs ``delay``
 seconds after the frame through a delayed connection, and a low-pass filter,
 if wanted, is a separate component.
 """
+
 from __future__ import annotations
 
 import functools
@@ -114,31 +115,51 @@ class CameraObserver(Component):
 
     inputs = ("x", "z", "vx", "vz")
     outputs = ("theta_z", "theta_x", "tracked", "inlier_ratio", "residual", "valid")
-    units = {"theta_z": "1/s", "theta_x": "1/s", "tracked": "1", "inlier_ratio": "1",
-             "residual": "1", "valid": "1"}
+    units = {"theta_z": "1/s", "theta_x": "1/s", "tracked": "1", "inlier_ratio": "1", "residual": "1", "valid": "1"}
 
-    def __init__(self, name, period, offset=0.0, *, resolution=tuple(_Table.default("resolution")),
-                 fov_deg=_Table.default("fov_deg"), max_corners=_Table.default("max_corners"),
-                 min_corners=_Table.default("min_corners"), pixel_noise_std=_Table.default("pixel_noise_std"),
-                 exposure=_Table.default("exposure"), texture=None, texture_extent=_Table.default("texture_extent"), texture_seed=0, seed=0,
-                 redetect_below=None, lod_bias=LOD_BIAS, prime=True, **flow_options):
+    def __init__(
+        self,
+        name,
+        period,
+        offset=0.0,
+        *,
+        resolution=tuple(_Table.default("resolution")),
+        fov_deg=_Table.default("fov_deg"),
+        max_corners=_Table.default("max_corners"),
+        min_corners=_Table.default("min_corners"),
+        pixel_noise_std=_Table.default("pixel_noise_std"),
+        exposure=_Table.default("exposure"),
+        texture=None,
+        texture_extent=_Table.default("texture_extent"),
+        texture_seed=0,
+        seed=0,
+        redetect_below=None,
+        lod_bias=LOD_BIAS,
+        prime=True,
+        **flow_options,
+    ):
         super().__init__(name, period, offset)
         unknown = sorted(set(flow_options) - set(_FLOW_KEYS))
         if unknown:
-            raise TypeError(f"{name}: unknown option(s) {', '.join(unknown)}; "
-                            f"known flow options: {', '.join(_FLOW_KEYS)}")
+            raise TypeError(
+                f"{name}: unknown option(s) {', '.join(unknown)}; known flow options: {', '.join(_FLOW_KEYS)}"
+            )
         try:
             if isinstance(resolution, list):
                 resolution = tuple(resolution)
-            self.camera = Camera(resolution=resolution, fov_deg=fov_deg,
-                                 pixel_noise_std=pixel_noise_std, exposure=exposure)
+            self.camera = Camera(
+                resolution=resolution, fov_deg=fov_deg, pixel_noise_std=pixel_noise_std, exposure=exposure
+            )
             self.options = FlowOptions(max_corners=max_corners, min_corners=min_corners, **flow_options)
             if not (isinstance(lod_bias, (int, float)) and math.isfinite(lod_bias) and lod_bias >= 0):
                 raise ValueError(f"lod_bias must be a non-negative number of octaves, got {lod_bias!r}")
             if redetect_below is not None and not (
-                    isinstance(redetect_below, int) and self.options.min_corners <= redetect_below):
-                raise ValueError(f"redetect_below must be None or an integer >= min_corners "
-                                 f"({self.options.min_corners}), got {redetect_below!r}")
+                isinstance(redetect_below, int) and self.options.min_corners <= redetect_below
+            ):
+                raise ValueError(
+                    f"redetect_below must be None or an integer >= min_corners "
+                    f"({self.options.min_corners}), got {redetect_below!r}"
+                )
             if not isinstance(texture_seed, (int, np.integer)) or isinstance(texture_seed, bool):
                 raise ValueError(f"texture_seed must be an integer, got {texture_seed!r}")
             if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
@@ -171,9 +192,8 @@ class CameraObserver(Component):
 
     def step(self, t, u):
         x, z, vx, vz = (float(v) for v in u)
-        if not (math.isfinite(x) and math.isfinite(z) and z > MIN_HEIGHT
-                and math.isfinite(vx) and math.isfinite(vz)):
-            self._prev_img = None               # no ground in view: the next frame starts afresh
+        if not (math.isfinite(x) and math.isfinite(z) and z > MIN_HEIGHT and math.isfinite(vx) and math.isfinite(vz)):
+            self._prev_img = None  # no ground in view: the next frame starts afresh
             self._points = None
             return self._none()
         if self.prime and self._prev_t is None:
@@ -188,8 +208,15 @@ class CameraObserver(Component):
         if prev is None or not t > prev_t:
             self._points = None
             return self._none()
-        est = estimate_flow(prev, img, t - prev_t, self.camera.focal_px, center=self.camera.center,
-                            options=self.options, points=self._points)
+        est = estimate_flow(
+            prev,
+            img,
+            t - prev_t,
+            self.camera.focal_px,
+            center=self.camera.center,
+            options=self.options,
+            points=self._points,
+        )
         if self.redetect_below is not None and est.valid and len(est.points) >= self.redetect_below:
             self._points = est.points
         else:

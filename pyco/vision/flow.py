@@ -34,6 +34,7 @@ for constant velocity (0.8 %).  ``(1 - s)/dt`` is used; its bias for a
 constant-theta_z descent is ``-theta_z dt/2`` relative, second order in the
 change of v_z/z over one frame.  The divergence is ``D = -theta_z``.
 """
+
 from __future__ import annotations
 
 import math
@@ -50,9 +51,9 @@ _RAYLEIGH_MEDIAN = math.sqrt(2.0 * math.log(2.0))
 
 def _r2_dither(n: int) -> np.ndarray:
     """First ``n`` points of the R2 low-discrepancy sequence, centred: ``(n, 1, 2)`` in [-0.5, 0.5)."""
-    g = 1.32471795724474602596                   # plastic number, root of x**3 = x + 1
+    g = 1.32471795724474602596  # plastic number, root of x**3 = x + 1
     i = np.arange(1, n + 1)[:, None]
-    return (np.mod(0.5 + i * np.array([1 / g, 1 / g ** 2]), 1.0) - 0.5).astype(np.float32).reshape(n, 1, 2)
+    return (np.mod(0.5 + i * np.array([1 / g, 1 / g**2]), 1.0) - 0.5).astype(np.float32).reshape(n, 1, 2)
 
 
 #: sub-pixel start offsets of detected corners (see FlowOptions.dither)
@@ -127,8 +128,12 @@ class FlowOptions:
 
         def _pos(name, allow_zero=False):
             v = getattr(self, name)
-            ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
-                and math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
+            ok = (
+                isinstance(v, (int, float, np.floating, np.integer))
+                and not isinstance(v, bool)
+                and math.isfinite(v)
+                and (v >= 0 if allow_zero else v > 0)
+            )
             if not ok:
                 raise ValueError(f"{name} must be a {'non-negative' if allow_zero else 'positive'} number, got {v!r}")
 
@@ -211,8 +216,7 @@ def detect_corners(img: np.ndarray, options: FlowOptions = FlowOptions()) -> np.
         ``(n, 1, 2)`` float32 pixel positions, ``n <= options.max_corners``.
     """
     md = options.min_distance if options.min_distance is not None else img.shape[1] / 16.0
-    pts = cv2.goodFeaturesToTrack(img, options.max_corners, options.quality_level, md,
-                                  blockSize=options.block_size)
+    pts = cv2.goodFeaturesToTrack(img, options.max_corners, options.quality_level, md, blockSize=options.block_size)
     if pts is None:
         return np.empty((0, 1, 2), np.float32)
     pts = pts.astype(np.float32, copy=False)
@@ -221,8 +225,7 @@ def detect_corners(img: np.ndarray, options: FlowOptions = FlowOptions()) -> np.
     return pts
 
 
-def track(prev_img: np.ndarray, img: np.ndarray, points: np.ndarray,
-          options: FlowOptions = FlowOptions()) -> tuple:
+def track(prev_img: np.ndarray, img: np.ndarray, points: np.ndarray, options: FlowOptions = FlowOptions()) -> tuple:
     """Pyramidal Lucas-Kanade with a forward-backward check.
 
     Parameters
@@ -244,12 +247,20 @@ def track(prev_img: np.ndarray, img: np.ndarray, points: np.ndarray,
         return e, e
     win = (options.win_size, options.win_size)
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, options.lk_iterations, options.lk_epsilon)
-    p1, st1, _ = cv2.calcOpticalFlowPyrLK(prev_img, img, points, None, winSize=win,
-                                          maxLevel=options.max_level, criteria=crit)
+    p1, st1, _ = cv2.calcOpticalFlowPyrLK(
+        prev_img, img, points, None, winSize=win, maxLevel=options.max_level, criteria=crit
+    )
     # backward, from the forward result, starting at the original corner
-    p0b, st0, _ = cv2.calcOpticalFlowPyrLK(img, prev_img, p1, points.copy(), winSize=win,
-                                           maxLevel=options.max_level, criteria=crit,
-                                           flags=cv2.OPTFLOW_USE_INITIAL_FLOW)
+    p0b, st0, _ = cv2.calcOpticalFlowPyrLK(
+        img,
+        prev_img,
+        p1,
+        points.copy(),
+        winSize=win,
+        maxLevel=options.max_level,
+        criteria=crit,
+        flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+    )
     p0 = points.reshape(-1, 2)
     p1 = p1.reshape(-1, 2)
     fb = np.hypot(*(p0b.reshape(-1, 2) - p0).T)
@@ -259,8 +270,7 @@ def track(prev_img: np.ndarray, img: np.ndarray, points: np.ndarray,
     return p0[ok], p1[ok]
 
 
-def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple,
-                   options: FlowOptions = FlowOptions()) -> tuple:
+def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple, options: FlowOptions = FlowOptions()) -> tuple:
     """Robust least-squares fit of the linear flow model, in pixels.
 
     Fits ``p1 - p0 = A + B (p0 - center)`` (``A`` 2-vector, ``B`` 2 x 2; the
@@ -307,13 +317,13 @@ def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple,
         Xi = X[inl]
         try:
             coef = np.linalg.solve(Xi.T @ Xi, Xi.T @ Y[inl])
-        except np.linalg.LinAlgError:           # corners on a line: no fit
+        except np.linalg.LinAlgError:  # corners on a line: no fit
             return None, inl, 0.0
         res = X @ coef
         res -= Y
         r2 = np.einsum("ij,ij->i", res, res)
-        ri = np.sort(r2)                         # all corners: no shrinking by trimming
-        med = math.sqrt(0.5 * (ri[(n - 1) // 2] + ri[n // 2]))   # median residual norm
+        ri = np.sort(r2)  # all corners: no shrinking by trimming
+        med = math.sqrt(0.5 * (ri[(n - 1) // 2] + ri[n // 2]))  # median residual norm
         thr = max(options.outlier_k * med / _RAYLEIGH_MEDIAN, options.outlier_floor)
         new = r2 <= thr * thr
         if np.array_equal(new, inl):
@@ -326,9 +336,16 @@ def fit_flow_field(p0: np.ndarray, p1: np.ndarray, center: tuple,
     return coef, inl, rms
 
 
-def estimate_flow(prev_img: np.ndarray, img: np.ndarray, dt: float, focal_px: float, *,
-                  center: tuple | None = None, options: FlowOptions = FlowOptions(),
-                  points: np.ndarray | None = None) -> FlowEstimate:
+def estimate_flow(
+    prev_img: np.ndarray,
+    img: np.ndarray,
+    dt: float,
+    focal_px: float,
+    *,
+    center: tuple | None = None,
+    options: FlowOptions = FlowOptions(),
+    points: np.ndarray | None = None,
+) -> FlowEstimate:
     """Estimate theta_z = v_z/z and theta_x = v_x/z from two frames.
 
     Corners are detected in ``prev_img`` (unless ``points`` are given),

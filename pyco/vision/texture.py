@@ -17,6 +17,7 @@ tile period).  Level ``l`` of the pyramid averages ``2**l x 2**l`` level-0
 texels, so its texel ``j`` is centred at level-0 coordinate
 ``2**l j + (2**l - 1)/2``.
 """
+
 from __future__ import annotations
 
 import math
@@ -187,9 +188,15 @@ def bandpass_tile(rng: np.random.Generator, size: int, wavelength: float, octave
     return tile / tile.std()
 
 
-def procedural_texture(seed: int = 0, *, layers: int = PROCEDURAL_LAYERS, texel: float = PROCEDURAL_TEXEL,
-                       ratio: int = PROCEDURAL_RATIO, tile: int = PROCEDURAL_TILE,
-                       contrast: float = PROCEDURAL_CONTRAST) -> GroundTexture:
+def procedural_texture(
+    seed: int = 0,
+    *,
+    layers: int = PROCEDURAL_LAYERS,
+    texel: float = PROCEDURAL_TEXEL,
+    ratio: int = PROCEDURAL_RATIO,
+    tile: int = PROCEDURAL_TILE,
+    contrast: float = PROCEDURAL_CONTRAST,
+) -> GroundTexture:
     """The default seeded, multi-scale ground texture.
 
     Layer ``k`` (``k = 0 .. layers-1``) has texel size ``texel * ratio**k``
@@ -220,7 +227,7 @@ def procedural_texture(seed: int = 0, *, layers: int = PROCEDURAL_LAYERS, texel:
     out = []
     for k in range(layers):
         t = bandpass_tile(rng, tile, PROCEDURAL_WAVELENGTH, octaves) * contrast
-        out.append(Layer(texel=texel * ratio ** k, levels=mip_pyramid(t, max_levels=PROCEDURAL_LEVELS)))
+        out.append(Layer(texel=texel * ratio**k, levels=mip_pyramid(t, max_levels=PROCEDURAL_LEVELS)))
     return GroundTexture(layers=tuple(out), mean=GROUND_MEAN)
 
 

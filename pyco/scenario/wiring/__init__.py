@@ -19,6 +19,7 @@ A component input that no part drives keeps its declared default (the
 controller's gain without ``[adaptive]``, its set point without
 ``[supervisor]``): the master wires it to a recorded constant.
 """
+
 from __future__ import annotations
 
 from ...errors import ScenarioError
@@ -26,9 +27,16 @@ from . import adaptive, controller, covariance, detector, estimators, horizontal
 from .board import Board, build_board
 
 #: the parts, in the order they are wired
-PARTS = (("observer", observer.wire), ("controller", controller.wire), ("horizontal", horizontal.wire),
-         ("covariance", covariance.wire), ("adaptive", adaptive.wire), ("detector", detector.wire),
-         ("supervisor", supervisor.wire), ("estimators", estimators.wire))
+PARTS = (
+    ("observer", observer.wire),
+    ("controller", controller.wire),
+    ("horizontal", horizontal.wire),
+    ("covariance", covariance.wire),
+    ("adaptive", adaptive.wire),
+    ("detector", detector.wire),
+    ("supervisor", supervisor.wire),
+    ("estimators", estimators.wire),
+)
 
 
 def build(scn):

@@ -1,4 +1,5 @@
 """``[adaptive]``: the adaptive gain driving the monitored loop's ``gain`` input."""
+
 from __future__ import annotations
 
 from ...components.adaptive import AdaptiveGain
@@ -10,16 +11,36 @@ def wire(b: Board) -> None:
     gain0 = b.scn.controller.gain if b.axis == "z" else b.scn.horizontal.gain
     # the loop's set point, for the feed-forward (a supervisor, if any, connects its own)
     theta_ref = b.scn.controller.theta_ref if b.axis == "z" else 0.0
-    gain = AdaptiveGain("adaptive", b.period, gain0=gain0, p=ad.p, i=ad.i, cov_ref=ad.cov_ref,
-                        error_clip=ad.error_clip, error_max=ad.error_max, gain_min=ad.gain_min, gain_max=ad.gain_max,
-                        feedforward=ad.feedforward, theta_ref=theta_ref)
+    gain = AdaptiveGain(
+        "adaptive",
+        b.period,
+        gain0=gain0,
+        p=ad.p,
+        i=ad.i,
+        cov_ref=ad.cov_ref,
+        error_clip=ad.error_clip,
+        error_max=ad.error_max,
+        gain_min=ad.gain_min,
+        gain_max=ad.gain_max,
+        feedforward=ad.feedforward,
+        theta_ref=theta_ref,
+    )
     if b.loop_command.endswith("vz_cmd"):  # a velocity loop: K in m, cov(v_z', theta) in m/s2
         gain.units = {"gain": "m", "gain_state": "m", "cov_error": "m/s2"}
         gain.input_units = {**gain.input_units, "cov": "m/s2", "cov_ref": "m/s2", "i": "s2/m"}
     b.add(gain)
     b.connect("adaptive.cov", "cov.cov")
     b.connect(f"{b.loop}.gain", "adaptive.gain")
-    b.main.update({"gain_state": "adaptive.gain_state", "cov_error": "adaptive.cov_error",
-                   "cov_ref": "adaptive.cov_ref"})
-    b.settings.update({"cov_ref": ad.cov_ref, "p": ad.p, "i": ad.i, "gain_min": ad.gain_min,
-                       "gain_max": ad.gain_max, "feedforward": ad.feedforward})
+    b.main.update(
+        {"gain_state": "adaptive.gain_state", "cov_error": "adaptive.cov_error", "cov_ref": "adaptive.cov_ref"}
+    )
+    b.settings.update(
+        {
+            "cov_ref": ad.cov_ref,
+            "p": ad.p,
+            "i": ad.i,
+            "gain_min": ad.gain_min,
+            "gain_max": ad.gain_max,
+            "feedforward": ad.feedforward,
+        }
+    )

@@ -1,4 +1,5 @@
 """The board the parts of a scenario are wired on: plant, components, connections, main signals."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -92,13 +93,19 @@ class Board:
 
     def system(self) -> System:
         try:
-            return System(self.plant, self.components, self.connections,
-                          ticks_per_second=self.scn.run.ticks_per_second, main=self.main,
-                          parameters=self.settings)
+            return System(
+                self.plant,
+                self.components,
+                self.connections,
+                ticks_per_second=self.scn.run.ticks_per_second,
+                main=self.main,
+                parameters=self.settings,
+            )
         except SystemBuildError as exc:
             # the one way a valid scenario fails here: a period or delay that is not whole ticks
-            raise ScenarioError(f"{self.scn.where}: [run] ticks_per_second = {self.scn.run.ticks_per_second}: "
-                                f"{exc}") from None
+            raise ScenarioError(
+                f"{self.scn.where}: [run] ticks_per_second = {self.scn.run.ticks_per_second}: {exc}"
+            ) from None
 
 
 def build_board(scn) -> Board:
@@ -113,14 +120,17 @@ def build_board(scn) -> Board:
         raise ScenarioError(f"{scn.where}: [plant]: {exc}") from None
     planar = scn.has("horizontal")
     if planar and "thrust_x" not in plant.inputs:
-        raise ScenarioError(f"{scn.where}: [horizontal]: needs a planar plant (PlanarQuadrotor), "
-                            f"{fmu.name} has no input thrust_x")
+        raise ScenarioError(
+            f"{scn.where}: [horizontal]: needs a planar plant (PlanarQuadrotor), {fmu.name} has no input thrust_x"
+        )
     if planar and "thrust" not in plant.inputs:
         raise ScenarioError(f"{scn.where}: [horizontal]: needs a thrust-controlled planar plant")
     for needed in ("z", "vz"):
         if needed not in plant.outputs:
-            raise ScenarioError(f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "
-                                "quadrotor plant with outputs z and vz")
+            raise ScenarioError(
+                f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "
+                "quadrotor plant with outputs z and vz"
+            )
     ct, ob = scn.controller, scn.observer
     mass = ct.mass if ct.mass is not None else plant.parameter("m")
     period = ct.period if ct.period is not None else ob.period
@@ -128,7 +138,15 @@ def build_board(scn) -> Board:
     board.main.update({"z": "plant.z", "vz": "plant.vz"})
     if planar:
         board.main.update({"x": "plant.x", "vx": "plant.vx"})
-    board.settings.update({"plant": fmu.stem, **{k: v for k, v in scn.plant.parameters.items()},
-                           "observer": ob.kind, "observer_period": ob.period, "delay": ob.delay,
-                           "period": period, "mass": mass})
+    board.settings.update(
+        {
+            "plant": fmu.stem,
+            **{k: v for k, v in scn.plant.parameters.items()},
+            "observer": ob.kind,
+            "observer_period": ob.period,
+            "delay": ob.delay,
+            "period": period,
+            "mass": mass,
+        }
+    )
     return board

@@ -5,6 +5,7 @@ m (g + K e), the efference copy in N); a velocity-commanded plant (input
 ``vz_cmd``, the paper's robot) gets the velocity controller v_z' = K e, whose
 command is bounded by the plant's own ``vz_cmd_max``.
 """
+
 from __future__ import annotations
 
 from ...components.controller import DivergenceController
@@ -16,21 +17,41 @@ from .board import Board
 def wire(b: Board) -> None:
     ct = b.scn.controller
     if "thrust" in b.plant.inputs:
-        b.add(DivergenceController("controller", b.period, kind=ct.kind, gain=ct.gain,
-                                   integral_gain=ct.integral_gain, theta_ref=ct.theta_ref, mass=b.mass, g=b.g,
-                                   thrust_min=ct.thrust_min, thrust_max=ct.thrust_max))
+        b.add(
+            DivergenceController(
+                "controller",
+                b.period,
+                kind=ct.kind,
+                gain=ct.gain,
+                integral_gain=ct.integral_gain,
+                theta_ref=ct.theta_ref,
+                mass=b.mass,
+                g=b.g,
+                thrust_min=ct.thrust_min,
+                thrust_max=ct.thrust_max,
+            )
+        )
         b.command = "controller.thrust"
         b.connect("plant.thrust", b.command, ct.actuator_delay)
         b.main.update({"theta_measured": "controller.theta", "thrust": b.command})
         if "thrust_effective" in b.plant.outputs:
             b.main["thrust_effective"] = "plant.thrust_effective"
     elif "vz_cmd" in b.plant.inputs:
-        bad = [k for k, v in (("kind", ct.kind != "P"), ("thrust_min", ct.thrust_min is not None),
-                              ("thrust_max", ct.thrust_max is not None), ("integral_gain", ct.integral_gain != 0))
-               if v]
+        bad = [
+            k
+            for k, v in (
+                ("kind", ct.kind != "P"),
+                ("thrust_min", ct.thrust_min is not None),
+                ("thrust_max", ct.thrust_max is not None),
+                ("integral_gain", ct.integral_gain != 0),
+            )
+            if v
+        ]
         if bad:
-            raise ScenarioError(f"{b.where('controller', bad[0])}: not used by a velocity-commanded plant "
-                                f"({b.plant.path.name} has the input vz_cmd), expected it unset (kind = \"P\")")
+            raise ScenarioError(
+                f"{b.where('controller', bad[0])}: not used by a velocity-commanded plant "
+                f'({b.plant.path.name} has the input vz_cmd), expected it unset (kind = "P")'
+            )
         vmax = b.plant.parameter("vz_cmd_max") if "vz_cmd_max" in b.plant.variables else None
         b.add(VelocityController("controller", b.period, gain=ct.gain, theta_ref=ct.theta_ref, vz_cmd_max=vmax))
         b.command = "controller.vz_cmd"
@@ -39,9 +60,18 @@ def wire(b: Board) -> None:
         if "thrust" in b.plant.outputs:
             b.main["thrust"] = "plant.thrust"
     else:
-        raise ScenarioError(f"{b.where('plant', 'fmu')}: {b.plant.path.name} has neither a thrust nor a vz_cmd "
-                            f"input (inputs: {', '.join(b.plant.inputs)}), expected a quadrotor plant")
+        raise ScenarioError(
+            f"{b.where('plant', 'fmu')}: {b.plant.path.name} has neither a thrust nor a vz_cmd "
+            f"input (inputs: {', '.join(b.plant.inputs)}), expected a quadrotor plant"
+        )
     b.connect("controller.theta", b.measurement, b.delay)
     b.main.update({"theta_ref": "controller.theta_ref", "gain": "controller.gain"})
-    b.settings.update({"gain": ct.gain, "theta_ref": ct.theta_ref, "controller": ct.kind,
-                       "integral_gain": ct.integral_gain, "command": b.command.split(".")[1]})
+    b.settings.update(
+        {
+            "gain": ct.gain,
+            "theta_ref": ct.theta_ref,
+            "controller": ct.kind,
+            "integral_gain": ct.integral_gain,
+            "command": b.command.split(".")[1],
+        }
+    )

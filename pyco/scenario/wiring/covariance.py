@@ -1,4 +1,5 @@
 """``[covariance]``: the covariance monitor of the loop named by ``axis``."""
+
 from __future__ import annotations
 
 from ...components.covariance import CovarianceMonitor
@@ -8,8 +9,7 @@ from .board import Board
 def wire(b: Board) -> None:
     cv = b.scn.covariance
     T = b.period
-    mon = CovarianceMonitor("cov", T, window=cv.window, method=cv.method, lag=cv.lag,
-                            pairing_offset=cv.pairing_offset)
+    mon = CovarianceMonitor("cov", T, window=cv.window, method=cv.method, lag=cv.lag, pairing_offset=cv.pairing_offset)
     if b.loop_command.endswith("vz_cmd") and cv.method != "theta_past":
         mon.units = {**mon.units, "cov": "m/s2"}  # cov(v_z', theta): (m/s) (1/s)
     b.add(mon)

@@ -1,4 +1,5 @@
 """``[detector]``: the oscillation detector on the monitored loop."""
+
 from __future__ import annotations
 
 from ...components.detector import OscillationDetector
@@ -8,8 +9,16 @@ from .board import Board
 def wire(b: Board) -> None:
     de = b.scn.detector
     gain = b.scn.controller.gain if b.axis == "z" else b.scn.horizontal.gain
-    b.add(OscillationDetector("detector", b.period, cov_threshold=de.cov_threshold,
-                              theta_threshold=de.theta_threshold, stop=de.stop, gain=gain))
+    b.add(
+        OscillationDetector(
+            "detector",
+            b.period,
+            cov_threshold=de.cov_threshold,
+            theta_threshold=de.theta_threshold,
+            stop=de.stop,
+            gain=gain,
+        )
+    )
     b.connect("detector.cov", "cov.cov")
     b.connect("detector.theta", b.loop_measurement, b.delay)
     b.connect("detector.z", "plant.z")

@@ -1,4 +1,5 @@
 """``[estimators]``: the thrust-based and the gain-based height estimates."""
+
 from __future__ import annotations
 
 from ...components.estimators import GainHeightEstimator, ThrustHeightEstimator
@@ -10,8 +11,10 @@ def wire(b: Board) -> None:
     es = b.scn.estimators
     T = b.period
     if es.thrust and b.command != "controller.thrust":
-        raise ScenarioError(f"{b.where('estimators', 'thrust')}: got true, expected false: the thrust-based "
-                            f"estimate needs a thrust-controlled plant ({b.plant.path.name} takes vz_cmd)")
+        raise ScenarioError(
+            f"{b.where('estimators', 'thrust')}: got true, expected false: the thrust-based "
+            f"estimate needs a thrust-controlled plant ({b.plant.path.name} takes vz_cmd)"
+        )
     if es.thrust:
         b.add(ThrustHeightEstimator("thrust_estimator", T, mass=b.mass, g=b.g, theta_ref=b.scn.controller.theta_ref))
         b.connect("thrust_estimator.thrust", "controller.thrust")

@@ -1,4 +1,5 @@
 """``[observer]``: the ideal observer or the camera, and the optional low-pass filter."""
+
 from __future__ import annotations
 
 from ...components.filters import LowPassFilter
@@ -12,8 +13,11 @@ def wire(b: Board) -> None:
     ob = b.scn.observer
     seed = b.scn.seed
     if ob.kind == "ideal":
-        b.add(IdealObserver("observer", ob.period, noise_std=ob.noise_std, seed=stream_seed(seed, NOISE_STREAM),
-                            planar=b.planar))
+        b.add(
+            IdealObserver(
+                "observer", ob.period, noise_std=ob.noise_std, seed=stream_seed(seed, NOISE_STREAM), planar=b.planar
+            )
+        )
         b.connect("observer.z", "plant.z")
         b.connect("observer.vz", "plant.vz")
         if b.planar:
@@ -23,11 +27,20 @@ def wire(b: Board) -> None:
         from ...vision.component import CameraObserver
 
         try:
-            cam = CameraObserver("observer", ob.period, resolution=tuple(ob.resolution), fov_deg=ob.fov_deg,
-                                 max_corners=ob.max_corners, min_corners=ob.min_corners,
-                                 pixel_noise_std=ob.pixel_noise_std, exposure=ob.exposure, texture=ob.texture,
-                                 texture_extent=ob.texture_extent, texture_seed=stream_seed(seed, TEXTURE_STREAM),
-                                 seed=stream_seed(seed, PIXEL_STREAM))
+            cam = CameraObserver(
+                "observer",
+                ob.period,
+                resolution=tuple(ob.resolution),
+                fov_deg=ob.fov_deg,
+                max_corners=ob.max_corners,
+                min_corners=ob.min_corners,
+                pixel_noise_std=ob.pixel_noise_std,
+                exposure=ob.exposure,
+                texture=ob.texture,
+                texture_extent=ob.texture_extent,
+                texture_seed=stream_seed(seed, TEXTURE_STREAM),
+                seed=stream_seed(seed, PIXEL_STREAM),
+            )
         except ValueError as exc:
             raise ScenarioError(f"{b.where('observer')}: {exc}") from None
         b.add(cam)
@@ -43,8 +56,14 @@ def wire(b: Board) -> None:
         # the camera does not stamp its frames: a clock at the frame rate does
         b.add(Clock("frame_clock", ob.period))
         b.stamp = "frame_clock.stamp"
-        b.main.update({"tracked": "observer.tracked", "inlier_ratio": "observer.inlier_ratio",
-                       "flow_residual": "observer.residual", "flow_valid": "observer.valid"})
+        b.main.update(
+            {
+                "tracked": "observer.tracked",
+                "inlier_ratio": "observer.inlier_ratio",
+                "flow_residual": "observer.residual",
+                "flow_valid": "observer.valid",
+            }
+        )
     b.measurement = "observer.theta_z"
     b.measurement_x = "observer.theta_x"
     if ob.filter_tau > 0:
