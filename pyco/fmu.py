@@ -15,6 +15,7 @@ import shutil
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from .errors import PycoError, SimulationError
 
@@ -92,8 +93,8 @@ class FmuPlant:
             self._var(name, causality=("parameter",))
         self.units = {name: (self.variables[name].unit or "") for name in self.inputs + self.outputs}
         self.instance_name = instance_name
-        self._fmu = None
-        self._tmp = None
+        self._fmu: Any = None
+        self._tmp: str | None = None
 
     # -- description ---------------------------------------------------------------
     def _var(self, name, causality=None):
@@ -172,6 +173,9 @@ class FmuPlant:
         self._vr_out = (ctypes.c_uint32 * nout)(*[self.variables[n].valueReference for n in self.outputs])
         self._val_out = (ctypes.c_double * nout)()
         self._nin, self._nout = nin, nout
+        self._step_args: tuple
+        self._get_args: tuple
+        self._set_args: tuple
         if self.fmi_version.startswith("3"):
             self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             self._last = ctypes.c_double()

@@ -211,8 +211,8 @@ class System:
     def _firing_order(self) -> list[Component]:
         """Topological order of the zero-delay graph; delayed edges are honoured
         where they do not conflict (so receivers see a source's t = 0 value)."""
-        hard = {c.name: set() for c in self.components}
-        soft = {c.name: set() for c in self.components}
+        hard: dict[str, set[str]] = {c.name: set() for c in self.components}
+        soft: dict[str, set[str]] = {c.name: set() for c in self.components}
         for con in self.connections:
             tc, _ = con.target.split(".")
             sc, _ = con.source.split(".")

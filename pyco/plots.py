@@ -83,12 +83,14 @@ def _panels(result):
     elif "thrust" in r:
         panels.append((_label(r, "thrust", "thrust u_z'"), [("thrust", {"lw": 1.0}, "commanded (efference copy)")]))
     if "cov" in r and not np.all(np.isnan(r["cov"])):
-        cov = [("cov", {"lw": 1.0}, "cov(v_z', theta)" if "vz_cmd" in r else "cov(u_z', theta)")]
+        cov: list[tuple[str, dict, str]] = [
+            ("cov", {"lw": 1.0}, "cov(v_z', theta)" if "vz_cmd" in r else "cov(u_z', theta)")
+        ]
         if "cov_ref" in r:
             cov.append(("cov_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point cov*"))
         panels.append((_label(r, "cov", "covariance"), cov))
     if "gain" in r:
-        gain = [("gain", {"lw": 1.0}, "gain K")]
+        gain: list[tuple[str, dict, str]] = [("gain", {"lw": 1.0}, "gain K")]
         if "gain_state" in r:
             gain.append(("gain_state", {"lw": 0.8, "ls": "--"}, "gain state K'"))
         panels.append((_label(r, "gain", "gain"), gain))

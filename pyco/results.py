@@ -27,11 +27,14 @@ def write_atomic(path, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"newline": "", "encoding": "utf-8"})) as f:
-            f.write(data)
+        if isinstance(data, bytes):
+            with os.fdopen(fd, "wb") as fb:
+                fb.write(data)
+        else:
+            with os.fdopen(fd, "w", newline="", encoding="utf-8") as ft:
+                ft.write(data)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
@@ -116,7 +119,7 @@ class Result:
         self.ticks_per_second = int(ticks_per_second)
         self.time = self.ticks / self.ticks_per_second
         self.signals = dict(signals)
-        self.units = dict(units)
+        self.units: dict[str, str] = dict(units)
         self.events = list(events)
         self.stop_reason = stop_reason
         self.error = error

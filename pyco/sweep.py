@@ -38,6 +38,7 @@ import os
 import signal
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -255,7 +256,7 @@ class _Lock:
 
     def __init__(self, out: Path):
         self.path = out / ".sweep.lock"
-        self.fd = None
+        self.fd: int | None = None
 
     def __enter__(self):
         try:
@@ -375,7 +376,7 @@ def run_sweep(
                 _run_pool(jobs or os.cpu_count() or 1, args, todo, str(out), keep, report, finish)
         finally:
             finish()
-    result = {
+    result: dict[str, Any] = {
         "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
         "skipped": skipped,
         "fit": None,
@@ -435,7 +436,7 @@ class _Worker:
         parent_conn, child_conn = ctx.Pipe()
         self.conn = parent_conn
         self.proc = ctx.Process(target=_worker_main, args=(child_conn, os.getpid()), daemon=True)
-        self.spec = None
+        self.spec: RunSpec | None = None
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited: ignored from its first instruction
         try:
             self.proc.start()
@@ -467,7 +468,7 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
 
     ctx = multiprocessing.get_context("spawn")
     pending = list(reversed(todo))
-    workers = []
+    workers: list[_Worker] = []
 
     def assign(w):
         if pending:
@@ -494,12 +495,14 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
             busy = {w.conn: w for w in workers if w.spec is not None}
             for conn in wait(list(busy)):
                 w = busy[conn]
+                spec = w.spec
+                assert spec is not None  # busy
                 try:
-                    row = conn.recv()
+                    row = w.conn.recv()
                 except (EOFError, OSError):  # the worker died (a crash in native code, killed)
                     w.proc.join(1.0)
                     row = _row(
-                        {"run_id": w.spec.run_id, **dict(w.spec.values)},
+                        {"run_id": spec.run_id, **dict(spec.values)},
                         {
                             "stop_reason": "error",
                             "error": {"message": f"worker process died (exit code {w.proc.exitcode})"},
@@ -566,7 +569,7 @@ def _connect(address, timeout):
 
     from dask.distributed import Client
 
-    box = {}
+    box: dict[str, Any] = {}
 
     def connect():
         try:

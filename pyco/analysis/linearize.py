@@ -23,6 +23,7 @@ import shutil
 from ctypes import c_double as _c_double
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -254,7 +255,7 @@ class _ModelExchange:
         self.n = len(self.states)
         self.provides_dd = bool(md.modelExchange.providesDirectionalDerivative)
         self._dir = extract(str(path))
-        self.fmu = None
+        self.fmu: Any = None
         try:
             self.fmu = FMU2Model(
                 guid=md.guid,

@@ -65,7 +65,7 @@ class FeedbackLoop:
         M0 = np.atleast_2d(np.asarray(M0, float))
         b = np.asarray(b, float).ravel()
         c = np.asarray(c, float).ravel()
-        fixed = []
+        fixed: list[np.ndarray] = []
         Qc = krylov_basis(M0, b, _RANK_TOL)
         Qn = orthogonal_complement(Qc)
         if Qn.shape[1]:
@@ -76,9 +76,15 @@ class FeedbackLoop:
         if Qu.shape[1]:
             fixed.append(np.linalg.eigvals(Qu.T @ Mc @ Qu))
         M, bm, cm = Qo.T @ Mc @ Qo, Qo.T @ bc, cc @ Qo
-        fixed = np.concatenate(fixed) if fixed else np.zeros(0)
+        fixed_poles = np.concatenate(fixed) if fixed else np.zeros(0)
         return cls(
-            M=M, b=bm, c=cm, domain=domain, period=period, fixed_poles=np.sort_complex(fixed), description=description
+            M=M,
+            b=bm,
+            c=cm,
+            domain=domain,
+            period=period,
+            fixed_poles=np.sort_complex(fixed_poles),
+            description=description,
         )
 
     @property

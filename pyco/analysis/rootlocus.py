@@ -89,7 +89,7 @@ def root_locus_map(loop: FeedbackLoop, gains, label="", markers=None) -> RootLoc
     from scipy.optimize import linear_sum_assignment
 
     gains = np.asarray(gains, float)
-    rows = []
+    rows: list[np.ndarray] = []
     for k in gains:
         p = loop.poles(k)
         if rows:  # keep branches continuous: match to the previous poles

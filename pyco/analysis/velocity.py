@@ -159,7 +159,8 @@ def loop_matrices(
     elif command == "velocity" and tau == 0:
         Phi, Gamma = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([T, 1.0])  # v = v_cmd at once
     else:
-        Phi, Gamma = _zoh(*plant_matrices(tau=tau, command=command, drag_pole=drag_pole), T)
+        A, B = plant_matrices(tau=tau, command=command, drag_pole=drag_pole)
+        Phi, Gamma = _zoh(A, B, T)
     C = np.array([-vz / z**2, 1.0 / z])
     if vz == 0.0:  # the height mode is unobservable in hover
         Phi, Gamma, C = Phi[1:, 1:], Gamma[1:], C[1:]

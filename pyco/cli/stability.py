@@ -114,12 +114,12 @@ def cmd_stability(args) -> int:
         f"{'z [m]':>8} {'delay [s]':>9} {'K onset':>12} {'K unstable':>12} {'w [rad/s]':>10} "
         f"{'z/(e tau)':>10} {'z pi/(2tau)':>11}\n"
     )
-    for r in continuous:
-        ref1 = r.z / (math.e * r.delay) if r.delay else None
-        ref2 = r.z * math.pi / (2 * r.delay) if r.delay else None
+    for c in continuous:
+        ref1 = c.z / (math.e * c.delay) if c.delay else None
+        ref2 = c.z * math.pi / (2 * c.delay) if c.delay else None
         w(
-            f"{r.z:8.4g} {r.delay:9.4g} {_fmt(r.onset_gain, '12.6g')} "
-            f"{_fmt(r.instability_gain, '12.6g')} {_fmt(r.crossing_frequency, '10.4g')} "
+            f"{c.z:8.4g} {c.delay:9.4g} {_fmt(c.onset_gain, '12.6g')} "
+            f"{_fmt(c.instability_gain, '12.6g')} {_fmt(c.crossing_frequency, '10.4g')} "
             f"{_fmt(ref1, '10.4g')} {_fmt(ref2, '11.4g')}\n"
         )
     w("  (last two columns: exact delay, no drag, hover -- for comparison)\n")

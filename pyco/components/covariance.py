@@ -102,12 +102,12 @@ class CovarianceMonitor(Component):
 
     def reset(self):
         super().reset()
-        self._xs = deque(maxlen=self.window)
-        self._ys = deque(maxlen=self.window)
-        self._thrusts = deque(maxlen=4096)  # (stamp, thrust)
-        self._pending = deque()  # (stamp, theta) waiting for the thrust of that instant
+        self._xs: deque[float] = deque(maxlen=self.window)
+        self._ys: deque[float] = deque(maxlen=self.window)
+        self._thrusts: deque[tuple[float, float]] = deque(maxlen=4096)  # (stamp, thrust)
+        self._pending: deque[tuple[float, float]] = deque()  # (stamp, theta) waiting for the thrust of that instant
         self._last_theta_stamp = None
-        self._hist = deque(maxlen=self.lag + 1)
+        self._hist: deque[float] = deque(maxlen=self.lag + 1)
 
     def _pair(self):
         th = self._thrusts

@@ -167,8 +167,8 @@ def build_fmus(
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise BuildError(f"output {out_dir} exists and is not a folder")
-    with tempfile.TemporaryDirectory(prefix="pyco-build-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="pyco-build-") as tmp_name:
+        tmp = Path(tmp_name)
         staged = []
         for full in dict.fromkeys(names):
             model = translate(lib, full)

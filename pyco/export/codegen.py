@@ -27,7 +27,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .modelica import ExplicitModel
+from .modelica import ExplicitModel, Variable
 
 __all__ = [
     "GLUE_DIR",
@@ -89,6 +89,12 @@ def _c_double(x: float) -> str:
     return repr(float(x))
 
 
+def _start(v: Variable) -> float:
+    if v.start is None:  # translate() gives every parameter and input a start value
+        raise ValueError(f"{v.name}: a {v.kind} without a start value")
+    return v.start
+
+
 def _c_array(values: list[str]) -> str:
     return "{" + ", ".join(values) + "}" if values else "{0}"
 
@@ -126,8 +132,8 @@ def _config_h(model: ExplicitModel, ode, fwd, start) -> str:
         f"#define NY {len(model.outputs)}u  /* outputs that are not states */",
         f"#define NZ {len(model.indicators)}u  /* event indicators (kinks: max, min) */",
         "",
-        f"#define PARAMETER_DEFAULTS {_c_array([_c_double(v.start) for v in model.parameters])}",
-        f"#define INPUT_DEFAULTS {_c_array([_c_double(v.start) for v in model.inputs])}",
+        f"#define PARAMETER_DEFAULTS {_c_array([_c_double(_start(v)) for v in model.parameters])}",
+        f"#define INPUT_DEFAULTS {_c_array([_c_double(_start(v)) for v in model.inputs])}",
         "#define VARIABLE_NAMES {" + ", ".join(c_string(n) for n in variables) + "}",
         "/* ranges of the parameters and inputs (DBL_MAX: none); an excluded minimum is one",
         "   at which the equations are singular */",

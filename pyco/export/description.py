@@ -151,7 +151,9 @@ def _generation_tool() -> str:
 
 def _variable_rows(model: ExplicitModel):
     """(value reference, Variable, causality, variability, initial) in value-reference order."""
-    rows = [(0, Variable("time", "time", "s", "Simulation time"), "independent", "continuous", None)]
+    rows: list[tuple[int, Variable, str, str, str | None]] = [
+        (0, Variable("time", "time", "s", "Simulation time"), "independent", "continuous", None)
+    ]
     for vr, v in enumerate(model.variables, start=1):
         if v.kind == "parameter":
             rows.append((vr, v, "parameter", "fixed", "exact"))
@@ -228,8 +230,8 @@ def model_description(model: ExplicitModel, fmi_version: int, token: str, source
         if v.unit:
             type_attrs.append(f"unit={quoteattr(v.unit)}")
         if v.state:
-            ref = index_of[v.state] if fmi_version == 2 else vr_of[v.state]
-            type_attrs.append(f'derivative="{ref}"')
+            of_state = index_of[v.state] if fmi_version == 2 else vr_of[v.state]
+            type_attrs.append(f'derivative="{of_state}"')
         if v.min is not None:
             type_attrs.append(f'min="{v.min!r}"')
         if v.max is not None:

@@ -33,6 +33,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..errors import BuildError
 
@@ -91,8 +92,8 @@ class ExplicitModel:
     states: list[Variable]
     derivatives: list[Variable]
     outputs: list[Variable]
-    ode: object
-    start: object
+    ode: Any  # casadi.Function
+    start: Any  # casadi.Function
     experiment: dict = field(default_factory=dict)
     indicators: list[Variable] = field(default_factory=list)
 
@@ -107,7 +108,7 @@ class ModelicaLibrary:
     """Parsed Modelica sources: the merged pymoca tree and where each class lives."""
 
     root: Path
-    tree: object
+    tree: Any  # pymoca tree
     class_files: dict[str, Path]
     class_types: dict[str, tuple[str, bool]]  # full name -> (restriction, partial)
 
@@ -426,7 +427,7 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
 
     # ---- public names: a state aliased by a top-level variable takes its name
     alg_names = [s.name() for s in algs]
-    alias = {}
+    alias: dict[str, str] = {}
     for x in states:
         for n in alg_names:
             if public(n) and n not in alias.values() and ca.is_equal(solution[n], x, 2):
@@ -568,9 +569,10 @@ def event_form(ode):
     ins = ode.sx_in()
     outs = ode.call(ins)
     g = ca.Function("g", ins, ca.cse(outs) if hasattr(ca, "cse") else outs)
-    work: dict[int, object] = {}
+    work: dict[int, Any] = {}
     new_outs = [ca.SX.zeros(g.sparsity_out(i)) for i in range(g.n_out())]
-    modes, indicators = [], []
+    modes: list[Any] = []
+    indicators: list[Any] = []
     for k in range(g.n_instructions()):
         op, o, i = g.instruction_id(k), g.instruction_output(k), g.instruction_input(k)
         if op == ca.OP_CONST:
@@ -623,16 +625,16 @@ def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, me
     if not n_kinks:
         return []
     n_x = ode.size1_in(1)
-    zs, algs = [], []
-    for t, x, u, p in _sample_points(param_vars, input_vars, n_x):
-        zs.append(np.array(ode(t, x, u, p, np.ones(n_kinks))[2]).ravel())
-        algs.append(np.array(alg_fn(t, x, u, p)).ravel() if alg_fn is not None else np.zeros(0))
-    zs, algs = np.array(zs), np.array(algs)
+    points = list(_sample_points(param_vars, input_vars, n_x))
+    zs = np.array([np.array(ode(t, x, u, p, np.ones(n_kinks))[2]).ravel() for t, x, u, p in points])
+    algs = np.array(
+        [np.array(alg_fn(t, x, u, p)).ravel() if alg_fn is not None else np.zeros(0) for t, x, u, p in points]
+    )
     order = sorted(
         range(len(alg_names)),
         key=lambda j: declared.index(alg_names[j]) if alg_names[j] in declared else len(declared) + j,
     )
-    result = []
+    result: list[Variable] = []
     for k in range(n_kinks):
         match = next((j for j in order if np.allclose(algs[:, j], zs[:, k], rtol=1e-10, atol=1e-12)), None)
         if match is not None:
@@ -729,7 +731,7 @@ def check_text(lib: ModelicaLibrary, full_name: str, model: ExplicitModel) -> No
     if not model.description.isprintable():
         fail(model.description, "description", "printable text on one line")
     for v in model.variables:
-        name = v.state if v.kind == "derivative" else v.name
+        name = v.state if v.kind == "derivative" and v.state is not None else v.name
         if not all(IDENTIFIER.match(part) for part in name.split(".")):
             fail(name, "variable name", "use Modelica identifiers of letters, digits and '_' (no quoted names)")
         if not v.description.isprintable():
@@ -761,7 +763,7 @@ def _solve_triangular(residuals, unknowns, full_name, src):
 
     eqs = dict(enumerate(residuals))
     unsolved = {u.name(): u for u in unknowns}
-    solution = {}
+    solution: dict[str, Any] = {}
     while eqs:
         progress = False
         for i in list(eqs):

@@ -164,7 +164,7 @@ def key(default, kind, doc, unit="", **spec):
     """A dataclass field with its :class:`Spec`; ``default=None`` makes the key optional."""
     s = Spec(kind, doc, unit, optional=default is None, **spec)
     if isinstance(default, (dict, list)):
-        return field(default_factory=lambda d=default: type(d)(d), metadata={"spec": s})
+        return field(default_factory=lambda: type(default)(default), metadata={"spec": s})
     return field(default=default, metadata={"spec": s})
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import cv2
 import numpy as np
@@ -132,7 +133,7 @@ def frames_per_second(resolution, *, frames: int = 600, texture_seed: int = 0) -
 def run_bench(*, frames: int = 600) -> dict:
     """Run the whole bench; returns the summary and the per-band tables."""
     cv2.setNumThreads(1)
-    out = {"fps": {}, "bands": {}}
+    out: dict[str, Any] = {"fps": {}, "bands": {}}
     for res in ((160, 120), (320, 240)):
         out["fps"][f"{res[0]}x{res[1]}"] = frames_per_second(res, frames=frames)
     rows = accuracy_cases((160, 120))

@@ -175,6 +175,7 @@ class Renderer:
             lod = math.log2(g / layer.texel) + self.lod_bias  # level of detail: log2(level-0 texels per pixel)
             if lod >= nlev:  # finer than every level: its mean, 0
                 continue
+            picks: tuple[tuple[int, float], ...]
             if lod <= 0:
                 picks = ((0, 1.0),)
             else:  # trilinear: blend the two nearest levels

@@ -180,12 +180,12 @@ class CameraObserver(Component):
     def reset(self) -> None:
         super().reset()
         self._rng = np.random.default_rng(self.seed)
-        self._prev_img = None
-        self._prev_t = None
-        self._points = None
+        self._prev_img: np.ndarray | None = None
+        self._prev_t: float | None = None
+        self._points: np.ndarray | None = None
         self._theta = (0.0, 0.0)
         #: the last frame rendered (uint8), for inspection
-        self.last_image = None
+        self.last_image: np.ndarray | None = None
 
     def _none(self, tracked=0):
         return (self._theta[0], self._theta[1], float(tracked), 0.0, 0.0, 0.0)

@@ -111,7 +111,7 @@ class GroundTexture:
             w2 = 1 << max(1, round(math.log2(w)))
             if (h2, w2) != (h, w):
                 interp = cv2.INTER_AREA if h2 * w2 < h * w else cv2.INTER_CUBIC
-                img = cv2.resize(img, (w2, h2), interpolation=interp)
+                img = np.asarray(cv2.resize(img, (w2, h2), interpolation=interp), dtype=np.float32)
                 texel = texel * w / w2
                 h, w = h2, w2
         if h & (h - 1) or w & (w - 1):

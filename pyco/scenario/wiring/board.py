@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...errors import PycoError, ScenarioError, SystemBuildError
 from ...master import Connection, System
+
+if TYPE_CHECKING:
+    from ...fmu import FmuPlant
+    from ..load import Scenario
 
 
 def stream_seed(seed: int, stream: int) -> int:
@@ -43,8 +48,8 @@ class Board:
         The vertical loop's efference copy (``controller.thrust`` or ``controller.vz_cmd``).
     """
 
-    scn: object
-    plant: object
+    scn: Scenario
+    plant: FmuPlant
     period: float
     mass: float
     g: float
