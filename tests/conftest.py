@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +19,19 @@ def fire(component, t, **inputs):
     if unknown:
         raise TypeError(f"{component.name}: no inputs {sorted(unknown)}")
     return component.step(t, [inputs.get(i, component.input_defaults.get(i)) for i in component.inputs])
+
+
+def write_broken_fmu(path) -> Path:
+    """Write to ``path`` the shipped VerticalQuadrotor FMU (FMI 2) with binaries that cannot be loaded;
+    its model description is intact, so the failure comes at instantiation."""
+    from pyco.paths import fmu_path
+
+    path = Path(path)
+    with zipfile.ZipFile(fmu_path("VerticalQuadrotor", 2)) as zin, zipfile.ZipFile(path, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            zout.writestr(item, b"not a shared library" if item.filename.startswith("binaries/") else data)
+    return path
 
 
 def run_pyco(*args, cwd=None, timeout=600, env=None):

@@ -12,12 +12,12 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import pytest
+from conftest import write_broken_fmu
 
-from pyco.paths import fmu_path, scenario_dir
+from pyco.paths import scenario_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = """
@@ -114,16 +114,9 @@ def test_output_files_are_0644_whatever_the_umask(tmp_path):
 
 
 # --------------------------------------------------------------------------- exit codes
-def _broken_fmu(path):
-    with zipfile.ZipFile(fmu_path("VerticalQuadrotor", 2)) as zin, zipfile.ZipFile(path, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            zout.writestr(item, b"not a library" if item.filename.startswith("binaries/") else data)
-
-
 def test_exit_codes_follow_one_rule(tmp_path):
     # 1: a run that stopped with an error (its binary cannot be loaded); its files are written
-    _broken_fmu(tmp_path / "Broken.fmu")
+    write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "broken.toml"
     scn.write_text(
         (scenario_dir() / "fixed_gain_landing.toml")

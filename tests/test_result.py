@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import run_pyco
+from conftest import run_pyco, write_broken_fmu
 
 from pyco import scenario as sc
 from pyco.master import Connection, Master, System
@@ -77,15 +77,7 @@ def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path):
 
 
 def test_a_run_that_fails_at_t0_writes_a_valid_summary(tmp_path):
-    import zipfile
-
-    from pyco.paths import fmu_path
-
-    broken = tmp_path / "Broken.fmu"
-    with zipfile.ZipFile(fmu_path("VerticalQuadrotor")) as zin, zipfile.ZipFile(broken, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            zout.writestr(item, b"\0" * 64 if item.filename.startswith("binaries/") else data)
+    broken = write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "s.toml"
     scn.write_text(
         f'[run]\nend_time = 1.0\n[plant]\nfmu = "{broken}"\n[observer]\nperiod = 0.03\n[controller]\ngain = 5.0\n'

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import write_broken_fmu
 
 from pyco.errors import ScenarioError
 from pyco.sweep import parse_sweep, run_sweep
@@ -126,23 +127,8 @@ def test_resume_skips_finished_runs(scenario, tmp_path):
     assert (tmp_path / "sweep.csv").read_text() == first
 
 
-def _broken_fmu(tmp_path):
-    """The shipped FMU with a binary that cannot be loaded (its model description is intact)."""
-    import zipfile
-
-    from pyco.paths import fmu_path
-
-    src = fmu_path("VerticalQuadrotor", 2)
-    dst = tmp_path / "Broken.fmu"
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            zout.writestr(item, b"not a shared library" if item.filename.startswith("binaries/") else data)
-    return dst
-
-
 def test_a_failing_run_is_recorded_and_the_others_finish(scenario, tmp_path):
-    broken = _broken_fmu(tmp_path)
+    broken = write_broken_fmu(tmp_path / "Broken.fmu")
     good_fmu = "VerticalQuadrotor"
     text = scenario.read_text().replace(
         '"controller.gain" = [15.0, 25.0, 40.0]',

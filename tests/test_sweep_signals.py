@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import write_broken_fmu
 
 #: hovering runs of about a second each (no stop before end_time)
 SLOW = """
@@ -244,20 +245,11 @@ def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path):
 
 def test_failed_runs_are_explained_and_retried(tmp_path, monkeypatch):
     """A run that fails at run time (a binary that cannot be loaded) prints its reason; --retry-failed reruns it."""
-    import zipfile
-
     from pyco.paths import fmu_path
 
     fmu = tmp_path / "Plant.fmu"
     good = fmu_path("VerticalQuadrotor", 2).read_bytes()
-
-    def broken(path):
-        with zipfile.ZipFile(fmu_path("VerticalQuadrotor", 2)) as zin, zipfile.ZipFile(path, "w") as zout:
-            for item in zin.infolist():
-                data = zin.read(item.filename)
-                zout.writestr(item, b"not a library" if item.filename.startswith("binaries/") else data)
-
-    broken(fmu)
+    write_broken_fmu(fmu)
     scn = tmp_path / "s.toml"
     scn.write_text(FAST.replace('fmu = "VerticalQuadrotor"', f'fmu = "{fmu}"'))
     out = tmp_path / "out"
