@@ -22,6 +22,15 @@ class BuildError(PycoError):
     exit_code = 1
 
 
+class ResourceError(PycoError):
+    """The machine cannot do the work: no space left on a device, a temp folder that cannot be written.
+
+    Exit code 1 (the work was started and could not be done), one line naming the folder.
+    """
+
+    exit_code = 1
+
+
 class SystemBuildError(PycoError):
     """A co-simulation system is inconsistent (unknown signal, algebraic loop, ...)."""
 

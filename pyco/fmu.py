@@ -10,6 +10,7 @@ point, :meth:`FmuPlant._check`, turns every status above *warning* into a
 from __future__ import annotations
 
 import ctypes
+import errno
 import os
 import shutil
 import tempfile
@@ -17,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import PycoError, SimulationError
+from .errors import PycoError, ResourceError, SimulationError
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -38,6 +39,32 @@ def read_description(path: str | os.PathLike):
         return fmpy.read_model_description(str(path))
     except Exception as exc:  # FMPy raises plain exceptions for broken archives
         raise PycoError(f"{path}: not a readable FMU ({exc})") from None
+
+
+def unzip_fmu(path: str | os.PathLike) -> str:
+    """Unzip an FMU into a new temporary folder (``pyco-fmu-*``) and return the folder.
+
+    A temp folder that is full or cannot be written is a one-line
+    :class:`~pyco.errors.ResourceError` naming it, and nothing is left behind.
+    """
+    import fmpy
+
+    tmp = None
+    try:
+        tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        fmpy.extract(str(path), tmp)
+    except OSError as exc:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        folder = os.path.dirname(tmp or exc.filename or "")
+        if folder and exc.errno:
+            where, reason = f"the temp folder {folder}", os.strerror(exc.errno).lower()
+        else:  # tempfile found no usable folder at all: its message lists the candidates
+            where, reason = "a temp folder", str(exc)
+        full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
+        hint = "free some space there or set TMPDIR to another folder" if full else "set TMPDIR to a writable folder"
+        raise ResourceError(f"{Path(path).name}: cannot unzip into {where}: {reason} ({hint})") from None
+    return tmp
 
 
 class FmuPlant:
@@ -118,12 +145,9 @@ class FmuPlant:
     # -- life cycle ----------------------------------------------------------------
     def start(self, start_time: float = 0.0) -> None:
         """Unzip, instantiate, set the parameters and initialize at ``start_time``."""
-        import fmpy
-
-        self._tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        self._tmp = unzip_fmu(self.path)
         cwd = os.getcwd()  # FMPy changes into the binary's folder to load it, and not back on failure
         try:
-            fmpy.extract(str(self.path), self._tmp)
             ident = self.md.coSimulation.modelIdentifier
             kw = dict(unzipDirectory=self._tmp, modelIdentifier=ident, instanceName=self.instance_name)
             par_vr = [self.variables[n].valueReference for n in self.parameters]
@@ -159,8 +183,10 @@ class FmuPlant:
             raise
         except Exception as exc:
             os.chdir(cwd)
+            unzipped = self._tmp
             self.close()
-            msg = " ".join(str(exc).split())
+            # the unzipped folder is gone: name the files as in the FMU (binaries/linux64/...)
+            msg = " ".join(str(exc).replace(unzipped + os.sep, "").split())
             if len(msg) > 300:
                 msg = msg[:300] + "..."
             raise SimulationError(f"{self.path.name}: initialization failed: {msg}") from exc

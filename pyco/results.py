@@ -23,6 +23,12 @@ import numpy as np
 from ._version import __version__
 
 
+def _name_the_file(exc: BaseException, path: Path) -> None:
+    """An OSError of a write (``ENOSPC`` from ``write``/``close``) names no file: name the one written."""
+    if isinstance(exc, OSError) and exc.filename is None:
+        exc.filename = str(path)
+
+
 def write_atomic(path, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
     path = Path(path)
@@ -37,7 +43,8 @@ def write_atomic(path, data: str | bytes) -> None:
                 ft.write(data)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
+        _name_the_file(exc, path)
         try:
             os.unlink(tmp)
         except FileNotFoundError:
@@ -312,7 +319,8 @@ def write_chunks_atomic(path, chunks) -> None:
                 f.write(c)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
+        _name_the_file(exc, path)
         try:
             os.unlink(tmp)
         except FileNotFoundError:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PycoError
+from ..fmu import unzip_fmu
 
 __all__ = [
     "ANALYSIS_PARAMETERS",
@@ -231,7 +232,7 @@ class _ModelExchange:
     """A minimal FMI 2.0 Model Exchange session for evaluating the right-hand side."""
 
     def __init__(self, fmu_path, parameters):
-        from fmpy import extract, read_model_description
+        from fmpy import read_model_description
         from fmpy.fmi2 import FMU2Model
 
         path = _check_fmu(fmu_path)
@@ -254,7 +255,7 @@ class _ModelExchange:
         self.dx_refs = [d.variable.valueReference for d in md.derivatives]
         self.n = len(self.states)
         self.provides_dd = bool(md.modelExchange.providesDirectionalDerivative)
-        self._dir = extract(str(path))
+        self._dir = unzip_fmu(path)
         self.fmu: Any = None
         try:
             self.fmu = FMU2Model(

@@ -307,12 +307,13 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
     import fmpy
     from fmpy.fmi2 import FMU2Model
 
+    from ..fmu import unzip_fmu
     from ..paths import fmu_path
 
     path = str(fmu or fmu_path("VelocityQuadrotor", 2))
     md = fmpy.read_model_description(path)
     vrs = {v.name: v.valueReference for v in md.modelVariables}
-    unzip = fmpy.extract(path)
+    unzip = unzip_fmu(path)
     m = FMU2Model(
         guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearize"
     )

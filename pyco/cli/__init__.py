@@ -10,7 +10,9 @@ Exit codes, the same for every command:
 
 * 0 -- done;
 * 1 -- the work ran and found problems (a failed validation, failed sweep points,
-  a run that stopped with ``error``, a failed build);
+  a run that stopped with ``error`` -- such as an FMU binary that cannot be loaded --,
+  a failed build), or its environment stopped it: a full disk or a temp folder that
+  cannot be written, one line ``pyco: error: ...``;
 * 2 -- usage or input error (argparse, a scenario key, an output folder that cannot
   be written): one line ``pyco: error: ...``, never a traceback, nothing run;
 * 130 -- interrupted (SIGINT, SIGTERM and SIGHUP alike); what finished is kept.
@@ -313,6 +315,14 @@ def main(argv=None) -> int:
         for line in str(exc).splitlines() or [type(exc).__name__]:
             print(f"pyco: error: {line}", file=sys.stderr)
         rc = exc.exit_code
+    except OSError as exc:  # disk full while the work writes: one line, not a traceback
+        from .output import disk_full_message
+
+        message = disk_full_message(exc)
+        if message is None:
+            raise
+        print(f"pyco: error: {message}", file=sys.stderr)
+        rc = EXIT_PROBLEMS
     except KeyboardInterrupt as exc:
         for sig in _STOP_SIGNALS:  # another interrupt while the process winds down
             # as the program: ignored (Python resets its own handlers while it finalizes, which

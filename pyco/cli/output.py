@@ -10,6 +10,7 @@ read-only mounts and pseudo file systems such as ``/proc``.
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -74,3 +75,15 @@ def output_dir(out, default_name: str, option: str = "--out") -> Path:
             f"cannot create an output folder under results/ ({exc.strerror or exc}); give {option} DIR"
         ) from None
     return check_out_dir(new, option)
+
+
+#: the errors of a full device: a one-line ``pyco: error: FILE: no space left on device (...)``, exit 1
+DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
+
+
+def disk_full_message(exc: OSError) -> str | None:
+    """The one-line message of a write that failed on a full device (``ENOSPC``, ``EDQUOT``), else None."""
+    if exc.errno not in DISK_FULL:
+        return None
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{os.strerror(exc.errno).lower()} (free some space, or write elsewhere with --out)"
