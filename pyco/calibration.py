@@ -29,6 +29,7 @@ its effect into the scatter); the outer loop's P and I change how fast the gain
 finds the edge, not where the edge is.  This module prints nothing (the command
 is :mod:`pyco.cli.calibrate`).
 """
+
 from __future__ import annotations
 
 import functools
@@ -38,9 +39,12 @@ import math
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .sweep import SweepPlan
 
 from .errors import PycoError, ScenarioError
 
@@ -51,12 +55,29 @@ FIT = {"x": "converged_gain", "y": "converged_height"}
 #: a fit needs at least this many converged runs
 MIN_POINTS = 3
 #: the loop settings a calibration is valid for, as scenario keys (effective values)
-LOOP_KEYS = ("plant.fmu", "observer.kind", "observer.period", "observer.delay", "observer.filter_tau",
-             "controller.kind", "controller.period", "controller.mass", "covariance.axis",
-             "covariance.window", "covariance.method", "covariance.pairing_offset", "adaptive.cov_ref")
+LOOP_KEYS = (
+    "plant.fmu",
+    "observer.kind",
+    "observer.period",
+    "observer.delay",
+    "observer.filter_tau",
+    "controller.kind",
+    "controller.period",
+    "controller.mass",
+    "covariance.axis",
+    "covariance.window",
+    "covariance.method",
+    "covariance.pairing_offset",
+    "adaptive.cov_ref",
+)
 #: units of the loop settings, for messages
-LOOP_UNITS = {"observer.period": "s", "observer.delay": "s", "observer.filter_tau": "s",
-              "controller.period": "s", "controller.mass": "kg"}
+LOOP_UNITS = {
+    "observer.period": "s",
+    "observer.delay": "s",
+    "observer.filter_tau": "s",
+    "controller.period": "s",
+    "controller.mass": "kg",
+}
 #: the name of the file :func:`calibrate` writes into its output folder
 FILE_NAME = "calibration.json"
 
@@ -81,8 +102,7 @@ def _fmu_default(fmu: str, name: str):
     return None
 
 
-def loop_settings(scn, *, plant: str | None = None, period: float | None = None,
-                  mass: float | None = None) -> dict:
+def loop_settings(scn, *, plant: str | None = None, period: float | None = None, mass: float | None = None) -> dict:
     """The settings of a scenario's loop that a calibration is valid for (:data:`LOOP_KEYS`).
 
     Values are the effective ones (the controller's period defaults to the
@@ -93,7 +113,7 @@ def loop_settings(scn, *, plant: str | None = None, period: float | None = None,
     from .scenario.load import resolve_fmu
 
     ob, ct, cov, ad = scn.observer, scn.controller, scn.covariance, scn.adaptive
-    fmu = resolve_fmu(scn) if plant is None or mass is None else None
+    fmu = resolve_fmu(scn)
     if mass is None:
         mass = ct.mass if ct.mass is not None else scn.plant.parameters.get("m", _fmu_default(str(fmu), "m"))
     return {
@@ -114,8 +134,12 @@ def loop_settings(scn, *, plant: str | None = None, period: float | None = None,
 
 
 def _same(x, y) -> bool:
-    if isinstance(x, (int, float)) and isinstance(y, (int, float)) and not isinstance(x, bool) \
-            and not isinstance(y, bool):
+    if (
+        isinstance(x, (int, float))
+        and isinstance(y, (int, float))
+        and not isinstance(x, bool)
+        and not isinstance(y, bool)
+    ):
         return math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12)
     return x == y
 
@@ -188,8 +212,10 @@ class Calibration:
     @property
     def fit_text(self) -> str:
         """``z = 0.0712 K + 0.351 m`` with its errors."""
-        return (f"z = {self.a:.4g} K {'+' if self.b >= 0 else '-'} {abs(self.b):.3g} m "
-                f"(n = {self.n}, mae {self.mae:.3g} m, max {self.max_ae:.3g} m)")
+        return (
+            f"z = {self.a:.4g} K {'+' if self.b >= 0 else '-'} {abs(self.b):.3g} m "
+            f"(n = {self.n}, mae {self.mae:.3g} m, max {self.max_ae:.3g} m)"
+        )
 
     @property
     def label(self) -> str:
@@ -212,19 +238,35 @@ class Calibration:
                 out.append(f"{key} = {_show(key, got)} (calibrated with {_show(key, want)})")
         want = self.applies_to.get("adaptive.cov_ref")
         if landing_cov_ref is not None and want is not None and not _same(want, landing_cov_ref):
-            out.append(f"supervisor.landing_cov_ref = {landing_cov_ref:g} (calibrated with adaptive.cov_ref = "
-                       f"{want:g})")
+            out.append(
+                f"supervisor.landing_cov_ref = {landing_cov_ref:g} (calibrated with adaptive.cov_ref = {want:g})"
+            )
         return out
 
     def to_dict(self) -> dict:
         """The JSON record (see the module docstring)."""
-        return {"format": FORMAT, "relation": "z = a K + b (K: the gain on the edge of oscillation)",
-                "a": self.a, "b": self.b, "unit_a": self.unit_a, "unit_b": self.unit_b, "n": self.n,
-                "mae": self.mae, "median_ae": self.median_ae, "max_ae": self.max_ae,
-                "source": self.source, "applies_to": self.applies_to,
-                "runs": {"total": self.runs, "fitted": self.n, "not_converged": len(self.not_converged),
-                         "failed": len(self.failed)},
-                "excluded": self.excluded, "points": self.points}
+        return {
+            "format": FORMAT,
+            "relation": "z = a K + b (K: the gain on the edge of oscillation)",
+            "a": self.a,
+            "b": self.b,
+            "unit_a": self.unit_a,
+            "unit_b": self.unit_b,
+            "n": self.n,
+            "mae": self.mae,
+            "median_ae": self.median_ae,
+            "max_ae": self.max_ae,
+            "source": self.source,
+            "applies_to": self.applies_to,
+            "runs": {
+                "total": self.runs,
+                "fitted": self.n,
+                "not_converged": len(self.not_converged),
+                "failed": len(self.failed),
+            },
+            "excluded": self.excluded,
+            "points": self.points,
+        }
 
     def to_json(self) -> str:
         from .results import jsonable
@@ -243,12 +285,24 @@ class Calibration:
         mismatch = self.mismatches(settings, landing_cov_ref=landing_cov_ref)
         warning = None
         if mismatch:
-            warning = (f"the calibration {self.path} does not apply to this loop: {'; '.join(mismatch)}; "
-                       f"the gain-based height is not drawn")
-        return {"file": str(self.path) if self.path else None, "name": self.path.name if self.path else None,
-                "a": self.a, "b": self.b, "n": self.n, "mae": self.mae, "max_ae": self.max_ae,
-                "source": {k: self.source.get(k) for k in ("scenario", "sha256", "command")},
-                "label": self.label, "applies": not mismatch, "mismatch": mismatch, "warning": warning}
+            warning = (
+                f"the calibration {self.path} does not apply to this loop: {'; '.join(mismatch)}; "
+                f"the gain-based height is not drawn"
+            )
+        return {
+            "file": str(self.path) if self.path else None,
+            "name": self.path.name if self.path else None,
+            "a": self.a,
+            "b": self.b,
+            "n": self.n,
+            "mae": self.mae,
+            "max_ae": self.max_ae,
+            "source": {k: self.source.get(k) for k in ("scenario", "sha256", "command")},
+            "label": self.label,
+            "applies": not mismatch,
+            "mismatch": mismatch,
+            "warning": warning,
+        }
 
 
 def _number(d, key, where):
@@ -263,20 +317,30 @@ def from_dict(d: dict, path=None) -> Calibration:
     where = str(path) if path else "<calibration>"
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise CalibrationError(f"{where}: not a pyco calibration (format {got!r}, expected {FORMAT!r}; "
-                               f"made by pyco calibrate)")
+        raise CalibrationError(
+            f"{where}: not a pyco calibration (format {got!r}, expected {FORMAT!r}; made by pyco calibrate)"
+        )
     for key in ("source", "applies_to"):
         if not isinstance(d.get(key), dict):
             raise CalibrationError(f"{where}: not a pyco calibration: {key!r} is missing or not an object")
     n = d.get("n")
     if not isinstance(n, int) or isinstance(n, bool) or n < 2:
         raise CalibrationError(f"{where}: not a pyco calibration: 'n' is {n!r}, expected an integer >= 2")
-    runs = d.get("runs") if isinstance(d.get("runs"), dict) else {}
-    return Calibration(a=_number(d, "a", where), b=_number(d, "b", where), n=n,
-                       mae=_number(d, "mae", where), median_ae=_number(d, "median_ae", where),
-                       max_ae=_number(d, "max_ae", where), source=d["source"], applies_to=d["applies_to"],
-                       points=list(d.get("points") or []), excluded=list(d.get("excluded") or []),
-                       runs=int(runs.get("total", n)), path=Path(path) if path else None)
+    runs: dict = d["runs"] if isinstance(d.get("runs"), dict) else {}
+    return Calibration(
+        a=_number(d, "a", where),
+        b=_number(d, "b", where),
+        n=n,
+        mae=_number(d, "mae", where),
+        median_ae=_number(d, "median_ae", where),
+        max_ae=_number(d, "max_ae", where),
+        source=d["source"],
+        applies_to=d["applies_to"],
+        points=list(d.get("points") or []),
+        excluded=list(d.get("excluded") or []),
+        runs=int(runs.get("total", n)),
+        path=Path(path) if path else None,
+    )
 
 
 def read_calibration(path) -> Calibration:
@@ -338,31 +402,48 @@ def fit_converged(rows, keys=()) -> dict:
     for r in rows:
         values = _values(r, keys)
         if r.get("stop_reason") == "error":
-            excluded.append({"run_id": r.get("run_id"), "values": values, "reason": "failed",
-                             "error": r.get("error")})
+            excluded.append({"run_id": r.get("run_id"), "values": values, "reason": "failed", "error": r.get("error")})
         elif r.get("stop_reason") == "converged" and _finite(r.get(FIT["x"])) and _finite(r.get(FIT["y"])):
-            points.append({"run_id": r.get("run_id"), "values": values, "gain": float(r[FIT["x"]]),
-                           "height": float(r[FIT["y"]])})
+            points.append(
+                {"run_id": r.get("run_id"), "values": values, "gain": float(r[FIT["x"]]), "height": float(r[FIT["y"]])}
+            )
         else:
-            excluded.append({"run_id": r.get("run_id"), "values": values, "reason": "not converged",
-                             "stop_reason": r.get("stop_reason"), "end_time": r.get("end_time"),
-                             "final_height": r.get("final_height"), "final_gain": r.get("final_gain"),
-                             "final_cov": r.get("final_cov")})
+            excluded.append(
+                {
+                    "run_id": r.get("run_id"),
+                    "values": values,
+                    "reason": "not converged",
+                    "stop_reason": r.get("stop_reason"),
+                    "end_time": r.get("end_time"),
+                    "final_height": r.get("final_height"),
+                    "final_gain": r.get("final_gain"),
+                    "final_cov": r.get("final_cov"),
+                }
+            )
     k = np.array([p["gain"] for p in points], float)
     z = np.array([p["height"] for p in points], float)
     if len(points) < MIN_POINTS or np.ptp(k) == 0:
-        lines = [f"{len(points)} of {len(rows)} runs converged{' at one gain' if len(points) >= MIN_POINTS else ''}; "
-                 f"a calibration needs at least {MIN_POINTS} converged runs at different gains "
-                 f"({sum(e['reason'] == 'failed' for e in excluded)} of {len(excluded)} left out failed)"]
+        lines = [
+            f"{len(points)} of {len(rows)} runs converged{' at one gain' if len(points) >= MIN_POINTS else ''}; "
+            f"a calibration needs at least {MIN_POINTS} converged runs at different gains "
+            f"({sum(e['reason'] == 'failed' for e in excluded)} of {len(excluded)} left out failed)"
+        ]
         for e in excluded[:3]:
             what = f"failed: {e.get('error')}" if e["reason"] == "failed" else f"stop {e.get('stop_reason')}"
             lines.append(f"  {e['run_id']} ({', '.join(f'{k}={v!r}' for k, v in e['values'].items())}): {what}")
         raise CalibrationError("\n".join(lines))
     a, b = np.polyfit(k, z, 1)
     res = np.abs(z - (a * k + b))
-    return {"a": float(a), "b": float(b), "n": len(points), "mae": float(res.mean()),
-            "median_ae": float(np.median(res)), "max_ae": float(res.max()), "points": points,
-            "excluded": excluded}
+    return {
+        "a": float(a),
+        "b": float(b),
+        "n": len(points),
+        "mae": float(res.mean()),
+        "median_ae": float(np.median(res)),
+        "max_ae": float(res.max()),
+        "points": points,
+        "excluded": excluded,
+    }
 
 
 # --------------------------------------------------------------------------- the command's work
@@ -370,7 +451,7 @@ def fit_converged(rows, keys=()) -> dict:
 class CalibrationPlan:
     """A validated calibration: the sweep plan, the source record and the loop it is for."""
 
-    sweep: object  # pyco.sweep.SweepPlan
+    sweep: SweepPlan
     source: dict
     applies_to: dict
 
@@ -414,9 +495,12 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
     plan = plan_sweep(path, overrides)
     fit = plan.options.get("fit")
     if fit != FIT:
-        raise ScenarioError(f"{path}: [sweep] fit: got {fit!r}, expected {{x = \"converged_gain\", "
-                            f"y = \"converged_height\"}} (a hover sweep whose converged gain and height are fitted)")
-    settings, varied = None, []
+        raise ScenarioError(
+            f'{path}: [sweep] fit: got {fit!r}, expected {{x = "converged_gain", '
+            f'y = "converged_height"}} (a hover sweep whose converged gain and height are fitted)'
+        )
+    settings: dict | None = None
+    varied: list[str] = []
     for spec in plan.runs:
         ls = loop_settings(sc.from_dict(plan.raw, spec.overrides, path=path))
         if settings is None:
@@ -424,19 +508,27 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
         else:
             varied += [k for k in LOOP_KEYS if not _same(settings[k], ls[k]) and k not in varied]
     if varied:
-        raise ScenarioError(f"{path}: [sweep]: varies {', '.join(varied)}; a calibration is for one loop, "
-                            f"expected a sweep over heights and disturbances only")
-    if settings["adaptive.cov_ref"] is None:
+        raise ScenarioError(
+            f"{path}: [sweep]: varies {', '.join(varied)}; a calibration is for one loop, "
+            f"expected a sweep over heights and disturbances only"
+        )
+    if settings is None or settings["adaptive.cov_ref"] is None:
         raise ScenarioError(f"{path}: [adaptive]: missing, expected an adaptive hover (the gain on the edge)")
     text = path.read_bytes()
     name = _scenario_name(path, scenario)
-    source = {"scenario": name, "sha256": hashlib.sha256(text).hexdigest(), "overrides": overrides,
-              "pyco_version": __version__, "command": command_text(name, overrides)}
+    source = {
+        "scenario": name,
+        "sha256": hashlib.sha256(text).hexdigest(),
+        "overrides": overrides,
+        "pyco_version": __version__,
+        "command": command_text(name, overrides),
+    }
     return CalibrationPlan(sweep=plan, source=source, applies_to=settings)
 
 
-def calibrate(plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None,
-              retry_failed: bool = False) -> Calibration:
+def calibrate(
+    plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None, retry_failed: bool = False
+) -> Calibration:
     """Run (or resume) a calibration's sweep in ``out_dir``, fit it, write ``out_dir/calibration.json``.
 
     Parameters
@@ -455,12 +547,24 @@ def calibrate(plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=
     """
     from .sweep import run_sweep
 
-    res = run_sweep(plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn,
-                    retry_failed=retry_failed)
+    res = run_sweep(
+        plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn, retry_failed=retry_failed
+    )
     f = fit_converged(res["rows"], plan.sweep.keys)
     path = Path(out_dir) / FILE_NAME
-    cal = Calibration(a=f["a"], b=f["b"], n=f["n"], mae=f["mae"], median_ae=f["median_ae"], max_ae=f["max_ae"],
-                      source=plan.source, applies_to=plan.applies_to, points=f["points"], excluded=f["excluded"],
-                      runs=len(res["rows"]), path=path)
+    cal = Calibration(
+        a=f["a"],
+        b=f["b"],
+        n=f["n"],
+        mae=f["mae"],
+        median_ae=f["median_ae"],
+        max_ae=f["max_ae"],
+        source=plan.source,
+        applies_to=plan.applies_to,
+        points=f["points"],
+        excluded=f["excluded"],
+        runs=len(res["rows"]),
+        path=path,
+    )
     cal.write(path)
     return cal

@@ -6,16 +6,19 @@ functions through FMPy's ctypes bindings with pre-allocated buffers; one choke
 point, :meth:`FmuPlant._check`, turns every status above *warning* into a
 :class:`~pyco.errors.SimulationError` naming the function and the status.
 """
+
 from __future__ import annotations
 
 import ctypes
+import errno
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Any
 
-from .errors import PycoError, SimulationError
+from .errors import PycoError, ResourceError, SimulationError
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -36,6 +39,32 @@ def read_description(path: str | os.PathLike):
         return fmpy.read_model_description(str(path))
     except Exception as exc:  # FMPy raises plain exceptions for broken archives
         raise PycoError(f"{path}: not a readable FMU ({exc})") from None
+
+
+def unzip_fmu(path: str | os.PathLike) -> str:
+    """Unzip an FMU into a new temporary folder (``pyco-fmu-*``) and return the folder.
+
+    A temp folder that is full or cannot be written is a one-line
+    :class:`~pyco.errors.ResourceError` naming it, and nothing is left behind.
+    """
+    import fmpy
+
+    tmp = None
+    try:
+        tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        fmpy.extract(str(path), tmp)
+    except OSError as exc:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        folder = os.path.dirname(tmp or exc.filename or "")
+        if folder and exc.errno:
+            where, reason = f"the temp folder {folder}", os.strerror(exc.errno).lower()
+        else:  # tempfile found no usable folder at all: its message lists the candidates
+            where, reason = "a temp folder", str(exc)
+        full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
+        hint = "free some space there or set TMPDIR to another folder" if full else "set TMPDIR to a writable folder"
+        raise ResourceError(f"{Path(path).name}: cannot unzip into {where}: {reason} ({hint})") from None
+    return tmp
 
 
 class FmuPlant:
@@ -60,8 +89,14 @@ class FmuPlant:
     plant as a context manager or call :meth:`close` in a ``finally``.
     """
 
-    def __init__(self, path, inputs=None, outputs=None, parameters: Mapping[str, float] | None = None,
-                 instance_name: str = "plant"):
+    def __init__(
+        self,
+        path,
+        inputs=None,
+        outputs=None,
+        parameters: Mapping[str, float] | None = None,
+        instance_name: str = "plant",
+    ):
         self.path = Path(path)
         self.md = read_description(self.path)
         if self.md.coSimulation is None:
@@ -81,12 +116,12 @@ class FmuPlant:
         for name in self.outputs:
             self._var(name)
         self.parameters = dict(parameters or {})
-        for name, value in self.parameters.items():
+        for name in self.parameters:
             self._var(name, causality=("parameter",))
         self.units = {name: (self.variables[name].unit or "") for name in self.inputs + self.outputs}
         self.instance_name = instance_name
-        self._fmu = None
-        self._tmp = None
+        self._fmu: Any = None
+        self._tmp: str | None = None
 
     # -- description ---------------------------------------------------------------
     def _var(self, name, causality=None):
@@ -110,18 +145,16 @@ class FmuPlant:
     # -- life cycle ----------------------------------------------------------------
     def start(self, start_time: float = 0.0) -> None:
         """Unzip, instantiate, set the parameters and initialize at ``start_time``."""
-        import fmpy
-
-        self._tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        self._tmp = unzip_fmu(self.path)
         cwd = os.getcwd()  # FMPy changes into the binary's folder to load it, and not back on failure
         try:
-            fmpy.extract(str(self.path), self._tmp)
             ident = self.md.coSimulation.modelIdentifier
             kw = dict(unzipDirectory=self._tmp, modelIdentifier=ident, instanceName=self.instance_name)
             par_vr = [self.variables[n].valueReference for n in self.parameters]
             par_val = [float(self.parameters[n]) for n in self.parameters]
             if self.fmi_version.startswith("2"):
                 from fmpy.fmi2 import FMU2Slave
+
                 fmu = FMU2Slave(guid=self.md.guid, **kw)
                 fmu.instantiate()
                 self._fmu = fmu
@@ -134,6 +167,7 @@ class FmuPlant:
                 self._c_set, self._c_get, self._c_step = f["fmi2SetReal"], f["fmi2GetReal"], f["fmi2DoStep"]
             else:
                 from fmpy.fmi3 import FMU3Slave
+
                 fmu = FMU3Slave(guid=self.md.instantiationToken, **kw)
                 fmu.instantiate()
                 self._fmu = fmu
@@ -149,8 +183,10 @@ class FmuPlant:
             raise
         except Exception as exc:
             os.chdir(cwd)
+            unzipped = self._tmp
             self.close()
-            msg = " ".join(str(exc).split())
+            # the unzipped folder is gone: name the files as in the FMU (binaries/linux64/...)
+            msg = " ".join(str(exc).replace(unzipped + os.sep, "").split())
             if len(msg) > 300:
                 msg = msg[:300] + "..."
             raise SimulationError(f"{self.path.name}: initialization failed: {msg}") from exc
@@ -163,11 +199,19 @@ class FmuPlant:
         self._vr_out = (ctypes.c_uint32 * nout)(*[self.variables[n].valueReference for n in self.outputs])
         self._val_out = (ctypes.c_double * nout)()
         self._nin, self._nout = nin, nout
+        self._step_args: tuple
+        self._get_args: tuple
+        self._set_args: tuple
         if self.fmi_version.startswith("3"):
             self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             self._last = ctypes.c_double()
-            self._step_args = (True, ctypes.byref(self._b1), ctypes.byref(self._b2),
-                               ctypes.byref(self._b3), ctypes.byref(self._last))
+            self._step_args = (
+                True,
+                ctypes.byref(self._b1),
+                ctypes.byref(self._b2),
+                ctypes.byref(self._b3),
+                ctypes.byref(self._last),
+            )
             self._get_args = (self._comp, self._vr_out, nout, self._val_out, nout)
             self._set_args = (self._comp, self._vr_in, nin, self._val_in, nin)
         else:
@@ -202,8 +246,8 @@ class FmuPlant:
     def _check(self, status: int, function: str, t: float) -> None:
         if status > 1:
             raise SimulationError(
-                f"{function} returned {_STATUS.get(status, status)} at t = {t:.6g} s",
-                time=t, component="plant")
+                f"{function} returned {_STATUS.get(status, status)} at t = {t:.6g} s", time=t, component="plant"
+            )
 
     def set_inputs(self, values: Sequence[float], t: float) -> None:
         """Set the inputs (in the order of :attr:`inputs`)."""

@@ -8,6 +8,7 @@ its fit (the result's ``calibration`` setting, see :mod:`pyco.calibration`); a
 calibration made for another loop is not drawn (the run's summary warns), and
 ``a, b`` typed in by hand are labelled "uncalibrated".
 """
+
 from __future__ import annotations
 
 import io
@@ -72,30 +73,42 @@ def _panels(result):
         height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, legend))
     if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
         valid = r["z_hat_thrust_valid"] > 0.5
-        height.append(("z_hat_thrust", {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
-                       "from the thrust: u_z / c^4 (where valid)"))
+        height.append(
+            (
+                "z_hat_thrust",
+                {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
+                "from the thrust: u_z / c^4 (where valid)",
+            )
+        )
     panels.append((_label(r, "z", "height z"), height))
-    theta = [(n, st, lg) for n, st, lg in (
-        ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
-        ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
-        ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta*"),
-    ) if n in r]
+    theta = [
+        (n, st, lg)
+        for n, st, lg in (
+            ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
+            ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
+            ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta*"),
+        )
+        if n in r
+    ]
     if theta:
         panels.append((_label(r, "theta_z", "theta_z"), theta))
     if "vz_cmd" in r:
-        panels.append((_label(r, "vz_cmd", "velocity command v_z'"),
-                       [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")]))
+        panels.append(
+            (_label(r, "vz_cmd", "velocity command v_z'"), [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")])
+        )
         if "thrust" in r:
             panels.append((_label(r, "thrust", "thrust"), [("thrust", {"lw": 1.0}, "of the onboard velocity loop")]))
     elif "thrust" in r:
         panels.append((_label(r, "thrust", "thrust u_z'"), [("thrust", {"lw": 1.0}, "commanded (efference copy)")]))
     if "cov" in r and not np.all(np.isnan(r["cov"])):
-        cov = [("cov", {"lw": 1.0}, "cov(v_z', theta)" if "vz_cmd" in r else "cov(u_z', theta)")]
+        cov: list[tuple[str, dict, str]] = [
+            ("cov", {"lw": 1.0}, "cov(v_z', theta)" if "vz_cmd" in r else "cov(u_z', theta)")
+        ]
         if "cov_ref" in r:
             cov.append(("cov_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point cov*"))
         panels.append((_label(r, "cov", "covariance"), cov))
     if "gain" in r:
-        gain = [("gain", {"lw": 1.0}, "gain K")]
+        gain: list[tuple[str, dict, str]] = [("gain", {"lw": 1.0}, "gain K")]
         if "gain_state" in r:
             gain.append(("gain_state", {"lw": 0.8, "ls": "--"}, "gain state K'"))
         panels.append((_label(r, "gain", "gain"), gain))
@@ -121,11 +134,17 @@ def title_of(result, title=None) -> str:
     s = result.summary()
     head = title or str(result.metadata.get("scenario", ""))
     if len(head) > TITLE_CHARS:
-        head = head[:TITLE_CHARS - 3] + "..."
+        head = head[: TITLE_CHARS - 3] + "..."
     p = result.parameters
     settings = []
-    for key, fmt in (("gain", "K = {:g}"), ("theta_ref", "theta* = {:g} 1/s"), ("period", "T = {:g} s"),
-                     ("delay", "delay = {:g} s"), ("z0", "z0 = {:g} m"), ("wind_mean", "wind = {:g} m/s")):
+    for key, fmt in (
+        ("gain", "K = {:g}"),
+        ("theta_ref", "theta* = {:g} 1/s"),
+        ("period", "T = {:g} s"),
+        ("delay", "delay = {:g} s"),
+        ("z0", "z0 = {:g} m"),
+        ("wind_mean", "wind = {:g} m/s"),
+    ):
         if p.get(key) is not None:
             settings.append(fmt.format(p[key]))
     extra = f"stop: {s['stop_reason']} at {s['end_time']:.2f} s"
@@ -145,7 +164,7 @@ def plot_result(result, path=None, title=None):
     plt, fig, axes = _figure(len(panels))
     t = result.time
     p = result.parameters
-    for ax, (ylabel, lines) in zip(axes, panels):
+    for ax, (ylabel, lines) in zip(axes, panels, strict=True):
         for name, style, legend in lines:
             style = dict(style)
             mask = style.pop("mask", None)
@@ -156,8 +175,9 @@ def plot_result(result, path=None, title=None):
         if ylabel.startswith("height") and len(t):
             _height_limits(ax, np.asarray(result["z"], dtype=float))
         if ylabel.startswith("covariance") and p.get("cov_threshold") is not None:
-            ax.axhline(p["cov_threshold"], color="r", lw=0.7, ls="-.",
-                       label=f"detector threshold {p['cov_threshold']:g}")
+            ax.axhline(
+                p["cov_threshold"], color="r", lw=0.7, ls="-.", label=f"detector threshold {p['cov_threshold']:g}"
+            )
         ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=6)
@@ -170,8 +190,16 @@ def plot_result(result, path=None, title=None):
         for ax in axes:
             ax.axvline(te, color=color, lw=0.8, alpha=0.7)
         if (kind, text) not in labelled:
-            axes[0].annotate(text, (te, 1.0), xycoords=("data", "axes fraction"), fontsize=6, color=color,
-                             rotation=90, va="top", ha="right")
+            axes[0].annotate(
+                text,
+                (te, 1.0),
+                xycoords=("data", "axes fraction"),
+                fontsize=6,
+                color=color,
+                rotation=90,
+                va="top",
+                ha="right",
+            )
             labelled.add((kind, text))
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title_of(result, title), fontsize=8)

@@ -9,6 +9,7 @@ overrides, FMU instantiation token, package version).  What a result contains
 is declared by the system that produced it, so :meth:`Result.summary` and
 :meth:`Result.plot` work for any system and show what it has.
 """
+
 from __future__ import annotations
 
 import json
@@ -22,18 +23,28 @@ import numpy as np
 from ._version import __version__
 
 
+def _name_the_file(exc: BaseException, path: Path) -> None:
+    """An OSError of a write (``ENOSPC`` from ``write``/``close``) names no file: name the one written."""
+    if isinstance(exc, OSError) and exc.filename is None:
+        exc.filename = str(path)
+
+
 def write_atomic(path, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"newline": "", "encoding": "utf-8"})) as f:
-            f.write(data)
+        if isinstance(data, bytes):
+            with os.fdopen(fd, "wb") as fb:
+                fb.write(data)
+        else:
+            with os.fdopen(fd, "w", newline="", encoding="utf-8") as ft:
+                ft.write(data)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
+        _name_the_file(exc, path)
         try:
             os.unlink(tmp)
         except FileNotFoundError:
@@ -58,8 +69,16 @@ def jsonable(v):
 #: derived main signals: name -> (numerator, denominator, unit); the paper's observables
 DERIVED = {"theta_z": ("vz", "z", "1/s"), "theta_x": ("vx", "z", "1/s")}
 #: main signals whose final value the summary reports, and the key it uses
-FINAL = {"z": "final_height", "vz": "final_vz", "gain": "final_gain", "cov": "final_cov",
-         "thrust": "final_thrust", "theta_z": "final_theta_z", "x": "final_x", "vx": "final_vx"}
+FINAL = {
+    "z": "final_height",
+    "vz": "final_vz",
+    "gain": "final_gain",
+    "cov": "final_cov",
+    "thrust": "final_thrust",
+    "theta_z": "final_theta_z",
+    "x": "final_x",
+    "vx": "final_vx",
+}
 
 
 class Result:
@@ -88,13 +107,26 @@ class Result:
     metadata : dict
     """
 
-    def __init__(self, ticks, ticks_per_second, signals, units, *, events=(), stop_reason=None,
-                 error=None, metadata=None, main=None, aliases=None, parameters=None):
+    def __init__(
+        self,
+        ticks,
+        ticks_per_second,
+        signals,
+        units,
+        *,
+        events=(),
+        stop_reason=None,
+        error=None,
+        metadata=None,
+        main=None,
+        aliases=None,
+        parameters=None,
+    ):
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self.ticks_per_second = int(ticks_per_second)
         self.time = self.ticks / self.ticks_per_second
         self.signals = dict(signals)
-        self.units = dict(units)
+        self.units: dict[str, str] = dict(units)
         self.events = list(events)
         self.stop_reason = stop_reason
         self.error = error
@@ -170,8 +202,8 @@ class Result:
             yield header
             n = len(self)
             for lo in range(0, n, chunk_rows):
-                block = [a[lo:lo + chunk_rows].tolist() for a in arrays]
-                yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block))
+                block = [a[lo : lo + chunk_rows].tolist() for a in arrays]
+                yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block, strict=True))
 
         if path is None:
             return "".join(chunks())
@@ -189,10 +221,11 @@ class Result:
             return ["the run recorded no sample"]
         for name in self.main:
             if name.endswith("valid") and not np.any(self[name] > 0.5):
-                what = {"flow_valid": "no camera frame gave a valid flow estimate: the controller never "
-                                      "received a measurement",
-                        "z_hat_thrust_valid": "the thrust-based height estimate never became valid"}.get(
-                    name, f"{name} was never valid")
+                what = {
+                    "flow_valid": "no camera frame gave a valid flow estimate: the controller never "
+                    "received a measurement",
+                    "z_hat_thrust_valid": "the thrust-based height estimate never became valid",
+                }.get(name, f"{name} was never valid")
                 out.append(what)
         if "gain" in self.main:
             gain = self["gain"]
@@ -239,8 +272,10 @@ class Result:
         if "phase" in self.main:  # a supervisor: the hover converged, or the run says it did not
             s["converged"] = bool(conv) or any(p.get("phase") == "landing" for p in phases)
             if not s["converged"] and "not_converged" not in s and n:
-                s["not_converged"] = {"time": s["end_time"], **{k: float(self[k][-1]) for k in
-                                                               ("cov_error", "gain", "z", "vz") if k in self.main}}
+                s["not_converged"] = {
+                    "time": s["end_time"],
+                    **{k: float(self[k][-1]) for k in ("cov_error", "gain", "z", "vz") if k in self.main},
+                }
         s["warnings"] = self.warnings()
         s["events"] = len(self.events)
         s["samples"] = n
@@ -287,7 +322,8 @@ def write_chunks_atomic(path, chunks) -> None:
                 f.write(c)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
+        _name_the_file(exc, path)
         try:
             os.unlink(tmp)
         except FileNotFoundError:

@@ -1,4 +1,5 @@
 """The project's own gain-to-height calibration (pyco calibrate, [estimators] calibration)."""
+
 import hashlib
 import json
 import subprocess
@@ -28,14 +29,39 @@ def pyco(*args, cwd=None):
 def _rows(rng, n=12):
     k = rng.uniform(20.0, 500.0, n)
     z = 0.08 * k + 0.7 + rng.normal(0.0, 0.5, n)
-    rows = [{"run_id": f"{i:04d}", "plant.parameters.z0": float(i), "stop_reason": "converged",
-             "converged_gain": float(a), "converged_height": float(b)} for i, (a, b) in enumerate(zip(k, z))]
+    rows = [
+        {
+            "run_id": f"{i:04d}",
+            "plant.parameters.z0": float(i),
+            "stop_reason": "converged",
+            "converged_gain": float(a),
+            "converged_height": float(b),
+        }
+        for i, (a, b) in enumerate(zip(k, z, strict=True))
+    ]
     rows.append({"run_id": "9000", "plant.parameters.z0": 99.0, "stop_reason": "error", "error": "boom"})
-    rows.append({"run_id": "9001", "plant.parameters.z0": 98.0, "stop_reason": "end_time", "end_time": 400.0,
-                 "final_height": 300.0, "final_gain": 0.0, "converged_gain": None, "converged_height": None})
+    rows.append(
+        {
+            "run_id": "9001",
+            "plant.parameters.z0": 98.0,
+            "stop_reason": "end_time",
+            "end_time": 400.0,
+            "final_height": 300.0,
+            "final_gain": 0.0,
+            "converged_gain": None,
+            "converged_height": None,
+        }
+    )
     # a gain and height present, but the run did not stop converged: not in the fit
-    rows.append({"run_id": "9002", "plant.parameters.z0": 97.0, "stop_reason": "touchdown",
-                 "converged_gain": 1000.0, "converged_height": -50.0})
+    rows.append(
+        {
+            "run_id": "9002",
+            "plant.parameters.z0": 97.0,
+            "stop_reason": "touchdown",
+            "converged_gain": 1000.0,
+            "converged_height": -50.0,
+        }
+    )
     return rows, k, z
 
 
@@ -49,7 +75,10 @@ def test_fit_over_converged_rows_is_numpy_polyfit():
     assert_allclose([f["mae"], f["median_ae"], f["max_ae"]], [res.mean(), np.median(res), res.max()], rtol=1e-12)
     assert f["n"] == len(k)
     assert [(e["run_id"], e["reason"]) for e in f["excluded"]] == [
-        ("9000", "failed"), ("9001", "not converged"), ("9002", "not converged")]
+        ("9000", "failed"),
+        ("9001", "not converged"),
+        ("9002", "not converged"),
+    ]
     assert f["excluded"][0]["values"] == {"plant.parameters.z0": 99.0}
     assert f["excluded"][1]["final_height"] == 300.0
 
@@ -125,7 +154,8 @@ def test_a_different_landing_cov_ref_is_another_edge():
     scn = sc.load(ROOT / "scenarios" / "edge_landing.toml", ["run.end_time=1.0", "supervisor.landing_cov_ref=0.1"])
     r = sc.run(scn)
     assert r.parameters["calibration"]["mismatch"] == [
-        "supervisor.landing_cov_ref = 0.1 (calibrated with adaptive.cov_ref = 0.05)"]
+        "supervisor.landing_cov_ref = 0.1 (calibrated with adaptive.cov_ref = 0.05)"
+    ]
 
 
 def test_a_b_by_hand_are_drawn_as_uncalibrated():
@@ -181,8 +211,9 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
     plan = cal.plan_calibration("paper/hover_adaptive", REDUCED)
     # the same command: the scenario, its text, the loop; only the grid may have been reduced
     assert shipped["source"]["scenario"] == plan.source["scenario"] == "paper/hover_adaptive"
-    assert shipped["source"]["sha256"] == hashlib.sha256(HOVER.read_bytes()).hexdigest() == plan.source["sha256"], \
+    assert shipped["source"]["sha256"] == hashlib.sha256(HOVER.read_bytes()).hexdigest() == plan.source["sha256"], (
         "scenarios/paper/hover_adaptive.toml changed: remake the calibration with " + shipped["source"]["command"]
+    )
     assert shipped["applies_to"] == plan.applies_to
     assert all(o.startswith("sweep.") for o in shipped["source"]["overrides"])
     assert shipped["source"]["command"] == cal.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
@@ -207,9 +238,20 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
 
 def test_calibrate_end_to_end_on_a_tiny_grid(tmp_path):
     out = tmp_path / "cal"
-    args = ["calibrate", "paper/hover_adaptive", "--out", str(out), "--jobs", "2",
-            "--set", "sweep.plant.parameters.z0=[8.0, 10.0, 15.0, 30.0]",
-            "--set", "sweep.plant.parameters.wind_mean=[0.0]", "--set", "run.end_time=50.0"]
+    args = [
+        "calibrate",
+        "paper/hover_adaptive",
+        "--out",
+        str(out),
+        "--jobs",
+        "2",
+        "--set",
+        "sweep.plant.parameters.z0=[8.0, 10.0, 15.0, 30.0]",
+        "--set",
+        "sweep.plant.parameters.wind_mean=[0.0]",
+        "--set",
+        "run.end_time=50.0",
+    ]
     r = pyco(*args, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     d = json.loads((out / "calibration.json").read_text())

@@ -10,6 +10,7 @@ interpreter's -- so one ``.pth`` line lends it this environment's site-packages
 for the dependencies; ``.pth`` files found there (the editable install's finder)
 are not executed, so the ``pyco`` imported is the wheel's.
 """
+
 from __future__ import annotations
 
 import json
@@ -49,8 +50,22 @@ def installed(tmp_path_factory):
         else:
             shutil.copy2(p, src / name)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PIP_FIND_LINKS")}
-    _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "--no-index",
-          "-w", base / "dist", src], env=env)
+    _run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-w",
+            base / "dist",
+            src,
+        ],
+        env=env,
+    )
     (wheel,) = (base / "dist").glob("pyco-*.whl")
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv])
@@ -114,8 +129,8 @@ def test_installed_pyco_validates_its_fmus_and_lists_its_scenarios(installed, el
 
 def test_a_checkout_uses_its_own_folders():
     """Editable install or ``python -m pyco`` in the checkout: ``pyco build`` rewrites the checkout's fmus/."""
-    from pyco.cli import make_parser
     from pyco.cli import build as cli_build
+    from pyco.cli import make_parser
 
     assert paths.checkout() == ROOT
     assert paths.fmu_dir() == ROOT / "fmus" and paths.scenario_dir() == ROOT / "scenarios"

@@ -1,4 +1,5 @@
 """`pyco reproduce --quick`: the report, and our numbers against the paper's with stated tolerances."""
+
 import json
 import signal
 import subprocess
@@ -28,8 +29,12 @@ def interrupted_then_resumed(tmp_path_factory):
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
-    first = {"rc": p.returncode, "stderr": err, "report": (out / "report.md").read_text(),
-             "results": json.loads((out / "results.json").read_text())}
+    first = {
+        "rc": p.returncode,
+        "stderr": err,
+        "report": (out / "report.md").read_text(),
+        "results": json.loads((out / "results.json").read_text()),
+    }
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return out, first, r.stdout
@@ -90,12 +95,19 @@ def test_the_paper_numbers_come_from_the_data_file(reproduction):
     from pyco.reproduce.paper import paper
 
     exps = reproduction[1]
-    assert _rows(exps["detection_p"], "detection height: slope")["detection height: slope a"]["paper"] == \
-        paper("detection_p.fit")[0]
-    assert _rows(exps["edge_landing"], "feed-forward: slope")["feed-forward: slope a"]["paper"] == \
-        paper("edge_landing.fit")[0]
-    for name, key in (("robot_hover", "robot.indoor_hover"), ("robot_landing", "robot.indoor_landing"),
-                      ("robot_outdoor_hover", "robot.outdoor_hover")):
+    assert (
+        _rows(exps["detection_p"], "detection height: slope")["detection height: slope a"]["paper"]
+        == paper("detection_p.fit")[0]
+    )
+    assert (
+        _rows(exps["edge_landing"], "feed-forward: slope")["feed-forward: slope a"]["paper"]
+        == paper("edge_landing.fit")[0]
+    )
+    for name, key in (
+        ("robot_hover", "robot.indoor_hover"),
+        ("robot_landing", "robot.indoor_landing"),
+        ("robot_outdoor_hover", "robot.outdoor_hover"),
+    ):
         rows = _rows(exps[name], "ours against the paper")
         assert rows["ours against the paper: slope a"]["paper"] == paper(key)["fit"][0]
         assert rows["ours against the paper: intercept b"]["paper"] == paper(key)["fit"][1]
@@ -106,7 +118,7 @@ def test_perfect_landing_physics(reproduction):
     c2 = e["settings"]["c2"]
     # vacuum: thrust = m (g + c^4 z), linear (analytic, independent of the FMU)
     vac = e["fits"]["vacuum thrust = a z + b"]
-    assert vac["a"] == pytest.approx(e["settings"]["m"] * c2 ** 2, rel=1e-6)
+    assert vac["a"] == pytest.approx(e["settings"]["m"] * c2**2, rel=1e-6)
     assert vac["b"] == pytest.approx(e["settings"]["m"] * 9.81, rel=1e-9)
 
 

@@ -1,4 +1,5 @@
 """``pyco calibrate``: a hover sweep -> the gain-to-height calibration ``calibration.json``."""
+
 from __future__ import annotations
 
 import sys
@@ -24,15 +25,19 @@ def _excluded_line(e) -> str:
         if e.get(key) is not None:
             state.append(fmt.format(e[key]))
     end = f" at t = {e['end_time']:.1f} s" if e.get("end_time") is not None else ""
-    return f"  {e['run_id']} ({_values(e)}): not converged, stop {e.get('stop_reason')}{end}" \
-           f"{': ' + ', '.join(state) if state else ''}"
+    return (
+        f"  {e['run_id']} ({_values(e)}): not converged, stop {e.get('stop_reason')}{end}"
+        f"{': ' + ', '.join(state) if state else ''}"
+    )
 
 
 def format_calibration(cal) -> str:
     """The fit, its errors, the left-out runs and the loop it is for, as printed."""
-    lines = [f"calibration z = a K + b from {cal.n} converged of {cal.runs} runs:",
-             f"  a = {cal.a:.6g} {cal.unit_a}, b = {cal.b:.6g} {cal.unit_b}",
-             f"  absolute error: mean {cal.mae:.3g} m, median {cal.median_ae:.3g} m, max {cal.max_ae:.3g} m"]
+    lines = [
+        f"calibration z = a K + b from {cal.n} converged of {cal.runs} runs:",
+        f"  a = {cal.a:.6g} {cal.unit_a}, b = {cal.b:.6g} {cal.unit_b}",
+        f"  absolute error: mean {cal.mae:.3g} m, median {cal.median_ae:.3g} m, max {cal.max_ae:.3g} m",
+    ]
     for what, group in (("did not converge", cal.not_converged), ("failed", cal.failed)):
         if group:
             more = f"; the first {SHOW_EXCLUDED}" if len(group) > SHOW_EXCLUDED else ""
@@ -68,8 +73,7 @@ def cmd_calibrate(args) -> int:
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        print(f"pyco: the finished runs are in {out}/; pyco calibrate {name} --out {out} resumes",
-              file=sys.stderr)
+        print(f"pyco: the finished runs are in {out}/; pyco calibrate {name} --out {out} resumes", file=sys.stderr)
         raise
     finally:
         if bar is not None:

@@ -35,6 +35,7 @@ exist.  The thrust reaches the monitor through a connection delayed by one
 control period (the monitor uses past thrusts only), which breaks the loop
 thrust -> covariance -> adaptive gain -> thrust.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -51,7 +52,7 @@ def sample_cov(xs, ys) -> float:
     n = len(xs)
     mx = sum(xs) / n
     my = sum(ys) / n
-    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / (n - 1)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / (n - 1)
 
 
 class CovarianceMonitor(Component):
@@ -72,8 +73,17 @@ class CovarianceMonitor(Component):
     outputs = ("cov", "pairs")
     units = {"cov": "N/s", "pairs": "1"}
 
-    def __init__(self, name, period, *, window=_Table.default("window"), method=_Table.default("method"),
-                 lag=_Table.default("lag"), pairing_offset=_Table.default("pairing_offset"), offset=0.0):
+    def __init__(
+        self,
+        name,
+        period,
+        *,
+        window=_Table.default("window"),
+        method=_Table.default("method"),
+        lag=_Table.default("lag"),
+        pairing_offset=_Table.default("pairing_offset"),
+        offset=0.0,
+    ):
         super().__init__(name, period, offset)
         check_options(_Table, name, window=window, method=method, lag=lag, pairing_offset=pairing_offset)
         self.pairing_offset = pairing_offset
@@ -92,12 +102,12 @@ class CovarianceMonitor(Component):
 
     def reset(self):
         super().reset()
-        self._xs = deque(maxlen=self.window)
-        self._ys = deque(maxlen=self.window)
-        self._thrusts = deque(maxlen=4096)  # (stamp, thrust)
-        self._pending = deque()  # (stamp, theta) waiting for the thrust of that instant
+        self._xs: deque[float] = deque(maxlen=self.window)
+        self._ys: deque[float] = deque(maxlen=self.window)
+        self._thrusts: deque[tuple[float, float]] = deque(maxlen=4096)  # (stamp, thrust)
+        self._pending: deque[tuple[float, float]] = deque()  # (stamp, theta) waiting for the thrust of that instant
         self._last_theta_stamp = None
-        self._hist = deque(maxlen=self.lag + 1)
+        self._hist: deque[float] = deque(maxlen=self.lag + 1)
 
     def _pair(self):
         th = self._thrusts

@@ -15,6 +15,7 @@ factor belongs to the loop (period, delay, covariance window and set point), so
 ``a, b`` have no default: they come from a calibration of the same loop
 (:mod:`pyco.calibration`, ``pyco calibrate``) or are given by hand.
 """
+
 from __future__ import annotations
 
 from ..scenario.schema import Estimators as _Table

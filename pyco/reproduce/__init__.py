@@ -12,6 +12,7 @@
 interrupted reproduction keeps what it finished and says so at the top of the report; the
 sweeps inside resume from their finished runs.  ``--quick`` uses reduced grids.
 """
+
 from __future__ import annotations
 
 import json
@@ -86,17 +87,30 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     ctx = Context(out, quick, jobs, progress)
     names = [name for name, _ in EXPERIMENTS if not only or name in only]
     earlier = {} if fresh else _reusable(out, quick)
-    records = {}
+    records: dict = {}
     t_all = time.perf_counter()
 
-    reused = []
+    reused: list = []
 
     def save(pending, interrupted=False):
         total = time.perf_counter() - t_all
-        write_atomic(out / "results.json", json.dumps({
-            "quick": quick, "pyco_version": __version__, "seconds": total, "complete": not pending,
-            "finished": list(records), "not_finished": list(pending), "reused": reused,
-            "experiments": records}, indent=2) + "\n")
+        write_atomic(
+            out / "results.json",
+            json.dumps(
+                {
+                    "quick": quick,
+                    "pyco_version": __version__,
+                    "seconds": total,
+                    "complete": not pending,
+                    "finished": list(records),
+                    "not_finished": list(pending),
+                    "reused": reused,
+                    "experiments": records,
+                },
+                indent=2,
+            )
+            + "\n",
+        )
         write_report(out, records, quick, total, pending=pending, interrupted=interrupted, reused=reused)
 
     pending = list(names)

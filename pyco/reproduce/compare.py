@@ -3,6 +3,7 @@
 Every claim the report makes about a difference is computed here from the two
 values, so no sentence carries a typed figure.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,9 +22,8 @@ def compare(quantity: str, ours, paper, unit: str = "", *, what: str = "", relat
     o, p = _f(ours), _f(paper)
     diff = None if o is None or p is None else o - p
     # a relative difference to a value near 0 (an intercept) says nothing: only the absolute one is given
-    rel = None if diff is None or abs(p) < 1e-6 or relative is False else diff / abs(p)
-    return {"quantity": quantity, "unit": unit, "ours": o, "paper": p, "abs_diff": diff, "rel_diff": rel,
-            "what": what}
+    rel = None if diff is None or p is None or abs(p) < 1e-6 or relative is False else diff / abs(p)
+    return {"quantity": quantity, "unit": unit, "ours": o, "paper": p, "abs_diff": diff, "rel_diff": rel, "what": what}
 
 
 def compare_fit(name: str, fit: dict | None, paper_fit, unit_a: str = "s", *, what: str = "") -> list[dict]:
@@ -34,8 +34,10 @@ def compare_fit(name: str, fit: dict | None, paper_fit, unit_a: str = "s", *, wh
     """
     fit = fit or {}
     pa, pb = (paper_fit or (None, None))[:2]
-    return [compare(f"{name}: slope a", fit.get("a"), pa, unit_a, what=what),
-            compare(f"{name}: intercept b", fit.get("b"), pb, "m", what=what, relative=False)]
+    return [
+        compare(f"{name}: slope a", fit.get("a"), pa, unit_a, what=what),
+        compare(f"{name}: intercept b", fit.get("b"), pb, "m", what=what, relative=False),
+    ]
 
 
 def _num(x, spec=".3g") -> str:
@@ -48,32 +50,37 @@ def describe(row: dict, close: float = 0.1) -> str:
     unit = f" {row['unit']}" if row["unit"] else ""
     if o is None:
         return f"{q}: we have no value (the paper's is {_num(p)}{unit})."
-    ref = {"analytic": "the analytic value", "analysis": "the analysis' prediction",
-           "P controller": "the P controller's"}.get(row.get("what"), "the paper's")
+    ref = {
+        "analytic": "the analytic value",
+        "analysis": "the analysis' prediction",
+        "P controller": "the P controller's",
+    }.get(row.get("what") or "", "the paper's")
     if p is None:
         return f"{q}: ours is {_num(o)}{unit}; the paper gives no number to compare with."
     if r is None:
         return f"{q}: ours is {_num(o)}{unit} against {ref} {_num(p)}{unit} (difference {d:+.3g}{unit})."
-    how = ("agrees with" if abs(r) <= close else "is above" if d > 0 else "is below")
-    return (f"{q}: ours, {_num(o)}{unit}, {how} {ref} {_num(p)}{unit} "
-            f"(difference {d:+.3g}{unit}, {r:+.0%}).")
+    how = "agrees with" if abs(r) <= close else "is above" if d > 0 else "is below"
+    return f"{q}: ours, {_num(o)}{unit}, {how} {ref} {_num(p)}{unit} (difference {d:+.3g}{unit}, {r:+.0%})."
 
 
 def describe_fit(name: str, fit: dict | None, paper_fit=None, *, quick: bool = False) -> str:
     """A sentence on a fit: its line, its errors and its size, and how it relates to the paper's."""
     if not fit or fit.get("a") is None:
         n = (fit or {}).get("n", 0)
-        return (f"{name}: no fit ({n} point{'s' if n != 1 else ''}; a fit needs at least "
-                f"{MIN_FIT_POINTS}).")
-    text = (f"{name}: z = {fit['a']:.3f} K {fit['b']:+.2f} from {fit['n']} points "
-            f"(mean absolute error {_num(fit.get('mae'))} m, median {_num(fit.get('median_ae'))} m)")
+        return f"{name}: no fit ({n} point{'s' if n != 1 else ''}; a fit needs at least {MIN_FIT_POINTS})."
+    text = (
+        f"{name}: z = {fit['a']:.3f} K {fit['b']:+.2f} from {fit['n']} points "
+        f"(mean absolute error {_num(fit.get('mae'))} m, median {_num(fit.get('median_ae'))} m)"
+    )
     if quick:
         text += ", a quick fit over a reduced grid"
     if paper_fit:
         a, b = paper_fit[:2]
         ratio = fit["a"] / a if a else None
-        text += (f"; our slope is {_num(ratio, '.2f')} times the paper's {a:g} and our intercept is "
-                 f"{fit['b'] - b:+.2f} m from its {b:+g} m")
+        text += (
+            f"; our slope is {_num(ratio, '.2f')} times the paper's {a:g} and our intercept is "
+            f"{fit['b'] - b:+.2f} m from its {b:+g} m"
+        )
     return text + "."
 
 

@@ -1,4 +1,5 @@
 """What an experiment gets: output folder, ``quick``, ``jobs``, progress meters, sweeps."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -83,8 +84,16 @@ def failed(rows, ok, keys, why) -> list[dict]:
     for r in rows:
         if ok(r):
             continue
-        out.append({"values": {k.split(".")[-1]: r.get(k) for k in keys if k in r},
-                    "stop_reason": r.get("stop_reason"), "end_time": r.get("end_time"),
-                    "final_height": r.get("final_height"), "final_vz": r.get("final_vz"),
-                    "final_gain": r.get("final_gain"), "why": why(r), "error": r.get("error") or None})
+        out.append(
+            {
+                "values": {k.split(".")[-1]: r.get(k) for k in keys if k in r},
+                "stop_reason": r.get("stop_reason"),
+                "end_time": r.get("end_time"),
+                "final_height": r.get("final_height"),
+                "final_vz": r.get("final_vz"),
+                "final_gain": r.get("final_gain"),
+                "why": why(r),
+                "error": r.get("error") or None,
+            }
+        )
     return out

@@ -1,4 +1,5 @@
 """Figures of the reproduction, drawn from the experiments' records (``record["_data"]``)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -45,7 +46,7 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
 def _perfect_landing(out, name, d, title):
     plt, fig, axes = _figure(1, height=4.0)
     ax = axes[0]
-    for (label, th), st in zip(d["curves"].items(), ("r-", "k:", "b--", "g-.")):
+    for (label, th), st in zip(d["curves"].items(), ("r-", "k:", "b--", "g-."), strict=False):
         ax.plot(d["zs"], th, st, label=label)
     ax.axhline(d["target"], color="0.4", lw=0.8, label="thrust with a -1 m/s wind at 0 m")
     if d["reading"] is not None:
@@ -73,8 +74,16 @@ def _fixed_gain(out, name, d, title):
     if t is not None:
         for ax in fig.axes:
             ax.axvline(t, color="tab:purple", lw=0.8, ls="--")
-        fig.axes[0].annotate(f"onset (first climb), z = {z:.2f} m", (t, 0.95), xycoords=("data", "axes fraction"),
-                             fontsize=6, color="tab:purple", rotation=90, va="top", ha="right")
+        fig.axes[0].annotate(
+            f"onset (first climb), z = {z:.2f} m",
+            (t, 0.95),
+            xycoords=("data", "axes fraction"),
+            fontsize=6,
+            color="tab:purple",
+            rotation=90,
+            va="top",
+            ha="right",
+        )
     save_figure(fig, out / f"{name}.png")
     return [f"{name}.png"]
 
@@ -82,7 +91,7 @@ def _fixed_gain(out, name, d, title):
 def _edge_landing(out, name, d, title):
     laws = d["laws"]
     plt, fig, axes = _figure(len(laws), height=3.2)
-    for ax, (law, L) in zip(axes, laws.items()):
+    for ax, (law, L) in zip(axes, laws.items(), strict=True):
         K, Z = np.asarray(L["K"]), np.asarray(L["Z"])
         if len(K):
             step = max(1, len(K) // 4000)
@@ -120,8 +129,13 @@ def _estimates(out, name, d, title):
     return [f"{name}.png"]
 
 
-DRAW = {"perfect_landing_thrust": _perfect_landing, "root_locus": _root_locus, "fixed_gain_landing": _fixed_gain,
-        "edge_landing": _edge_landing, "thrust_vs_stability": _estimates}
+DRAW = {
+    "perfect_landing_thrust": _perfect_landing,
+    "root_locus": _root_locus,
+    "fixed_gain_landing": _fixed_gain,
+    "edge_landing": _edge_landing,
+    "thrust_vs_stability": _estimates,
+}
 
 
 def draw(out: Path, name: str, record: dict) -> list[str]:

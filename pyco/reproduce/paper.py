@@ -1,4 +1,5 @@
 """The paper's numbers: ``paper.toml`` beside this module is their one home."""
+
 from __future__ import annotations
 
 import functools

@@ -1,4 +1,5 @@
 """``report.md``: one section per experiment -- ours, the paper's, their differences, in numbers and sentences."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -19,23 +20,30 @@ def _table(rows) -> list[str]:
     for r in rows:
         unit = f" {r['unit']}" if r.get("unit") and r["unit"] != "1" else ""
         paper = _n(r["paper"]) + (f" ({r['what']})" if r.get("what") and r["paper"] is not None else "")
-        out.append(f"| {r['quantity']} | {_n(r['ours'])}{unit} | {paper} | {_n(r['abs_diff'])} | "
-                   f"{_rel(r['rel_diff'])} |")
+        out.append(
+            f"| {r['quantity']} | {_n(r['ours'])}{unit} | {paper} | {_n(r['abs_diff'])} | {_rel(r['rel_diff'])} |"
+        )
     return out
 
 
 def _failed(rows) -> list[str]:
     if not rows:
         return []
-    out = ["Runs that did not detect, converge or land:", "",
-           "| run | why | stop | end time [s] | final z [m] | final v_z [m/s] | final gain |", "|---|---|---|---|---|---|---|"]
+    out = [
+        "Runs that did not detect, converge or land:",
+        "",
+        "| run | why | stop | end time [s] | final z [m] | final v_z [m/s] | final gain |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for f in rows:
         vals = ", ".join(f"{k} = {v}" for k, v in (f.get("values") or {}).items())
         why = f.get("why", "")
         if f.get("error"):
             why += f" ({f['error'] if isinstance(f['error'], str) else f['error'].get('message', '')})"[:200]
-        out.append(f"| {vals} | {why} | {f.get('stop_reason')} | {_n(f.get('end_time'))} | "
-                   f"{_n(f.get('final_height'))} | {_n(f.get('final_vz'))} | {_n(f.get('final_gain'))} |")
+        out.append(
+            f"| {vals} | {why} | {f.get('stop_reason')} | {_n(f.get('end_time'))} | "
+            f"{_n(f.get('final_height'))} | {_n(f.get('final_vz'))} | {_n(f.get('final_gain'))} |"
+        )
     return out + [""]
 
 
@@ -50,26 +58,34 @@ def _settings(s: dict) -> str:
     return "; ".join(parts)
 
 
-def write_report(out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False,
-                 reused=()) -> None:
+def write_report(
+    out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False, reused=()
+) -> None:
     """Write ``report.md``; at its top, whether the reproduction is complete."""
     command = f"pyco reproduce{' --quick' if quick else ''} --out {out}"
     lines = ["# Reproduction of the paper's simulation results", ""]
     if pending:
         state = "interrupted" if interrupted else "in progress"
-        lines += [f"**INCOMPLETE ({state})**: {len(records)} of {len(records) + len(pending)} experiments "
-                  f"finished.", "", f"- finished: {', '.join(records) or 'none'}",
-                  f"- not finished: {', '.join(pending)}", "",
-                  f"`{command}` resumes: finished experiments are reused, sweeps continue from their "
-                  f"finished runs.", ""]
+        lines += [
+            f"**INCOMPLETE ({state})**: {len(records)} of {len(records) + len(pending)} experiments finished.",
+            "",
+            f"- finished: {', '.join(records) or 'none'}",
+            f"- not finished: {', '.join(pending)}",
+            "",
+            f"`{command}` resumes: finished experiments are reused, sweeps continue from their finished runs.",
+            "",
+        ]
     again = f" ({len(reused)} of them reused from an earlier run in this folder)" if reused else ""
-    lines += [f"`pyco reproduce{' --quick' if quick else ''}`: {len(records)} experiments{again} in {total:.1f} s.",
-              ""]
+    lines += [f"`pyco reproduce{' --quick' if quick else ''}`: {len(records)} experiments{again} in {total:.1f} s.", ""]
     if quick:
         lines += ["**Quick**: reduced grids; every fit below is over fewer points than the paper's and says so.", ""]
     n_failed = sum(len(r.get("failed", [])) for r in records.values())
-    lines += [f"Runs that did not detect, converge or land: {n_failed} (listed in their sections).", "",
-              "| experiment | comparisons | within 10 % of the paper |", "|---|---|---|"]
+    lines += [
+        f"Runs that did not detect, converge or land: {n_failed} (listed in their sections).",
+        "",
+        "| experiment | comparisons | within 10 % of the paper |",
+        "|---|---|---|",
+    ]
     for name, rec in records.items():
         rows = [r for r in rec.get("comparisons", []) if r["rel_diff"] is not None]
         close = sum(1 for r in rows if abs(r["rel_diff"]) <= 0.1)

@@ -7,13 +7,14 @@ images 1 - 1.5 s late.  For this loop the stability analysis
 velocity loop's lag; a thrust-controlled loop has ``K* = z / s'`` with ``s'`` in
 seconds (``T / 2`` without delay).  The report compares both with the paper's fits.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from ..sweep import linear_fit
 from .compare import compare, compare_fit, describe_fit, enough, fit_line
-from .context import PAPER, Context, column, failed
+from .context import PAPER, Context, failed
 from .experiments import _ab, _converged_sweep, _settings, _swept_keys, _thrust_loop_line
 from .paper import paper
 
@@ -26,8 +27,12 @@ def _loop(path):
 
     scn = sc.load(path)
     plant = FmuPlant(resolve_fmu(scn), parameters=scn.plant.parameters)
-    return {"period": scn.controller.period or scn.observer.period, "delay": scn.observer.delay,
-            "tau": plant.parameter("tau"), "filter_tau": scn.observer.filter_tau}
+    return {
+        "period": scn.controller.period or scn.observer.period,
+        "delay": scn.observer.delay,
+        "tau": plant.parameter("tau"),
+        "filter_tau": scn.observer.filter_tau,
+    }
 
 
 class _Line:
@@ -56,9 +61,19 @@ def robot_hover(ctx: Context) -> dict:
     path = PAPER / "robot_hover.toml"
     heights = _heights(ctx, [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0], [2.0, 2.5, 3.5, 4.5, 5.0])
     pred = velocity_line(path, heights)
-    rec = _converged_sweep(ctx, "robot_hover", path, "Robot (velocity commands) hover with adaptive gain",
-                           [f"sweep.plant.parameters.z0={heights}"], p["fit"], pred, colour="plant.parameters.z0",
-                           xlabel="gain K at convergence [m]", section=paper("robot.section"), unit_a="1")
+    rec = _converged_sweep(
+        ctx,
+        "robot_hover",
+        path,
+        "Robot (velocity commands) hover with adaptive gain",
+        [f"sweep.plant.parameters.z0={heights}"],
+        p["fit"],
+        pred,
+        colour="plant.parameters.z0",
+        xlabel="gain K at convergence [m]",
+        section=paper("robot.section"),
+        unit_a="1",
+    )
     fit = rec["fits"]["converged height = a K + b"]
     rec["comparisons"].append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
     rec["comparisons"].append(compare("mean absolute error of the fit", fit.get("mae"), p["mae"], "m"))
@@ -70,7 +85,8 @@ def robot_hover(ctx: Context) -> dict:
         f"{loop['tau']:g} s), a pure number; for the thrust-controlled simulations K is in m/s and K* = z / "
         f"{thrust.slope:.4f} s (T = 0.03 s, delay 0.15 s). The ratio of the slopes, {pred.slope / thrust.slope:.1f} "
         "per second, compares a number with a time: it comes from commanding a velocity instead of a thrust, "
-        "not from the longer delay alone.")
+        "not from the longer delay alone."
+    )
     return rec
 
 
@@ -79,14 +95,26 @@ def robot_outdoor_hover(ctx: Context) -> dict:
     path = PAPER / "robot_outdoor_hover.toml"
     heights = _heights(ctx, [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0], [2.0, 2.5, 3.5, 4.5, 5.0])
     pred = velocity_line(path, heights)
-    rec = _converged_sweep(ctx, "robot_outdoor_hover", path, "Robot hover outdoors (gusts) with adaptive gain",
-                           [f"sweep.plant.parameters.z0={heights}"], p["fit"], pred, colour="plant.parameters.z0",
-                           xlabel="gain K at convergence [m]", section=paper("robot.section"), unit_a="1")
+    rec = _converged_sweep(
+        ctx,
+        "robot_outdoor_hover",
+        path,
+        "Robot hover outdoors (gusts) with adaptive gain",
+        [f"sweep.plant.parameters.z0={heights}"],
+        p["fit"],
+        pred,
+        colour="plant.parameters.z0",
+        xlabel="gain K at convergence [m]",
+        section=paper("robot.section"),
+        unit_a="1",
+    )
     fit = rec["fits"]["converged height = a K + b"]
     rec["comparisons"].append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
-    rec["notes"] = ("The paper's outdoor markers are instants with cov in "
-                    f"[{p['marker_cov'][0]:g}, {p['marker_cov'][1]:g}]; ours are the converged (K, z) of each "
-                    "hover (the same rule as indoors). The gust is our choice (see the scenario file).")
+    rec["notes"] = (
+        "The paper's outdoor markers are instants with cov in "
+        f"[{p['marker_cov'][0]:g}, {p['marker_cov'][1]:g}]; ours are the converged (K, z) of each "
+        "hover (the same rule as indoors). The gust is our choice (see the scenario file)."
+    )
     return rec
 
 
@@ -95,9 +123,19 @@ def robot_camera_hover(ctx: Context) -> dict:
     path = PAPER / "robot_camera_hover.toml"
     heights = _heights(ctx, [2.0, 3.0, 4.0, 5.0], [2.0, 3.0, 4.0])
     pred = velocity_line(path, heights)
-    rec = _converged_sweep(ctx, "robot_camera_hover", path, "Robot hover with the camera in the loop (15 Hz)",
-                           [f"sweep.plant.parameters.z0={heights}"], p["fit"], pred, colour="plant.parameters.z0",
-                           xlabel="gain K at convergence [m]", section=paper("robot.section"), unit_a="1")
+    rec = _converged_sweep(
+        ctx,
+        "robot_camera_hover",
+        path,
+        "Robot hover with the camera in the loop (15 Hz)",
+        [f"sweep.plant.parameters.z0={heights}"],
+        p["fit"],
+        pred,
+        colour="plant.parameters.z0",
+        xlabel="gain K at convergence [m]",
+        section=paper("robot.section"),
+        unit_a="1",
+    )
     return rec
 
 
@@ -123,21 +161,40 @@ def robot_landing(ctx: Context) -> dict:
     fit = enough(linear_fit(K, Z))
     heights = [0.5, 1.0, 2.0, 3.0, 3.5]
     pred = velocity_line(path, heights)
-    fails = failed(rows, lambda r: r.get("stop_reason") in ("final_landing", "touchdown"), _swept_keys(rows),
-                   lambda r: "did not land")
+    fails = failed(
+        rows,
+        lambda r: r.get("stop_reason") in ("final_landing", "touchdown"),
+        _swept_keys(rows),
+        lambda r: "did not land",
+    )
     comps = compare_fit("ours against the paper", fit, p["fit"], "1")
     comps += compare_fit("ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis")
     comps.append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
-    findings = [describe_fit("Robot landing", fit, p["fit"], quick=ctx.quick),
-                f"The analysis of this loop predicts {fit_line(pred)} (hover critical gain over "
-                f"{heights[0]:g} - {heights[-1]:g} m).",
-                f"{len(rows) - len(fails)} of {len(rows)} landings reached the final landing (K <= "
-                f"{scn.supervisor.gain_min:g})."]
-    return {"title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
-            "section": paper("robot.section"), "comparisons": comps, "findings": findings, "failed": fails,
-            "fits": {"landing markers z = a K + b": fit}, "settings": _settings(path),
-            "notes": f"Markers: the landing phase where |e_cov| < {eps:g} (the paper's rule).",
-            "_data": {"rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K[::5], Z[::5])],
-                      "fit": fit, "paper_fit": p["fit"], "x": "converged_gain", "y": "converged_height",
-                      "colour": None, "xlabel": "gain K [m]", "ylabel": "height z [m]",
-                      "predicted": _ab(pred)}}
+    findings = [
+        describe_fit("Robot landing", fit, p["fit"], quick=ctx.quick),
+        f"The analysis of this loop predicts {fit_line(pred)} (hover critical gain over "
+        f"{heights[0]:g} - {heights[-1]:g} m).",
+        f"{len(rows) - len(fails)} of {len(rows)} landings reached the final landing (K <= "
+        f"{scn.supervisor.gain_min:g}).",
+    ]
+    return {
+        "title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
+        "section": paper("robot.section"),
+        "comparisons": comps,
+        "findings": findings,
+        "failed": fails,
+        "fits": {"landing markers z = a K + b": fit},
+        "settings": _settings(path),
+        "notes": f"Markers: the landing phase where |e_cov| < {eps:g} (the paper's rule).",
+        "_data": {
+            "rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K[::5], Z[::5], strict=True)],
+            "fit": fit,
+            "paper_fit": p["fit"],
+            "x": "converged_gain",
+            "y": "converged_height",
+            "colour": None,
+            "xlabel": "gain K [m]",
+            "ylabel": "height z [m]",
+            "predicted": _ab(pred),
+        },
+    }

@@ -17,6 +17,7 @@ tile period).  Level ``l`` of the pyramid averages ``2**l x 2**l`` level-0
 texels, so its texel ``j`` is centred at level-0 coordinate
 ``2**l j + (2**l - 1)/2``.
 """
+
 from __future__ import annotations
 
 import math
@@ -78,7 +79,7 @@ class GroundTexture:
     mean: float = GROUND_MEAN
 
     @classmethod
-    def from_array(cls, image, texel: float, *, pad_to_pow2: bool = False) -> "GroundTexture":
+    def from_array(cls, image, texel: float, *, pad_to_pow2: bool = False) -> GroundTexture:
         """Make a one-layer texture from a 2-D array of grey levels.
 
         Parameters
@@ -110,7 +111,7 @@ class GroundTexture:
             w2 = 1 << max(1, round(math.log2(w)))
             if (h2, w2) != (h, w):
                 interp = cv2.INTER_AREA if h2 * w2 < h * w else cv2.INTER_CUBIC
-                img = cv2.resize(img, (w2, h2), interpolation=interp)
+                img = np.asarray(cv2.resize(img, (w2, h2), interpolation=interp), dtype=np.float32)
                 texel = texel * w / w2
                 h, w = h2, w2
         if h & (h - 1) or w & (w - 1):
@@ -187,9 +188,15 @@ def bandpass_tile(rng: np.random.Generator, size: int, wavelength: float, octave
     return tile / tile.std()
 
 
-def procedural_texture(seed: int = 0, *, layers: int = PROCEDURAL_LAYERS, texel: float = PROCEDURAL_TEXEL,
-                       ratio: int = PROCEDURAL_RATIO, tile: int = PROCEDURAL_TILE,
-                       contrast: float = PROCEDURAL_CONTRAST) -> GroundTexture:
+def procedural_texture(
+    seed: int = 0,
+    *,
+    layers: int = PROCEDURAL_LAYERS,
+    texel: float = PROCEDURAL_TEXEL,
+    ratio: int = PROCEDURAL_RATIO,
+    tile: int = PROCEDURAL_TILE,
+    contrast: float = PROCEDURAL_CONTRAST,
+) -> GroundTexture:
     """The default seeded, multi-scale ground texture.
 
     Layer ``k`` (``k = 0 .. layers-1``) has texel size ``texel * ratio**k``
@@ -220,7 +227,7 @@ def procedural_texture(seed: int = 0, *, layers: int = PROCEDURAL_LAYERS, texel:
     out = []
     for k in range(layers):
         t = bandpass_tile(rng, tile, PROCEDURAL_WAVELENGTH, octaves) * contrast
-        out.append(Layer(texel=texel * ratio ** k, levels=mip_pyramid(t, max_levels=PROCEDURAL_LEVELS)))
+        out.append(Layer(texel=texel * ratio**k, levels=mip_pyramid(t, max_levels=PROCEDURAL_LEVELS)))
     return GroundTexture(layers=tuple(out), mean=GROUND_MEAN)
 
 

@@ -7,6 +7,7 @@ checked here against the scenario's own loop, or numbers typed in by hand
 (``calibration``, ``gain_a``, ``gain_b``); a calibration made for another loop
 is a warning of the run, and the plot then leaves the estimate out.
 """
+
 from __future__ import annotations
 
 from ...components.estimators import GainHeightEstimator, ThrustHeightEstimator
@@ -18,8 +19,10 @@ def wire(b: Board) -> None:
     es = b.scn.estimators
     T = b.period
     if es.thrust and b.command != "controller.thrust":
-        raise ScenarioError(f"{b.where('estimators', 'thrust')}: got true, expected false: the thrust-based "
-                            f"estimate needs a thrust-controlled plant ({b.plant.path.name} takes vz_cmd)")
+        raise ScenarioError(
+            f"{b.where('estimators', 'thrust')}: got true, expected false: the thrust-based "
+            f"estimate needs a thrust-controlled plant ({b.plant.path.name} takes vz_cmd)"
+        )
     if es.thrust:
         b.add(ThrustHeightEstimator("thrust_estimator", T, mass=b.mass, g=b.g, theta_ref=b.scn.controller.theta_ref))
         b.connect("thrust_estimator.thrust", "controller.thrust")
@@ -37,8 +40,9 @@ def _wire_gain(b: Board) -> None:
         return
     if not b.scn.has("adaptive"):
         key = "calibration" if es.calibration is not None else "gain_a"
-        raise ScenarioError(f"{b.where('estimators', key)}: the gain-based height reads the adaptive gain, "
-                            "expected an [adaptive] table")
+        raise ScenarioError(
+            f"{b.where('estimators', key)}: the gain-based height reads the adaptive gain, expected an [adaptive] table"
+        )
     if es.calibration is not None:
         cal = read_calibration(es.calibration)  # checked when the scenario was read
         sup = b.scn.supervisor
