@@ -17,6 +17,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 
@@ -30,26 +31,8 @@ def _name_the_file(exc: BaseException, path: Path) -> None:
 
 
 def write_atomic(path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        if isinstance(data, bytes):
-            with os.fdopen(fd, "wb") as fb:
-                fb.write(data)
-        else:
-            with os.fdopen(fd, "w", newline="", encoding="utf-8") as ft:
-                ft.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        _name_the_file(exc, path)
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace`` (mode 0644)."""
+    write_chunks_atomic(path, [data])
 
 
 def jsonable(v):
@@ -312,13 +295,19 @@ def _csv_name(name: str) -> str:
 
 
 def write_chunks_atomic(path, chunks) -> None:
-    """Write text ``chunks`` to ``path`` through a temporary file and ``os.replace``."""
+    """Write ``chunks`` (all text or all bytes) to ``path`` through a temporary file and
+    ``os.replace`` (mode 0644); on failure the temporary file is removed and the error names ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as f:
-            for c in chunks:
+        it = iter(chunks)
+        first = next(it, "")
+        binary = isinstance(first, bytes)
+        f: IO[Any] = os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8")
+        with f:
+            f.write(first)
+            for c in it:
                 f.write(c)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)

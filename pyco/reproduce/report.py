@@ -83,7 +83,7 @@ def write_report(
     lines += [
         f"Runs that did not detect, converge or land: {n_failed} (listed in their sections).",
         "",
-        "| experiment | comparisons | within 10 % of the paper |",
+        "| experiment | comparisons | within 10 % of their reference |",
         "|---|---|---|",
     ]
     for name, rec in records.items():

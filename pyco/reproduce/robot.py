@@ -43,12 +43,27 @@ class _Line:
 
 
 def velocity_line(path, heights) -> _Line:
-    """The analysis' prediction for the robot loop of ``path``: a least-squares line through K*(z)."""
-    from ..analysis.velocity import critical_gain
+    """The analysis' prediction for the robot loop of ``path``: a least-squares line through K*(z).
 
+    At each height the plant is linearized from the FMU itself (Model Exchange, with the
+    scenario's parameters), then sampled at the scenario's period with its delay.
+    """
+    from .. import scenario as sc
+    from ..analysis.velocity import critical_gain, linearize_fmu
+    from ..scenario.load import resolve_fmu
+
+    scn = sc.load(path)
     loop = _loop(path)
-    ks = np.array([critical_gain(z, **loop).gain for z in heights])
-    a, b = np.polyfit(ks, np.asarray(heights, float), 1)
+    params = {k: v for k, v in scn.plant.parameters.items() if k not in ("z0", "vz0")}
+    ks = []
+    for z in heights:
+        A, B, _ = linearize_fmu(z, 0.0, fmu=resolve_fmu(scn), parameters=params)
+        ks.append(
+            critical_gain(
+                z, period=loop["period"], delay=loop["delay"], filter_tau=loop["filter_tau"], plant=(A, B)
+            ).gain
+        )
+    a, b = np.polyfit(np.array(ks), np.asarray(heights, float), 1)
     return _Line(a, b)
 
 
@@ -56,16 +71,21 @@ def _heights(ctx, full, quick):
     return quick if ctx.quick else full
 
 
-def robot_hover(ctx: Context) -> dict:
-    p = paper("robot.indoor_hover")
-    path = PAPER / "robot_hover.toml"
-    heights = _heights(ctx, [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0], [2.0, 2.5, 3.5, 4.5, 5.0])
+HOVER_HEIGHTS = [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0]
+HOVER_HEIGHTS_QUICK = [2.0, 2.5, 3.5, 4.5, 5.0]
+
+
+def _robot_hover(ctx: Context, name: str, paper_key: str, title: str, full, quick, errors=("median_ae",)) -> dict:
+    """A hover sweep of a robot scenario: converged (K, z), the paper's real-drone fit, the loop's analysis."""
+    p = paper(paper_key)
+    path = PAPER / f"{name}.toml"
+    heights = _heights(ctx, full, quick)
     pred = velocity_line(path, heights)
     rec = _converged_sweep(
         ctx,
-        "robot_hover",
+        name,
         path,
-        "Robot (velocity commands) hover with adaptive gain",
+        title,
         [f"sweep.plant.parameters.z0={heights}"],
         p["fit"],
         pred,
@@ -75,41 +95,50 @@ def robot_hover(ctx: Context) -> dict:
         unit_a="1",
     )
     fit = rec["fits"]["converged height = a K + b"]
-    rec["comparisons"].append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
-    rec["comparisons"].append(compare("mean absolute error of the fit", fit.get("mae"), p["mae"], "m"))
-    thrust = _thrust_loop_line(PAPER / "hover_adaptive.toml", [5.0, 20.0, 50.0])
-    loop = _loop(path)
+    names = {"median_ae": "median absolute error of the fit", "mae": "mean absolute error of the fit"}
+    for e in errors:
+        rec["comparisons"].append(compare(names[e], fit.get(e), p[e], "m"))
+    return rec
+
+
+def robot_hover(ctx: Context) -> dict:
+    rec = _robot_hover(
+        ctx,
+        "robot_hover",
+        "robot.indoor_hover",
+        "Robot (velocity commands) hover with adaptive gain",
+        HOVER_HEIGHTS,
+        HOVER_HEIGHTS_QUICK,
+        errors=("median_ae", "mae"),
+    )
+    from .. import scenario as sc
+
+    pred = velocity_line(PAPER / "robot_hover.toml", _heights(ctx, HOVER_HEIGHTS, HOVER_HEIGHTS_QUICK))
+    thrust_path = PAPER / "hover_adaptive.toml"
+    thrust = _thrust_loop_line(thrust_path, [5.0, 20.0, 50.0])
+    th = sc.load(thrust_path).observer
+    loop = _loop(PAPER / "robot_hover.toml")
     rec["findings"].append(
         f"Why the robot's slope is so much larger than the simulations': for a velocity command K is in m and the "
         f"critical gain is K* = z / {pred.slope:.3f} (delay {loop['delay']:g} s, onboard lag tau = "
         f"{loop['tau']:g} s), a pure number; for the thrust-controlled simulations K is in m/s and K* = z / "
-        f"{thrust.slope:.4f} s (T = 0.03 s, delay 0.15 s). The ratio of the slopes, {pred.slope / thrust.slope:.1f} "
-        "per second, compares a number with a time: it comes from commanding a velocity instead of a thrust, "
-        "not from the longer delay alone."
+        f"{thrust.slope:.4f} s (T = {th.period:g} s, delay {th.delay:g} s). The ratio of the slopes, "
+        f"{pred.slope / thrust.slope:.1f} per second, compares a number with a time: it comes from commanding a "
+        "velocity instead of a thrust, not from the longer delay alone."
     )
     return rec
 
 
 def robot_outdoor_hover(ctx: Context) -> dict:
     p = paper("robot.outdoor_hover")
-    path = PAPER / "robot_outdoor_hover.toml"
-    heights = _heights(ctx, [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0], [2.0, 2.5, 3.5, 4.5, 5.0])
-    pred = velocity_line(path, heights)
-    rec = _converged_sweep(
+    rec = _robot_hover(
         ctx,
         "robot_outdoor_hover",
-        path,
+        "robot.outdoor_hover",
         "Robot hover outdoors (gusts) with adaptive gain",
-        [f"sweep.plant.parameters.z0={heights}"],
-        p["fit"],
-        pred,
-        colour="plant.parameters.z0",
-        xlabel="gain K at convergence [m]",
-        section=paper("robot.section"),
-        unit_a="1",
+        HOVER_HEIGHTS,
+        HOVER_HEIGHTS_QUICK,
     )
-    fit = rec["fits"]["converged height = a K + b"]
-    rec["comparisons"].append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
     rec["notes"] = (
         "The paper's outdoor markers are instants with cov in "
         f"[{p['marker_cov'][0]:g}, {p['marker_cov'][1]:g}]; ours are the converged (K, z) of each "
@@ -119,24 +148,14 @@ def robot_outdoor_hover(ctx: Context) -> dict:
 
 
 def robot_camera_hover(ctx: Context) -> dict:
-    p = paper("robot.indoor_hover")
-    path = PAPER / "robot_camera_hover.toml"
-    heights = _heights(ctx, [2.0, 3.0, 4.0, 5.0], [2.0, 3.0, 4.0])
-    pred = velocity_line(path, heights)
-    rec = _converged_sweep(
+    return _robot_hover(
         ctx,
         "robot_camera_hover",
-        path,
+        "robot.indoor_hover",
         "Robot hover with the camera in the loop (15 Hz)",
-        [f"sweep.plant.parameters.z0={heights}"],
-        p["fit"],
-        pred,
-        colour="plant.parameters.z0",
-        xlabel="gain K at convergence [m]",
-        section=paper("robot.section"),
-        unit_a="1",
+        [2.0, 3.0, 4.0, 5.0],
+        [2.0, 3.0, 4.0],
     )
-    return rec
 
 
 def robot_landing(ctx: Context) -> dict:
