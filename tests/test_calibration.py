@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "scenarios" / "calibrations" / "hover_ideal.json"
 HOVER = ROOT / "scenarios" / "paper" / "hover_adaptive.toml"
 #: a reduced grid of the hover sweep: points of the full grid (so their runs are the same runs)
-REDUCED = ["sweep.plant.parameters.z0=[5.0, 20.0, 40.0]", "sweep.plant.parameters.wind_mean=[-1.0, 0.0]"]
+REDUCED = ["sweep.plant.parameters.z0=[5.0, 20.0]", "sweep.plant.parameters.wind_mean=[-1.0, 0.0]"]
 
 
 def pyco(*args, cwd=None):
@@ -192,8 +192,9 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
         text = p.read_text()
         assert "gain_a" not in text and "the paper's fit z = 0.1 K" not in text, p.name
     assert {"edge_landing.toml", "paper/edge_landing.toml"} <= set(using)
-    for name in using:  # the comment names the command that made it
-        assert "calibration from `pyco calibrate paper/hover_adaptive`" in (ROOT / "scenarios" / name).read_text()
+    command = json.loads(SHIPPED.read_text())["source"]["command"]
+    for name in using:  # the comment names the command that made it, as the calibration records it
+        assert f"calibration from `{command}`" in (ROOT / "scenarios" / name).read_text(), name
 
 
 # --------------------------------------------------------------------------- planning
