@@ -20,7 +20,7 @@ def cmd_bench_master(args) -> int:
             f" adaptive gain, plant FMU)"
         )
         print(f"  fmpy.simulate_fmu{r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
-        print(f"  ratio            {r['ratio']:8.2f}   (target <= 2)")
+        print(f"  ratio            {r['ratio']:8.2f}   (the project keeps it <= 1.3)")
     return 0
 
 
