@@ -177,7 +177,7 @@ def test_vertical_and_planar_sources_link_into_one_program(tmp_path, version):
 @pytest.mark.parametrize("version", [2, 3])
 def test_rebuild_with_default_flags_exports_only_fmi_functions(tmp_path, model, version):
     if not shutil.which("nm"):
-        pytest.skip("binutils not installed")
+        pytest.fail("binutils not installed (.ci/run installs it)", pytrace=False)
     files, _, _ = _sources(model, version, tmp_path)
     lib = tmp_path / "lib.so"
     subprocess.run(

@@ -420,7 +420,7 @@ def test_libcosim_runs_the_fmi2_cs_fmu_with_the_same_trajectory():
 def test_binary_depends_on_libc_and_libm_only_and_exports_only_fmi(version, tmp_path):
     readelf, nm = shutil.which("readelf"), shutil.which("nm")
     if not readelf or not nm:
-        pytest.skip("binutils not installed")
+        pytest.fail("binutils not installed (.ci/run installs it)", pytrace=False)
     with zipfile.ZipFile(fmu("VerticalQuadrotor", version)) as zf:
         name = next(n for n in zf.namelist() if n.startswith("binaries/") and n.endswith(".so"))
         lib = tmp_path / "lib.so"
