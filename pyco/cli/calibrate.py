@@ -7,7 +7,7 @@ import time
 
 from ..paths import scenario_path
 from .output import output_dir
-from .progress import Progress
+from .progress import RunsMeter
 
 #: how many left-out runs are shown with their parameters
 SHOW_EXCLUDED = 5
@@ -56,28 +56,18 @@ def cmd_calibrate(args) -> int:
     name = args.scenario if not str(args.scenario).endswith(".toml") else path.stem
     plan = plan_calibration(args.scenario, args.overrides)  # every grid point, before the folder is made
     out = output_dir(args.out, path.stem + "-calibration")
-    bar = None
-
-    def progress(done, total):
-        nonlocal bar
-        if bar is None:
-            bar = Progress(total, "calibrate", "runs", fmt="d")
-        bar.update(done)
 
     def warn(text):
         print(f"pyco: warning: {text}", file=sys.stderr)
 
     t0 = time.monotonic()
+    meter = RunsMeter("calibrate")
     try:
-        cal = calibrate(plan, out, jobs=args.jobs, progress=progress, warn=warn, retry_failed=args.retry_failed)
+        with meter:
+            cal = calibrate(plan, out, jobs=args.jobs, progress=meter, warn=warn, retry_failed=args.retry_failed)
     except KeyboardInterrupt:
-        if bar is not None:
-            bar.close()
         print(f"pyco: the finished runs are in {out}/; pyco calibrate {name} --out {out} resumes", file=sys.stderr)
         raise
-    finally:
-        if bar is not None:
-            bar.close()
     print(format_calibration(cal))
     print(f"{plan.runs} runs ({time.monotonic() - t0:.1f} s) -> {out / FILE_NAME} (sweep: {out}/sweep.csv)")
     if cal.failed:

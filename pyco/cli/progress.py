@@ -65,3 +65,28 @@ class Progress:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class RunsMeter:
+    """A ``progress(done, total)`` callback for sweeps: the :class:`Progress` is made on the first call
+    (the total is known only then) and closed when the ``with`` block ends."""
+
+    def __init__(self, desc: str):
+        self.desc = desc
+        self.progress: Progress | None = None
+
+    def __call__(self, done: float, total: float) -> None:
+        if self.progress is None:
+            self.progress = Progress(total, self.desc, "runs", fmt="d")
+        self.progress.update(done)
+
+    def close(self) -> None:
+        if self.progress is not None:
+            self.progress.close()
+            self.progress = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -6,7 +6,7 @@ import sys
 
 from ..paths import scenario_path
 from .output import output_dir
-from .progress import Progress
+from .progress import RunsMeter
 
 #: how many failed runs are shown with their reason
 SHOW_FAILED = 3
@@ -18,39 +18,30 @@ def cmd_sweep(args) -> int:
     path = scenario_path(args.scenario)
     plan = plan_sweep(path, args.overrides)  # every grid point, before the output folder is made
     out = output_dir(args.out, path.stem + "-sweep")
-    bar = None
-
-    def progress(done, total):
-        nonlocal bar
-        if bar is None:
-            bar = Progress(total, "sweep", "runs", fmt="d")
-        bar.update(done)
 
     def warn(text):
         print(f"pyco: warning: {text}", file=sys.stderr)
 
+    meter = RunsMeter("sweep")
     try:
-        res = run_sweep(
-            path,
-            out,
-            plan=plan,
-            jobs=args.jobs,
-            scheduler=args.scheduler,
-            progress=progress,
-            retry_failed=args.retry_failed,
-            warn=warn,
-            timeout=args.timeout,
-        )
+        with meter:
+            res = run_sweep(
+                path,
+                out,
+                plan=plan,
+                jobs=args.jobs,
+                scheduler=args.scheduler,
+                progress=meter,
+                retry_failed=args.retry_failed,
+                warn=warn,
+                timeout=args.timeout,
+            )
     except KeyboardInterrupt:
-        if bar is not None:
-            bar.close()
         print(
             f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} resumes",
             file=sys.stderr,
         )
         raise
-    if bar is not None:
-        bar.close()
     n = len(res["rows"])
     failed = res["failed"]
     print(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {out}/sweep.csv")
