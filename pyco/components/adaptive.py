@@ -8,12 +8,20 @@ and K_z')::
     K'(t+T)  = K'(t) + I K'(t) e_cov(t)          (gain state)
 
 P and I are relative to the current gain state, so that the gain changes faster
-at large heights.  Options beyond the paper, off by default: ``error_clip``
-limits |e_cov| (onboard implementations clip it to |cov_ref|); ``error_max``
-bounds e_cov from above only -- ``error_max = cov_ref`` counts a negative
-covariance as zero (no oscillation), which keeps the gain from running away
-when, far beyond the edge, the oscillation changes mode and the covariance
-changes sign; ``gain_min``/``gain_max`` bound K'.  Defaults and bounds are
+at large heights.  Options beyond the paper, off by default (so that the law is
+the published one): ``error_clip`` limits |e_cov|; ``error_max`` bounds e_cov
+from above only -- ``error_max = cov_ref`` counts a negative covariance as zero
+(no oscillation), which keeps the gain from running away when, far beyond the
+edge, the oscillation changes mode and the covariance changes sign;
+``error_min`` bounds e_cov from below only, the side that lowers the gain
+(``error_min = -|cov_ref|`` is the author's onboard clip: a covariance far
+beyond its set point lowers the gain by at most ``I |cov_ref|`` per period and
+the gain used stays ``K >= K' (1 - P |cov_ref|)``); ``gain_min``/``gain_max``
+bound the state K'; ``used_gain_min`` floors the gain used K, so that no
+covariance error, however large, flips the sign of the loop (without it
+``K = K'(1 + P e)`` is negative once ``e < -1/P``).  The order is: clip e
+(error_clip, then error_max, then error_min), form K and K', bound K' to
+[gain_min, gain_max] and K to at least used_gain_min.  Defaults and bounds are
 those of the scenario table ``[adaptive]`` (:class:`pyco.scenario.schema.Adaptive`).
 
 Feed-forward of the descent (``feedforward``, off by default).  The edge gain
@@ -66,7 +74,9 @@ class AdaptiveGain(Component):
         cov_ref=_Table.default("cov_ref"),
         error_clip=None,
         error_max=None,
+        error_min=None,
         gain_min=_Table.default("gain_min"),
+        used_gain_min=None,
         gain_max=None,
         feedforward=_Table.default("feedforward"),
         theta_ref=0.0,
@@ -83,7 +93,9 @@ class AdaptiveGain(Component):
             cov_ref=cov_ref,
             error_clip=error_clip,
             error_max=error_max,
+            error_min=error_min,
             gain_min=gain_min,
+            used_gain_min=used_gain_min,
             gain_max=gain_max,
             feedforward=feedforward,
         )
@@ -98,6 +110,10 @@ class AdaptiveGain(Component):
         self.cov_ref = float(cov_ref)
         self.error_clip = None if error_clip is None else float(error_clip)
         self.error_max = math.inf if error_max is None else float(error_max)
+        self.error_min = -math.inf if error_min is None else float(error_min)
+        if not self.error_min <= self.error_max:
+            raise ValueError(f"{name}: error_min {error_min} > error_max {error_max}")
+        self.used_gain_min = -math.inf if used_gain_min is None else float(used_gain_min)
         self.gain_min = float(gain_min)
         self.gain_max = float(gain_max)
         self.feedforward = bool(feedforward)
@@ -119,10 +135,12 @@ class AdaptiveGain(Component):
             e = min(max(e, -self.error_clip), self.error_clip)
         if e > self.error_max:
             e = self.error_max
+        if e < self.error_min:
+            e = self.error_min
         if adapt < 0.5:  # covariance loop off (e only reported): the exponential schedule of the descent
             self._state = min(max(k_state * math.exp(theta_ref * self.period), self.gain_min), self.gain_max)
             return (k_state, k_state, e)
-        gain = k_state + self.p * k_state * e
+        gain = max(k_state + self.p * k_state * e, self.used_gain_min)
         new = k_state + i * k_state * e
         if self.feedforward:
             new *= math.exp(theta_ref * self.period)

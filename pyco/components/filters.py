@@ -1,4 +1,5 @@
-"""First-order low-pass filter (the paper's real-world pipeline filters theta).
+"""First-order low-pass filter (the paper's real-world pipeline filters theta) and
+the rejection of measurement jumps (:class:`JumpLimiter`).
 
 The exact zero-order-hold discretization of ``tau dy/dt = x - y`` at period T:
 
@@ -42,3 +43,50 @@ class LowPassFilter(Component):
         y = x if self._y is None else self._y + self.alpha * (x - self._y)
         self._y = y
         return (y,)
+
+
+class JumpLimiter(Component):
+    """Rejection of jumps in a measurement (a safeguard of onboard implementations).
+
+    A sample ``x[k]`` that differs from the last accepted value ``y[k-1]`` by
+    more than ``jump_max`` is rejected: the output moves ``jump_step`` towards
+    it instead (``jump_step = 0`` holds the previous value)::
+
+        y[k] = x[k]                                   if |x[k] - y[k-1]| <= jump_max
+        y[k] = y[k-1] + jump_step sign(x[k] - y[k-1])  otherwise
+
+    Holding alone would lock the output out of a genuine change larger than
+    ``jump_max``; a step of, for example, ``jump_max / 2`` (the author's onboard code)
+    follows it at that rate.  The first sample is accepted.  Output ``rejected``
+    is 1 for a rejected sample, else 0.
+
+    Inputs ``x``; outputs ``y, rejected``.
+    """
+
+    inputs = ("x",)
+    outputs = ("y", "rejected")
+
+    def __init__(self, name, period, *, jump_max, jump_step=0.0, unit="", offset=0.0):
+        super().__init__(name, period, offset)
+        if not (isinstance(jump_max, (int, float)) and 0 < jump_max < math.inf):
+            raise ValueError(f"{name}: jump_max must be > 0, got {jump_max!r}")
+        if not (isinstance(jump_step, (int, float)) and 0 <= jump_step < jump_max):
+            raise ValueError(f"{name}: jump_step must be >= 0 and < jump_max ({jump_max}), got {jump_step!r}")
+        self.jump_max = float(jump_max)
+        self.jump_step = float(jump_step)
+        self.units = {"y": unit, "rejected": "1"}
+        self.reset()
+
+    def reset(self):
+        super().reset()
+        self._y = None
+
+    def step(self, t, u):
+        x = u[0]
+        y = self._y
+        if y is None or abs(x - y) <= self.jump_max:
+            self._y = x
+            return (x, 0.0)
+        y = y + math.copysign(self.jump_step, x - y)
+        self._y = y
+        return (y, 1.0)

@@ -250,8 +250,29 @@ class Observer(Table):
     texture_extent: float = key(
         10.0, "float", "camera: ground width covered by the texture image", "m", lo=0.0, lo_open=True, hi=1e5
     )
+    jump_max: float | None = key(
+        None,
+        "float",
+        "safeguard: a theta sample that differs from the last accepted one by more than this is "
+        "rejected (before the low-pass; not set: every sample accepted, the paper's pipeline)",
+        "1/s",
+        lo=0.0,
+        lo_open=True,
+        hi=100.0,
+    )
+    jump_step: float = key(
+        0.0,
+        "float",
+        "safeguard: a rejected sample moves the accepted value this far towards it (0: the previous "
+        "value is held; the author's onboard code moves half of jump_max, so that a real change is followed)",
+        "1/s",
+        lo=0.0,
+        hi=100.0,
+    )
 
     def problems(self):
+        if self.jump_max is not None and self.jump_step >= self.jump_max:
+            return [("jump_step", f"got {self.jump_step} >= jump_max = {self.jump_max}, expected jump_step < jump_max")]
         if self.min_corners > self.max_corners:
             return [
                 (
@@ -342,7 +363,10 @@ class Detector(Table):
 @dataclass(kw_only=True)
 class Adaptive(Table):
     NAME = "adaptive"
-    DOC = "The adaptive gain: K = K' (1 + P e_cov), K'(t+T) = K' (1 + I e_cov), e_cov = cov_ref - cov."
+    DOC = (
+        "The adaptive gain: K = K' (1 + P e_cov), K'(t+T) = K' (1 + I e_cov), e_cov = cov_ref - cov. "
+        "Every bound and safeguard is off by default: the paper's law as published."
+    )
     cov_ref: float = key(0.05, "float", "covariance set point", "N/s", lo=-1e3, hi=1e3)
     p: float = key(REQUIRED, "float", "P of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
     i: float = key(REQUIRED, "float", "I of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
@@ -352,7 +376,25 @@ class Adaptive(Table):
     error_max: float | None = key(
         None, "float", "upper bound of cov_ref - cov (= cov_ref: a negative cov counts as 0)", "N/s", lo=-1e3, hi=1e3
     )
+    error_min: float | None = key(
+        None,
+        "float",
+        "safeguard: lower bound of cov_ref - cov, the side that lowers the gain (= -|cov_ref|: the author's "
+        "onboard clip; K >= K' (1 + P error_min) stays positive while P |error_min| < 1)",
+        "N/s",
+        lo=-1e3,
+        hi=1e3,
+    )
     gain_min: float = key(0.0, "float", "lower bound of the gain state", "m/s", lo=0.0, hi=_GAIN_MAX)
+    used_gain_min: float | None = key(
+        None,
+        "float",
+        "safeguard: lower bound of the gain used, K = K' (1 + P e_cov) (not set: none, the paper's law; "
+        "a positive floor keeps the loop's sign whatever the covariance error)",
+        "m/s",
+        lo=0.0,
+        hi=_GAIN_MAX,
+    )
     gain_max: float | None = key(
         None, "float", "upper bound of the gain state", "m/s", lo=0.0, lo_open=True, hi=_GAIN_MAX
     )
@@ -366,6 +408,13 @@ class Adaptive(Table):
     def problems(self):
         if self.gain_max is not None and self.gain_min >= self.gain_max:
             return [("gain_min", f"got {self.gain_min} >= gain_max = {self.gain_max}, expected gain_min < gain_max")]
+        if self.error_min is not None and self.error_max is not None and self.error_min > self.error_max:
+            return [
+                (
+                    "error_min",
+                    f"got {self.error_min} > error_max = {self.error_max}, expected error_min <= error_max",
+                )
+            ]
         return []
 
 

@@ -20,7 +20,9 @@ def wire(b: Board) -> None:
         cov_ref=ad.cov_ref,
         error_clip=ad.error_clip,
         error_max=ad.error_max,
+        error_min=ad.error_min,
         gain_min=ad.gain_min,
+        used_gain_min=ad.used_gain_min,
         gain_max=ad.gain_max,
         feedforward=ad.feedforward,
         theta_ref=theta_ref,
@@ -44,3 +46,7 @@ def wire(b: Board) -> None:
             "feedforward": ad.feedforward,
         }
     )
+    # the safeguards, when set (unset: the paper's law, and the settings of older runs unchanged)
+    for k in ("error_min", "used_gain_min"):
+        if getattr(ad, k) is not None:
+            b.settings[k] = getattr(ad, k)

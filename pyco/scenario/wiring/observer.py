@@ -1,8 +1,8 @@
-"""``[observer]``: the ideal observer or the camera, and the optional low-pass filter."""
+"""``[observer]``: the ideal observer or the camera, the optional jump rejection and low-pass filter."""
 
 from __future__ import annotations
 
-from ...components.filters import LowPassFilter
+from ...components.filters import JumpLimiter, LowPassFilter
 from ...components.observer import IdealObserver
 from ...components.sources import Clock, Constant
 from ...errors import ScenarioError
@@ -66,7 +66,12 @@ def wire(b: Board) -> None:
         )
     b.measurement = "observer.theta_z"
     b.measurement_x = "observer.theta_x"
+    if ob.jump_max is not None:  # the safeguard acts on the raw measurement, before the low-pass
+        b.add(JumpLimiter("jump", ob.period, jump_max=ob.jump_max, jump_step=ob.jump_step, unit="1/s"))
+        b.connect("jump.x", b.measurement)
+        b.measurement = "jump.y"
+        b.main["theta_rejected"] = "jump.rejected"
     if ob.filter_tau > 0:
         b.add(LowPassFilter("filter", ob.period, tau=ob.filter_tau, unit="1/s"))
-        b.connect("filter.x", "observer.theta_z")
+        b.connect("filter.x", b.measurement)
         b.measurement = "filter.y"
