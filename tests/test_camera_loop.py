@@ -56,3 +56,50 @@ def test_camera_hover_adaptive_is_deterministic():
     b = sc.run(sc.load(scn, ["run.end_time=4.0"]))
     assert a.to_csv() == b.to_csv()
     assert np.any(a["observer.valid"] == 1.0)
+
+
+HOVER = ROOT / "scenarios" / "camera_hover_adaptive.toml"
+IDEAL_SAME_LOOP = ['observer.kind="ideal"']  # same period 1/15 s, delay, filter, pairing and law
+
+
+def _camera_noise(r):
+    """Std of the camera's theta minus the true theta at the frames of the whole run (after 1 s)."""
+    t, meas = r.at_samples("observer.theta_z", 1 / 15)
+    _, true = r.at_samples("theta_z", 1 / 15)
+    keep = t > 1.0
+    return float(np.std(meas[keep] - true[keep]))
+
+
+@pytest.mark.parametrize("z0", [2.0, 4.0])
+def test_camera_hover_converges_like_the_ideal_loop_with_the_cameras_noise(z0):
+    cam = sc.run(sc.load(HOVER, [f"plant.parameters.z0={z0}"]))
+    s = cam.summary()
+    assert s["stop_reason"] == "converged", s
+    assert cam["z"].max() <= 2 * z0 + 5
+    assert cam["gain"].min() > 0
+    noise = _camera_noise(cam)
+    assert 0 < noise < 0.05  # measured here, carried by the ideal observer below
+    ideal = sc.run(sc.load(HOVER, [f"plant.parameters.z0={z0}", *IDEAL_SAME_LOOP, f"observer.noise_std={noise}"]))
+    si = ideal.summary()
+    assert si["stop_reason"] == "converged", si
+    # the gain at the same height: the runs from one z0 settle at different heights after the onset
+    kz_cam = s["converged_gain"] / s["converged_height"]
+    kz_ideal = si["converged_gain"] / si["converged_height"]
+    assert kz_cam / kz_ideal == pytest.approx(1.0, abs=0.25)
+
+
+def test_default_pairing_with_the_filtered_theta_runs_away_and_the_compensated_one_converges():
+    """The mechanism of the camera hover's fly-aways, in the ideal loop with the camera's timing.
+
+    With the low-pass on theta, the default pairing (1 period) pairs each thrust with a theta
+    that lags it by the filter (1.5 frames): the covariance of the oscillation that follows the
+    onset is negative, the law raises the gain while the vehicle oscillates and climbs.
+    """
+    z0 = 4.0
+    base = [f"plant.parameters.z0={z0}", *IDEAL_SAME_LOOP, "observer.noise_std=0.001"]
+    off = sc.run(sc.load(HOVER, [*base, "covariance.pairing_offset=1"]))
+    assert off.summary()["stop_reason"] != "converged"
+    assert off["z"].max() > 2 * z0 + 5
+    on = sc.run(sc.load(HOVER, base))
+    assert on.summary()["stop_reason"] == "converged"
+    assert on["z"].max() <= 2 * z0 + 5

@@ -647,55 +647,251 @@ def thrust_vs_stability(ctx: Context) -> dict:
     }
 
 
+#: the camera hover's ablation: each row's overrides on top of the shipped scenario, and what it shows
+CAMERA_ABLATION = (
+    # (label, overrides, keys removed from the scenario: "unset", the published law has none of them)
+    (
+        "the paper's law, default pairing (1 frame), no floors",
+        ["covariance.pairing_offset=1"],
+        ["adaptive.gain_min", "adaptive.used_gain_min"],
+    ),
+    ("default pairing + floors on K' and K (1 m/s)", ["covariance.pairing_offset=1"], []),
+    (
+        "default pairing + the author's one-sided clip (error_min = -cov_ref)",
+        ["covariance.pairing_offset=1", "adaptive.error_min=-0.05"],
+        [],
+    ),
+    (
+        "default pairing + a clip on both sides (error_clip = cov_ref)",
+        ["covariance.pairing_offset=1", "adaptive.error_clip=0.05"],
+        [],
+    ),
+    ("pairing 3 frames, no floors", [], ["adaptive.gain_min", "adaptive.used_gain_min"]),
+    ("pairing 3 frames + floors (the shipped scenario)", [], []),
+    ("shipped + the author's one-sided clip (error_min = -cov_ref)", ["adaptive.error_min=-0.05"], []),
+)
+
+
+def _camera_run(path, overrides, unset=()) -> tuple:
+    """One hover run (``unset``: "table.key" removed from the file first): its summary row and result."""
+    from .. import scenario as sc
+    from ..scenario.load import from_dict, read_toml
+
+    raw = read_toml(path)
+    for k in unset:
+        table, key = k.split(".")
+        raw.get(table, {}).pop(key, None)
+    r = sc.run(from_dict(raw, overrides, path))
+    s = r.summary()
+    row = {
+        "stop_reason": s["stop_reason"],
+        "converged_gain": s.get("converged_gain"),
+        "converged_height": s.get("converged_height"),
+        "final_height": s.get("final_height"),
+        "final_vz": s.get("final_vz"),
+        "final_gain": s.get("final_gain"),
+        "end_time": s.get("end_time"),
+        "max_height": float(np.nanmax(r["z"])),
+        "min_gain": float(np.nanmin(r["gain"])),
+        "gain_nonpositive": int(np.count_nonzero(r["gain"] <= 0.0)),
+    }
+    return row, r
+
+
+def _flow_error(r, period) -> dict:
+    """The camera's theta against the true theta at its frames (after 1 s): noise, scale, jumps."""
+    t, meas = r.at_samples("observer.theta_z", period)
+    _, true = r.at_samples("theta_z", period)
+    keep = t > 1.0
+    m, tr = meas[keep], true[keep]
+    err = m - tr
+    scale = float(np.dot(tr, m) / np.dot(tr, tr)) if np.dot(tr, tr) > 0 else float("nan")
+    return {
+        "noise_std": float(np.std(err)),
+        "residual_std": float(np.std(m - scale * tr)),
+        "scale": scale,
+        "max_abs_error": float(np.max(np.abs(err))),
+        "max_step": float(np.max(np.abs(np.diff(m)))),
+        "max_true_step": float(np.max(np.abs(np.diff(tr)))),
+    }
+
+
 def camera_hover_adaptive(ctx: Context) -> dict:
+    """The adaptive hover with the rendered camera, the same loop with an ideal observer carrying
+    the camera's measured noise, and the ablation of the safeguards."""
     from .. import scenario as sc
 
     path = SCENARIOS / "camera_hover_adaptive.toml"
-    heights = [2.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [2.0, 6.0, 10.0]
-    rows = []
-    with ctx.meter("camera_hover_adaptive", len(heights), "runs") as meter:
+    heights = [2.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [2.0, 6.0]
+    period = sc.load(path).observer.period
+    ideal = ['observer.kind="ideal"']  # the same period, delay, filter, pairing and law
+    rows, ideal_rows = [], []
+    with ctx.meter("camera_hover_adaptive", 2 * len(heights), "runs") as meter:
         for i, z0 in enumerate(heights):
-            r = sc.run(sc.load(path, [f"plant.parameters.z0={z0}"]))
-            s = r.summary()
+            row, r = _camera_run(path, [f"plant.parameters.z0={z0}"])
             r.write(ctx.out / "camera_hover_adaptive" / f"z0_{z0:g}", plot=False)
-            rows.append(
-                {
-                    "plant.parameters.z0": z0,
-                    "converged_gain": s.get("converged_gain"),
-                    "converged_height": s.get("converged_height"),
-                    "stop_reason": s["stop_reason"],
-                    "final_height": s.get("final_height"),
-                    "final_vz": s.get("final_vz"),
-                    "final_gain": s.get("final_gain"),
-                    "end_time": s.get("end_time"),
-                }
+            row.update({"plant.parameters.z0": z0, **_flow_error(r, period)})
+            rows.append(row)
+            irow, _ = _camera_run(path, [f"plant.parameters.z0={z0}", *ideal, f"observer.noise_std={row['noise_std']}"])
+            irow["plant.parameters.z0"] = z0
+            ideal_rows.append(irow)
+            meter.update(2 * i + 2)
+    conv = [r for r in rows if r["stop_reason"] == "converged"]
+    fit = enough(linear_fit(column(conv, "converged_gain"), column(conv, "converged_height")))
+    iconv = [r for r in ideal_rows if r["stop_reason"] == "converged"]
+    ifit = enough(linear_fit(column(iconv, "converged_gain"), column(iconv, "converged_height")))
+
+    comps, ratios, kz = [], [], []
+    for r, ir in zip(rows, ideal_rows, strict=True):
+        z0 = r["plant.parameters.z0"]
+        comps.append(
+            compare(
+                f"z0 = {z0:g} m: converged gain, camera against the ideal loop",
+                r["converged_gain"],
+                ir["converged_gain"],
+                "m/s",
+                what="ideal loop, camera noise",
             )
-            meter.update(i + 1)
-    ok = [r for r in rows if r["stop_reason"] == "converged"]
-    fit = enough(linear_fit(column(ok, "converged_gain"), column(ok, "converged_height")))
+        )
+        if r["converged_gain"] is not None and ir["converged_gain"] is not None:
+            ratios.append((z0, r["converged_gain"] / ir["converged_gain"]))
+            kz_cam, kz_ideal = (x["converged_gain"] / x["converged_height"] for x in (r, ir))
+            kz.append((z0, kz_cam / kz_ideal))
+            comps.append(
+                compare(
+                    f"z0 = {z0:g} m: converged K/z, camera against the ideal loop",
+                    kz_cam,
+                    kz_ideal,
+                    "1/s",
+                    what="ideal loop, camera noise",
+                )
+            )
+    comps += compare_fit("camera hover", fit, None)
+
+    # the ablation, in the ideal loop with the camera's timing and noise (cheap), over the same heights
+    noise = float(np.median([r["noise_std"] for r in rows]))
+    ablation = []
+    for label, over, unset in CAMERA_ABLATION:
+        runs = [
+            _camera_run(path, [f"plant.parameters.z0={z0}", *ideal, f"observer.noise_std={noise}", *over], unset)[0]
+            for z0 in heights
+        ]
+        ablation.append(
+            {
+                "label": label,
+                "overrides": over,
+                "unset": unset,
+                "converged": sum(x["stop_reason"] == "converged" for x in runs),
+                "runs": len(runs),
+                "max_height_over_z0": max(x["max_height"] / z0 for x, z0 in zip(runs, heights, strict=True)),
+                "min_gain": min(x["min_gain"] for x in runs),
+                "gain_nonpositive": sum(x["gain_nonpositive"] for x in runs),
+                "errors": sum(x["stop_reason"] == "error" for x in runs),
+            }
+        )
+    # the published configuration with the camera itself, at one height (full run only)
+    camera_published = None
+    if not ctx.quick:
+        z0 = 4.0
+        pub, _ = _camera_run(path, [f"plant.parameters.z0={z0}", *CAMERA_ABLATION[0][1]], CAMERA_ABLATION[0][2])
+        camera_published = {"z0": z0, **pub}
+
     fails = failed(
-        rows, lambda r: r["stop_reason"] == "converged", ["plant.parameters.z0"], lambda r: "did not converge"
+        rows,
+        lambda r: r["stop_reason"] == "converged",
+        ["plant.parameters.z0"],
+        lambda r: f"did not converge (highest {r['max_height']:.1f} m, smallest gain {r['min_gain']:.2f} m/s)",
     )
-    findings = [f"{len(ok)} of {len(rows)} camera hovers converged; a fit needs at least 3."]
+    envelope = [r for r in rows if r["max_height"] > 2 * r["plant.parameters.z0"] + 5]
+    findings = [
+        f"{len(conv)} of {len(rows)} camera hovers converged (z0 = "
+        + ", ".join(f"{r['plant.parameters.z0']:g}" for r in rows)
+        + f" m); the highest any run flew is {max(r['max_height'] / r['plant.parameters.z0'] for r in rows):.2f} z0"
+        f" ({len(envelope)} above 2 z0 + 5 m); the smallest gain used is {min(r['min_gain'] for r in rows):.2f} m/s.",
+        "The camera's theta minus the true theta at its frames: std "
+        + ", ".join(f"{r['noise_std']:.4f}" for r in rows)
+        + " 1/s; a least-squares scale of "
+        + ", ".join(f"{r['scale']:.3f}" for r in rows)
+        + " with a residual std of "
+        + ", ".join(f"{r['residual_std']:.4f}" for r in rows)
+        + " 1/s; largest frame-to-frame change of the camera's theta "
+        + f"{max(r['max_step'] for r in rows):.3f} 1/s against {max(r['max_true_step'] for r in rows):.3f} 1/s "
+        "of the true theta: the camera makes no jumps here, so jump rejection has nothing to reject "
+        "(off in the scenario; its mechanism is tested on its own).",
+    ]
+    if ratios:
+        findings.append(
+            f"{len(iconv)} of {len(ideal_rows)} runs of the same loop with an ideal observer carrying the camera's "
+            "measured noise converged; converged gain camera / ideal: "
+            + ", ".join(f"{q:.2f} (z0 = {z0:g} m)" for z0, q in ratios)
+            + ". The runs from the same z0 settle at different heights (the first oscillation after the onset "
+            "moves the vehicle): converged heights camera "
+            + ", ".join(f"{r['converged_height']:.2f}" for r in rows if r["converged_height"] is not None)
+            + " m, ideal "
+            + ", ".join(f"{r['converged_height']:.2f}" for r in ideal_rows if r["converged_height"] is not None)
+            + " m; at the same height, i.e. per converged height, (K/z) camera / (K/z) ideal: "
+            + ", ".join(f"{q:.2f} (z0 = {z0:g} m)" for z0, q in kz)
+            + "."
+        )
     findings.append(describe_fit("Camera hover", fit, None, quick=ctx.quick))
+    findings.append(describe_fit("The same loop with the ideal observer", ifit, None, quick=ctx.quick))
+    base, fix = ablation[0], ablation[5]
+    findings.append(
+        f"Mechanism of the old fly-aways (ablation below, the ideal loop with the camera's timing and noise): "
+        f"with the default pairing the covariance pairs each thrust with a low-passed theta that lags it "
+        f"by the filter (about 1.5 frames), so in the large oscillation after the onset the covariance is negative, "
+        f"the law raises the gain while the vehicle oscillates, it climbs (up to {base['max_height_over_z0']:.0f} z0) "
+        f"and a covariance spike finally drives K = K'(1 + P e) through zero ({base['gain_nonpositive']} samples "
+        f"with K <= 0, min {base['min_gain']:.0f} m/s); {base['converged']} of {base['runs']} converge. "
+        f"Pairing 3 frames later (1 + the filter's lag 1.46 + half a frame) with the floors: "
+        f"{fix['converged']} of {fix['runs']} converge, highest {fix['max_height_over_z0']:.2f} z0."
+    )
+    if camera_published is not None:
+        cp = camera_published
+        findings.append(
+            f"The camera itself with the published configuration (z0 = {cp['z0']:g} m) fails in the same way: "
+            f"{cp['stop_reason']} at {cp['end_time']:.0f} s, highest {cp['max_height']:.0f} m, "
+            f"{cp['gain_nonpositive']} samples with K <= 0 (min {cp['min_gain']:.0f} m/s): "
+            "the camera is not the cause, the loop's covariance pairing is."
+        )
+    table = [
+        "Ablation (ideal observer, camera timing and noise "
+        f"{noise:.4f} 1/s, z0 = " + ", ".join(f"{z:g}" for z in heights) + " m):",
+        "",
+        "| configuration | converged | highest z / z0 | smallest gain K [m/s] | samples with K <= 0 | runs failed |",
+        "|---|---|---|---|---|---|",
+    ]
+    for a in ablation:
+        table.append(
+            f"| {a['label']} | {a['converged']} of {a['runs']} | {a['max_height_over_z0']:.3g} | "
+            f"{a['min_gain']:.3g} | {a['gain_nonpositive']} | {a['errors']} |"
+        )
+    notes = "\n".join(table) + (
+        "\n\nThe paper's law as published: `adaptive.gain_min = 0`, no `used_gain_min`, `error_min`, "
+        "`error_clip` or `error_max`, `observer.jump_max` unset, `covariance.pairing_offset = 1` (the "
+        "first row). 'runs failed': the FMU stopped on non-finite derivatives (the gain beyond 1e10)."
+    )
+    data: dict = {
+        "camera": [r for r in rows if r["stop_reason"] == "converged"],
+        "ideal": [r for r in ideal_rows if r["stop_reason"] == "converged"],
+        "fit": fit,
+        "ideal_fit": ifit,
+        "failed": [r for r in rows if r["stop_reason"] != "converged"],
+    }
     return {
-        "title": "Hover with adaptive gain, thrust-controlled, camera in the loop",
-        "section": "Real-world experiments (our thrust-controlled vehicle with the camera)",
-        "comparisons": compare_fit("camera hover", fit, None),
+        "title": "Hover with adaptive gain, thrust-commanded plant, rendered camera in the loop",
+        "section": "Real-world experiments (the paper's drone with a camera); here a simulation of a "
+        "thrust-commanded plant with a rendered camera and OpenCV flow, beside the same loop with an "
+        "ideal observer",
+        "comparisons": comps,
         "findings": findings,
         "failed": fails,
-        "fits": {"converged height = a K + b": fit},
+        "fits": {"converged height = a K + b": fit, "ideal loop: converged height = a K + b": ifit},
         "settings": _settings(path),
-        "notes": "The robot experiments with the paper's velocity-commanded vehicle are robot_*.",
-        "_data": {
-            "rows": ok,
-            "fit": fit,
-            "paper_fit": None,
-            "x": "converged_gain",
-            "y": "converged_height",
-            "colour": "plant.parameters.z0",
-            "xlabel": "gain K at convergence [m/s]",
-            "ylabel": "height z [m]",
-            "predicted": None,
-        },
+        "notes": notes,
+        "rows": rows,
+        "ideal_rows": ideal_rows,
+        "ablation": ablation,
+        "camera_published": camera_published,
+        "_data": data,
     }

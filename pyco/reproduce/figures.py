@@ -129,12 +129,40 @@ def _estimates(out, name, d, title):
     return [f"{name}.png"]
 
 
+def _camera_hover(out, name, d, title):
+    """Converged (K, z) of the camera and of the ideal loop; not drawn without a converged camera run
+    (the report's failed-run list then gives their final states)."""
+    if not d.get("camera"):
+        return []
+    plt, fig, axes = _figure(1, height=4.0)
+    ax = axes[0]
+    top = 1.0
+    for key, style, label in (("camera", "o", "camera"), ("ideal", "x", "ideal observer, camera noise")):
+        K = np.array([r["converged_gain"] for r in d.get(key, [])], float)
+        Z = np.array([r["converged_height"] for r in d.get(key, [])], float)
+        if len(K):
+            ax.plot(K, Z, style, ms=6, label=label)
+            top = max(top, float(K.max()) * 1.1)
+    xs = np.linspace(0.0, top, 50)
+    _line(ax, xs, d.get("fit"), "k--", "camera")
+    _line(ax, xs, d.get("ideal_fit"), "b:", "ideal")
+    ax.set_xlabel("gain K at convergence [m/s]")
+    ax.set_ylabel("height z [m]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, out / f"{name}.png")
+    return [f"{name}.png"]
+
+
 DRAW = {
     "perfect_landing_thrust": _perfect_landing,
     "root_locus": _root_locus,
     "fixed_gain_landing": _fixed_gain,
     "edge_landing": _edge_landing,
     "thrust_vs_stability": _estimates,
+    "camera_hover_adaptive": _camera_hover,
 }
 
 
