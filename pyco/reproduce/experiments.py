@@ -648,7 +648,7 @@ def thrust_vs_stability(ctx: Context) -> dict:
 
 
 #: the camera hover's ablation: each row's overrides on top of the shipped scenario, and what it shows
-CAMERA_ABLATION = (
+CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
     # (label, overrides, keys removed from the scenario: "unset", the published law has none of them)
     (
         "the paper's law, default pairing (1 frame), no floors",
