@@ -846,6 +846,20 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         f"Pairing 3 frames later (1 + the filter's lag 1.46 + half a frame) with the floors: "
         f"{fix['converged']} of {fix['runs']} converge, highest {fix['max_height_over_z0']:.2f} z0."
     )
+    floors, one_sided, both, shipped_one_sided = ablation[1], ablation[2], ablation[3], ablation[6]
+    findings.append(
+        f"The safeguards against the failures they address: the floors on K' and K keep the loop's sign "
+        f"({floors['gain_nonpositive']} samples with K <= 0, smallest {floors['min_gain']:.3g} m/s) but not the "
+        f"climb (up to {floors['max_height_over_z0']:.0f} z0, {floors['converged']} of {floors['runs']} converge): "
+        f"they stop the symptom, not the cause. The author's one-sided clip (error_min = -cov_ref) caps the "
+        f"lowering of the gain but not its raising, which this covariance (negative in a large oscillation) "
+        f"drives: {one_sided['errors']} of {one_sided['runs']} runs end with non-finite derivatives, highest "
+        f"{one_sided['max_height_over_z0']:.0f} z0; on the shipped scenario it lets the runs climb to "
+        f"{shipped_one_sided['max_height_over_z0']:.2f} z0 against {fix['max_height_over_z0']:.2f} z0 without it "
+        f"(the author's covariance, of the thrust and the divergence it was computed from, is about "
+        f"-K var(divergence) <= 0, so his raising side is bounded by the set point). A clip on both sides (error_clip = cov_ref) bounds the climb "
+        f"to {both['max_height_over_z0']:.2f} z0 but converges {both['converged']} of {both['runs']}."
+    )
     if camera_published is not None:
         cp = camera_published
         findings.append(
