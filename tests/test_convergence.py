@@ -84,12 +84,18 @@ def test_a_converged_hover_is_a_hover():
     assert np.ptp(res["z"][-hold:]) < 0.5
 
 
-def test_the_camera_hover_from_6_m_reports_that_it_did_not_converge():
-    # the case: the instantaneous criterion stopped "converged" at 7.6 m with vz = +6.4 m/s
+def test_the_camera_hover_from_6_m_converges_only_while_hovering():
+    # the old issue's case: the instantaneous criterion stopped "converged" at 7.6 m with vz = +6.4 m/s.
+    # Converged must mean a hover at the edge: no drift over the hold and an oscillation about one height.
+    # (Not a bound on |vz| itself: at cov_ref = 0.05 this loop's edge oscillation, with K about 3.3 z
+    # against 10 z for the ideal 0.03 s loop, has the larger theta amplitude that gives the same
+    # K theta^2; the ideal hover from 5 m oscillates at 0.6 m/s too.)
     res = sc.run(sc.load(scenario_dir() / "camera_hover_adaptive.toml", ["plant.parameters.z0=6.0"]))
     s = res.summary()
     if s["converged"]:
-        hold = int(round(res.parameters["hold_time"] / (1 / 15)))
-        assert np.max(np.abs(res["vz"][-hold:])) < 0.3
+        hold = res.time > res.time[-1] - res.parameters["hold_time"]
+        assert abs(np.mean(res["vz"][hold])) < 0.1
+        assert np.ptp(res["z"][hold]) < 0.2 * s["converged_height"]
+        assert abs(s["converged_height"] - 6.0) < 0.25 * 6.0
     else:
         assert res.stop_reason != "converged" and "not_converged" in s

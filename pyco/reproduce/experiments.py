@@ -716,6 +716,35 @@ def _flow_error(r, period) -> dict:
     }
 
 
+def _pairing_diagnostic(r, period, tau, span=20.0) -> dict | None:
+    """The covariance the monitor would compute with each pairing offset, over the first ``span`` s of
+    the large oscillation after the onset (from the first frame with |true theta| > 0.1 1/s): thrust
+    u[k] against the low-passed theta (what the monitor sees) and the raw camera theta, captured j
+    frames later; with the oscillation's period and the filter's lag atan(w tau)/w in frames."""
+    t, u = r.at_samples("thrust", period)
+    _, true = r.at_samples("theta_z", period)
+    _, raw = r.at_samples("observer.theta_z", period)
+    _, vz = r.at_samples("vz", period)
+    filt = r.at_samples("filter.y", period)[1] if "filter.y" in r else raw
+    big = np.flatnonzero(np.abs(true) > 0.1)
+    if not len(big):
+        return None
+    w = (t >= t[big[0]]) & (t < t[big[0]] + span)
+    u, raw, filt, vz, tw = u[w], raw[w], filt[w], vz[w], t[w]
+    up = tw[1:][(vz[:-1] < 0) & (vz[1:] >= 0)]
+    osc = float(np.mean(np.diff(up))) if len(up) > 2 else float("nan")
+    omega = 2 * np.pi / osc
+    n = len(u)
+    return {
+        "from": float(t[big[0]]),
+        "span": span,
+        "period": osc,
+        "filter_lag_frames": float(np.arctan(omega * tau) / omega / period),
+        "cov_filtered": {j: float(np.cov(u[: n - j], filt[j:])[0, 1]) for j in range(5)},
+        "cov_raw": {j: float(np.cov(u[: n - j], raw[j:])[0, 1]) for j in range(5)},
+    }
+
+
 def camera_hover_adaptive(ctx: Context) -> dict:
     """The adaptive hover with the rendered camera, the same loop with an ideal observer carrying
     the camera's measured noise, and the ablation of the safeguards."""
@@ -791,10 +820,17 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         )
     # the published configuration with the camera itself, at one height (full run only)
     camera_published = None
+    tau = sc.load(path).observer.filter_tau
+    z0 = 4.0
     if not ctx.quick:
-        z0 = 4.0
-        pub, _ = _camera_run(path, [f"plant.parameters.z0={z0}", *CAMERA_ABLATION[0][1]], CAMERA_ABLATION[0][2])
+        pub, rp = _camera_run(path, [f"plant.parameters.z0={z0}", *CAMERA_ABLATION[0][1]], CAMERA_ABLATION[0][2])
         camera_published = {"z0": z0, **pub}
+        pairing = _pairing_diagnostic(rp, period, tau)
+        pairing_source = f"the camera run with the published configuration from {z0:g} m"
+    else:
+        over = [f"plant.parameters.z0={z0}", *ideal, f"observer.noise_std={noise}", *CAMERA_ABLATION[0][1]]
+        pairing = _pairing_diagnostic(_camera_run(path, over, CAMERA_ABLATION[0][2])[1], period, tau)
+        pairing_source = f"the ideal loop with the published configuration from {z0:g} m"
 
     fails = failed(
         rows,
@@ -857,9 +893,22 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         f"{one_sided['max_height_over_z0']:.0f} z0; on the shipped scenario it lets the runs climb to "
         f"{shipped_one_sided['max_height_over_z0']:.2f} z0 against {fix['max_height_over_z0']:.2f} z0 without it "
         f"(the author's covariance, of the thrust and the divergence it was computed from, is about "
-        f"-K var(divergence) <= 0, so his raising side is bounded by the set point). A clip on both sides (error_clip = cov_ref) bounds the climb "
+        f"-K var(divergence) <= 0, so his raising side is bounded by the set point). "
+        f"A clip on both sides (error_clip = cov_ref) bounds the climb "
         f"to {both['max_height_over_z0']:.2f} z0 but converges {both['converged']} of {both['runs']}."
     )
+    if pairing is not None:
+        pf, pr = pairing["cov_filtered"], pairing["cov_raw"]
+        findings.append(
+            f"The pairing, measured ({pairing_source}, the {pairing['span']:g} s of large oscillation from "
+            f"{pairing['from']:.1f} s, period {pairing['period']:.2f} s): the covariance of the thrust u[k] with "
+            f"the low-passed theta captured j frames later is "
+            + ", ".join(f"{pf[j]:+.3f}" for j in range(1, 5))
+            + " N/s for j = 1..4, with the unfiltered theta "
+            + ", ".join(f"{pr[j]:+.3f}" for j in range(1, 5))
+            + f" N/s; the filter's lag at this period is {pairing['filter_lag_frames']:.2f} frames. With the "
+            "default j = 1 the law sees a negative covariance in an oscillation far beyond the edge."
+        )
     if camera_published is not None:
         cp = camera_published
         findings.append(
@@ -907,5 +956,6 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         "ideal_rows": ideal_rows,
         "ablation": ablation,
         "camera_published": camera_published,
+        "pairing": pairing,
         "_data": data,
     }
