@@ -751,7 +751,9 @@ def camera_hover_adaptive(ctx: Context) -> dict:
     from .. import scenario as sc
 
     path = SCENARIOS / "camera_hover_adaptive.toml"
-    heights = [2.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [2.0, 6.0]
+    heights = [2.0, 4.0, 6.0, 8.0, 10.0] if not ctx.quick else [2.0, 6.0, 10.0]
+    # the ablation runs the ideal loop (0.1 - 0.5 s a run); --quick over two heights
+    ablation_heights = heights if not ctx.quick else [2.0, 6.0]
     period = sc.load(path).observer.period
     ideal = ['observer.kind="ideal"']  # the same period, delay, filter, pairing and law
     rows, ideal_rows = [], []
@@ -803,7 +805,7 @@ def camera_hover_adaptive(ctx: Context) -> dict:
     for label, over, unset in CAMERA_ABLATION:
         runs = [
             _camera_run(path, [f"plant.parameters.z0={z0}", *ideal, f"observer.noise_std={noise}", *over], unset)[0]
-            for z0 in heights
+            for z0 in ablation_heights
         ]
         ablation.append(
             {
@@ -812,7 +814,7 @@ def camera_hover_adaptive(ctx: Context) -> dict:
                 "unset": unset,
                 "converged": sum(x["stop_reason"] == "converged" for x in runs),
                 "runs": len(runs),
-                "max_height_over_z0": max(x["max_height"] / z0 for x, z0 in zip(runs, heights, strict=True)),
+                "max_height_over_z0": max(x["max_height"] / z0 for x, z0 in zip(runs, ablation_heights, strict=True)),
                 "min_gain": min(x["min_gain"] for x in runs),
                 "gain_nonpositive": sum(x["gain_nonpositive"] for x in runs),
                 "errors": sum(x["stop_reason"] == "error" for x in runs),
@@ -919,7 +921,7 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         )
     table = [
         "Ablation (ideal observer, camera timing and noise "
-        f"{noise:.4f} 1/s, z0 = " + ", ".join(f"{z:g}" for z in heights) + " m):",
+        f"{noise:.4f} 1/s, z0 = " + ", ".join(f"{z:g}" for z in ablation_heights) + " m):",
         "",
         "| configuration | converged | highest z / z0 | smallest gain K [m/s] | samples with K <= 0 | runs failed |",
         "|---|---|---|---|---|---|",
