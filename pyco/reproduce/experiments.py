@@ -693,6 +693,7 @@ def _camera_run(path, overrides, unset=()) -> tuple:
         "end_time": s.get("end_time"),
         "max_height": float(np.nanmax(r["z"])),
         "min_gain": float(np.nanmin(r["gain"])),
+        "max_gain": float(np.nanmax(r["gain"])),
         "gain_nonpositive": int(np.count_nonzero(r["gain"] <= 0.0)),
     }
     return row, r
@@ -816,6 +817,7 @@ def camera_hover_adaptive(ctx: Context) -> dict:
                 "runs": len(runs),
                 "max_height_over_z0": max(x["max_height"] / z0 for x, z0 in zip(runs, ablation_heights, strict=True)),
                 "min_gain": min(x["min_gain"] for x in runs),
+                "max_gain": max(x["max_gain"] for x in runs),
                 "gain_nonpositive": sum(x["gain_nonpositive"] for x in runs),
                 "errors": sum(x["stop_reason"] == "error" for x in runs),
             }
@@ -874,14 +876,15 @@ def camera_hover_adaptive(ctx: Context) -> dict:
     findings.append(describe_fit("Camera hover", fit, None, quick=ctx.quick))
     findings.append(describe_fit("The same loop with the ideal observer", ifit, None, quick=ctx.quick))
     base, fix = ablation[0], ablation[5]
+    lag = f"{pairing['filter_lag_frames']:.2f} frames" if pairing is not None else "its lag"
     findings.append(
         f"Mechanism of the old fly-aways (ablation below, the ideal loop with the camera's timing and noise): "
         f"with the default pairing the covariance pairs each thrust with a low-passed theta that lags it "
-        f"by the filter (about 1.5 frames), so in the large oscillation after the onset the covariance is negative, "
+        f"by the filter ({lag}), so in the large oscillation after the onset the covariance is negative, "
         f"the law raises the gain while the vehicle oscillates, it climbs (up to {base['max_height_over_z0']:.0f} z0) "
         f"and a covariance spike finally drives K = K'(1 + P e) through zero ({base['gain_nonpositive']} samples "
         f"with K <= 0, min {base['min_gain']:.0f} m/s); {base['converged']} of {base['runs']} converge. "
-        f"Pairing 3 frames later (1 + the filter's lag 1.46 + half a frame) with the floors: "
+        f"Pairing 3 frames later (1 + the filter's lag + half a frame, rounded) with the floors: "
         f"{fix['converged']} of {fix['runs']} converge, highest {fix['max_height_over_z0']:.2f} z0."
     )
     floors, one_sided, both, shipped_one_sided = ablation[1], ablation[2], ablation[3], ablation[6]
@@ -923,18 +926,19 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         "Ablation (ideal observer, camera timing and noise "
         f"{noise:.4f} 1/s, z0 = " + ", ".join(f"{z:g}" for z in ablation_heights) + " m):",
         "",
-        "| configuration | converged | highest z / z0 | smallest gain K [m/s] | samples with K <= 0 | runs failed |",
-        "|---|---|---|---|---|---|",
+        "| configuration | converged | highest z / z0 | smallest gain K [m/s] | largest gain K [m/s] "
+        "| samples with K <= 0 | runs failed |",
+        "|---|---|---|---|---|---|---|",
     ]
     for a in ablation:
         table.append(
             f"| {a['label']} | {a['converged']} of {a['runs']} | {a['max_height_over_z0']:.3g} | "
-            f"{a['min_gain']:.3g} | {a['gain_nonpositive']} | {a['errors']} |"
+            f"{a['min_gain']:.3g} | {a['max_gain']:.3g} | {a['gain_nonpositive']} | {a['errors']} |"
         )
     notes = "\n".join(table) + (
         "\n\nThe paper's law as published: `adaptive.gain_min = 0`, no `used_gain_min`, `error_min`, "
         "`error_clip` or `error_max`, `observer.jump_max` unset, `covariance.pairing_offset = 1` (the "
-        "first row). 'runs failed': the FMU stopped on non-finite derivatives (the gain beyond 1e10)."
+        "first row). 'runs failed': the FMU stopped on non-finite derivatives (see the largest gain)."
     )
     data: dict = {
         "camera": [r for r in rows if r["stop_reason"] == "converged"],
