@@ -668,6 +668,8 @@ CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
     ),
     ("pairing 3 frames, no floors", [], ["adaptive.gain_min", "adaptive.used_gain_min"]),
     ("pairing 3 frames + floors (the shipped scenario)", [], []),
+    ("pairing 2 frames + floors", ["covariance.pairing_offset=2"], []),
+    ("pairing 4 frames + floors", ["covariance.pairing_offset=4"], []),
     ("shipped + the author's one-sided clip (error_min = -cov_ref)", ["adaptive.error_min=-0.05"], []),
 )
 
@@ -887,7 +889,13 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         f"Pairing 3 frames later (1 + the filter's lag + half a frame, rounded) with the floors: "
         f"{fix['converged']} of {fix['runs']} converge, highest {fix['max_height_over_z0']:.2f} z0."
     )
-    floors, one_sided, both, shipped_one_sided = ablation[1], ablation[2], ablation[3], ablation[6]
+    floors, one_sided, both, shipped_one_sided = ablation[1], ablation[2], ablation[3], ablation[8]
+    two, four = ablation[6], ablation[7]
+    findings.append(
+        f"The pairing offset's margin: 2 frames converge {two['converged']} of {two['runs']} (highest "
+        f"{two['max_height_over_z0']:.2f} z0), 3 frames {fix['converged']} of {fix['runs']}, 4 frames "
+        f"{four['converged']} of {four['runs']} (highest {four['max_height_over_z0']:.2f} z0)."
+    )
     findings.append(
         f"The safeguards against the failures they address: the floors on K' and K keep the loop's sign "
         f"({floors['gain_nonpositive']} samples with K <= 0, smallest {floors['min_gain']:.3g} m/s) but not the "

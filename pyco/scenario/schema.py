@@ -347,7 +347,13 @@ class Covariance(Table):
         "z", "choice", "loop monitored: z (theta_z, thrust) or x (theta_x, thrust_x; planar plant)", choices=("z", "x")
     )
     pairing_offset: int = key(
-        1, "int", "aligned: pair each thrust with the theta captured this many periods later", lo=0, hi=1000
+        1,
+        "int",
+        "aligned: pair each thrust with the theta captured this many periods later (the first that reflects "
+        "it; a low-pass on theta adds its lag atan(w tau)/(w T) at the oscillation's frequency w, a camera's "
+        "two-frame flow half a frame)",
+        lo=0,
+        hi=1000,
     )
 
 
