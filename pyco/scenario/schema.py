@@ -385,8 +385,8 @@ class Adaptive(Table):
     error_min: float | None = key(
         None,
         "float",
-        "safeguard: lower bound of cov_ref - cov, the side that lowers the gain (= -|cov_ref|: the author's "
-        "onboard clip; K >= K' (1 + P error_min) stays positive while P |error_min| < 1)",
+        "safeguard: lower bound of cov_ref - cov, the side that lowers the gain (= -abs(cov_ref): the author's "
+        "onboard clip; K >= K' (1 + P error_min) stays positive while P error_min > -1)",
         "N/s",
         lo=-1e3,
         hi=1e3,
