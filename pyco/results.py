@@ -78,7 +78,8 @@ class Result:
     units : dict[str, str]
     events : list of (time, component, kind, details)
     stop_reason : str
-        ``end_time``, ``touchdown``, ``detector``, ``final_landing``, ``converged`` or ``error``.
+        ``end_time``, ``touchdown``, ``detector``, ``final_landing``, ``converged``, ``runaway``
+        (the run left its experiment's envelope: :mod:`pyco.components.envelope`) or ``error``.
     error : dict or None
         ``message, time, component, signal`` when ``stop_reason == "error"``.
     main : dict[str, str]
@@ -227,7 +228,7 @@ class Result:
         return out
 
     def summary(self) -> dict:
-        """Stop reason, end time, detection, convergence, phases, final values, warnings, settings."""
+        """Stop reason, end time, detection, convergence, runaway, phases, final values, warnings, settings."""
         n = len(self)
         s: dict = {"stop_reason": self.stop_reason, "end_time": float(self.time[-1]) if n else 0.0}
         if self.error:
@@ -249,6 +250,9 @@ class Result:
         if conv:
             s["converged_time"] = conv[0][0]
             s.update({f"converged_{k}": v for k, v in conv[0][3].items()})
+        away = self.event_times("runaway")
+        if away:
+            s["runaway"] = {"time": away[0][0], **away[0][3]}
         nconv = self.event_times("not_converged")
         if nconv:
             s["not_converged"] = {"time": nconv[0][0], **nconv[0][3]}

@@ -61,6 +61,7 @@ SUMMARY_FIELDS = (
     "final_gain",
     "final_cov",
     "error",
+    "runaway",
 )
 _SPECIAL = ("seeds", "fit", "timeseries")
 
@@ -213,7 +214,7 @@ def run_one(scenario_path: str, raw: dict, spec: RunSpec, out_dir: str, keep_tim
 def _row(row, summary):
     for f in SUMMARY_FIELDS:
         v = summary.get(f)
-        if f == "error" and isinstance(v, dict):
+        if f in ("error", "runaway") and isinstance(v, dict):
             v = v.get("message")
         row[f] = v
     return row

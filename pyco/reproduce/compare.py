@@ -17,13 +17,67 @@ def _f(x) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def compare(quantity: str, ours, paper, unit: str = "", *, what: str = "", relative: bool = True) -> dict:
-    """One row of a comparison table: ours, the paper's, the absolute and relative difference."""
+#: what a comparison's reference is (``what`` of :func:`compare`) -> the kind it is counted as
+KINDS = {"": "paper", "analytic": "analytic", "analysis": "own analysis"}
+#: the kinds in the order the report counts them; a row with a ``claim`` counts as "direction"
+KIND_ORDER = ("paper", "analytic", "own analysis", "direction", "other")
+
+
+def compare(
+    quantity: str, ours, paper, unit: str = "", *, what: str = "", relative: bool = True, claim: str | None = None
+) -> dict:
+    """One row of a comparison table: ours, the paper's, the absolute and relative difference.
+
+    ``what`` names the reference when it is not the paper's number: ``"analytic"`` (a formula),
+    ``"analysis"`` (the project's own analysis of the loop) or another run (``"P controller"``).
+    ``claim``: the paper claims a direction rather than a number, ``"smaller"`` (ours below the
+    reference) or ``"larger"``; such a row is counted by whether the direction holds.
+    """
+    if claim not in (None, "smaller", "larger"):
+        raise ValueError(f"claim: expected 'smaller', 'larger' or None, got {claim!r}")
     o, p = _f(ours), _f(paper)
     diff = None if o is None or p is None else o - p
     # a relative difference to a value near 0 (an intercept) says nothing: only the absolute one is given
     rel = None if diff is None or p is None or abs(p) < 1e-6 or relative is False else diff / abs(p)
-    return {"quantity": quantity, "unit": unit, "ours": o, "paper": p, "abs_diff": diff, "rel_diff": rel, "what": what}
+    row = {"quantity": quantity, "unit": unit, "ours": o, "paper": p, "abs_diff": diff, "rel_diff": rel, "what": what}
+    if claim is not None:
+        row["claim"] = claim
+    return row
+
+
+def kind(row: dict) -> str:
+    """What a row is compared with: paper, analytic, own analysis, direction (a claimed direction) or other."""
+    if row.get("claim"):
+        return "direction"
+    return KINDS.get(row.get("what") or "", "other")
+
+
+def holds(row: dict, close: float = 0.1) -> bool | None:
+    """Whether a row agrees with its reference: a claimed direction holds, or ours is within
+    ``close`` (relative) of the reference; None when it cannot be judged (no number, or a
+    reference near 0 without a claim)."""
+    o, p = row.get("ours"), row.get("paper")
+    if o is None or p is None:
+        return None
+    if row.get("claim") == "smaller":
+        return o < p
+    if row.get("claim") == "larger":
+        return o > p
+    r = row.get("rel_diff")
+    return None if r is None else abs(r) <= close
+
+
+def tally(rows, close: float = 0.1) -> dict:
+    """``{kind: (agreeing, judged)}`` over comparison rows, like compared with like (see :func:`kind`)."""
+    out: dict = {}
+    for row in rows:
+        h = holds(row, close)
+        if h is None:
+            continue
+        k = kind(row)
+        good, n = out.get(k, (0, 0))
+        out[k] = (good + int(h), n + 1)
+    return out
 
 
 def compare_fit(name: str, fit: dict | None, paper_fit, unit_a: str = "s", *, what: str = "") -> list[dict]:
@@ -57,6 +111,13 @@ def describe(row: dict, close: float = 0.1) -> str:
     }.get(row.get("what") or "", "the paper's")
     if p is None:
         return f"{q}: ours is {_num(o)}{unit}; the paper gives no number to compare with."
+    if row.get("claim"):
+        word = "below" if row["claim"] == "smaller" else "above"
+        verdict = "as" if holds(row) else "against what"
+        return (
+            f"{q}: ours, {_num(o)}{unit}, is {'' if holds(row) else 'not '}{word} {ref} {_num(p)}{unit} "
+            f"({verdict} the paper claims: {row['claim']})."
+        )
     if r is None:
         return f"{q}: ours is {_num(o)}{unit} against {ref} {_num(p)}{unit} (difference {d:+.3g}{unit})."
     how = "agrees with" if abs(r) <= close else "is above" if d > 0 else "is below"

@@ -79,11 +79,16 @@ def column(rows, key) -> np.ndarray:
 
 
 def failed(rows, ok, keys, why) -> list[dict]:
-    """The runs for which ``ok(row)`` is false: their swept values, stop and final state."""
+    """The runs for which ``ok(row)`` is false: their swept values, stop and final state.
+
+    A run stopped as ``runaway`` (it left its experiment's envelope, see
+    :mod:`pyco.components.envelope`) is listed as "ran away", with the state that caused it.
+    """
     out = []
     for r in rows:
         if ok(r):
             continue
+        away = r.get("stop_reason") == "runaway"
         out.append(
             {
                 "values": {k.split(".")[-1]: r.get(k) for k in keys if k in r},
@@ -92,7 +97,8 @@ def failed(rows, ok, keys, why) -> list[dict]:
                 "final_height": r.get("final_height"),
                 "final_vz": r.get("final_vz"),
                 "final_gain": r.get("final_gain"),
-                "why": why(r),
+                "why": "ran away" if away else why(r),
+                "runaway": (r.get("runaway") or "the run left its envelope") if away else None,
                 "error": r.get("error") or None,
             }
         )

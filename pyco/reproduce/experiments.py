@@ -13,6 +13,8 @@ settings from the scenario files the experiments run.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..sweep import linear_fit
@@ -115,7 +117,13 @@ def root_locus(ctx: Context) -> dict:
         discrete.append(st.critical_gain_discrete(z, T, vz=theta_ref * z, drag=drag, plant=plant))
         continuous.append(st.continuous_gains(z, d, 2, drag=drag, theta_ref=theta_ref, plant=plant))
     rows = [
-        compare(f"ZOH critical gain at z = {r.z:g} m (paper's law 2 z / T)", r.critical_gain, 2 * r.z / r.period, "m/s")
+        compare(
+            f"ZOH critical gain at z = {r.z:g} m (paper's law 2 z / T)",
+            r.critical_gain,
+            2 * r.z / r.period,
+            "m/s",
+            what="analytic",
+        )
         for r in discrete
     ]
     rows.append(
@@ -267,15 +275,23 @@ def detection_pi(ctx: Context) -> dict:
         if v is not None and len(h):
             rec["comparisons"].append(
                 compare(
-                    f"K = {k:g}: spread over the winds, PI against P", v, float(np.ptp(h)), "m", what="P controller"
+                    f"K = {k:g}: spread over the winds, PI against P",
+                    v,
+                    float(np.ptp(h)),
+                    "m",
+                    what="P controller",
+                    claim="smaller",
                 )
             )
-    shrink = [c["ours"] / c["paper"] for c in rec["comparisons"] if c.get("what") == "P controller" and c["paper"]]
+    spread_rows = [c for c in rec["comparisons"] if c.get("claim") and c["paper"]]
+    shrink = [c["ours"] / c["paper"] for c in spread_rows]
     if shrink:
+        n_ok = sum(1 for c in spread_rows if c["ours"] < c["paper"])
         rec["findings"].append(
             f"The PI controller's spread of the detection height over the winds is "
-            f"{min(shrink):.2f} - {max(shrink):.2f} times the P controller's at the same gains "
-            f"(the paper: the detection heights are much closer together)."
+            f"{min(shrink):.2f} - {max(shrink):.2f} times the P controller's at the same gains: smaller at "
+            f"{n_ok} of {len(spread_rows)} gains (the paper claims a direction, not a number: the detection "
+            f"heights are much closer together with PI)."
         )
     return rec
 
@@ -291,6 +307,36 @@ def detection_gusts(ctx: Context) -> dict:
         f"Detection height versus gain in gusts (W = {p['gust_amplitude']:g}, "
         f"a = {p['gust_frequency']:g}) with propeller efficiency",
     )
+    # why the runs that did not detect did not: the P loop's offset under the mean extra force
+    from . import mechanisms as M
+
+    path = PAPER / "detection_gusts.toml"
+    for f in rec["failed"]:
+        v = f["values"]
+        m = M.p_loop_offset(
+            path,
+            [f"controller.gain={v['gain']}", f"plant.parameters.wind_mean={v['wind_mean']}"],
+            window=(5.0, 60.0),
+        )
+        climbs = m["predicted_theta"] > 0
+        f["why"] = "ran away: climbs instead of landing" if f["stop_reason"] == "runaway" else f["why"]
+        rec["findings"].append(
+            f"K = {v['gain']:g}, wind {v['wind_mean']:+g} m/s: the drag and the propeller efficiency add a mean "
+            f"force of {m['extra_force']:+.3f} N (over 5 - 60 s) to the commanded thrust; a P loop then holds "
+            f"theta = theta* + dF/(m K) = {m['theta_ref']:+g} {m['extra_force'] / m['gain']:+.4f} = "
+            f"{m['predicted_theta']:+.4f} 1/s (measured mean {m['measured_theta']:+.4f} 1/s). "
+            + (
+                f"That is a climb: the extra force exceeds m K c^2 = {m['force_to_climb']:.2f} N, so the vehicle "
+                "climbs at a constant relative rate (exponentially), ever farther from the height where this "
+                f"gain oscillates (largest covariance {m['max_cov']:.3g} N/s against the threshold "
+                f"{rec['settings']['detector']['cov_threshold']:g}); "
+                + (f"it stopped as runaway: {m['runaway']}." if m["runaway"] else f"it ended with {m['stop_reason']}.")
+                if climbs
+                else f"The descent is {abs(m['predicted_theta']):.4f} 1/s instead of {abs(m['theta_ref']):g} "
+                f"1/s: within the run's {m['end_time']:.0f} s it reaches only {m['final_height']:.2f} m, "
+                "above the height where this gain oscillates (no detection)."
+            )
+        )
     # the paper's literal b = c = 0.5: how far does the vehicle get?
     ov = [
         f"plant.parameters.efficiency_slope={p['efficiency_slope']}",
@@ -395,7 +441,7 @@ def _ab(line) -> dict | None:
     return None if line is None else {"a": line.slope, "b": line.intercept}
 
 
-def _thrust_loop_line(path, heights, theta_ref=0.0, axis="z"):
+def _thrust_loop_line(path, heights, theta_ref=0.0, axis="z", wind=0.0):
     """The analysis' edge-of-oscillation line of a scenario's loop (period, delay in samples, drag)."""
     from .. import scenario as sc
     from ..analysis import edge_of_oscillation_line
@@ -409,25 +455,162 @@ def _thrust_loop_line(path, heights, theta_ref=0.0, axis="z"):
 
     plant = FmuPlant(resolve_fmu(scn), parameters=par)
     drag = 0.5 * plant.parameter("rho") * plant.parameter("C_D") * plant.parameter("A") / plant.parameter("m")
-    return edge_of_oscillation_line(heights, T, n, drag=drag, theta_ref=theta_ref, axis=axis)
+    return edge_of_oscillation_line(heights, T, n, drag=drag, theta_ref=theta_ref, axis=axis, wind=wind)
 
 
 def hover_adaptive(ctx: Context) -> dict:
+    from .. import scenario as sc
+    from . import mechanisms as M
+
     p = paper("hover_adaptive")
     path = PAPER / "hover_adaptive.toml"
     quick = ["sweep.plant.parameters.z0=[5.0, 20.0, 50.0]", f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"]
     heights = [5.0, 20.0, 50.0] if ctx.quick else [5.0 * k for k in range(1, 11)]
     pred = _thrust_loop_line(path, heights)
-    return _converged_sweep(
+    rec = _converged_sweep(
         ctx,
         "hover_adaptive",
         path,
-        "Hover with adaptive gain: gain and height at convergence",
+        "Hover with adaptive gain (the paper's law as published): gain and height at convergence",
         quick,
         p["fit"],
         pred,
         section=p["section"],
     )
+    scn = sc.load(path)
+    ad = scn.adaptive
+    rows = ctx.sweep("hover_adaptive", path, quick_overrides=quick)["rows"]
+    keys = _swept_keys(rows)
+    fit = rec["fits"]["converged height = a K + b"]
+    findings = rec["findings"]
+
+    # 1. z/K against height in still air: the analysis, and the propellers' clip at 0 N
+    edges = M.hover_edges(path, heights)
+    ok = [e for e in edges if e["stop_reason"] == "converged"]
+    if ok:
+        dev = max(abs(e["predicted_z_over_k"] / e["z_over_k"] - 1) for e in ok)
+        clipped = [e for e in ok if e["clipped"]]
+        lo, hi = ok[0], ok[-1]
+        findings.append(
+            f"In still air the converged z/K falls from {lo['z_over_k']:.3f} s at {lo['height']:.1f} m to "
+            f"{hi['z_over_k']:.3f} s at {hi['height']:.1f} m, while the analysis' z/K* of the loop is "
+            f"{lo['analysis_z_over_k']:.4f} - {hi['analysis_z_over_k']:.4f} s at those heights. "
+            + (
+                f"From {clipped[0]['height']:.1f} m on, the commanded thrust's oscillation on the edge "
+                f"(half-range {clipped[0]['thrust_half_range']:.1f} N there, {hi['thrust_half_range']:.1f} N at "
+                f"{hi['height']:.1f} m) reaches below 0 N, where the plant clips it (the propellers cannot pull "
+                f"down: thrust_effective = max(thrust, 0)); the clip lowers the loop's effective gain by its "
+                f"describing function N ({clipped[0]['clip_gain']:.2f} - {min(e['clip_gain'] for e in ok):.2f}), "
+                "so the edge needs K = K*/N. "
+                if clipped
+                else "The commanded thrust stays above 0 N at every height. "
+            )
+            + f"The prediction z/K = N z/K* (with the measured thrust range) is within {dev:.0%} of the measured "
+            f"z/K at every height."
+        )
+    # 2. the runaways: how they got there
+    away = [r for r in rows if r.get("stop_reason") == "runaway"]
+    traces = []
+    for r in away:
+        m = M.hover_runaway(path, r, keys)
+        traces.append((r, m))
+        vals = ", ".join(f"{k.split('.')[-1]} = {r[k]:g}" for k in keys if k in r)
+        flip = m["cause"] == "gain_sign"
+        findings.append(
+            f"Runaway ({vals}): "
+            + (
+                f"the commanded thrust first fell below 0 N at t = {m['first_clip_time']:.1f} s "
+                f"(z = {m['first_clip_height']:.1f} m); the clipped half-cycles push the vehicle up (it climbed "
+                f"{m['climb']:.1f} m, to {m['height']:.1f} m); "
+                if m["first_clip_time"] is not None
+                else ""
+            )
+            + f"in the 10 s before the stop the covariance of the saturated cycle was negative in "
+            f"{m['negative_cov_share']:.0%} of the samples (then e_cov > cov_ref and the law raises the gain)"
+            + (
+                f"; at t = {m['end_time']:.2f} s the covariance reached {m['cov_at_stop']:.3g} N/s > cov_ref + 1/P "
+                f"= {m['cov_flip']:.3g} N/s, so the gain used, K'(1 + P e_cov), turned negative "
+                f"({m['gain_at_stop']:.4g}): the loop's feedback changed sign and the run stopped as runaway."
+                if flip
+                else f"; it stopped as runaway ({m['cause']}) at t = {m['end_time']:.2f} s."
+            )
+        )
+    # 3. the onboard clip of the covariance error (Paparazzi's optical_flow_landing: |e| <= |cov_ref|)
+    clip_ov = [f"adaptive.error_clip={abs(ad.cov_ref)}"]
+    res = ctx.sweep("hover_adaptive_error_clip", path, quick_overrides=quick, overrides=clip_ov)
+    crow = res["rows"]
+    cok = [r for r in crow if r.get("stop_reason") == "converged"]
+    cfit = enough(linear_fit(column(cok, "converged_gain"), column(cok, "converged_height")))
+    rec["comparisons"] += compare_fit("with the error clip |e_cov| <= cov_ref", cfit, p["fit"])
+    findings.append(
+        f"With the covariance error clipped to |e_cov| <= cov_ref = {abs(ad.cov_ref):g} N/s "
+        f"(adaptive.error_clip, as onboard in the paper's author's implementation; then "
+        f"K'(1 + P e_cov) >= K'(1 - P cov_ref) = {1 - ad.p * abs(ad.cov_ref):.4f} K' > 0): {len(cok)} of "
+        f"{len(crow)} runs converge and none runs away ({sum(r.get('stop_reason') == 'runaway' for r in crow)} "
+        f"stopped as runaway); {describe_fit('their fit', cfit, p['fit'], quick=ctx.quick)}"
+    )
+    rec["fits"]["with the error clip"] = cfit
+    rec["failed"] += [
+        {**f, "why": f"with the error clip: {f['why']}"}
+        for f in failed(crow, lambda r: r.get("stop_reason") == "converged", keys, lambda r: "did not converge")
+    ]
+    # 4. the intercept: per wind, the drift of the converged height from z0, the analysis in wind
+    winds = sorted({r["plant.parameters.wind_mean"] for r in rows if r.get("plant.parameters.wind_mean") is not None})
+    if fit.get("a") is not None and winds:
+        per: dict[float, dict[str, Any]] = {}
+        for w in winds:
+            sel = [r for r in rows if r.get("plant.parameters.wind_mean") == w and r.get("stop_reason") == "converged"]
+            drift = column(sel, "converged_height") - column(sel, "plant.parameters.z0")
+            f = enough(linear_fit(column(sel, "converged_gain"), column(sel, "converged_height")))
+            per[w] = {"fit": f, "max_drift": float(np.max(np.abs(drift))) if len(drift) else None}
+        still = per.get(0.0, {}).get("fit", {})
+        a_lo = _thrust_loop_line(path, heights, wind=min(winds)).slope
+        a_hi = _thrust_loop_line(path, heights, wind=max(winds)).slope
+        worst = max((w for w in per if per[w]["max_drift"] is not None), key=lambda w: per[w]["max_drift"])
+        findings.append(
+            f"The intercept: the still-air runs alone give {fit_line(still)}; over the winds the per-wind "
+            f"intercepts range {min(v['fit']['b'] for v in per.values() if v['fit'].get('b') is not None):+.2f} - "
+            f"{max(v['fit']['b'] for v in per.values() if v['fit'].get('b') is not None):+.2f} m. The wind's drag "
+            f"hardly changes the loop's edge (the analysis' z/K* is {a_lo:.4f} s at {min(winds):+g} m/s and "
+            f"{a_hi:.4f} s at {max(winds):+g} m/s against {pred.slope:.4f} s in still air); it makes the vehicle "
+            f"drift while the gain adapts (converged height up to {per[worst]['max_drift']:.1f} m from z0, at "
+            f"{worst:+g} m/s), and the drifted runs are the high ones, where the clip at 0 N lowers z/K most: "
+            "z/K falling with height is what puts the line's intercept above 0."
+        )
+        rec["fits"]["per wind"] = {str(w): v["fit"] for w, v in per.items()}
+        if len(ok) >= 2:
+            z_ok = np.array([e["height"] for e in ok])
+            k_pred = z_ok / np.array([e["predicted_z_over_k"] for e in ok])
+            dline = linear_fit(k_pred, z_ok)
+            high = [abs(v) for v in column(rows, "converged_height") - column(rows, "plant.parameters.z0")]
+            z0s = column(rows, "plant.parameters.z0")
+            split = float(np.median(z0s))
+            hi_d = [d for d, z0 in zip(high, z0s, strict=True) if np.isfinite(d) and z0 > split]
+            lo_d = [d for d, z0 in zip(high, z0s, strict=True) if np.isfinite(d) and z0 <= split]
+            findings.append(
+                f"The clip's prediction alone, K = z / (N z/K*) at the still-air heights, gives "
+                f"{fit_line(dline)} against the still-air runs' {fit_line(still)}"
+                + (
+                    f"; the converged height drifted from z0 by {np.mean(hi_d):.1f} m on average above "
+                    f"z0 = {split:g} m and {np.mean(lo_d):.1f} m at and below it."
+                    if hi_d and lo_d
+                    else "."
+                )
+            )
+    rec["mechanism"] = {
+        "still_air": edges,
+        "runaways": [{k: v for k, v in m.items() if k != "_series"} for _, m in traces],
+    }
+    rec["_data"]["extra"] = {
+        "hover_adaptive_mechanism": lambda f: _draw_hover_mechanism(f, edges, [m for _, m in traces]),
+    }
+    return rec
+
+
+def _draw_hover_mechanism(path, edges, traces):
+    from .figures import hover_mechanism
+
+    return hover_mechanism(path, edges, traces)
 
 
 def horizontal_hover(ctx: Context) -> dict:
@@ -573,76 +756,171 @@ def thrust_vs_stability(ctx: Context) -> dict:
     The manoeuvre is the landing on the edge of oscillation from 20 m (theta* = -c^2, so the
     thrust-based u_z / c^4 applies too).  Both estimates are calibrated (z = a x + b) on a
     still-air run with seed 1 and evaluated on other runs: still air with seed 2 and every wind.
+    The gain is a distance only while the loop is on the edge of oscillation: the estimates are
+    compared at the samples where the covariance holds its set point (|e_cov| < epsilon, the
+    markers of the paper's landing figure); the error over every sample of the window is given
+    beside.  Beside each wind: the loop's stability analysis with that wind's drag (z/K* at the
+    landing's operating point) and, where the landing does not complete, why.
     """
     from .. import scenario as sc
+    from . import mechanisms as M
 
     path = PAPER / "edge_landing.toml"
     winds = [-3.0, -1.0, 0.0, 1.0, 3.0] if not ctx.quick else [-1.0, 0.0, 1.0]
     window = (2.0, 15.0)
+    base = sc.load(path)
+    eps = base.supervisor.epsilon
+    theta_land = base.supervisor.landing_theta_ref
+    n_avg = 34  # a 1 s average of the thrust estimate (it is noisy sample to sample)
 
     def run(wind, seed):
-        r = sc.run(
-            sc.load(
-                path,
-                [
-                    "plant.parameters.z0=20.0",
-                    f"plant.parameters.wind_mean={wind}",
-                    f"run.seed={seed}",
-                    "estimators.thrust=true",
-                ],
-            )
+        scn = sc.load(
+            path,
+            [
+                "plant.parameters.z0=20.0",
+                f"plant.parameters.wind_mean={wind}",
+                f"run.seed={seed}",
+                "estimators.thrust=true",
+            ],
         )
+        r = sc.run(scn)
         land = (r["phase"] == 1.0) & (r["z"] > window[0]) & (r["z"] < window[1])
         t_land = r.time[r["phase"] == 1.0]
         keep = land & (r.time > (t_land[0] + 10.0 if len(t_land) else 0.0))
-        n = 34  # a 1 s average of the thrust estimate (it is noisy sample to sample)
-        zt = np.convolve(r["z_hat_thrust"], np.ones(n) / n, mode="same")
-        return r["z"][keep], r["gain"][keep], zt[keep]
+        edge = keep & (np.abs(r["cov_error"]) < eps)
+        zt = np.convolve(r["z_hat_thrust"], np.ones(n_avg) / n_avg, mode="same")
+        return r, scn, keep, edge, zt
 
-    z, k, zt = run(0.0, 1)
-    cal_gain, cal_thrust = linear_fit(k, z), linear_fit(zt, z)
-    errors, samples = {}, {}
+    r0, _, _, e0, zt0 = run(0.0, 1)
+    cal_gain, cal_thrust = linear_fit(r0["gain"][e0], r0["z"][e0]), linear_fit(zt0[e0], r0["z"][e0])
+    errors: dict[float, dict[str, Any]] = {}
+    samples: dict = {}
+    landings: dict = {}
     for w in winds:
-        z, k, zt = run(w, 2)
+        r, scn, keep, edge, zt = run(w, 2)
+        z, k = r["z"], r["gain"]
         zg = cal_gain["a"] * k + cal_gain["b"]
         zh = cal_thrust["a"] * zt + cal_thrust["b"]
+        heights = z[edge]
+        line = (
+            _thrust_loop_line(path, np.quantile(heights, [0.1, 0.5, 0.9]), theta_ref=theta_land, wind=w)
+            if len(heights) >= 3
+            else None
+        )
         errors[w] = {
-            "gain_based": float(np.mean(np.abs(zg - z))),
-            "thrust_based": float(np.mean(np.abs(zh - z))),
-            "samples": int(len(z)),
+            "gain_based": float(np.mean(np.abs(zg[edge] - z[edge]))) if edge.any() else None,
+            "thrust_based": float(np.mean(np.abs(zh[edge] - z[edge]))) if edge.any() else None,
+            "gain_based_all_samples": float(np.mean(np.abs(zg[keep] - z[keep]))) if keep.any() else None,
+            "samples": int(edge.sum()),
+            "samples_all": int(keep.sum()),
+            "z_over_k": float(np.median(z[edge] / k[edge])) if edge.any() else None,
+            "analysis_z_over_k": line.slope if line is not None else None,
         }
-        samples[w] = (z[::20], zg[::20], zh[::20])
+        landings[w] = M.landing_in_wind(r, scn)
+        samples[w] = (z[edge][::5], zg[edge][::5], zh[edge][::5])
     comps = []
     for w, e in errors.items():
         comps += [
-            compare(f"wind {w:+g} m/s: mean absolute error of the gain-based estimate", e["gain_based"], None, "m"),
-            compare(f"wind {w:+g} m/s: mean absolute error of the thrust-based estimate", e["thrust_based"], None, "m"),
+            compare(
+                f"wind {w:+g} m/s: mean absolute error of the gain-based estimate (on the edge)",
+                e["gain_based"],
+                None,
+                "m",
+            ),
+            compare(
+                f"wind {w:+g} m/s: mean absolute error of the thrust-based estimate (on the edge)",
+                e["thrust_based"],
+                None,
+                "m",
+            ),
         ]
+    good = {w: e for w, e in errors.items() if e["gain_based"] is not None and e["thrust_based"] is not None}
     still = errors.get(0.0, {})
-    worst = max(winds, key=lambda w: errors[w]["thrust_based"])
-    findings = [
-        f"Calibrated on a still-air run (seed 1) and evaluated on seed 2, the gain-based estimate errs by "
-        f"{still.get('gain_based', float('nan')):.2f} m and the thrust-based one by "
-        f"{still.get('thrust_based', float('nan')):.2f} m in still air; in the worst wind ({worst:+g} m/s) by "
-        f"{errors[worst]['gain_based']:.2f} m and {errors[worst]['thrust_based']:.2f} m.",
-        f"Over the winds the gain-based error ranges {min(e['gain_based'] for e in errors.values()):.2f} - "
-        f"{max(e['gain_based'] for e in errors.values()):.2f} m, the thrust-based "
-        f"{min(e['thrust_based'] for e in errors.values()):.2f} - "
-        f"{max(e['thrust_based'] for e in errors.values()):.2f} m (the paper: "
-        f"{paper('thrust_vs_stability.claim')}).",
-    ]
+    findings = []
+    if good and still.get("gain_based") is not None:
+        worst = max(good, key=lambda w: good[w]["gain_based"])
+        bound = max(0.5, 2 * still["gain_based"])
+        gain_ok = all(e["gain_based"] <= bound for e in good.values())
+        thrust_worse = all(e["thrust_based"] > e["gain_based"] for e in good.values())
+        findings += [
+            f"Calibrated on a still-air run (seed 1) and evaluated on seed 2, on the edge (|e_cov| < {eps:g}, "
+            f"{still['samples']} samples in still air), the gain-based estimate errs by "
+            f"{still['gain_based']:.2f} m and the thrust-based one by {still['thrust_based']:.2f} m in still air; "
+            f"in the wind where the gain-based one errs most ({worst:+g} m/s) by {good[worst]['gain_based']:.2f} m "
+            f"and {good[worst]['thrust_based']:.2f} m.",
+            f"Over the winds the gain-based error ranges {min(e['gain_based'] for e in good.values()):.2f} - "
+            f"{max(e['gain_based'] for e in good.values()):.2f} m (at most max(0.5 m, 2 x still air) = "
+            f"{bound:.2f} m: {'yes' if gain_ok else 'no'}), the thrust-based "
+            f"{min(e['thrust_based'] for e in good.values()):.2f} - "
+            f"{max(e['thrust_based'] for e in good.values()):.2f} m "
+            f"(larger than the gain-based in {sum(e['thrust_based'] > e['gain_based'] for e in good.values())} of "
+            f"{len(good)} winds). The paper says: {paper('thrust_vs_stability.claim')}; "
+            + (
+                "these numbers agree with it."
+                if gain_ok and thrust_worse
+                else "these numbers contradict it (see the winds below)."
+            ),
+        ]
+        an = {w: e for w, e in good.items() if e["analysis_z_over_k"] is not None and e["z_over_k"] is not None}
+        if an and 0.0 in an:
+            ref = an[0.0]["analysis_z_over_k"]
+            shift = max(abs(e["analysis_z_over_k"] / ref - 1) for e in an.values())
+            meas = max(abs(e["z_over_k"] / an[0.0]["z_over_k"] - 1) for e in an.values())
+            a_txt = ", ".join(f"{w:+g}: {e['analysis_z_over_k']:.4f} s" for w, e in an.items())
+            m_txt = ", ".join(f"{w:+g}: {e['z_over_k']:.4f} s" for w, e in an.items())
+            findings.append(
+                f"The loop's stability analysis with each wind's drag (critical gain at the landing's operating "
+                f"point v_z = theta* z, over the heights of the edge samples; the scenario has no propeller "
+                f"efficiency loss, b = c = 0) moves z/K* by at most {shift:.1%} between the winds "
+                f"({a_txt}); the runs' "
+                f"median z/K on the edge moves by at most {meas:.1%} "
+                f"({m_txt}). The wind hardly changes "
+                "the loop's edge, which is why the gain-based estimate hardly changes."
+            )
+    for w, e in errors.items():
+        L = landings[w]
+        all_err = e["gain_based_all_samples"]
+        if not L.get("landed_phase"):
+            findings.append(f"Wind {w:+g} m/s: the hover never converged, no landing phase.")
+            continue
+        stalled = L["highest_after"] > L["lowest_height"] + 1.0
+        if stalled:
+            findings.append(
+                f"Wind {w:+g} m/s: the landing does not complete. The upward drag on the descending vehicle "
+                f"({L['drag_at_lowest']:.3f} N at its lowest point, {L['lowest_height']:.2f} m at t = "
+                f"{L['lowest_time']:.1f} s) needs a gain of at least F_D/(m c^2) = {L['gain_to_descend']:.2f} for the "
+                f"P loop to hold theta* (it holds theta = theta* + F_D/(m K)); the feed-forward of the descent "
+                f"lowers the gain by theta* per second whether the vehicle descends or not (gain "
+                f"{L['gain_at_lowest']:.2f} there), the loop falls off its edge (mean covariance "
+                f"{L['cov_after']:.3g} N/s from there on, against the set point {base.adaptive.cov_ref:g}) "
+                "and the vehicle "
+                f"climbs back to {L['highest_after']:.1f} m; the run ends with {L['stop_reason']} at "
+                f"{L['final_height']:.2f} m. Off the edge the gain is no distance: counted over every sample of "
+                f"the window ({e['samples_all']} instead of {e['samples']}) the gain-based error would be "
+                f"{all_err:.2f} m. The cause is in the law, not in the loop's physics: the feed-forward assumes "
+                "the descent theta* that the wind prevents."
+            )
     return {
         "title": "Thrust-based versus stability-based height estimates under wind",
         "section": paper("thrust_vs_stability.section"),
         "comparisons": comps,
         "findings": findings,
-        "failed": [],
-        "fits": {"gain-based calibration": cal_gain, "thrust-based calibration": cal_thrust},
+        "failed": [
+            {
+                "values": {"wind_mean": w, "z0": 20.0},
+                "stop_reason": L["stop_reason"],
+                "final_height": L["final_height"],
+                "why": f"the landing stalled at {L['lowest_height']:.2f} m and climbed back",
+            }
+            for w, L in landings.items()
+            if L.get("landed_phase") and L["highest_after"] > L["lowest_height"] + 1.0
+        ],
+        "fits": {"gain-based calibration": cal_gain, "thrust-based calibration": cal_thrust, "errors": errors},
         "settings": {**_settings(path), "winds": winds, "height_window": list(window), "z0": 20.0},
         "notes": "Same manoeuvre (edge landing from 20 m), same height window, calibration out of sample "
-        "(still air, seed 1). The paper makes this claim in words only. On the edge of oscillation the "
-        "thrust oscillates by design, which is what the thrust-based estimate u_z / c^4 sees even in "
-        "still air (averaged over 1 s).",
+        "(still air, seed 1), both estimates at the same samples: those on the edge of oscillation. The paper "
+        "makes this claim in words only. On the edge of oscillation the thrust oscillates by design, which is "
+        "what the thrust-based estimate u_z / c^4 sees even in still air (averaged over 1 s).",
         "_data": {"samples": samples, "window": window},
     }
 

@@ -129,6 +129,42 @@ def _estimates(out, name, d, title):
     return [f"{name}.png"]
 
 
+def hover_mechanism(path: Path, edges, traces) -> list[str]:
+    """The hover's z/K against height (measured, the analysis, the clip's prediction) and the runaways."""
+    ok = [e for e in edges if e.get("stop_reason") == "converged"]
+    if not ok and not traces:
+        return []
+    plt, fig, _ = _figure(1)
+    fig.clf()
+    fig.set_size_inches(10, 3.6)
+    axes = fig.subplots(1, 2 if traces else 1, squeeze=False)[0]
+    ax = axes[0]
+    if ok:
+        h = [e["height"] for e in ok]
+        ax.plot(h, [e["z_over_k"] for e in ok], "ko-", ms=4, label="ours: converged z/K (still air)")
+        ax.plot(h, [e["analysis_z_over_k"] for e in ok], "r-.", label="analysis: z/K*")
+        ax.plot(h, [e["predicted_z_over_k"] for e in ok], "b--", label="analysis with the clip at 0 N: N z/K*")
+    ax.set_xlabel("height z [m]", fontsize=8)
+    ax.set_ylabel("z / K [s]", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=6)
+    ax.set_title("hover on the edge: the propellers' clip at 0 N lowers z/K", fontsize=8)
+    if traces:
+        ax = axes[1]
+        for m in traces:
+            d = m["_series"]
+            ax.plot(d["t"], d["z"], lw=0.9, label=f"z0 = {m['z0']:g} m ({m['cause']})")
+            if m.get("first_clip_time") is not None:
+                ax.plot([m["first_clip_time"]], [m["first_clip_height"]], "kv", ms=4)
+        ax.set_xlabel("time [s] (triangles: the thrust first clipped at 0 N; lines end at the stop)", fontsize=7)
+        ax.set_ylabel("height z [m]", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    save_figure(fig, path)
+    return [Path(path).name]
+
+
 DRAW = {
     "perfect_landing_thrust": _perfect_landing,
     "root_locus": _root_locus,
@@ -138,10 +174,45 @@ DRAW = {
 }
 
 
+def _finite(values) -> int:
+    """How many of ``values`` are finite numbers (None and text count as not)."""
+    n = 0
+    for v in np.ravel(np.asarray(values, dtype=object)):
+        try:
+            n += bool(np.isfinite(float(v)))
+        except (TypeError, ValueError):
+            pass
+    return n
+
+
+def empty_reason(d: dict) -> str | None:
+    """Why the figure of a record's data would have no points (None: it has some)."""
+    if "rows" in d and not any(_finite([r.get(d["x"]), r.get(d["y"])]) == 2 for r in d["rows"]):
+        return f"no run gave a point ({d['y'].replace('_', ' ')} against {d['x'].replace('_', ' ')})"
+    if "laws" in d and all(_finite(L["K"]) == 0 for L in d["laws"].values()):
+        return "no law gave a landing marker (|e_cov| < epsilon in the landing phase)"
+    if "samples" in d and all(_finite(v[0]) == 0 for v in d["samples"].values()):
+        return "no run gave a sample in the height window"
+    return None
+
+
 def draw(out: Path, name: str, record: dict) -> list[str]:
-    """Draw the figure(s) of experiment ``name`` into ``out``; return the file names."""
+    """Draw the figure(s) of experiment ``name`` into ``out``; return the file names.
+
+    A figure whose data has no points is not drawn: ``record["no_figure"]`` then says why
+    (the report prints it above the table of the failed runs and their final states).
+    Extra figures an experiment asks for (``_data["extra"]``: ``{file stem: drawer}``, a
+    drawer taking ``(path, data)``) follow the main one.
+    """
     d = record.get("_data") or {}
     fn = DRAW.get(name, _scatter if "rows" in d else None)
-    if fn is None:
-        return []
-    return fn(Path(out), name, d, record["title"])
+    files: list[str] = []
+    if fn is not None:
+        why = empty_reason(d)
+        if why is None:
+            files = fn(Path(out), name, d, record["title"])
+        else:
+            record["no_figure"] = why + "; the failed runs' final states are in the table below."
+    for stem, drawer in (d.get("extra") or {}).items():
+        files += drawer(Path(out) / f"{stem}.png")
+    return files

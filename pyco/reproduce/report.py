@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..results import write_atomic
+from .compare import KIND_ORDER, tally
 
 
 def _n(x, spec=".4g") -> str:
@@ -38,12 +39,49 @@ def _failed(rows) -> list[str]:
     for f in rows:
         vals = ", ".join(f"{k} = {v}" for k, v in (f.get("values") or {}).items())
         why = f.get("why", "")
+        if f.get("runaway"):
+            why += f": {f['runaway']}"
         if f.get("error"):
             why += f" ({f['error'] if isinstance(f['error'], str) else f['error'].get('message', '')})"[:200]
         out.append(
             f"| {vals} | {why} | {f.get('stop_reason')} | {_n(f.get('end_time'))} | "
             f"{_n(f.get('final_height'))} | {_n(f.get('final_vz'))} | {_n(f.get('final_gain'))} |"
         )
+    out.append("")
+    away = [f for f in rows if f.get("stop_reason") == "runaway"]
+    if away:
+        out += [
+            f"{len(away)} of these {len(rows)} run{'s' if len(rows) != 1 else ''} ran away: each stopped "
+            "(stop reason `runaway`) when it left its experiment's envelope ([envelope], "
+            "pyco/components/envelope.py) instead of flying on to its end time; the state that caused "
+            "the stop is in the table, the mechanism in the findings above.",
+            "",
+        ]
+    return out
+
+
+def _summary_table(records) -> list[str]:
+    """Per experiment: the comparisons that agree with their reference, like compared with like."""
+    out = [
+        "Agreement, like compared with like: a number within 10 % of the paper's, of an analytic "
+        "formula's, or of the project's own analysis of the loop; a direction the paper claims "
+        '(e.g. "the PI spread is smaller") counted by whether it holds. Rows without a reference '
+        "number, or with a reference near 0 (intercepts), are not counted.",
+        "",
+        "| experiment | comparisons | " + " | ".join(KIND_ORDER) + " |",
+        "|---|---|" + "---|" * len(KIND_ORDER),
+    ]
+    totals: dict = {}
+    for name, rec in records.items():
+        t = tally(rec.get("comparisons", []))
+        for k, (good, n) in t.items():
+            g0, n0 = totals.get(k, (0, 0))
+            totals[k] = (g0 + good, n0 + n)
+        cells = [f"{t[k][0]} of {t[k][1]}" if k in t else "-" for k in KIND_ORDER]
+        out.append(f"| {name} | {len(rec.get('comparisons', []))} | " + " | ".join(cells) + " |")
+    cells = [f"{totals[k][0]} of {totals[k][1]}" if k in totals else "-" for k in KIND_ORDER]
+    out.append("| **all** | " + str(sum(len(r.get("comparisons", [])) for r in records.values())) + " | ")
+    out[-1] += " | ".join(cells) + " |"
     return out + [""]
 
 
@@ -79,22 +117,22 @@ def write_report(
     lines += [f"`pyco reproduce{' --quick' if quick else ''}`: {len(records)} experiments{again} in {total:.1f} s.", ""]
     if quick:
         lines += ["**Quick**: reduced grids; every fit below is over fewer points than the paper's and says so.", ""]
-    n_failed = sum(len(r.get("failed", [])) for r in records.values())
+    fails = [(name, f) for name, r in records.items() for f in r.get("failed", [])]
+    away = [name for name, f in fails if f.get("stop_reason") == "runaway"]
+    where = ", ".join(f"{n} ({away.count(n)})" for n in dict.fromkeys(away))
     lines += [
-        f"Runs that did not detect, converge or land: {n_failed} (listed in their sections).",
+        f"Runs that did not detect, converge or land: {len(fails)} (listed in their sections, each with "
+        f"its mechanism); {len(away)} of them ran away and were stopped as `runaway`"
+        + (f": {where}." if away else "."),
         "",
-        "| experiment | comparisons | within 10 % of their reference |",
-        "|---|---|---|",
     ]
-    for name, rec in records.items():
-        rows = [r for r in rec.get("comparisons", []) if r["rel_diff"] is not None]
-        close = sum(1 for r in rows if abs(r["rel_diff"]) <= 0.1)
-        lines.append(f"| {name} | {len(rec.get('comparisons', []))} | {close} of {len(rows)} |")
-    lines.append("")
+    lines += _summary_table(records)
     for name, rec in records.items():
         lines += [f"## {name}: {rec['title']}", "", f"*Paper: {rec.get('section', '')}.*", ""]
         for fig in rec.get("figures", []):
             lines += [f"![{name}]({fig})", ""]
+        if rec.get("no_figure"):
+            lines += [f"*No figure: {rec['no_figure']}*", ""]
         if rec.get("comparisons"):
             lines += _table(rec["comparisons"]) + [""]
         for s in rec.get("findings", []):

@@ -470,15 +470,69 @@ class Estimators(Table):
         return []
 
 
+@dataclass(kw_only=True)
+class Envelope(Table):
+    NAME = "envelope"
+    DOC = (
+        "The envelope of the experiment (pyco/components/envelope.py): a run that leaves it stops with "
+        'stop_reason = "runaway" and the state that caused it. Always part of the system (its defaults '
+        "when absent). The default height limit 2 z0 + 10 m lies beyond every height that a hover or "
+        "landing of the shipped scenarios reaches when it does not run away (their largest drift is "
+        "listed by pyco reproduce) and below the 3 z0 + 10 m that no run may exceed. A negative gain is "
+        "a loop whose feedback changed sign: the run stops at that sample, before the plant takes the "
+        "flipped command. A gain at or below 0 for 1 s while the vehicle moves at 0.5 m/s or more is a "
+        "loop that no longer holds the vehicle."
+    )
+    enabled: bool = key(True, "bool", "stop a run that leaves the envelope (false: fly on to the end time)")
+    height_factor: float = key(
+        2.0,
+        "float",
+        "runaway when z > height_factor z0 + height_margin (z0: the height at the first sample)",
+        "1",
+        lo=1.0,
+        hi=1e3,
+    )
+    height_margin: float = key(10.0, "float", "see height_factor", "m", lo=0.0, hi=1e5)
+    gain_floor: float = key(
+        0.0,
+        "float",
+        "runaway when the gain used stays at or below this for gain_time while |v_z| >= drift_speed "
+        "(with [adaptive]; in the loop's gain unit)",
+        "m/s",
+        lo=-_GAIN_MAX,
+        hi=_GAIN_MAX,
+    )
+    gain_time: float = key(1.0, "float", "see gain_floor", "s", lo=0.0, hi=MAX_END_TIME)
+    negative_gain: bool = key(
+        True,
+        "bool",
+        "runaway at the first sample where the gain used is negative (the loop's feedback changed sign; "
+        "with [adaptive])",
+    )
+    drift_speed: float = key(0.5, "float", "see gain_floor", "m/s", lo=0.0, hi=1e4)
+
+
 #: every table, in the order of a system's data flow
 TABLES: dict[str, type[Table]] = {
     t.NAME: t
-    for t in (Run, Plant, Observer, Controller, Horizontal, Covariance, Detector, Adaptive, Supervisor, Estimators)
+    for t in (
+        Run,
+        Plant,
+        Observer,
+        Controller,
+        Horizontal,
+        Covariance,
+        Detector,
+        Adaptive,
+        Supervisor,
+        Estimators,
+        Envelope,
+    )
 }
 #: tables a scenario must have
 REQUIRED_TABLES = ("run", "observer", "controller")
 #: tables that are always part of the system (their defaults when absent)
-ALWAYS_TABLES = ("plant",)
+ALWAYS_TABLES = ("plant", "envelope")
 #: table -> a table it needs
 NEEDS = {"adaptive": "covariance", "detector": "covariance", "supervisor": "adaptive"}
 #: tables read by other parts of pyco (sweeps), not by the system

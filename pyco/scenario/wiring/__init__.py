@@ -13,6 +13,7 @@ provides, in the order of the data flow:
 ``detector``    the oscillation detector
 ``supervisor``  the landing supervisor driving ``theta_ref``, ``cov_ref``, ``i``
 ``estimators``  thrust- and gain-based height estimates
+``envelope``    the experiment's envelope: a run that leaves it stops as ``runaway``
 ==============  ==========================================================
 
 A component input that no part drives keeps its declared default (the
@@ -23,7 +24,7 @@ controller's gain without ``[adaptive]``, its set point without
 from __future__ import annotations
 
 from ...errors import ScenarioError
-from . import adaptive, controller, covariance, detector, estimators, horizontal, observer, supervisor
+from . import adaptive, controller, covariance, detector, envelope, estimators, horizontal, observer, supervisor
 from .board import Board, build_board
 
 #: the parts, in the order they are wired
@@ -36,6 +37,7 @@ PARTS = (
     ("detector", detector.wire),
     ("supervisor", supervisor.wire),
     ("estimators", estimators.wire),
+    ("envelope", envelope.wire),
 )
 
 

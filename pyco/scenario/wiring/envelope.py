@@ -1,0 +1,34 @@
+"""``[envelope]``: the envelope of the experiment; a run that leaves it stops as ``runaway``.
+
+Always wired (its defaults when the table is absent) unless ``enabled = false``.  The
+component reads the plant's ``z, vz`` and, with an adaptive gain, the gain the loop
+uses; it has no outputs, so it changes nothing in a run that stays inside.
+"""
+
+from __future__ import annotations
+
+from ...components.envelope import Envelope
+from .board import Board
+
+
+def wire(b: Board) -> None:
+    en = b.scn.envelope
+    if not en.enabled:
+        return
+    watch_gain = b.scn.has("adaptive")
+    b.add(
+        Envelope(
+            "envelope",
+            b.period,
+            height_factor=en.height_factor,
+            height_margin=en.height_margin,
+            gain_floor=en.gain_floor,
+            gain_time=en.gain_time,
+            drift_speed=en.drift_speed,
+            watch_gain=watch_gain,
+        )
+    )
+    b.connect("envelope.z", "plant.z")
+    b.connect("envelope.vz", "plant.vz")
+    if watch_gain:
+        b.connect("envelope.gain", "adaptive.gain")
