@@ -75,7 +75,10 @@ def test_report_has_every_experiment_with_its_figures_and_numbers(reproduction):
     for name in NAMES:
         assert f"## {name}:" in report
         e = exps[name]
-        assert e["figures"], name
+        # a figure, or none and the reason (a figure without points is not drawn)
+        assert e["figures"] or e.get("no_figure"), name
+        if not e["figures"]:
+            assert f"*No figure: {e['no_figure']}*" in report
         for fig in e["figures"]:
             assert (out / fig).stat().st_size > 5000, fig
         for key in ("comparisons", "findings", "failed", "settings", "seconds", "section"):
@@ -175,8 +178,8 @@ def test_stability_based_estimate_is_hardly_affected_by_wind(reproduction):
     winds = {q.split(":")[0] for q in rows}
     assert len(winds) >= 3
     for w in winds:
-        gain = rows[f"{w}: mean absolute error of the gain-based estimate"]["ours"]
-        thrust = rows[f"{w}: mean absolute error of the thrust-based estimate"]["ours"]
+        gain = rows[f"{w}: mean absolute error of the gain-based estimate (on the edge)"]["ours"]
+        thrust = rows[f"{w}: mean absolute error of the thrust-based estimate (on the edge)"]["ours"]
         assert gain < 0.5 and thrust > 5 * gain, w
 
 

@@ -41,7 +41,7 @@ HOSTILE = [
     [160],
     [10**6, 10**6],
 ]
-STOPS = {"end_time", "touchdown", "detector", "converged", "final_landing", "error"}
+STOPS = {"end_time", "touchdown", "detector", "converged", "final_landing", "runaway", "error"}
 
 
 def _mutants():

@@ -578,6 +578,17 @@ def hover_adaptive(ctx: Context) -> dict:
             "z/K falling with height is what puts the line's intercept above 0."
         )
         rec["fits"]["per wind"] = {str(w): v["fit"] for w, v in per.items()}
+        conv = [r for r in rows + crow if r.get("stop_reason") == "converged"]
+        if conv:
+            en = scn.envelope
+            limit = [en.height_factor * r["plant.parameters.z0"] + en.height_margin for r in conv]
+            use = [r["converged_height"] / lim for r, lim in zip(conv, limit, strict=True)]
+            j = int(np.argmax(use))
+            findings.append(
+                f"The envelope (stop as runaway above {en.height_factor:g} z0 + {en.height_margin:g} m): the "
+                f"converged hover that came closest to it ended at {conv[j]['converged_height']:.1f} m from "
+                f"z0 = {conv[j]['plant.parameters.z0']:g} m, {use[j]:.0%} of its limit {limit[j]:.0f} m."
+            )
         if len(ok) >= 2:
             z_ok = np.array([e["height"] for e in ok])
             k_pred = z_ok / np.array([e["predicted_z_over_k"] for e in ok])

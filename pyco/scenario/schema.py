@@ -477,8 +477,8 @@ class Envelope(Table):
         "The envelope of the experiment (pyco/components/envelope.py): a run that leaves it stops with "
         'stop_reason = "runaway" and the state that caused it. Always part of the system (its defaults '
         "when absent). The default height limit 2 z0 + 10 m lies beyond every height that a hover or "
-        "landing of the shipped scenarios reaches when it does not run away (their largest drift is "
-        "listed by pyco reproduce) and below the 3 z0 + 10 m that no run may exceed. A negative gain is "
+        "landing of the shipped scenarios reaches when it does not run away (pyco reproduce reports how "
+        "close the hovers come to it) and below the 3 z0 + 10 m that no run may exceed. A negative gain is "
         "a loop whose feedback changed sign: the run stops at that sample, before the plant takes the "
         "flipped command. A gain at or below 0 for 1 s while the vehicle moves at 0.5 m/s or more is a "
         "loop that no longer holds the vehicle."
@@ -496,7 +496,7 @@ class Envelope(Table):
     gain_floor: float = key(
         0.0,
         "float",
-        "runaway when the gain used stays at or below this for gain_time while |v_z| >= drift_speed "
+        "runaway when the gain used stays at or below this for gain_time while abs(v_z) >= drift_speed "
         "(with [adaptive]; in the loop's gain unit)",
         "m/s",
         lo=-_GAIN_MAX,
