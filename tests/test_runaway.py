@@ -239,5 +239,8 @@ def test_a_figure_without_points_is_not_drawn_and_the_report_says_why(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "*No figure: no run gave a point" in text and "![empty]" not in text and "![full](full.png)" in text
     # the summary table: the direction row is counted under "direction", as holding
-    head = next(line for line in text.splitlines() if line.startswith("| empty |"))
-    assert head.split("|")[3:8] == [" - ", " - ", " - ", " 1 of 1 ", " - "]
+    lines = text.splitlines()
+    header = next(line for line in lines if line.startswith("| experiment | comparisons |"))
+    row = next(line for line in lines if line.startswith("| empty |"))
+    cells = dict(zip(header.split("|"), row.split("|"), strict=True))
+    assert cells[" direction "] == " 1 of 1 " and " paper " not in cells  # no paper row: no paper column

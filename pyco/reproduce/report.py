@@ -53,8 +53,8 @@ def _failed(rows) -> list[str]:
         out += [
             f"{len(away)} of these {len(rows)} run{'s' if len(rows) != 1 else ''} ran away: each stopped "
             "(stop reason `runaway`) when it left its experiment's envelope ([envelope], "
-            "pyco/components/envelope.py) instead of flying on to its end time; the state that caused "
-            "the stop is in the table, the mechanism in the findings above.",
+            "pyco/components/envelope.py) instead of flying on to its end time; the table gives the "
+            "state that caused each stop.",
             "",
         ]
     return out
@@ -62,14 +62,15 @@ def _failed(rows) -> list[str]:
 
 def _summary_table(records) -> list[str]:
     """Per experiment: the comparisons that agree with their reference, like compared with like."""
+    kinds = [k for k in KIND_ORDER if any(k in tally(r.get("comparisons", [])) for r in records.values())]
     out = [
         "Agreement, like compared with like: a number within 10 % of the paper's, of an analytic "
         "formula's, or of the project's own analysis of the loop; a direction the paper claims "
         '(e.g. "the PI spread is smaller") counted by whether it holds. Rows without a reference '
         "number, or with a reference near 0 (intercepts), are not counted.",
         "",
-        "| experiment | comparisons | " + " | ".join(KIND_ORDER) + " |",
-        "|---|---|" + "---|" * len(KIND_ORDER),
+        "| experiment | comparisons | " + " | ".join(kinds) + " |",
+        "|---|---|" + "---|" * len(kinds),
     ]
     totals: dict = {}
     for name, rec in records.items():
@@ -77,9 +78,9 @@ def _summary_table(records) -> list[str]:
         for k, (good, n) in t.items():
             g0, n0 = totals.get(k, (0, 0))
             totals[k] = (g0 + good, n0 + n)
-        cells = [f"{t[k][0]} of {t[k][1]}" if k in t else "-" for k in KIND_ORDER]
+        cells = [f"{t[k][0]} of {t[k][1]}" if k in t else "-" for k in kinds]
         out.append(f"| {name} | {len(rec.get('comparisons', []))} | " + " | ".join(cells) + " |")
-    cells = [f"{totals[k][0]} of {totals[k][1]}" if k in totals else "-" for k in KIND_ORDER]
+    cells = [f"{totals[k][0]} of {totals[k][1]}" if k in totals else "-" for k in kinds]
     out.append("| **all** | " + str(sum(len(r.get("comparisons", [])) for r in records.values())) + " | ")
     out[-1] += " | ".join(cells) + " |"
     return out + [""]
@@ -121,9 +122,8 @@ def write_report(
     away = [name for name, f in fails if f.get("stop_reason") == "runaway"]
     where = ", ".join(f"{n} ({away.count(n)})" for n in dict.fromkeys(away))
     lines += [
-        f"Runs that did not detect, converge or land: {len(fails)} (listed in their sections, each with "
-        f"its mechanism); {len(away)} of them ran away and were stopped as `runaway`"
-        + (f": {where}." if away else "."),
+        f"Runs that did not detect, converge or land: {len(fails)} (listed in their sections); "
+        f"{len(away)} of them ran away and were stopped as `runaway`" + (f": {where}." if away else "."),
         "",
     ]
     lines += _summary_table(records)
