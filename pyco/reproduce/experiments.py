@@ -311,6 +311,7 @@ def detection_gusts(ctx: Context) -> dict:
     from . import mechanisms as M
 
     path = PAPER / "detection_gusts.toml"
+    dfit = rec["fits"]["detection height = a K + b"]
     for f in rec["failed"]:
         v = f["values"]
         m = M.p_loop_offset(
@@ -319,6 +320,11 @@ def detection_gusts(ctx: Context) -> dict:
             window=(5.0, 60.0),
         )
         climbs = m["predicted_theta"] > 0
+        edge = (
+            f" (by the sweep's fit this gain oscillates near z = {dfit['a'] * m['gain'] + dfit['b']:.2f} m)"
+            if dfit.get("a") is not None
+            else ""
+        )
         f["why"] = "ran away: climbs instead of landing" if f["stop_reason"] == "runaway" else f["why"]
         rec["findings"].append(
             f"K = {v['gain']:g}, wind {v['wind_mean']:+g} m/s: the drag and the propeller efficiency add a mean "
@@ -328,13 +334,13 @@ def detection_gusts(ctx: Context) -> dict:
             + (
                 f"That is a climb: the extra force exceeds m K c^2 = {m['force_to_climb']:.2f} N, so the vehicle "
                 "climbs at a constant relative rate (exponentially), ever farther from the height where this "
-                f"gain oscillates (largest covariance {m['max_cov']:.3g} N/s against the threshold "
+                f"gain oscillates{edge} (largest covariance {m['max_cov']:.3g} N/s against the threshold "
                 f"{rec['settings']['detector']['cov_threshold']:g}); "
                 + (f"it stopped as runaway: {m['runaway']}." if m["runaway"] else f"it ended with {m['stop_reason']}.")
                 if climbs
                 else f"The descent is {abs(m['predicted_theta']):.4f} 1/s instead of {abs(m['theta_ref']):g} "
                 f"1/s: within the run's {m['end_time']:.0f} s it reaches only {m['final_height']:.2f} m, "
-                "above the height where this gain oscillates (no detection)."
+                f"above the height where this gain oscillates{edge}: no detection."
             )
         )
     # the paper's literal b = c = 0.5: how far does the vehicle get?
