@@ -18,6 +18,8 @@ def format_summary(s: dict) -> str:
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
         lines.append(f"error: {s['error']['message']}")
+    if "runaway" in s:
+        lines.append(f"runaway: {s['runaway']['message']}")
     if "detection_time" in s:
         lines.append(
             f"oscillation detected at t = {s['detection_time']:.3f} s, "

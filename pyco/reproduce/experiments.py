@@ -871,13 +871,26 @@ def thrust_vs_stability(ctx: Context) -> dict:
             f"{min(e['thrust_based'] for e in good.values()):.2f} - "
             f"{max(e['thrust_based'] for e in good.values()):.2f} m "
             f"(larger than the gain-based in {sum(e['thrust_based'] > e['gain_based'] for e in good.values())} of "
-            f"{len(good)} winds). The paper says: {paper('thrust_vs_stability.claim')}; "
-            + (
-                "these numbers agree with it."
-                if gain_ok and thrust_worse
-                else "these numbers contradict it (see the winds below)."
-            ),
+            f"{len(good)} winds).",
         ]
+        windy = [w for w in good if w != 0.0]
+        grown = [w for w in windy if good[w]["thrust_based"] > still["thrust_based"]]
+        findings.append(
+            f"The paper says: {paper('thrust_vs_stability.claim')}. Its second half "
+            + (
+                f"holds here: the gain-based error stays within {bound:.2f} m in every wind. "
+                if gain_ok
+                else f"does not hold here: the gain-based error exceeds {bound:.2f} m in some wind. "
+            )
+            + (
+                f"Its first half cannot be separated here: on the edge the thrust-based estimate errs "
+                f"{still['thrust_based']:.2f} m already in still air (the thrust oscillates by design), and in "
+                f"wind its error is larger than in still air in {len(grown)} of {len(windy)} winds"
+                + (f" ({', '.join(f'{w:+g}' for w in grown)} m/s)." if grown else ".")
+                if thrust_worse
+                else "Its first half does not hold here: the thrust-based estimate is not the worse one in every wind."
+            )
+        )
         an = {w: e for w, e in good.items() if e["analysis_z_over_k"] is not None and e["z_over_k"] is not None}
         if an and 0.0 in an:
             ref = an[0.0]["analysis_z_over_k"]
