@@ -234,7 +234,7 @@ def _detection(ctx: Context, name: str, path, title: str) -> dict:
         f"{len(rows) - len(fails)} of {len(rows)} runs detected the oscillation"
         + (f"; {len(fails)} did not (listed below)." if fails else ".")
     )
-    return {
+    rec = {
         "title": title,
         "section": p["section"],
         "comparisons": comps,
@@ -254,6 +254,62 @@ def _detection(ctx: Context, name: str, path, title: str) -> dict:
             "ylabel": "detection height z [m]",
         },
     }
+    _why_no_detection(rec, path)
+    return rec
+
+
+def _why_no_detection(rec: dict, path) -> None:
+    """Why the runs of a detection sweep that did not detect did not: the P loop's offset.
+
+    Each failed run is rerun; the mean extra force of drag (and propeller efficiency) makes the
+    fixed-gain loop hold theta = theta* + dF / (m K): a climb, or a descent too slow to reach,
+    within the run, the height where the gain oscillates (the sweep's fit).
+    """
+    from .. import scenario as sc
+    from . import mechanisms as M
+
+    scn = sc.load(path)
+    par = scn.plant.parameters
+    forces = (
+        "the drag and the propeller efficiency"
+        if par.get("efficiency_slope") or par.get("efficiency_offset")
+        else "the drag"
+    )
+    verb = "add" if " and " in forces else "adds"
+    dfit = rec["fits"]["detection height = a K + b"]
+    for f in rec["failed"]:
+        v = f["values"]
+        if "gain" not in v or "wind_mean" not in v or f["stop_reason"] == "error":
+            continue
+        m = M.p_loop_offset(
+            path,
+            [f"controller.gain={v['gain']}", f"plant.parameters.wind_mean={v['wind_mean']}"],
+            window=(5.0, 60.0),
+        )
+        climbs = m["predicted_theta"] > 0
+        edge = (
+            f" (by the sweep's fit this gain oscillates near z = {dfit['a'] * m['gain'] + dfit['b']:.2f} m)"
+            if dfit.get("a") is not None
+            else ""
+        )
+        f["why"] = "ran away: climbs instead of landing" if f["stop_reason"] == "runaway" else f["why"]
+        rec["findings"].append(
+            f"K = {v['gain']:g}, wind {v['wind_mean']:+g} m/s: {forces} {verb} a mean force of "
+            f"{m['extra_force']:+.3f} N (over 5 - 60 s) to the commanded thrust; a P loop then holds "
+            f"theta = theta* + dF/(m K) = {m['theta_ref']:+g} {m['extra_force'] / m['gain']:+.4f} = "
+            f"{m['predicted_theta']:+.4f} 1/s (measured mean {m['measured_theta']:+.4f} 1/s). "
+            + (
+                f"That is a climb: the extra force exceeds m K c^2 = {m['force_to_climb']:.2f} N, so the vehicle "
+                "climbs at a constant relative rate (exponentially), ever farther from the height where this "
+                f"gain oscillates{edge} (largest covariance {m['max_cov']:.3g} N/s against the threshold "
+                f"{scn.detector.cov_threshold:g}); "
+                + (f"it stopped as runaway: {m['runaway']}." if m["runaway"] else f"it ended with {m['stop_reason']}.")
+                if climbs
+                else f"The descent is {abs(m['predicted_theta']):.4f} 1/s instead of {abs(m['theta_ref']):g} "
+                f"1/s: within the run's {m['end_time']:.0f} s it reaches only {m['final_height']:.2f} m, "
+                f"above the height where this gain oscillates{edge}: no detection."
+            )
+        )
 
 
 def detection_p(ctx: Context) -> dict:
@@ -307,42 +363,6 @@ def detection_gusts(ctx: Context) -> dict:
         f"Detection height versus gain in gusts (W = {p['gust_amplitude']:g}, "
         f"a = {p['gust_frequency']:g}) with propeller efficiency",
     )
-    # why the runs that did not detect did not: the P loop's offset under the mean extra force
-    from . import mechanisms as M
-
-    path = PAPER / "detection_gusts.toml"
-    dfit = rec["fits"]["detection height = a K + b"]
-    for f in rec["failed"]:
-        v = f["values"]
-        m = M.p_loop_offset(
-            path,
-            [f"controller.gain={v['gain']}", f"plant.parameters.wind_mean={v['wind_mean']}"],
-            window=(5.0, 60.0),
-        )
-        climbs = m["predicted_theta"] > 0
-        edge = (
-            f" (by the sweep's fit this gain oscillates near z = {dfit['a'] * m['gain'] + dfit['b']:.2f} m)"
-            if dfit.get("a") is not None
-            else ""
-        )
-        f["why"] = "ran away: climbs instead of landing" if f["stop_reason"] == "runaway" else f["why"]
-        rec["findings"].append(
-            f"K = {v['gain']:g}, wind {v['wind_mean']:+g} m/s: the drag and the propeller efficiency add a mean "
-            f"force of {m['extra_force']:+.3f} N (over 5 - 60 s) to the commanded thrust; a P loop then holds "
-            f"theta = theta* + dF/(m K) = {m['theta_ref']:+g} {m['extra_force'] / m['gain']:+.4f} = "
-            f"{m['predicted_theta']:+.4f} 1/s (measured mean {m['measured_theta']:+.4f} 1/s). "
-            + (
-                f"That is a climb: the extra force exceeds m K c^2 = {m['force_to_climb']:.2f} N, so the vehicle "
-                "climbs at a constant relative rate (exponentially), ever farther from the height where this "
-                f"gain oscillates{edge} (largest covariance {m['max_cov']:.3g} N/s against the threshold "
-                f"{rec['settings']['detector']['cov_threshold']:g}); "
-                + (f"it stopped as runaway: {m['runaway']}." if m["runaway"] else f"it ended with {m['stop_reason']}.")
-                if climbs
-                else f"The descent is {abs(m['predicted_theta']):.4f} 1/s instead of {abs(m['theta_ref']):g} "
-                f"1/s: within the run's {m['end_time']:.0f} s it reaches only {m['final_height']:.2f} m, "
-                f"above the height where this gain oscillates{edge}: no detection."
-            )
-        )
     # the paper's literal b = c = 0.5: how far does the vehicle get?
     ov = [
         f"plant.parameters.efficiency_slope={p['efficiency_slope']}",
