@@ -947,9 +947,24 @@ def thrust_vs_stability(ctx: Context) -> dict:
                 f"climbs back to {L['highest_after']:.1f} m; the run ends with {L['stop_reason']} at "
                 f"{L['final_height']:.2f} m. Off the edge the gain is no distance: counted over every sample of "
                 f"the window ({e['samples_all']} instead of {e['samples']}) the gain-based error would be "
-                f"{all_err:.2f} m. The cause is in the law, not in the loop's physics: the feed-forward assumes "
-                "the descent theta* that the wind prevents."
+                f"{all_err:.2f} m."
             )
+            # the same landing with the paper's law (no feed-forward, the landing I the descent needs)
+            ov = LAWS["paper's law"][1]
+            scn_p = sc.load(path, ["plant.parameters.z0=20.0", f"plant.parameters.wind_mean={w}", "run.seed=2", *ov])
+            P = M.landing_in_wind(sc.run(scn_p), scn_p)
+            if P.get("landed_phase"):
+                z_min = (e["analysis_z_over_k"] or 0.0) * L["gain_to_descend"]
+                findings.append(
+                    f"Wind {w:+g} m/s, the same landing with the paper's law ({', '.join(ov)}): the gain follows "
+                    f"the covariance, not an assumed descent; the vehicle gets down to {P['lowest_height']:.2f} m and "
+                    f"stays on its edge (mean covariance {P['cov_after']:.3g} N/s from there on, highest "
+                    f"{P['highest_after']:.2f} m after it; the run ends with {P['stop_reason']} at "
+                    f"{P['final_height']:.2f} m). That floor is the loop's physics: on the edge K = z / (z/K*), so "
+                    f"the P loop can hold theta* against the drag only above z = (z/K*) F_D / (m c^2) = "
+                    f"{z_min:.2f} m (z/K* = {e['analysis_z_over_k'] or float('nan'):.4f} s from the analysis). The "
+                    "climb back is the feed-forward's: it assumes the descent theta* that the wind prevents."
+                )
     return {
         "title": "Thrust-based versus stability-based height estimates under wind",
         "section": paper("thrust_vs_stability.section"),
