@@ -17,6 +17,8 @@ def _f(x) -> float | None:
     return v if math.isfinite(v) else None
 
 
+#: a number agrees with its reference within this relative difference
+CLOSE = 0.1
 #: what a comparison's reference is (``what`` of :func:`compare`) -> the kind it is counted as
 KINDS = {"": "paper", "analytic": "analytic", "analysis": "own analysis"}
 #: the kinds in the order the report counts them; a row with a ``claim`` counts as "direction"
@@ -52,7 +54,7 @@ def kind(row: dict) -> str:
     return KINDS.get(row.get("what") or "", "other")
 
 
-def holds(row: dict, close: float = 0.1) -> bool | None:
+def holds(row: dict, close: float = CLOSE) -> bool | None:
     """Whether a row agrees with its reference: a claimed direction holds, or ours is within
     ``close`` (relative) of the reference; None when it cannot be judged (no number, or a
     reference near 0 without a claim)."""
@@ -67,7 +69,7 @@ def holds(row: dict, close: float = 0.1) -> bool | None:
     return None if r is None else abs(r) <= close
 
 
-def tally(rows, close: float = 0.1) -> dict:
+def tally(rows, close: float = CLOSE) -> dict:
     """``{kind: (agreeing, judged)}`` over comparison rows, like compared with like (see :func:`kind`)."""
     out: dict = {}
     for row in rows:
@@ -98,7 +100,7 @@ def _num(x, spec=".3g") -> str:
     return "n/a" if x is None else format(x, spec)
 
 
-def describe(row: dict, close: float = 0.1) -> str:
+def describe(row: dict, close: float = CLOSE) -> str:
     """A sentence on one comparison: how far ours is from the paper's, in both senses."""
     q, o, p, d, r = row["quantity"], row["ours"], row["paper"], row["abs_diff"], row["rel_diff"]
     unit = f" {row['unit']}" if row["unit"] else ""

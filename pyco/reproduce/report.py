@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..results import write_atomic
-from .compare import KIND_ORDER, tally
+from .compare import CLOSE, KIND_ORDER, tally
 
 
 def _n(x, spec=".4g") -> str:
@@ -64,7 +64,7 @@ def _summary_table(records) -> list[str]:
     """Per experiment: the comparisons that agree with their reference, like compared with like."""
     kinds = [k for k in KIND_ORDER if any(k in tally(r.get("comparisons", [])) for r in records.values())]
     out = [
-        "Agreement, like compared with like: a number within 10 % of the paper's, of an analytic "
+        f"Agreement, like compared with like: a number within {CLOSE:.0%} of the paper's, of an analytic "
         "formula's, or of the project's own analysis of the loop; a direction the paper claims "
         '(e.g. "the PI spread is smaller") counted by whether it holds. Rows without a reference '
         "number, or with a reference near 0 (intercepts), are not counted.",
