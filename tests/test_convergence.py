@@ -61,13 +61,16 @@ def test_shipped_hovers_hold_for_two_oscillation_periods(name):
 def test_a_hover_far_above_the_edge_is_not_called_converged():
     # K = 300 at 10 m is about three times the edge gain (about 9.5 z): the oscillation grows
     # at once, the robot climbs, and the covariance crosses its set point on the way
-    over = ["plant.parameters.z0=10.0", "controller.gain=300.0"]
+    # (the envelope off: with it, the run stops as runaway once the gain it uses turns negative)
+    over = ["plant.parameters.z0=10.0", "controller.gain=300.0", "envelope.enabled=false"]
     old = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over + ["supervisor.hold_time=0.0"]))
     assert old.stop_reason == "converged" and old.summary()["converged_height"] > 20.0  # the old criterion
     res = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over))
     s = res.summary()
     assert res.stop_reason != "converged" and s["converged"] is False
     assert {"cov_error", "gain", "time"} <= set(s["not_converged"])
+    guarded = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over[:2])).summary()
+    assert guarded["stop_reason"] == "runaway" and guarded["runaway"]["gain"] < 0
 
 
 def test_a_converged_hover_is_a_hover():
