@@ -518,11 +518,13 @@ def hover_adaptive(ctx: Context) -> dict:
         clipped = [e for e in ok if e["clipped"]]
         lo, hi = ok[0], ok[-1]
         findings.append(
-            f"In still air the converged z/K falls from {lo['z_over_k']:.3f} s at {lo['height']:.1f} m to "
+            f"In still air the converged z/K {'falls' if hi['z_over_k'] < lo['z_over_k'] else 'rises'} from "
+            f"{lo['z_over_k']:.3f} s at {lo['height']:.1f} m to "
             f"{hi['z_over_k']:.3f} s at {hi['height']:.1f} m, while the analysis' z/K* of the loop is "
             f"{lo['analysis_z_over_k']:.4f} - {hi['analysis_z_over_k']:.4f} s at those heights. "
             + (
-                f"From {clipped[0]['height']:.1f} m on, the commanded thrust's oscillation on the edge "
+                f"At {len(clipped)} of {len(ok)} heights (the lowest at {clipped[0]['height']:.1f} m), the commanded "
+                "thrust's oscillation on the edge "
                 f"(half-range {clipped[0]['thrust_half_range']:.1f} N there, {hi['thrust_half_range']:.1f} N at "
                 f"{hi['height']:.1f} m) reaches below 0 N, where the plant clips it (the propellers cannot pull "
                 f"down: thrust_effective = max(thrust, 0)); the clip lowers the loop's effective gain by its "
