@@ -1,0 +1,170 @@
+r"""The robot loop beyond its linear analysis: the command saturation and the adaptive outer loop.
+
+:mod:`pyco.analysis.velocity` gives the critical gain ``K* = z / s`` of the linear,
+sampled, delayed velocity loop.  Two things the linear analysis leaves out decide
+where, and whether, the paper's adaptive hover settles on the robot.
+
+The saturation (describing function)
+------------------------------------
+The command ``v_z' = -K theta`` is saturated at ``|v_z'| <= v_max`` (0.75 m/s).  For a
+sinusoid ``theta = A sin(w t)`` the fundamental of the saturated command is
+``N(u) K A`` with ``u = K A / v_max`` and the describing function of the unit
+saturation::
+
+    N(u) = 1                                                     (u <= 1)
+    N(u) = (2/pi) (asin(1/u) + sqrt(1 - 1/u^2) / u)               (u > 1)
+
+The saturation is memoryless, so the loop oscillates at the linear loop's critical
+frequency ``w*`` with the effective gain ``N(u) K = K*`` (the harmonic balance).  The
+covariance the adaptive law regulates pairs each command with the theta captured one
+period after it was sent (``aligned``), ``(n + 1)`` samples after the theta it was
+computed from, so (fundamentals only)::
+
+    cov = K* A^2 g / 2,      g = -cos(w* (n + 1) T)
+
+whatever the saturation does.  The set point ``cov*`` therefore fixes the amplitude
+``A = sqrt(2 cov* / (K* g))`` and the command's fundamental ``K* A``; with
+``r = K* A / v_max`` the gain that holds it solves ``u N(u) = r`` for ``u`` and is
+``K = K* u / r``.  While ``r <= 1`` (low heights: ``r`` grows as ``sqrt(z)``) the
+saturation is not reached and ``K = K*``; above, ``K > K*`` and the line ``z(K)``
+bends (the slope falls and a positive intercept appears); at ``r = 4/pi`` (the
+fundamental of a square wave) no gain reaches the set point and the adaptive law runs
+away.  :func:`saturated_edge_gain` computes it.
+
+The outer loop (why the paper's I hunts at low heights)
+-------------------------------------------------------
+Below the saturation the oscillation's amplitude is not a function of the gain: a
+linear loop's oscillation grows or decays at the rate ``sigma(K) = ln(rho(K)) / T``
+(``rho`` the spectral radius), about ``sigma' ln(K / K*)`` near the edge.  With
+``x = ln(cov / cov*)`` (``cov ~ A^2``, ``dx/dt = 2 sigma' ln(K/K*)``) and the paper's law
+linearized (``dln K'/dt = (I/T) e``, ``ln K = ln K' + P e``, ``e = -cov* x``), the
+covariance seen through the window of ``W`` seconds, ``(n + 1) T`` late, closes the
+outer loop::
+
+    L(s) = (2 sigma' cov* / s) (P + I / (T s)) e^{-s (n+1) T} (1 - e^{-s W}) / (s W)
+
+an integrator (the amplitude) under a PI law, with a delay.  Its phase margin is
+``atan(w_c P T / I) - w_c ((n + 1) T + W/2)`` at the crossover ``|L(j w_c)| = 1``
+(:func:`outer_loop_margin`).  A negative margin: the gain hunts around ``K*`` with a
+period near ``2 pi / w_c`` instead of converging.  Above the saturation the amplitude
+follows the gain algebraically (the limit cycle) and the outer loop is first order:
+it converges, at the saturated edge gain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+__all__ = [
+    "OuterLoop",
+    "SaturatedEdge",
+    "describing_function",
+    "growth_slope",
+    "outer_loop_margin",
+    "saturated_edge_gain",
+]
+
+
+def describing_function(u: float) -> float:
+    """``N(u)`` of the unit saturation for an input amplitude ``u`` (in units of the limit).
+
+    >>> describing_function(0.5), round(describing_function(1e6) * 1e6, 4)  # 4/(pi u) far out
+    (1.0, 1.2732)
+    """
+    if not u > 0:
+        raise ValueError(f"u must be > 0, got {u!r}")
+    if u <= 1.0:
+        return 1.0
+    return (2.0 / math.pi) * (math.asin(1.0 / u) + math.sqrt(1.0 - 1.0 / u**2) / u)
+
+
+@dataclass(frozen=True)
+class SaturatedEdge:
+    """Where the adaptive hover settles with a saturated command (see the module docstring).
+
+    Attributes: ``z`` (m), ``critical`` (K* of the linear loop), ``gain`` (K that holds
+    the set point; ``inf`` if none), ``amplitude`` (theta amplitude, 1/s), ``ratio`` (r,
+    the command's fundamental over the limit), ``g`` (the pairing's phase factor).
+    """
+
+    z: float
+    critical: float
+    gain: float
+    amplitude: float
+    ratio: float
+    g: float
+
+    @property
+    def reachable(self) -> bool:
+        return math.isfinite(self.gain)
+
+
+def saturated_edge_gain(z: float, *, critical: float, frequency: float, lag: int, period: float, cov_ref: float, v_max: float):
+    """The describing function's edge gain at ``z`` (keywords: K*, w*, the lag n in samples, T, cov*, v_max).
+
+    ``critical`` and ``frequency`` come from :func:`pyco.analysis.velocity.critical_gain`.
+    """
+    g = -math.cos(frequency * (lag + 1) * period)
+    if not g > 0:
+        raise ValueError(f"the pairing's phase factor g = {g:.3f} is not positive: cov* > 0 is never reached")
+    amp = math.sqrt(2.0 * cov_ref / (critical * g))
+    r = critical * amp / v_max
+    if r <= 1.0:
+        k = critical
+    elif r >= 4.0 / math.pi:
+        k = math.inf
+    else:
+        u = brentq(lambda u: u * describing_function(u) - r, 1.0, 1e9, xtol=1e-14, rtol=1e-13)
+        k = critical * u / r
+    return SaturatedEdge(z=float(z), critical=float(critical), gain=float(k), amplitude=amp, ratio=r, g=g)
+
+
+def growth_slope(z: float, critical: float, *, step: float = 1e-4, **loop) -> float:
+    """``sigma' = d sigma / d ln K`` at ``K*`` (1/s): how fast the oscillation grows per relative gain excess.
+
+    ``sigma(K) = ln(rho(K)) / T`` from :func:`pyco.analysis.velocity.spectral_radius`
+    (keywords: :func:`pyco.analysis.velocity.loop_matrices`), by central differences.
+    """
+    from .velocity import spectral_radius
+
+    T = loop["period"]
+
+    def sigma(k):
+        return math.log(spectral_radius(k, z, **loop)) / T
+
+    return (sigma(critical * math.exp(step)) - sigma(critical * math.exp(-step))) / (2 * step)
+
+
+@dataclass(frozen=True)
+class OuterLoop:
+    """The adaptive outer loop's crossover ``frequency`` (rad/s), its ``period`` (s) and phase ``margin`` (deg)."""
+
+    frequency: float
+    margin: float
+
+    @property
+    def period(self) -> float:
+        return 2 * math.pi / self.frequency
+
+
+def outer_loop_margin(*, p: float, i: float, cov_ref: float, period: float, lag: int, window: int, sigma_slope: float):
+    """Phase margin of the linearized outer loop ``L(s)`` of the module docstring.
+
+    ``window`` in samples, ``lag`` the loop's lag in samples, ``sigma_slope`` from
+    :func:`growth_slope`.
+    """
+    T = float(period)
+    W = window * T
+    late = (lag + 1) * T
+
+    def mag(w):
+        x = w * W / 2
+        return (2 * sigma_slope * cov_ref / w) * math.hypot(p, i / (T * w)) * abs(math.sin(x) / x)
+
+    # |L| falls from infinity; the first crossing below the window's first notch (w W = 2 pi)
+    wc = brentq(lambda w: mag(w) - 1.0, 1e-6, 2 * math.pi / W * (1 - 1e-9), xtol=1e-14)
+    pm = math.degrees(math.atan(wc * p * T / i) - wc * (late + W / 2))
+    return OuterLoop(frequency=wc, margin=pm)
