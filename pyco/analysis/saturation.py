@@ -56,6 +56,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from scipy.optimize import brentq
 
 __all__ = [
@@ -64,7 +65,9 @@ __all__ = [
     "describing_function",
     "growth_slope",
     "outer_loop_margin",
+    "sampled_critical_gain",
     "saturated_edge_gain",
+    "vehicle_matrices",
 ]
 
 
@@ -102,7 +105,9 @@ class SaturatedEdge:
         return math.isfinite(self.gain)
 
 
-def saturated_edge_gain(z: float, *, critical: float, frequency: float, lag: int, period: float, cov_ref: float, v_max: float):
+def saturated_edge_gain(
+    z: float, *, critical: float, frequency: float, lag: int, period: float, cov_ref: float, v_max: float
+):
     """The describing function's edge gain at ``z`` (keywords: K*, w*, the lag n in samples, T, cov*, v_max).
 
     ``critical`` and ``frequency`` come from :func:`pyco.analysis.velocity.critical_gain`.
@@ -168,3 +173,61 @@ def outer_loop_margin(*, p: float, i: float, cov_ref: float, period: float, lag:
     wc = brentq(lambda w: mag(w) - 1.0, 1e-6, 2 * math.pi / W * (1 - 1e-9), xtol=1e-14)
     pm = math.degrees(math.atan(wc * p * T / i) - wc * (late + W / 2))
     return OuterLoop(frequency=wc, margin=pm)
+
+
+def vehicle_matrices(*, tau: float, thrust_lag: float = 0.0):
+    """Continuous ``(A, B, C1)`` of the onboard velocity loop in hover, ``C1`` the observation times z.
+
+    ``thrust_lag = 0``: the first-order loop of ``VelocityQuadrotor``, state ``[v]``,
+    ``tau dv/dt = v_cmd - v``.  ``thrust_lag > 0``: the acceleration follows the loop's
+    demand ``(v_cmd - v) / tau`` with its own lag (rotors, the thrust estimate), state
+    ``[v, a]``: ``v / v_cmd = 1 / (tau thrust_lag s^2 + tau s + 1)``, a second-order loop
+    with damping ``zeta = sqrt(tau / thrust_lag) / 2`` that overshoots when ``zeta < 1``.
+    """
+    if not tau > 0:
+        raise ValueError(f"tau must be > 0 s, got {tau!r}")
+    if thrust_lag == 0:
+        return np.array([[-1.0 / tau]]), np.array([1.0 / tau]), np.array([1.0])
+    if not thrust_lag > 0:
+        raise ValueError(f"thrust_lag must be >= 0 s, got {thrust_lag!r}")
+    A = np.array([[0.0, 1.0], [-1.0 / (tau * thrust_lag), -1.0 / thrust_lag]])
+    return A, np.array([0.0, 1.0 / (tau * thrust_lag)]), np.array([1.0, 0.0])
+
+
+def sampled_critical_gain(z: float, A, B, C1, *, period: float, lag: int):
+    """``(K*, w*)`` of ``v_cmd,k = -K theta_{k-lag}``, ``theta = C1 x / z``, with the ZOH of ``(A, B)``.
+
+    The same loop as :func:`pyco.analysis.velocity.loop_matrices` (no filter) for any
+    vehicle state; written separately so that it checks that one.
+    """
+    from .lti import discretize_zoh
+
+    Phi, Gamma = discretize_zoh(np.asarray(A, float), np.reshape(np.asarray(B, float), (-1, 1)), period)
+    Gamma = Gamma.ravel()
+    p, m = Phi.shape[0], max(lag, 1)
+    M0 = np.zeros((p + m, p + m))
+    M0[:p, :p] = Phi
+    M0[p, :p] = np.asarray(C1, float) / z
+    for j in range(1, m):
+        M0[p + j, p + j - 1] = 1.0
+    b = np.zeros(p + m)
+    b[:p] = Gamma
+    c = np.zeros(p + m)
+    if lag == 0:
+        c[:p] = np.asarray(C1, float) / z
+    else:
+        c[p + lag - 1] = 1.0
+    bc = np.outer(b, c)
+
+    def margin(k):
+        return float(np.max(np.abs(np.linalg.eigvals(M0 - k * bc)))) - 1.0
+
+    lo = 1e-2 * z
+    while margin(lo * 1.05) < 0:
+        lo *= 1.05
+        if lo > 1e4 * z:
+            raise ValueError("no critical gain below 1e4 z")
+    k = brentq(margin, lo, lo * 1.05, xtol=1e-13 * z)
+    poles = np.linalg.eigvals(M0 - k * bc)
+    w = poles[np.argmax(np.abs(poles))]
+    return float(k), abs(float(np.angle(w))) / period

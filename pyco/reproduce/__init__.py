@@ -44,6 +44,7 @@ EXPERIMENTS = [
     ("robot_landing", R.robot_landing),
     ("robot_outdoor_hover", R.robot_outdoor_hover),
     ("robot_camera_hover", R.robot_camera_hover),
+    ("robot_intercept", R.robot_intercept),
 ]
 
 __all__ = ["EXPERIMENTS", "Context", "paper", "reproduce", "write_report"]

@@ -10,12 +10,14 @@ seconds (``T / 2`` without delay).  The report compares both with the paper's fi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..sweep import linear_fit
 from .compare import compare, compare_fit, describe_fit, enough, fit_line
 from .context import PAPER, Context, failed
-from .experiments import _ab, _converged_sweep, _settings, _swept_keys, _thrust_loop_line
+from .experiments import _ab, _converged_sweep, _settings, _swept_keys
 from .paper import paper
 
 
@@ -42,8 +44,8 @@ class _Line:
         self.slope, self.intercept = float(slope), float(intercept)
 
 
-def velocity_line(path, heights) -> _Line:
-    """The analysis' prediction for the robot loop of ``path``: a least-squares line through K*(z).
+def _critical(path, heights):
+    """The linear analysis at each height: :class:`~pyco.analysis.velocity.CriticalGain` list.
 
     At each height the plant is linearized from the FMU itself (Model Exchange, with the
     scenario's parameters), then sampled at the scenario's period with its delay.
@@ -55,16 +57,86 @@ def velocity_line(path, heights) -> _Line:
     scn = sc.load(path)
     loop = _loop(path)
     params = {k: v for k, v in scn.plant.parameters.items() if k not in ("z0", "vz0")}
-    ks = []
+    out = []
     for z in heights:
         A, B, _ = linearize_fmu(z, 0.0, fmu=resolve_fmu(scn), parameters=params)
-        ks.append(
-            critical_gain(
-                z, period=loop["period"], delay=loop["delay"], filter_tau=loop["filter_tau"], plant=(A, B)
-            ).gain
+        out.append(
+            critical_gain(z, period=loop["period"], delay=loop["delay"], filter_tau=loop["filter_tau"], plant=(A, B))
         )
+    return out
+
+
+def velocity_line(path, heights) -> _Line:
+    """The analysis' prediction for the robot loop of ``path``: a least-squares line through K*(z)."""
+    ks = [c.gain for c in _critical(path, heights)]
     a, b = np.polyfit(np.array(ks), np.asarray(heights, float), 1)
     return _Line(a, b)
+
+
+def _v_max(path) -> float:
+    from .. import scenario as sc
+    from ..fmu import FmuPlant
+    from ..scenario.load import resolve_fmu
+
+    scn = sc.load(path)
+    return float(FmuPlant(resolve_fmu(scn), parameters=scn.plant.parameters).parameter("vz_cmd_max"))
+
+
+def saturated_line(path, heights, *, critical=None):
+    """The describing function's prediction with the command saturation: ``(line, edges)``.
+
+    ``edges``: one :class:`~pyco.analysis.saturation.SaturatedEdge` per height (the gain that
+    holds the scenario's cov* with the plant's ``vz_cmd_max``); the line is fitted through the
+    reachable ones (``None`` if fewer than two).
+    """
+    from .. import scenario as sc
+    from ..analysis.saturation import saturated_edge_gain
+
+    scn = sc.load(path)
+    crit = critical if critical is not None else _critical(path, heights)
+    vmax = _v_max(path)
+    edges = [
+        saturated_edge_gain(
+            c.z,
+            critical=c.gain,
+            frequency=c.frequency,
+            lag=c.lag,
+            period=_loop(path)["period"],
+            cov_ref=scn.adaptive.cov_ref,
+            v_max=vmax,
+        )
+        for c in crit
+    ]
+    ok = [e for e in edges if e.reachable]
+    if len(ok) < 2:
+        return None, edges
+    a, b = np.polyfit([e.gain for e in ok], [e.z for e in ok], 1)
+    return _Line(a, b), edges
+
+
+def outer_loop(path, i=None, z=3.0):
+    """The adaptive outer loop's phase margin below the saturation (scenario's P, cov*, window; I or ``i``)."""
+    from .. import scenario as sc
+    from ..analysis.saturation import growth_slope, outer_loop_margin
+    from ..analysis.velocity import linearize_fmu
+    from ..scenario.load import resolve_fmu
+
+    scn = sc.load(path)
+    loop = _loop(path)
+    params = {k: v for k, v in scn.plant.parameters.items() if k not in ("z0", "vz0")}
+    A, B, _ = linearize_fmu(z, 0.0, fmu=resolve_fmu(scn), parameters=params)
+    kw = {"period": loop["period"], "delay": loop["delay"], "filter_tau": loop["filter_tau"], "plant": (A, B)}
+    (crit,) = _critical(path, [z])
+    slope = growth_slope(z, crit.gain, **kw)
+    return outer_loop_margin(
+        p=scn.adaptive.p,
+        i=scn.adaptive.i if i is None else i,
+        cov_ref=scn.adaptive.cov_ref,
+        period=loop["period"],
+        lag=crit.lag,
+        window=scn.covariance.window,
+        sigma_slope=slope,
+    )
 
 
 def _heights(ctx, full, quick):
@@ -76,11 +148,14 @@ HOVER_HEIGHTS_QUICK = [2.0, 2.5, 3.5, 4.5, 5.0]
 
 
 def _robot_hover(ctx: Context, name: str, paper_key: str, title: str, full, quick, errors=("median_ae",)) -> dict:
-    """A hover sweep of a robot scenario: converged (K, z), the paper's real-drone fit, the loop's analysis."""
+    """A hover sweep of a robot scenario: converged (K, z), the paper's real-drone fit, the loop's analysis
+    (linear, and with the command saturation's describing function)."""
     p = paper(paper_key)
     path = PAPER / f"{name}.toml"
     heights = _heights(ctx, full, quick)
-    pred = velocity_line(path, heights)
+    crit = _critical(path, heights)
+    a, b = np.polyfit([c.gain for c in crit], np.asarray(heights, float), 1)
+    pred = _Line(a, b)
     rec = _converged_sweep(
         ctx,
         name,
@@ -98,10 +173,126 @@ def _robot_hover(ctx: Context, name: str, paper_key: str, title: str, full, quic
     names = {"median_ae": "median absolute error of the fit", "mae": "mean absolute error of the fit"}
     for e in errors:
         rec["comparisons"].append(compare(names[e], fit.get(e), p[e], "m"))
+    sat, edges = saturated_line(path, heights, critical=crit)
+    rec["findings"] += _saturation_findings(path, sat, edges, pred)
+    if sat is not None:
+        rec["comparisons"] += compare_fit(
+            "ours against the saturated loop (describing function)",
+            fit,
+            [sat.slope, sat.intercept],
+            "1",
+            what="analysis",
+        )
+    rec["_data"]["saturated"] = None if sat is None else {"a": sat.slope, "b": sat.intercept}
     return rec
 
 
+def _saturation_findings(path, sat, edges, linear) -> list[str]:
+    """Sentences on the describing function's prediction (see :mod:`pyco.analysis.saturation`)."""
+    vmax = _v_max(path)
+    top = edges[-1]
+    out = []
+    below = [e.z for e in edges if e.ratio <= 1.0]
+    # r grows as sqrt(z): the set point's command reaches the limit at z (1/r)^2 and 4/pi at z (4/(pi r))^2
+    z_sat = top.z / top.ratio**2
+    z_max = top.z * (4 / math.pi / top.ratio) ** 2
+    out.append(
+        f"The command saturation ({vmax:g} m/s), by its describing function: holding cov* needs a theta "
+        f"amplitude of {top.amplitude:.3f} 1/s at {top.z:g} m (g = {top.g:.2f}, the phase of the pairing), a "
+        f"command fundamental of {top.ratio:.2f} times the limit there; it reaches the limit above "
+        f"z = {z_sat:.2f} m (the gain holds at K* below: {len(below)} of {len(edges)} heights), and no gain "
+        f"reaches the set point above z = {z_max:.2f} m (a square wave's fundamental, 4/pi of the limit). "
+        f"At {top.z:g} m it predicts K = {top.gain / top.critical:.3f} K*; over these heights "
+        + (f"{fit_line(sat)} against the linear {fit_line(linear)}." if sat is not None else "no line.")
+    )
+    return out
+
+
+def _hunting(ts) -> dict:
+    """Period (s, from the zero crossings of ln K' about its mean) and range of K' and cov over the last half."""
+    t = np.asarray(ts["time"])
+    late = t >= t[-1] / 2
+    g = np.log(np.asarray(ts["gain_state"])[late])
+    x = g - g.mean()
+    s = np.signbit(x)
+    crossings = np.flatnonzero(s[1:] != s[:-1])
+    tt = t[late]
+    period = 2 * (tt[crossings[-1]] - tt[crossings[0]]) / (len(crossings) - 1) if len(crossings) >= 3 else None
+    cov = np.asarray(ts["cov"])[late]
+    return {
+        "period": period,
+        "gain_state": (float(np.exp(g.min())), float(np.exp(g.max()))),
+        "cov": (float(np.percentile(cov, 5)), float(np.percentile(cov, 95))),
+    }
+
+
+def _z0s(rows) -> str:
+    return ", ".join(format(float(r["plant.parameters.z0"]), "g") for r in rows)
+
+
+def _published_law(ctx: Context, path, heights) -> list[str]:
+    """The hover with the paper's I: which heights hunt, and the outer loop's analysis of why."""
+    from .. import scenario as sc
+
+    i_paper = paper("robot.i")
+    scn = sc.load(path)
+    name = "robot_hover_published_i"
+    res = ctx.sweep(
+        name, path, overrides=[f"adaptive.i={i_paper}", "sweep.timeseries=true", f"sweep.plant.parameters.z0={heights}"]
+    )
+    rows = res["rows"]
+    bad = [r for r in rows if r.get("stop_reason") != "converged"]
+    ok = [r for r in rows if r.get("stop_reason") == "converged"]
+    ours, theirs = outer_loop(path), outer_loop(path, i=i_paper)
+    text = (
+        f"Why the hover needs I = {scn.adaptive.i:g} instead of the paper's {i_paper:g} (P = {scn.adaptive.p:g}, "
+        f"cov* = {scn.adaptive.cov_ref:g}): with the paper's I, {len(ok)} of {len(rows)} hovers converge"
+    )
+    if ok:
+        text += f" (from z0 = {_z0s(ok)} m)"
+    if bad:
+        hunts = [_hunting(ctx.timeseries(name, r["run_id"], ("gain_state", "cov"))) for r in bad]
+        periods = [h["period"] for h in hunts if h["period"] is not None]
+        lo_g = min(h["gain_state"][0] / h["gain_state"][1] for h in hunts)
+        text += (
+            f"; from z0 = {_z0s(bad)} m the gain hunts: over the "
+            f"last half of each run K' swings by up to a factor {1 / lo_g:.2f} and cov between "
+            f"{min(h['cov'][0] for h in hunts):.3f} and {max(h['cov'][1] for h in hunts):.3f} (5th-95th percentile)"
+            + (f", with a period of {min(periods):.1f}-{max(periods):.1f} s" if periods else "")
+        )
+    text += (
+        f". Below the saturation the oscillation's amplitude integrates the gain's excess over K*, and the law "
+        f"integrates the covariance error: the linearized outer loop (pyco.analysis.saturation) has a phase "
+        f"margin of {theirs.margin:.1f} deg at I = {i_paper:g} (crossover period {theirs.period:.1f} s) and "
+        f"{ours.margin:.1f} deg at I = {scn.adaptive.i:g} (period {ours.period:.1f} s). Above the saturation "
+        "the amplitude follows the gain (a limit cycle) and the paper's I converges."
+    )
+    return [text]
+
+
+def _velocity_or_delay(path) -> str:
+    """The slope of the robot loop against a thrust-commanded loop with the same period and delay."""
+    from .. import scenario as sc
+    from ..analysis.velocity import critical_gain
+
+    loop = _loop(path)
+    (vel,) = _critical(path, [3.0])
+    acc = critical_gain(3.0, period=loop["period"], delay=loop["delay"], command="acceleration")
+    th = sc.load(PAPER / "hover_adaptive.toml")
+    sim = critical_gain(3.0, period=th.observer.period, delay=th.observer.delay, command="acceleration")
+    return (
+        f"Velocity command or delay: the robot loop (T = {loop['period']:.4f} s, delay {loop['delay']:g} s = "
+        f"{vel.lag} samples, onboard lag tau = {loop['tau']:g} s) has z/K* = {vel.slope:.3f} (K in m); a "
+        f"thrust-commanded loop with the same period and delay has z/K* = {acc.slope:.3f} s (K in m/s), and the "
+        f"thrust loop of the paper's simulations (T = {th.observer.period:g} s, delay {th.observer.delay:g} s) "
+        f"{sim.slope:.4f} s. The delay alone raises the slope {acc.slope / sim.slope:.1f} times; commanding a "
+        f"velocity instead of a thrust changes the number by a further {vel.slope / acc.slope - 1:+.1%} "
+        "(and its unit)."
+    )
+
+
 def robot_hover(ctx: Context) -> dict:
+    heights = _heights(ctx, HOVER_HEIGHTS, HOVER_HEIGHTS_QUICK)
     rec = _robot_hover(
         ctx,
         "robot_hover",
@@ -111,22 +302,166 @@ def robot_hover(ctx: Context) -> dict:
         HOVER_HEIGHTS_QUICK,
         errors=("median_ae", "mae"),
     )
+    path = PAPER / "robot_hover.toml"
+    rec["findings"] += _published_law(ctx, path, heights)
+    rec["findings"].append(_velocity_or_delay(path))
+    return rec
+
+
+#: the intercept's hypotheses (robot_intercept): divergence scale factors, thrust lags (s),
+#: exponents of a height-dependent camera noise and its level at 3 m (1/s), sonar offsets (m)
+DIV_SCALES = (0.8, 1.25)
+THRUST_LAGS = (0.1, 0.3)
+NOISE_EXPONENTS = (-1.0, 0.0, 1.0)
+NOISE_AT_3M = 0.03
+SONAR_SCALE = 0.02
+
+
+def _fit_rows(rows, scale=1.0) -> dict:
+    ok = [r for r in rows if r.get("stop_reason") == "converged"]
+    fit = enough(
+        linear_fit(
+            np.array([float(r["converged_gain"]) / scale for r in ok]),
+            np.array([float(r["converged_height"]) for r in ok]),
+        )
+    )
+    fit["converged"] = len(ok)
+    fit["runs"] = len(rows)
+    return fit
+
+
+def _div_scale_overrides(scn, c) -> list[str]:
+    """The hover with theta_hat = c theta, as the same loop with every gain-side setting rescaled.
+
+    With ``theta_hat = c theta`` the command is ``-K c theta`` and the monitor sees
+    ``c cov(v, theta)``; the loop is the unscaled one with gain ``c K`` and, in the
+    relative law, ``P -> c P``, ``I -> c I``, ``cov* -> cov*/c``, ``epsilon -> epsilon/c``,
+    noise and theta tolerance ``/c``.  The gain the robot reports is the simulated one over ``c``.
+    """
+    return [
+        f"controller.gain={scn.controller.gain * c!r}",
+        f"adaptive.p={scn.adaptive.p * c!r}",
+        f"adaptive.i={scn.adaptive.i * c!r}",
+        f"adaptive.cov_ref={scn.adaptive.cov_ref / c!r}",
+        f"supervisor.epsilon={scn.supervisor.epsilon / c!r}",
+        f"supervisor.theta_tolerance={scn.supervisor.theta_tolerance / c!r}",
+        f"observer.noise_std={scn.observer.noise_std / c!r}",
+    ]
+
+
+def _lagged_line(path, heights, thrust_lag):
+    """Linear and saturated lines of the loop with a second-order onboard loop (analysis only)."""
+    from .. import scenario as sc
+    from ..analysis.saturation import sampled_critical_gain, saturated_edge_gain, vehicle_matrices
+    from ..analysis.velocity import lag_samples
+
+    scn = sc.load(path)
+    loop = _loop(path)
+    n = lag_samples(loop["delay"], loop["period"])
+    A, B, C = vehicle_matrices(tau=loop["tau"], thrust_lag=thrust_lag)
+    ks, edges = [], []
+    for z in heights:
+        k, w = sampled_critical_gain(z, A, B, C, period=loop["period"], lag=n)
+        ks.append(k)
+        edges.append(
+            saturated_edge_gain(
+                z,
+                critical=k,
+                frequency=w,
+                lag=n,
+                period=loop["period"],
+                cov_ref=scn.adaptive.cov_ref,
+                v_max=_v_max(path),
+            )
+        )
+    lin = np.polyfit(ks, heights, 1)
+    ok = [e for e in edges if e.reachable]
+    sat = np.polyfit([e.gain for e in ok], [e.z for e in ok], 1) if len(ok) >= 2 else (None, None)
+    zeta = 0.5 * math.sqrt(loop["tau"] / thrust_lag)
+    return {
+        "linear": (float(lin[0]), float(lin[1])),
+        "saturated": tuple(sat),
+        "zeta": zeta,
+        "overshoot": math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) if zeta < 1 else 0.0,
+    }
+
+
+def robot_intercept(ctx: Context) -> dict:
+    """Which mechanism could give the paper's +1.1 m intercept: one sweep per hypothesis."""
     from .. import scenario as sc
 
-    pred = velocity_line(PAPER / "robot_hover.toml", _heights(ctx, HOVER_HEIGHTS, HOVER_HEIGHTS_QUICK))
-    thrust_path = PAPER / "hover_adaptive.toml"
-    thrust = _thrust_loop_line(thrust_path, [5.0, 20.0, 50.0])
-    th = sc.load(thrust_path).observer
-    loop = _loop(PAPER / "robot_hover.toml")
-    rec["findings"].append(
-        f"Why the robot's slope is so much larger than the simulations': for a velocity command K is in m and the "
-        f"critical gain is K* = z / {pred.slope:.3f} (delay {loop['delay']:g} s, onboard lag tau = "
-        f"{loop['tau']:g} s), a pure number; for the thrust-controlled simulations K is in m/s and K* = z / "
-        f"{thrust.slope:.4f} s (T = {th.period:g} s, delay {th.delay:g} s). The ratio of the slopes, "
-        f"{pred.slope / thrust.slope:.1f} per second, compares a number with a time: it comes from commanding a "
-        "velocity instead of a thrust, not from the longer delay alone."
+    p = paper("robot.indoor_hover")
+    path = PAPER / "robot_hover.toml"
+    scn = sc.load(path)
+    heights = _heights(ctx, HOVER_HEIGHTS, HOVER_HEIGHTS_QUICK)
+    grid = f"sweep.plant.parameters.z0={heights}"
+    base = _fit_rows(
+        ctx.sweep("robot_hover", path, quick_overrides=[grid], overrides=[] if ctx.quick else [grid])["rows"]
     )
-    return rec
+    table = []  # (hypothesis, setting, fit)
+
+    for c in DIV_SCALES:
+        res = ctx.sweep(f"robot_intercept_scale_{c:g}", path, overrides=[grid, *_div_scale_overrides(scn, c)])
+        table.append(("divergence scale (div_factor)", f"theta_hat = {c:g} theta", _fit_rows(res["rows"], c)))
+    for alpha in NOISE_EXPONENTS:
+        rows = []
+        for z in heights:
+            sigma = NOISE_AT_3M * (z / 3.0) ** alpha
+            res = ctx.sweep(
+                f"robot_intercept_noise_{alpha:g}_{z:g}",
+                path,
+                overrides=[f"sweep.plant.parameters.z0=[{z!r}]", f"observer.noise_std={sigma!r}"],
+            )
+            rows += res["rows"]
+        table.append(
+            ("camera noise growing with height", f"sigma = {NOISE_AT_3M:g} (z / 3 m)^{alpha:g} 1/s", _fit_rows(rows))
+        )
+    comps, findings = [], []
+    b0 = base.get("b")
+    comps.append(compare("intercept b, the hover as it is", b0, p["fit"][1], "m", relative=False))
+    for hyp, setting, fit in table:
+        comps.append(compare(f"intercept b, {hyp}: {setting}", fit.get("b"), p["fit"][1], "m", relative=False))
+        if fit.get("b") is not None and b0 is not None:
+            findings.append(
+                f"{hyp}, {setting}: {fit['converged']} of {fit['runs']} converge, {fit_line(fit)}; the intercept "
+                f"moves by {fit['b'] - b0:+.2f} m and the slope by {fit['a'] / base['a'] - 1:+.0%} against the "
+                f"hover as it is ({fit_line(base)})."
+            )
+        else:
+            findings.append(f"{hyp}, {setting}: {fit['converged']} of {fit['runs']} converge, no fit.")
+    findings.append(
+        "A divergence scale c is exactly the unscaled loop with gain c K and cov*/c (see robot._div_scale_overrides): "
+        "in the linear regime it divides every gain by c, so it scales the slope by c and the intercept with it; "
+        "the saturation's onset (the ratio r of the describing function) does not change, so it cannot create "
+        "an intercept."
+    )
+    for lag in THRUST_LAGS:
+        d = _lagged_line(path, heights, lag)
+        sa, sb = d["saturated"]
+        findings.append(
+            f"Second-order onboard loop (analysis; the FMU's loop is first order): with a thrust lag of {lag:g} s "
+            f"(damping {d['zeta']:.2f}, step overshoot {d['overshoot']:.0%}) the linear analysis gives "
+            f"z = {d['linear'][0]:.3f} K {d['linear'][1]:+.2f} -- the vehicle's dynamics do not depend on the "
+            "height, so K* stays proportional to z and the intercept 0 -- and with the saturation's describing "
+            + (f"function z = {sa:.3f} K {sb:+.2f}." if sa is not None else "function no line.")
+        )
+    if base.get("a") is not None:
+        findings.append(
+            f"Sonar against true height: a sonar reading z + d moves the intercept by d and leaves the slope; the "
+            f"paper's {p['fit'][1]:+.1f} m would need d = {p['fit'][1] - base['b']:+.2f} m over ours. A scale error "
+            f"of {SONAR_SCALE:.0%} (the speed of sound over about 12 K of air temperature) moves the intercept by "
+            f"{SONAR_SCALE * base['b']:+.3f} m."
+        )
+    return {
+        "title": "The robot's intercept: hypotheses, one sweep each",
+        "section": paper("robot.section"),
+        "comparisons": comps,
+        "findings": findings,
+        "failed": [],
+        "fits": {f"{h}: {s}": f for h, s, f in table} | {"hover as it is": base},
+        "settings": _settings(path),
+        "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in heights)} m; one seed each.",
+    }
 
 
 def robot_outdoor_hover(ctx: Context) -> dict:
