@@ -82,11 +82,11 @@ def _v_max(path) -> float:
     return float(FmuPlant(resolve_fmu(scn), parameters=scn.plant.parameters).parameter("vz_cmd_max"))
 
 
-def saturated_line(path, heights, *, critical=None):
+def saturated_line(path, heights, *, critical=None, cov_ref=None):
     """The describing function's prediction with the command saturation: ``(line, edges)``.
 
     ``edges``: one :class:`~pyco.analysis.saturation.SaturatedEdge` per height (the gain that
-    holds the scenario's cov* with the plant's ``vz_cmd_max``); the line is fitted through the
+    holds the scenario's cov*, or ``cov_ref``, with the plant's ``vz_cmd_max``); the line is fitted through the
     reachable ones (``None`` if fewer than two).
     """
     from .. import scenario as sc
@@ -102,7 +102,7 @@ def saturated_line(path, heights, *, critical=None):
             frequency=c.frequency,
             lag=c.lag,
             period=_loop(path)["period"],
-            cov_ref=scn.adaptive.cov_ref,
+            cov_ref=scn.adaptive.cov_ref if cov_ref is None else cov_ref,
             v_max=vmax,
         )
         for c in crit
@@ -315,6 +315,8 @@ THRUST_LAGS = (0.1, 0.3)
 NOISE_EXPONENTS = (-1.0, 0.0, 1.0)
 NOISE_AT_3M = 0.03
 SONAR_SCALE = 0.02
+#: seeds of each hypothesis' sweep (the hover's own sweep has one)
+INTERCEPT_SEEDS = [1, 2]
 
 
 def _fit_rows(rows, scale=1.0) -> dict:
@@ -394,14 +396,13 @@ def robot_intercept(ctx: Context) -> dict:
     path = PAPER / "robot_hover.toml"
     scn = sc.load(path)
     heights = _heights(ctx, HOVER_HEIGHTS, HOVER_HEIGHTS_QUICK)
-    grid = f"sweep.plant.parameters.z0={heights}"
-    base = _fit_rows(
-        ctx.sweep("robot_hover", path, quick_overrides=[grid], overrides=[] if ctx.quick else [grid])["rows"]
-    )
+    seeds = f"sweep.seeds={INTERCEPT_SEEDS[:1] if ctx.quick else INTERCEPT_SEEDS}"
+    grid = [f"sweep.plant.parameters.z0={heights}", seeds]
+    base = _fit_rows(ctx.sweep("robot_intercept_base", path, overrides=grid)["rows"])
     table = []  # (hypothesis, setting, fit)
 
     for c in DIV_SCALES:
-        res = ctx.sweep(f"robot_intercept_scale_{c:g}", path, overrides=[grid, *_div_scale_overrides(scn, c)])
+        res = ctx.sweep(f"robot_intercept_scale_{c:g}", path, overrides=[*grid, *_div_scale_overrides(scn, c)])
         table.append(("divergence scale (div_factor)", f"theta_hat = {c:g} theta", _fit_rows(res["rows"], c)))
     for alpha in NOISE_EXPONENTS:
         rows = []
@@ -410,7 +411,7 @@ def robot_intercept(ctx: Context) -> dict:
             res = ctx.sweep(
                 f"robot_intercept_noise_{alpha:g}_{z:g}",
                 path,
-                overrides=[f"sweep.plant.parameters.z0=[{z!r}]", f"observer.noise_std={sigma!r}"],
+                overrides=[f"sweep.plant.parameters.z0=[{z!r}]", seeds, f"observer.noise_std={sigma!r}"],
             )
             rows += res["rows"]
         table.append(
@@ -429,12 +430,18 @@ def robot_intercept(ctx: Context) -> dict:
             )
         else:
             findings.append(f"{hyp}, {setting}: {fit['converged']} of {fit['runs']} converge, no fit.")
-    findings.append(
-        "A divergence scale c is exactly the unscaled loop with gain c K and cov*/c (see robot._div_scale_overrides): "
-        "in the linear regime it divides every gain by c, so it scales the slope by c and the intercept with it; "
-        "the saturation's onset (the ratio r of the describing function) does not change, so it cannot create "
-        "an intercept."
-    )
+    crit = _critical(path, heights)
+    for c in DIV_SCALES:
+        line, edges = saturated_line(path, heights, critical=crit, cov_ref=scn.adaptive.cov_ref / c)
+        if line is not None:
+            findings.append(
+                f"Divergence scale {c:g}, by the describing function: the scaled loop is the unscaled one with "
+                f"gain c K and set point cov*/c (robot._div_scale_overrides), so the linear edge K = K*/c scales "
+                f"the slope by c and keeps the intercept at 0, while the set point's command grows as "
+                f"1/sqrt(c) (at {heights[-1]:g} m {edges[-1].ratio:.2f} of the limit against "
+                f"{saturated_line(path, heights[-1:], critical=crit[-1:])[1][-1].ratio:.2f}): "
+                f"z = {line.slope * c:.3f} K {line.intercept:+.2f}."
+            )
     for lag in THRUST_LAGS:
         d = _lagged_line(path, heights, lag)
         sa, sb = d["saturated"]
@@ -460,7 +467,7 @@ def robot_intercept(ctx: Context) -> dict:
         "failed": [],
         "fits": {f"{h}: {s}": f for h, s, f in table} | {"hover as it is": base},
         "settings": _settings(path),
-        "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in heights)} m; one seed each.",
+        "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in heights)} m; `{seeds}`.",
     }
 
 
