@@ -114,10 +114,10 @@ def saturated_line(path, heights, *, critical=None, cov_ref=None):
     return _Line(a, b), edges
 
 
-def outer_loop(path, i=None, z=3.0):
-    """The adaptive outer loop's phase margin below the saturation (scenario's P, cov*, window; I or ``i``)."""
+def _outer_setup(path, z=3.0) -> dict:
+    """The keywords of :func:`~pyco.analysis.saturation.outer_loop_margin` but ``p`` and ``i``."""
     from .. import scenario as sc
-    from ..analysis.saturation import growth_slope, outer_loop_margin
+    from ..analysis.saturation import growth_slope
     from ..analysis.velocity import linearize_fmu
     from ..scenario.load import resolve_fmu
 
@@ -127,16 +127,23 @@ def outer_loop(path, i=None, z=3.0):
     A, B, _ = linearize_fmu(z, 0.0, fmu=resolve_fmu(scn), parameters=params)
     kw = {"period": loop["period"], "delay": loop["delay"], "filter_tau": loop["filter_tau"], "plant": (A, B)}
     (crit,) = _critical(path, [z])
-    slope = growth_slope(z, crit.gain, **kw)
-    return outer_loop_margin(
-        p=scn.adaptive.p,
-        i=scn.adaptive.i if i is None else i,
-        cov_ref=scn.adaptive.cov_ref,
-        period=loop["period"],
-        lag=crit.lag,
-        window=scn.covariance.window,
-        sigma_slope=slope,
-    )
+    return {
+        "cov_ref": scn.adaptive.cov_ref,
+        "period": loop["period"],
+        "lag": crit.lag,
+        "window": scn.covariance.window,
+        "sigma_slope": growth_slope(z, crit.gain, **kw),
+    }
+
+
+def outer_loop(path, i=None, p=None, z=3.0):
+    """The adaptive outer loop's phase margin below the saturation (the scenario's P, I, cov*, window;
+    or ``p``, ``i``)."""
+    from .. import scenario as sc
+    from ..analysis.saturation import outer_loop_margin
+
+    ad = sc.load(path).adaptive
+    return outer_loop_margin(p=ad.p if p is None else p, i=ad.i if i is None else i, **_outer_setup(path, z))
 
 
 def _heights(ctx, full, quick):
@@ -243,7 +250,13 @@ def _published_law(ctx: Context, path, heights) -> list[str]:
     rows = res["rows"]
     bad = [r for r in rows if r.get("stop_reason") != "converged"]
     ok = [r for r in rows if r.get("stop_reason") == "converged"]
+    from ..analysis.saturation import outer_loop_margin
+
     ours, theirs = outer_loop(path), outer_loop(path, i=i_paper)
+    setup = _outer_setup(path)
+    best = max(
+        ((p, outer_loop_margin(p=p, i=i_paper, **setup).margin) for p in np.arange(0.5, 15.0, 0.1)), key=lambda x: x[1]
+    )
     text = (
         f"Why the hover needs I = {scn.adaptive.i:g} instead of the paper's {i_paper:g} (P = {scn.adaptive.p:g}, "
         f"cov* = {scn.adaptive.cov_ref:g}): with the paper's I, {len(ok)} of {len(rows)} hovers converge"
@@ -264,9 +277,16 @@ def _published_law(ctx: Context, path, heights) -> list[str]:
         f". Below the saturation the oscillation's amplitude integrates the gain's excess over K*, and the law "
         f"integrates the covariance error: the linearized outer loop (pyco.analysis.saturation) has a phase "
         f"margin of {theirs.margin:.1f} deg at I = {i_paper:g} (crossover period {theirs.period:.1f} s) and "
-        f"{ours.margin:.1f} deg at I = {scn.adaptive.i:g} (period {ours.period:.1f} s). Above the saturation "
-        "the amplitude follows the gain (a limit cycle) and the paper's I converges."
+        f"{ours.margin:.1f} deg at I = {scn.adaptive.i:g} (period {ours.period:.1f} s); at I = {i_paper:g} no P "
+        f"makes it positive (at best {best[1]:.1f} deg, P = {best[0]:.1f})."
     )
+    if ok:
+        r = [e.ratio for e in saturated_line(path, [float(x["plant.parameters.z0"]) for x in ok])[1]]
+        text += (
+            f" From z0 = {_z0s(ok)} m the set point's command is {min(r):.2f}-{max(r):.2f} of the limit (describing "
+            "function): near or beyond the limit the saturation bounds the oscillation's swings, its amplitude "
+            "follows the gain, and the paper's I converges."
+        )
     return [text]
 
 
@@ -451,6 +471,15 @@ def robot_intercept(ctx: Context) -> dict:
             f"z = {d['linear'][0]:.3f} K {d['linear'][1]:+.2f} -- the vehicle's dynamics do not depend on the "
             "height, so K* stays proportional to z and the intercept 0 -- and with the saturation's describing "
             + (f"function z = {sa:.3f} K {sb:+.2f}." if sa is not None else "function no line.")
+        )
+    moved = [(h, s, f) for h, s, f in table if f.get("b") is not None]
+    if moved and b0 is not None:
+        h, s, f = max(moved, key=lambda x: x[2]["b"] - b0)
+        near = [x for x in moved if abs(x[2]["b"] - p["fit"][1]) <= 0.3]
+        findings.append(
+            f"Of the simulated hypotheses, {h} ({s}) raises the intercept most, by {f['b'] - b0:+.2f} m to "
+            f"{f['b']:+.2f} m, with the slope at {f['a']:.3f} against the paper's {p['fit'][0]:g}; "
+            f"{len(near)} of {len(moved)} come within 0.3 m of the paper's {p['fit'][1]:+.1f} m."
         )
     if base.get("a") is not None:
         findings.append(
