@@ -33,6 +33,7 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     if d.get("paper_fit"):
         _line(ax, xs, {"a": d["paper_fit"][0], "b": d["paper_fit"][1]}, "g:", "paper")
     _line(ax, xs, d.get("predicted"), "r-.", "analysis of this loop")
+    _line(ax, xs, d.get("saturated"), "m-", "with the saturation (describing function)")
     ax.set_xlabel(d["xlabel"])
     ax.set_ylabel(d["ylabel"])
     ax.set_title(title, fontsize=9)
@@ -129,12 +130,43 @@ def _estimates(out, name, d, title):
     return [f"{name}.png"]
 
 
+def _hypotheses(out, name, d, title):
+    """Converged (K, z) and the fit of each hypothesis' sweep, beside the paper's line."""
+    plt, fig, axes = _figure(1, height=4.5)
+    ax = axes[0]
+    top = max([max(f["_points"][0], default=0.0) for _, f in d["series"]] + [1.0]) * 1.1
+    xs = np.linspace(0.0, top, 50)
+    for k, (label, fit) in enumerate(d["series"]):
+        colour = f"C{k % 10}"
+        K, Z = fit["_points"]
+        ax.plot(K, Z, "o", ms=3, color=colour)
+        if fit.get("a") is not None:
+            ax.plot(
+                xs,
+                fit["a"] * xs + fit["b"],
+                "-",
+                color=colour,
+                lw=0.9,
+                label=f"{label}: z = {fit['a']:.3f} K {fit['b']:+.2f}",
+            )
+    _line(ax, xs, {"a": d["paper_fit"][0], "b": d["paper_fit"][1]}, "k:", "paper")
+    ax.set_xlabel("gain K at convergence [m]")
+    ax.set_ylabel("height z [m]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    save_figure(fig, out / f"{name}.png")
+    return [f"{name}.png"]
+
+
 DRAW = {
     "perfect_landing_thrust": _perfect_landing,
     "root_locus": _root_locus,
     "fixed_gain_landing": _fixed_gain,
     "edge_landing": _edge_landing,
     "thrust_vs_stability": _estimates,
+    "robot_intercept": _hypotheses,
 }
 
 

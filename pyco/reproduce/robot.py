@@ -340,16 +340,19 @@ INTERCEPT_SEEDS = [1, 2]
 
 
 def _fit_rows(rows, scale=1.0) -> dict:
+    """The fit z = a K + b over the converged rows (K reported as the gain over ``scale``), with its points."""
     ok = [r for r in rows if r.get("stop_reason") == "converged"]
-    fit = enough(
-        linear_fit(
-            np.array([float(r["converged_gain"]) / scale for r in ok]),
-            np.array([float(r["converged_height"]) for r in ok]),
-        )
-    )
+    K = np.array([float(r["converged_gain"]) / scale for r in ok])
+    Z = np.array([float(r["converged_height"]) for r in ok])
+    fit = enough(linear_fit(K, Z))
     fit["converged"] = len(ok)
     fit["runs"] = len(rows)
+    fit["_points"] = (K.tolist(), Z.tolist())
     return fit
+
+
+def _public(fit) -> dict:
+    return {k: v for k, v in fit.items() if not k.startswith("_")}
 
 
 def _div_scale_overrides(scn, c) -> list[str]:
@@ -494,8 +497,12 @@ def robot_intercept(ctx: Context) -> dict:
         "comparisons": comps,
         "findings": findings,
         "failed": [],
-        "fits": {f"{h}: {s}": f for h, s, f in table} | {"hover as it is": base},
+        "fits": {f"{h}: {s}": _public(f) for h, s, f in table} | {"hover as it is": _public(base)},
         "settings": _settings(path),
+        "_data": {
+            "series": [("hover as it is", base)] + [(f"{h}: {s}", f) for h, s, f in table],
+            "paper_fit": p["fit"],
+        },
         "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in heights)} m; `{seeds}`.",
     }
 
