@@ -5,7 +5,8 @@ References written here: the fundamental of a saturated sine by numerical quadra
 continuous loop with a second-order vehicle solved by brentq, the outer loop's Nyquist value
 evaluated as a complex number, and co-simulations of the VelocityQuadrotor FMU through the
 scenario layer (a fixed gain beyond K*: the saturated limit cycle; the paper's adaptive hover
-from 2 m with the published I and with the scenario's).
+from 2 m with the published I and with the scenario's), and FMPy alone for the onboard loop's
+optional integral gain against its transfer function.
 """
 
 from __future__ import annotations
@@ -170,3 +171,32 @@ def test_published_i_hunts_at_2m_with_the_outer_loops_period_and_ours_converges(
     assert predicted.margin < 0
     assert hunt["period"] == pytest.approx(predicted.period, rel=0.25)
     assert hunt["gain_state"][1] / hunt["gain_state"][0] > 1.3  # a swing, not a settled gain
+
+
+def test_fmu_integral_gain_gives_the_second_order_response(tmp_path):
+    """VelocityQuadrotor with vz_integral_gain = k_i (FMPy, no pyco code in the loop) against the
+    transfer function (s/tau + k_i)/(s^2 + s/tau + k_i) of a 0.3 m/s command step; k_i = 0 is
+    the first-order response."""
+    import fmpy
+    from scipy import signal
+
+    from pyco.export import default_fmu_path
+
+    path = str(default_fmu_path("VelocityQuadrotor", 2))
+    t_in = np.array([(0.0, 0.3), (10.0, 0.3)], dtype=[("time", float), ("vz_cmd", float)])
+    for ki in (0.0, 4.0):
+        res = fmpy.simulate_fmu(
+            path,
+            start_values={"vz_integral_gain": ki, "z0": 5.0, "C_D": 0.0},  # no drag: the pure loop
+            input=t_in,
+            output=["vz"],
+            stop_time=8.0,
+            output_interval=0.01,
+            fmi_type="ModelExchange",
+        )
+        t = res["time"]
+        num, den = ([1 / TAU, ki], [1, 1 / TAU, ki]) if ki else ([1.0], [TAU, 1.0])
+        _, ref = signal.step((num, den), T=t)
+        np.testing.assert_allclose(res["vz"], 0.3 * ref, atol=2e-4)
+        if ki:
+            assert res["vz"].max() > 0.3 * 1.1  # it overshoots

@@ -11,6 +11,7 @@ model VelocityQuadrotor "Velocity-commanded vertical quadrotor: the AR drone's o
   parameter Real efficiency_slope(unit="s/m") = 0 "Propeller efficiency slope b";
   parameter Real efficiency_offset(unit="N.s/m") = 0 "Propeller efficiency offset c";
   parameter Real tau(unit="s") = 0.3 "Time constant of the onboard vertical velocity loop, tau dvz/dt = vz_cmd - vz (an assumption, see the documentation)";
+  parameter Real vz_integral_gain(unit="1/s2") = 0 "Integral gain k_i of the onboard velocity loop (0: proportional, the first-order response; > 0: second order with overshoot)";
   parameter Real vz_cmd_max(unit="m/s") = 0.75 "Saturation of the vertical velocity command, |vz_cmd| <= vz_cmd_max (the paper's 0.75 m/s)";
   parameter Real thrust_min(unit="N") = 0 "Smallest rotor thrust (the rotors do not reverse)";
   parameter Real thrust_max(unit="N") = 8.2 "Largest rotor thrust (about twice the weight m g of the default mass)";
@@ -28,7 +29,7 @@ model VelocityQuadrotor "Velocity-commanded vertical quadrotor: the AR drone's o
   Blocks.Wind wind(mean=wind_mean, amplitude=gust_amplitude, frequency=gust_frequency) "Vertical wind with gust";
   Blocks.Drag drag(density=rho, drag_coefficient=C_D, area=A) "Vertical aerodynamic drag";
   Blocks.PropellerEfficiency propeller(slope=efficiency_slope, offset=efficiency_offset) "Propeller efficiency loss";
-  Blocks.VelocityLoop onboard(mass=m, gravity=g, time_constant=tau, v_cmd_max=vz_cmd_max, force_min=thrust_min, force_max=thrust_max) "Onboard vertical velocity loop";
+  Blocks.VelocityLoop onboard(mass=m, gravity=g, time_constant=tau, integral_gain=vz_integral_gain, v_cmd_max=vz_cmd_max, force_min=thrust_min, force_max=thrust_max) "Onboard vertical velocity loop";
 equation
   onboard.v_cmd = vz_cmd;
   onboard.v = axis.v;
@@ -61,7 +62,11 @@ m der(vz)        = thrust_effective + f_D - m g,     der(z) = vz
 sin(gust_frequency time)</code> and <code>f_D = 1/2 rho C_D A v_air |v_air|</code>, the same
 blocks as <code>VerticalQuadrotor</code>. Without drag, losses and active limits the
 velocity follows <code>tau der(vz) = vz_cmd - vz</code>; drag leaves a steady velocity
-error of <code>tau f_D/m</code> (the onboard loop is proportional only).</p>
+error of <code>tau f_D/m</code> (the onboard loop is proportional only). With
+<code>vz_integral_gain = k_i &gt; 0</code> (default 0) the onboard loop adds
+<code>m k_i int(vz_cmd_limited - vz) dt</code> to the thrust: a proportional-integral loop whose
+response <code>(s/tau + k_i)/(s^2 + s/tau + k_i)</code> overshoots, used to test whether an
+onboard loop that overshoots changes the height-gain line.</p>
 <p><b>Choices.</b> <code>m = 0.42 kg</code> is the AR drone 2.0 with its indoor hull.
 <code>tau = 0.3 s</code> is an assumption, not a measured value: the onboard loop must be
 much faster than the offboard loop it serves (whose delay is 1-1.5 s) and cannot be much

@@ -67,6 +67,7 @@ __all__ = [
     "outer_loop_margin",
     "sampled_critical_gain",
     "saturated_edge_gain",
+    "step_overshoot",
     "vehicle_matrices",
 ]
 
@@ -175,23 +176,44 @@ def outer_loop_margin(*, p: float, i: float, cov_ref: float, period: float, lag:
     return OuterLoop(frequency=wc, margin=pm)
 
 
-def vehicle_matrices(*, tau: float, thrust_lag: float = 0.0):
+def vehicle_matrices(*, tau: float, thrust_lag: float = 0.0, integral_gain: float = 0.0):
     """Continuous ``(A, B, C1)`` of the onboard velocity loop in hover, ``C1`` the observation times z.
 
-    ``thrust_lag = 0``: the first-order loop of ``VelocityQuadrotor``, state ``[v]``,
-    ``tau dv/dt = v_cmd - v``.  ``thrust_lag > 0``: the acceleration follows the loop's
-    demand ``(v_cmd - v) / tau`` with its own lag (rotors, the thrust estimate), state
-    ``[v, a]``: ``v / v_cmd = 1 / (tau thrust_lag s^2 + tau s + 1)``, a second-order loop
-    with damping ``zeta = sqrt(tau / thrust_lag) / 2`` that overshoots when ``zeta < 1``.
+    ``thrust_lag = integral_gain = 0``: the first-order loop of ``VelocityQuadrotor``, state
+    ``[v]``, ``tau dv/dt = v_cmd - v``.  ``thrust_lag > 0``: the acceleration follows the
+    loop's demand ``(v_cmd - v) / tau`` with its own lag (rotors, the thrust estimate), state
+    ``[v, a]``: ``v / v_cmd = 1 / (tau thrust_lag s^2 + tau s + 1)``, damping
+    ``zeta = sqrt(tau / thrust_lag) / 2``.  ``integral_gain = k_i > 0``: the proportional-integral
+    loop of ``VelocityQuadrotor`` with ``vz_integral_gain = k_i``, state ``[v, xi]``
+    (``xi`` the integral of ``v_cmd - v``): ``v / v_cmd = (s / tau + k_i) / (s^2 + s / tau + k_i)``.
+    Both overshoot a step.
     """
     if not tau > 0:
         raise ValueError(f"tau must be > 0 s, got {tau!r}")
-    if thrust_lag == 0:
-        return np.array([[-1.0 / tau]]), np.array([1.0 / tau]), np.array([1.0])
-    if not thrust_lag > 0:
-        raise ValueError(f"thrust_lag must be >= 0 s, got {thrust_lag!r}")
-    A = np.array([[0.0, 1.0], [-1.0 / (tau * thrust_lag), -1.0 / thrust_lag]])
-    return A, np.array([0.0, 1.0 / (tau * thrust_lag)]), np.array([1.0, 0.0])
+    if not (thrust_lag >= 0 and integral_gain >= 0):
+        raise ValueError(f"thrust_lag and integral_gain must be >= 0, got {thrust_lag!r}, {integral_gain!r}")
+    if thrust_lag > 0 and integral_gain > 0:
+        raise ValueError("give a thrust lag or an integral gain, not both")
+    if thrust_lag > 0:
+        A = np.array([[0.0, 1.0], [-1.0 / (tau * thrust_lag), -1.0 / thrust_lag]])
+        return A, np.array([0.0, 1.0 / (tau * thrust_lag)]), np.array([1.0, 0.0])
+    if integral_gain > 0:
+        A = np.array([[-1.0 / tau, integral_gain], [-1.0, 0.0]])
+        return A, np.array([1.0 / tau, 1.0]), np.array([1.0, 0.0])
+    return np.array([[-1.0 / tau]]), np.array([1.0 / tau]), np.array([1.0])
+
+
+def step_overshoot(A, B, C1, *, horizon: float = 20.0) -> float:
+    """Largest relative overshoot of ``C1 x`` after a unit step of the command (exact ZOH steps of 1 ms)."""
+    from .lti import discretize_zoh
+
+    Phi, Gamma = discretize_zoh(np.asarray(A, float), np.reshape(np.asarray(B, float), (-1, 1)), 1e-3)
+    x = np.zeros(Phi.shape[0])
+    peak = 0.0
+    for _ in range(int(horizon / 1e-3)):
+        x = Phi @ x + Gamma.ravel()
+        peak = max(peak, float(np.asarray(C1) @ x))
+    return peak - 1.0
 
 
 def sampled_critical_gain(z: float, A, B, C1, *, period: float, lag: int):

@@ -300,7 +300,9 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
     FMI 2.0 Model Exchange through FMPy: the trim command makes ``der(vz)`` vanish
     (Newton), then central differences of ``fmi2GetDerivatives`` in the states and
     the input ``vz_cmd``.  ``parameters`` are FMU parameter values (default: the
-    FMU's, with gusts and propeller losses as given).
+    FMU's, with gusts and propeller losses as given).  Other states (the onboard loop's
+    error integral) are held at 0: ``(A, B)`` is the ``[z, vz]`` block, the whole plant
+    while ``vz_integral_gain = 0``.
     """
     import shutil
 
@@ -330,7 +332,7 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
         nx = len(order)
 
         def f(x, u):
-            m.setContinuousStates((fmpy.fmi2.fmi2Real * nx)(*[x[n] for n in order]), nx)
+            m.setContinuousStates((fmpy.fmi2.fmi2Real * nx)(*[x.get(n, 0.0) for n in order]), nx)
             m.setReal([vrs["vz_cmd"]], [u])
             d = (fmpy.fmi2.fmi2Real * nx)()
             m.getDerivatives(d, nx)

@@ -328,10 +328,12 @@ def robot_hover(ctx: Context) -> dict:
     return rec
 
 
-#: the intercept's hypotheses (robot_intercept): divergence scale factors, thrust lags (s),
-#: exponents of a height-dependent camera noise and its level at 3 m (1/s), sonar offsets (m)
+#: the intercept's hypotheses (robot_intercept): divergence scale factors, thrust lags (s) and
+#: integral gains (1/s^2) of the onboard loop, exponents of a height-dependent camera noise and
+#: its level at 3 m (1/s), the sonar's scale error
 DIV_SCALES = (0.8, 1.25)
 THRUST_LAGS = (0.1, 0.3)
+INTEGRAL_GAINS = (2.0, 4.0)
 NOISE_EXPONENTS = (-1.0, 0.0, 1.0)
 NOISE_AT_3M = 0.03
 SONAR_SCALE = 0.02
@@ -374,16 +376,16 @@ def _div_scale_overrides(scn, c) -> list[str]:
     ]
 
 
-def _lagged_line(path, heights, thrust_lag):
-    """Linear and saturated lines of the loop with a second-order onboard loop (analysis only)."""
+def _vehicle_line(path, heights, **vehicle) -> dict:
+    """Linear and saturated lines of the loop with another onboard loop (``vehicle_matrices`` keywords)."""
     from .. import scenario as sc
-    from ..analysis.saturation import sampled_critical_gain, saturated_edge_gain, vehicle_matrices
+    from ..analysis.saturation import sampled_critical_gain, saturated_edge_gain, step_overshoot, vehicle_matrices
     from ..analysis.velocity import lag_samples
 
     scn = sc.load(path)
     loop = _loop(path)
     n = lag_samples(loop["delay"], loop["period"])
-    A, B, C = vehicle_matrices(tau=loop["tau"], thrust_lag=thrust_lag)
+    A, B, C = vehicle_matrices(tau=loop["tau"], **vehicle)
     ks, edges = [], []
     for z in heights:
         k, w = sampled_critical_gain(z, A, B, C, period=loop["period"], lag=n)
@@ -402,13 +404,21 @@ def _lagged_line(path, heights, thrust_lag):
     lin = np.polyfit(ks, heights, 1)
     ok = [e for e in edges if e.reachable]
     sat = np.polyfit([e.gain for e in ok], [e.z for e in ok], 1) if len(ok) >= 2 else (None, None)
-    zeta = 0.5 * math.sqrt(loop["tau"] / thrust_lag)
     return {
         "linear": (float(lin[0]), float(lin[1])),
         "saturated": tuple(sat),
-        "zeta": zeta,
-        "overshoot": math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) if zeta < 1 else 0.0,
+        "overshoot": step_overshoot(A, B, C),
     }
+
+
+def _vehicle_sentence(what, d) -> str:
+    sa, sb = d["saturated"]
+    return (
+        f"{what} (step overshoot {d['overshoot']:.0%}), by the analysis: linear z = {d['linear'][0]:.3f} K "
+        f"{d['linear'][1]:+.2f} (the vehicle's dynamics do not depend on the height, so K* stays proportional to "
+        "z and the intercept 0), with the saturation's describing function "
+        + (f"z = {sa:.3f} K {sb:+.2f}." if sa is not None else "no line.")
+    )
 
 
 def robot_intercept(ctx: Context) -> dict:
@@ -427,6 +437,11 @@ def robot_intercept(ctx: Context) -> dict:
     for c in DIV_SCALES:
         res = ctx.sweep(f"robot_intercept_scale_{c:g}", path, overrides=[*grid, *_div_scale_overrides(scn, c)])
         table.append(("divergence scale (div_factor)", f"theta_hat = {c:g} theta", _fit_rows(res["rows"], c)))
+    for ki in INTEGRAL_GAINS:
+        res = ctx.sweep(
+            f"robot_intercept_pi_{ki:g}", path, overrides=[*grid, f"plant.parameters.vz_integral_gain={ki!r}"]
+        )
+        table.append(("onboard loop that overshoots (PI)", f"vz_integral_gain = {ki:g} 1/s^2", _fit_rows(res["rows"])))
     for alpha in NOISE_EXPONENTS:
         rows = []
         for z in heights:
@@ -466,14 +481,18 @@ def robot_intercept(ctx: Context) -> dict:
                 f"z = {line.slope * c:.3f} K {line.intercept:+.2f}."
             )
     for lag in THRUST_LAGS:
-        d = _lagged_line(path, heights, lag)
-        sa, sb = d["saturated"]
         findings.append(
-            f"Second-order onboard loop (analysis; the FMU's loop is first order): with a thrust lag of {lag:g} s "
-            f"(damping {d['zeta']:.2f}, step overshoot {d['overshoot']:.0%}) the linear analysis gives "
-            f"z = {d['linear'][0]:.3f} K {d['linear'][1]:+.2f} -- the vehicle's dynamics do not depend on the "
-            "height, so K* stays proportional to z and the intercept 0 -- and with the saturation's describing "
-            + (f"function z = {sa:.3f} K {sb:+.2f}." if sa is not None else "function no line.")
+            _vehicle_sentence(
+                f"A thrust lag of {lag:g} s behind the onboard loop (not in the FMU)",
+                _vehicle_line(path, heights, thrust_lag=lag),
+            )
+        )
+    for ki in INTEGRAL_GAINS:
+        findings.append(
+            _vehicle_sentence(
+                f"A proportional-integral onboard loop, k_i = {ki:g} 1/s^2 (simulated above)",
+                _vehicle_line(path, heights, integral_gain=ki),
+            )
         )
     moved = [(h, s, f) for h, s, f in table if f.get("b") is not None]
     if moved and b0 is not None:
