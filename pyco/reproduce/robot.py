@@ -233,6 +233,11 @@ def _hunting(ts) -> dict:
     }
 
 
+def _span(values, spec) -> str:
+    lo, hi = format(min(values), spec), format(max(values), spec)
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
 def _z0s(rows) -> str:
     return ", ".join(format(float(r["plant.parameters.z0"]), "g") for r in rows)
 
@@ -271,7 +276,7 @@ def _published_law(ctx: Context, path, heights) -> list[str]:
             f"; from z0 = {_z0s(bad)} m the gain hunts: over the "
             f"last half of each run K' swings by up to a factor {1 / lo_g:.2f} and cov between "
             f"{min(h['cov'][0] for h in hunts):.3f} and {max(h['cov'][1] for h in hunts):.3f} (5th-95th percentile)"
-            + (f", with a period of {min(periods):.1f}-{max(periods):.1f} s" if periods else "")
+            + (f", with a period of {_span(periods, '.1f')} s" if periods else "")
         )
     text += (
         f". Below the saturation the oscillation's amplitude integrates the gain's excess over K*, and the law "
@@ -283,7 +288,7 @@ def _published_law(ctx: Context, path, heights) -> list[str]:
     if ok:
         r = [e.ratio for e in saturated_line(path, [float(x["plant.parameters.z0"]) for x in ok])[1]]
         text += (
-            f" From z0 = {_z0s(ok)} m the set point's command is {min(r):.2f}-{max(r):.2f} of the limit (describing "
+            f" From z0 = {_z0s(ok)} m the set point's command is {_span(r, '.2f')} of the limit (describing "
             "function): near or beyond the limit the saturation bounds the oscillation's swings, its amplitude "
             "follows the gain, and the paper's I converges."
         )
@@ -323,7 +328,8 @@ def robot_hover(ctx: Context) -> dict:
         errors=("median_ae", "mae"),
     )
     path = PAPER / "robot_hover.toml"
-    rec["findings"] += _published_law(ctx, path, heights)
+    # quick: the lowest and the highest height (one that hunts, one that converges)
+    rec["findings"] += _published_law(ctx, path, [heights[0], heights[-1]] if ctx.quick else heights)
     rec["findings"].append(_velocity_or_delay(path))
     return rec
 
@@ -442,7 +448,7 @@ def robot_intercept(ctx: Context) -> dict:
             f"robot_intercept_pi_{ki:g}", path, overrides=[*grid, f"plant.parameters.vz_integral_gain={ki!r}"]
         )
         table.append(("onboard loop that overshoots (PI)", f"vz_integral_gain = {ki:g} 1/s^2", _fit_rows(res["rows"])))
-    for alpha in NOISE_EXPONENTS:
+    for alpha in NOISE_EXPONENTS[::2] if ctx.quick else NOISE_EXPONENTS:
         rows = []
         for z in heights:
             sigma = NOISE_AT_3M * (z / 3.0) ** alpha
