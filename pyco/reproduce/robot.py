@@ -182,6 +182,21 @@ def _robot_hover(ctx: Context, name: str, paper_key: str, title: str, full, quic
         rec["comparisons"].append(compare(names[e], fit.get(e), p[e], "m"))
     sat, edges = saturated_line(path, heights, critical=crit)
     rec["findings"] += _saturation_findings(path, sat, edges, pred)
+    by_z0 = {e.z: e for e in edges}
+    pairs = [
+        (float(r["plant.parameters.z0"]), float(r["converged_gain"]))
+        for r in rec["_data"]["rows"]
+        if float(r["plant.parameters.z0"]) in by_z0
+    ]
+    if pairs:
+        rec["findings"].append(
+            "Converged gain over the linear K* of the starting height, ours against the describing function: "
+            + "; ".join(
+                f"{z:g} m: {k / by_z0[z].critical:.3f} ({by_z0[z].gain / by_z0[z].critical:.3f})"
+                for z, k in sorted(pairs)
+            )
+            + "."
+        )
     if sat is not None:
         rec["comparisons"] += compare_fit(
             "ours against the saturated loop (describing function)",
@@ -343,6 +358,7 @@ INTEGRAL_GAINS = (2.0, 4.0)
 NOISE_EXPONENTS = (-1.0, 0.0, 1.0)
 NOISE_AT_3M = 0.03
 SONAR_SCALE = 0.02
+AIR_TEMPERATURE = 293.15  # K, for the sonar's scale error
 #: seeds of each hypothesis' sweep (the hover's own sweep has one)
 INTERCEPT_SEEDS = [1, 2]
 
@@ -513,7 +529,8 @@ def robot_intercept(ctx: Context) -> dict:
         findings.append(
             f"Sonar against true height: a sonar reading z + d moves the intercept by d and leaves the slope; the "
             f"paper's {p['fit'][1]:+.1f} m would need d = {p['fit'][1] - base['b']:+.2f} m over ours. A scale error "
-            f"of {SONAR_SCALE:.0%} (the speed of sound over about 12 K of air temperature) moves the intercept by "
+            f"of {SONAR_SCALE:.0%} (the speed of sound, proportional to the root of the air temperature, over "
+            f"{2 * SONAR_SCALE * AIR_TEMPERATURE:.0f} K at {AIR_TEMPERATURE:g} K) moves the intercept by "
             f"{SONAR_SCALE * base['b']:+.3f} m."
         )
     return {
