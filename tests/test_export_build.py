@@ -185,7 +185,7 @@ def test_unknown_model_is_named(tmp_path):
 def test_construct_outside_the_subset_is_named(package_copy, tmp_path):
     drag = package_copy / "QuadrotorOF" / "Blocks" / "Drag.mo"
     text = drag.read_text()
-    drag.write_text(text.replace("*abs(v_air);", "*noEvent(abs(v_air));"))
+    drag.write_text(text.replace("*speed;", "*noEvent(speed);"))
     n = next(i for i, line in enumerate(drag.read_text().splitlines(), 1) if "noEvent" in line)
     out = tmp_path / "out"
     out.mkdir()

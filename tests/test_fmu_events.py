@@ -1,10 +1,11 @@
-"""Events at the thrust clip ``thrust_effective = max(thrust_available, 0)``.
+"""Events at the plant's kinks: the thrust clip ``thrust_effective = max(thrust_available, 0)``
+and the drag's air speed ``|v_air| = 2 max(v_air, 0) - v_air``.
 
 The reference is written here from the paper's equations and integrated by
-scipy (DOP853, rtol = atol = 1e-13) piecewise: on each branch of the clip
-with the clip's argument as terminal ``events=`` function, restarted on the
-other branch at each root, and at each communication point (the thrust is
-held over a step).  It never calls the FMU.
+scipy (DOP853, rtol = atol = 1e-13) piecewise: on each branch of the clip and
+of the sign of v_air, with the clip's argument and v_air as terminal ``events=``
+functions, restarted on the other branch at each root, and at each
+communication point (the thrust is held over a step).  It never calls the FMU.
 
 The run is a velocity-hold loop through gusts strong enough to clip the
 thrust again and again: the master computes ``thrust = m (g - K vz)`` from
@@ -52,35 +53,42 @@ def thrust_available(t, s, u, p=P):
     return u - p["efficiency_slope"] * va * u - p["efficiency_offset"] * va
 
 
-def rhs(t, s, u, on, p=P):
-    """m dvz/dt = thrust_eff + 1/2 rho C_D A v_air |v_air| - m g on one branch of the clip."""
+def rhs(t, s, u, on, pos, p=P):
+    """m dvz/dt = thrust_eff + 1/2 rho C_D A v_air |v_air| - m g on one branch of each kink:
+    the clip (``on``) and the sign of v_air (``pos``: |v_air| = v_air)."""
     va = v_air(t, s[1], p)
     eff = thrust_available(t, s, u, p) if on else 0.0
-    drag = 0.5 * p["rho"] * p["C_D"] * p["A"] * va * abs(va)
+    drag = 0.5 * p["rho"] * p["C_D"] * p["A"] * va * (va if pos else -va)
     return [s[1], (eff + drag - p["m"] * p["g"]) / p["m"]]
 
 
-def integrate_with_clip(s, t0, t1, u, p=P, t_eval=None):
-    """States at t1 (and at t_eval), switching the branch at each root of the clip."""
+def integrate_with_events(s, t0, t1, u, p=P, t_eval=None):
+    """States at t1 (and at t_eval), restarting on the other branch at each root of the clip's
+    argument and of v_air; returns ``(states, clip transitions, sign changes of v_air, samples)``."""
     on = thrust_available(t0, s, u, p) > 0
-    t, transitions, samples = t0, 0, []
+    pos = v_air(t0, s[1], p) > 0
+    t, clips, signs, samples = t0, 0, 0, []
     while True:
 
-        def event(t, s, u, on, p):
+        def clip(t, s, u, on, pos, p):
             return thrust_available(t, s, u, p)
 
-        event.terminal = True
-        event.direction = -1.0 if on else 1.0
+        def sign(t, s, u, on, pos, p):
+            return v_air(t, s[1], p)
+
+        clip.terminal = sign.terminal = True
+        clip.direction = -1.0 if on else 1.0
+        sign.direction = -1.0 if pos else 1.0
         sel = None if t_eval is None else t_eval[(t_eval >= t) & (t_eval <= t1)]
         sol = solve_ivp(
             rhs,
             (t, t1),
             s,
-            args=(u, on, p),
+            args=(u, on, pos, p),
             method="DOP853",
             rtol=1e-13,
             atol=1e-13,
-            events=event,
+            events=[clip, sign],
             dense_output=t_eval is not None,
         )
         if t_eval is not None:
@@ -89,9 +97,13 @@ def integrate_with_clip(s, t0, t1, u, p=P, t_eval=None):
             t_eval = t_eval[t_eval > end]
         s = sol.y[:, -1]
         if sol.status != 1:
-            return s, transitions, samples
-        transitions += 1
-        on = not on
+            return s, clips, signs, samples
+        if len(sol.t_events[0]):
+            clips += 1
+            on = not on
+        else:
+            signs += 1
+            pos = not pos
         t = sol.t[-1]
 
 
@@ -101,12 +113,13 @@ def control(vz):
 
 def reference_loop():
     s = np.array([P["z0"], P["vz0"]])
-    zs, transitions = [s[0]], 0
+    zs, transitions, signs = [s[0]], 0, 0
     for k in range(int(round(STOP / DT))):
-        s, n, _ = integrate_with_clip(s, k * DT, (k + 1) * DT, control(s[1]))
+        s, n, m, _ = integrate_with_events(s, k * DT, (k + 1) * DT, control(s[1]))
         transitions += n
+        signs += m
         zs.append(s[0])
-    return np.array(zs), transitions
+    return np.array(zs), transitions, signs
 
 
 def fmu_loop(version, tolerance=None):
@@ -147,23 +160,29 @@ def reference():
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_cosimulation_through_the_clip_keeps_its_accuracy(reference, version):
-    z_ref, transitions = reference
+def test_cosimulation_through_the_kinks_keeps_its_accuracy(reference, version):
+    """Through >= 10 clip transitions and >= 10 sign changes of v_air.  With |v_air| integrated
+    across its kink (the FMUs before the drag's event) this run was 8.5e-9 m off the reference;
+    with the branch switched at the root of v_air it is about 4e-12 m."""
+    z_ref, transitions, signs = reference
     assert transitions >= 10
+    assert signs >= 10
     assert z_ref.min() > 5.0  # the loop holds the height: no ground needed
     error = np.max(np.abs(fmu_loop(version) - z_ref))
-    print(f"FMI {version}: {transitions} clip transitions, max |z - z_ref| = {error:.2e} m")
-    assert error < 1e-8
+    print(
+        f"FMI {version}: {transitions} clip transitions, {signs} sign changes of v_air, max |z - z_ref| = {error:.2e} m"
+    )
+    assert error < 1e-9
 
 
 @pytest.mark.parametrize("version", [2, 3])
 def test_event_indicator_is_declared(version):
     md = read_model_description(str(default_fmu_path("VerticalQuadrotor", version)))
-    assert md.numberOfEventIndicators == 1
+    assert md.numberOfEventIndicators == 2
     if version == 3:
-        (indicator,) = md.eventIndicators
-        assert indicator.variable.name == "propeller.thrust_available"
-        assert indicator.variable.causality == "local"
+        names = [e.variable.name for e in md.eventIndicators]
+        assert names == ["propeller.thrust_available", "drag.v_air"]
+        assert all(e.variable.causality == "local" for e in md.eventIndicators)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -180,7 +199,7 @@ def test_model_exchange_handles_the_clip_as_events(version):
         input=np.array([(0.0, u), (6.0, u)], dtype=[("time", float), ("thrust", float)]),
         output=["z", "vz", "propeller.thrust_available"],
     )
-    _, transitions, samples = integrate_with_clip(np.array([P["z0"], P["vz0"]]), 0.0, 6.0, u, t_eval=grid)
+    _, transitions, _, samples = integrate_with_events(np.array([P["z0"], P["vz0"]]), 0.0, 6.0, u, t_eval=grid)
     samples = np.array(samples)
     assert transitions >= 3
     z = np.interp(samples[:, 0], res["time"], res["z"])

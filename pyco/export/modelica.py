@@ -532,7 +532,10 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         )
     ode, n_kinks = event_form(ode)
     alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) if alg_names else None
-    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared)
+    public = {v.name for v in (*param_vars, *input_vars, *state_vars, *der_vars, *output_vars)}
+    indicator_vars = _name_indicators(
+        ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared, public=public
+    )
     param_vars = _excluded_minima(ode, start_fn, param_vars, input_vars)
     result = ExplicitModel(
         name=full_name.split(".")[-1],
@@ -616,10 +619,12 @@ def _sample_points(param_vars, input_vars, n_x, count=4):
         )
 
 
-def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared):
+def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared, public=()):
     """Variables of the event indicators: each is named after the algebraic variable of the
     model it equals (at sample points), e.g. the argument of the clip ``max(thrust_available,
-    0)``, else ``_eventIndicator<k>``."""
+    0)``, else ``_eventIndicator<k>``.  A name of the public interface (``public``: an output
+    such as ``v_air`` equal to ``drag.v_air``) is not taken: the indicator is a variable of its
+    own, named after the component's variable."""
     import numpy as np
 
     if not n_kinks:
@@ -631,7 +636,7 @@ def _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, me
         [np.array(alg_fn(t, x, u, p)).ravel() if alg_fn is not None else np.zeros(0) for t, x, u, p in points]
     )
     order = sorted(
-        range(len(alg_names)),
+        (j for j in range(len(alg_names)) if alg_names[j] not in public),
         key=lambda j: declared.index(alg_names[j]) if alg_names[j] in declared else len(declared) + j,
     )
     result: list[Variable] = []
