@@ -12,9 +12,9 @@ setup(
     + ["pyco.fmus", "pyco.scenarios"],
     package_dir={"pyco.fmus": "fmus", "pyco.scenarios": "scenarios"},
     package_data={
-        "pyco.export": ["c/*.c", "c/*.h"],
+        "pyco.export": ["c/*.c", "c/*.h", "c/part/*.c", "c/part/*.h"],
         "pyco.reproduce": ["paper.toml"],
-        "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu"],
+        "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu", "parts/*.fmu"],
         "pyco.scenarios": ["*.toml", "paper/*.toml", "calibrations/*.json"],
     },
     include_package_data=False,

@@ -42,9 +42,15 @@ def fmu_path(model: str, fmi_version: str | int = 2) -> Path:
     return fmu_dir() / f"fmi{fmi_version}" / f"{model}.fmu"
 
 
+def part_fmu_dir() -> Path:
+    """The folder of the shipped part FMUs (the discrete parts, FMI 2 Co-Simulation)."""
+    return fmu_dir() / "parts"
+
+
 def shipped_fmus() -> list[Path]:
-    """Every shipped FMU, FMI 2 first."""
-    return [p for v in FMI_VERSIONS for p in sorted((fmu_dir() / f"fmi{v}").glob("*.fmu"))]
+    """Every shipped FMU: the plant's, FMI 2 first, then the parts'."""
+    plants = [p for v in FMI_VERSIONS for p in sorted((fmu_dir() / f"fmi{v}").glob("*.fmu"))]
+    return plants + sorted(part_fmu_dir().glob("*.fmu"))
 
 
 def scenario_dir() -> Path:

@@ -37,6 +37,12 @@ def cmd_build(args) -> int:
     built = build_fmus(args.modelica, args.out, args.models or None, progress=print, windows=args.windows)
     models = sorted({b.model for b in built})
     print(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
+    if not args.models:  # the discrete parts too (pyco/export/parts.py), into <out>/parts
+        from ..export.parts import build_parts
+
+        t0 = time.perf_counter()
+        parts = build_parts(Path(args.out) / "parts", progress=print, windows=args.windows)
+        print(f"built {len(parts)} part FMUs in {time.perf_counter() - t0:.2f} s")
     return 0
 
 

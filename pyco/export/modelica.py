@@ -532,9 +532,9 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         )
     ode, n_kinks = event_form(ode)
     alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) if alg_names else None
-    public = {v.name for v in (*param_vars, *input_vars, *state_vars, *der_vars, *output_vars)}
+    public_names = {v.name for v in (*param_vars, *input_vars, *state_vars, *der_vars, *output_vars)}
     indicator_vars = _name_indicators(
-        ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared, public=public
+        ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared, public=public_names
     )
     param_vars = _excluded_minima(ode, start_fn, param_vars, input_vars)
     result = ExplicitModel(

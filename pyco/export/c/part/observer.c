@@ -1,0 +1,54 @@
+/* The ideal observer (pyco/components/observer.py): theta_z = vz / z and, planar,
+ * theta_x = vx / z, each plus Gaussian noise of standard deviation noise_std drawn from
+ * numpy's default_rng(seed) (rng.h: the same numbers as the Python observer).  stamp is the
+ * time the observation was taken. */
+#include "rng.h"
+
+typedef struct {
+    Pcg64 rng;
+} ObserverState;
+
+static int part_check(const PartParams *p, char *why, size_t len) {
+    (void)p;
+    (void)why;
+    (void)len;
+    return 0;
+}
+
+static size_t part_work_size(const PartParams *p) {
+    (void)p;
+    return sizeof(ObserverState);
+}
+
+static void part_reset(const PartParams *p, PartWork *work) {
+    ObserverState *s = (ObserverState *)work->w;
+    pcg64_seed(&s->rng, (uint64_t)P_SEED);
+}
+
+static void part_initial_outputs(const PartParams *p, double *y) {
+    (void)p;
+    y[Y_THETA_Z] = 0.0;
+    y[Y_THETA_X] = 0.0;
+    y[Y_STAMP] = 0.0;
+}
+
+static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
+                     char *why, size_t len) {
+    ObserverState *s = (ObserverState *)work->w;
+    const double z = u[U_Z];
+    double tz, tx = 0.0;
+    if (z == 0.0) {
+        snprintf(why, len, "z = 0: theta = v / z is not defined at the ground");
+        return -1;
+    }
+    tz = u[U_VZ] / z;
+    if (P_NOISE_STD != 0.0) tz += pcg64_normal(&s->rng) * P_NOISE_STD;
+    if (B_PLANAR) {
+        tx = u[U_VX] / z;
+        if (P_NOISE_STD != 0.0) tx += pcg64_normal(&s->rng) * P_NOISE_STD;
+    }
+    y[Y_THETA_Z] = tz;
+    y[Y_THETA_X] = tx;
+    y[Y_STAMP] = t;
+    return 0;
+}

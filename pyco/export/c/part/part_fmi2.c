@@ -1,0 +1,802 @@
+/* pyco part glue: FMI 2.0 Co-Simulation for a self-timed discrete part.
+ *
+ * The part fires at t = offset + k period (k = 0, 1, ...) whatever communication step the
+ * importer uses, as long as the step divides the period, the offset and every input delay:
+ * a doStep from a communication point t_n that is a sample instant calls the algorithm with
+ * the inputs set at t_n (each delayed input with the value it had at t_n - delay, or at the
+ * start time before that), and the new outputs are visible after that doStep, at t_n + h.
+ * Between sample instants the outputs are held (zero-order hold).  A communication step that
+ * does not divide the period, the offset or a delay, or that changes during the run, is
+ * refused (fmi2Error with a logged message).
+ *
+ * The state machine follows the FMI 2.0 standard for Co-Simulation; every call that is not
+ * allowed in the current state, every unknown value reference, every non-finite value and
+ * every parameter outside its range is refused with a logged error.
+ *
+ * One translation unit: it includes the part's algorithm (PART_SOURCE from config.h); every
+ * other function is static, only the FMI functions are exported.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include "fmi2Functions.h"
+#include "part.h"
+#include PART_SOURCE
+
+typedef enum {
+    ST_INSTANTIATED = 1 << 0,
+    ST_INITIALIZATION = 1 << 1,
+    ST_STEP = 1 << 2,
+    ST_TERMINATED = 1 << 3,
+    ST_ERROR = 1 << 4
+} MachineState;
+
+#define ST_ANY (ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP | ST_TERMINATED | ST_ERROR)
+
+#define LOG_ERROR 1u
+#define LOG_WARNING 2u
+#define LOG_CALLS 4u
+#define LOG_ALL (LOG_ERROR | LOG_WARNING | LOG_CALLS)
+
+static const double r_defaults[PART_DIM(NR)] = R_DEFAULTS;
+static const double r_min[PART_DIM(NR)] = R_MIN;
+static const double r_max[PART_DIM(NR)] = R_MAX;
+static const int r_min_excluded[PART_DIM(NR)] = R_MIN_EXCLUDED;
+static const char *const r_names[PART_DIM(NR + NU + NY)] = R_NAMES;
+static const double u_defaults[PART_DIM(NU)] = U_DEFAULTS;
+#if NI > 0
+static const int i_defaults[NI] = I_DEFAULTS;
+static const int i_min[NI] = I_MIN;
+static const int i_max[NI] = I_MAX;
+static const char *const i_names[NI] = I_NAMES;
+#endif
+#if NB > 0
+static const int b_defaults[NB] = B_DEFAULTS;
+static const char *const b_names[NB] = B_NAMES;
+#endif
+
+typedef struct {
+    char *name;
+    fmi2CallbackFunctions cb;
+    int logging_on;
+    unsigned categories;
+    MachineState state;
+    PartParams p;
+    double u[PART_DIM(NU)];
+    double y[PART_DIM(NY)];
+    double start_time;
+    int stop_time_defined;
+    double stop_time;
+    /* the schedule, fixed at the first doStep */
+    double h;
+    long long n;               /* communication steps done */
+    long long period_steps, offset_steps;
+    long long delay_steps[PART_DIM(NU)];
+    size_t ring_offset[PART_DIM(NU)];
+    double first[PART_DIM(NU)];
+    double *ring;              /* the inputs of the last delay_steps + 1 communication points */
+    PartWork work;
+} Part;
+
+/* ---------------------------------------------------------------- logging */
+static void log_message(Part *c, fmi2Status status, const char *category, const char *message) {
+    char escaped[2048];
+    size_t i = 0;
+    if (!c->cb.logger) return;
+    if (status == fmi2OK && !c->logging_on) return;
+    /* many importers print the format without expanding it: double every '%' */
+    for (; *message && i + 2 < sizeof(escaped); message++) {
+        if (*message == '%') escaped[i++] = '%';
+        escaped[i++] = *message;
+    }
+    escaped[i] = '\0';
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-security"
+#endif
+    c->cb.logger(c->cb.componentEnvironment, c->name, status, category, escaped);
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+}
+
+static void logf_status(Part *c, fmi2Status status, const char *category, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+static void logf_status(Part *c, fmi2Status status, const char *category, const char *fmt, ...) {
+    char message[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof(message), fmt, ap);
+    va_end(ap);
+    log_message(c, status, category, message);
+}
+
+#define log_error(c, ...) logf_status((c), fmi2Error, "logStatusError", __VA_ARGS__)
+#define log_call(c, ...) \
+    do { if ((c)->logging_on && ((c)->categories & LOG_CALLS)) \
+        logf_status((c), fmi2OK, "logCalls", __VA_ARGS__); } while (0)
+
+static const char *state_name(MachineState s) {
+    switch (s) {
+    case ST_INSTANTIATED: return "Instantiated";
+    case ST_INITIALIZATION: return "InitializationMode";
+    case ST_STEP: return "StepMode";
+    case ST_TERMINATED: return "Terminated";
+    case ST_ERROR: return "Error";
+    }
+    return "?";
+}
+
+static int allowed(Part *c, const char *function, unsigned states) {
+    if (!c) return 0;
+    if (c->state & states) {
+        log_call(c, "%s", function);
+        return 1;
+    }
+    log_error(c, "%s must not be called in state %s", function, state_name(c->state));
+    return 0;
+}
+
+#define CHECK(c, function, states) \
+    do { if (!(c)) return fmi2Error; \
+         if (!allowed((Part *)(c), function, (states))) return fmi2Error; } while (0)
+
+/* ---------------------------------------------------------------- life cycle */
+static void release_buffers(Part *c) {
+    if (c->ring) c->cb.freeMemory(c->ring);
+    if (c->work.w) c->cb.freeMemory(c->work.w);
+    c->ring = NULL;
+    c->work.w = NULL;
+    c->work.bytes = 0;
+}
+
+static void set_defaults(Part *c) {
+    unsigned k;
+    release_buffers(c);
+    memset(&c->p, 0, sizeof(c->p));
+    for (k = 0; k < NR; k++) c->p.r[k] = r_defaults[k];
+#if NI > 0
+    for (k = 0; k < NI; k++) c->p.i[k] = i_defaults[k];
+#endif
+#if NB > 0
+    for (k = 0; k < NB; k++) c->p.b[k] = b_defaults[k];
+#endif
+    for (k = 0; k < NU; k++) c->u[k] = u_defaults[k];
+    for (k = 0; k < NY; k++) c->y[k] = 0.0;
+    c->start_time = 0.0;
+    c->stop_time_defined = 0;
+    c->stop_time = 0.0;
+    c->h = 0.0;
+    c->n = 0;
+    c->state = ST_INSTANTIATED;
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    unsigned enabled = 0;
+    CHECK(c, "fmi2SetDebugLogging", ST_ANY);
+    if (nCategories == 0) {
+        c->logging_on = loggingOn;
+        c->categories = LOG_ALL;
+        return fmi2OK;
+    }
+    if (!categories) {
+        log_error(c, "fmi2SetDebugLogging: categories must not be NULL");
+        return fmi2Error;
+    }
+    for (k = 0; k < nCategories; k++) {
+        if (!categories[k]) {
+            log_error(c, "fmi2SetDebugLogging: category %u is NULL", (unsigned)k);
+            return fmi2Error;
+        }
+        if (!strcmp(categories[k], "logStatusError")) enabled |= LOG_ERROR;
+        else if (!strcmp(categories[k], "logStatusWarning")) enabled |= LOG_WARNING;
+        else if (!strcmp(categories[k], "logCalls")) enabled |= LOG_CALLS;
+        else if (!strcmp(categories[k], "logAll")) enabled |= LOG_ALL;
+        else {
+            log_error(c, "fmi2SetDebugLogging: unknown log category (see <LogCategories>)");
+            return fmi2Error;
+        }
+    }
+    c->logging_on = loggingOn;
+    c->categories = enabled;
+    return fmi2OK;
+}
+
+static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name, const char *msg) {
+    cb->logger(cb->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError", msg);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                              fmi2Boolean loggingOn) {
+    Part *c;
+    size_t len;
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (!functions || !functions->logger) return NULL;
+    if (!instanceName || !instanceName[0]) {
+        instantiate_error(functions, instanceName,
+                          "fmi2Instantiate: the instance name must not be NULL or empty");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        instantiate_error(functions, instanceName,
+                          "fmi2Instantiate: " PART_NAME " is a Co-Simulation FMU only (a "
+                          "discrete part), fmuType must be fmi2CoSimulation");
+        return NULL;
+    }
+    if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN)) {
+        instantiate_error(functions, instanceName,
+                          "fmi2Instantiate: the GUID does not match the binary's "
+                          INSTANTIATION_TOKEN);
+        return NULL;
+    }
+    if (!functions->allocateMemory || !functions->freeMemory) {
+        instantiate_error(functions, instanceName, "fmi2Instantiate: allocateMemory and "
+                          "freeMemory must be given");
+        return NULL;
+    }
+    c = (Part *)functions->allocateMemory(1, sizeof(Part));
+    if (!c) {
+        instantiate_error(functions, instanceName, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    memset(c, 0, sizeof(*c));
+    len = strlen(instanceName) + 1;
+    c->name = (char *)functions->allocateMemory(len, 1);
+    if (!c->name) {
+        instantiate_error(functions, instanceName, "fmi2Instantiate: out of memory");
+        functions->freeMemory(c);
+        return NULL;
+    }
+    memcpy(c->name, instanceName, len);
+    c->cb = *functions;
+    c->logging_on = loggingOn;
+    c->categories = LOG_ALL;
+    set_defaults(c);
+    log_call(c, "fmi2Instantiate(%s)", instanceName);
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    fmi2CallbackFreeMemory release;
+    if (!c) return;
+    log_call(c, "fmi2FreeInstance");
+    release = c->cb.freeMemory;
+    release_buffers(c);
+    release(c->name);
+    release(c);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
+                               fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    Part *c = (Part *)comp;
+    (void)toleranceDefined;
+    (void)tolerance;  /* a discrete part has no integrator */
+    CHECK(c, "fmi2SetupExperiment", ST_INSTANTIATED);
+    if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
+        log_error(c, "fmi2SetupExperiment: invalid experiment: start time %g, stop time %g",
+                  startTime, stopTime);
+        return fmi2Error;
+    }
+    c->start_time = startTime;
+    c->stop_time_defined = stopTimeDefined;
+    c->stop_time = stopTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2EnterInitializationMode", ST_INSTANTIATED);
+    c->state = ST_INITIALIZATION;
+    return fmi2OK;
+}
+
+/* 0 if the parameters allow a run, else logs why */
+static int check_parameters(Part *c, const char *function) {
+    char why[512];
+    if (part_check(&c->p, why, sizeof(why))) {
+        log_error(c, "%s: %s", function, why);
+        return -1;
+    }
+    return 0;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    size_t n;
+    CHECK(c, "fmi2ExitInitializationMode", ST_INITIALIZATION);
+    if (check_parameters(c, "fmi2ExitInitializationMode")) return fmi2Error;
+    n = part_work_size(&c->p);
+    if (c->work.w) c->cb.freeMemory(c->work.w);
+    c->work.w = c->cb.allocateMemory(n > 0 ? n : 1, 1);
+    if (!c->work.w) {
+        log_error(c, "fmi2ExitInitializationMode: out of memory (%u bytes)", (unsigned)n);
+        return fmi2Error;
+    }
+    c->work.bytes = n;
+    part_reset(&c->p, &c->work);
+    part_initial_outputs(&c->p, c->y);
+    c->n = 0;
+    c->h = 0.0;
+    c->state = ST_STEP;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2Terminate", ST_STEP | ST_ERROR);
+    c->state = ST_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2Reset", ST_ANY);
+    set_defaults(c);
+    return fmi2OK;
+}
+
+/* ---------------------------------------------------------------- values */
+static int check_vrs(Part *c, const char *function, const fmi2ValueReference vr[], size_t nvr,
+                     const void *value, unsigned count) {
+    size_t k;
+    if (nvr > 0 && (!vr || !value)) {
+        log_error(c, "%s: NULL value reference or value array", function);
+        return -1;
+    }
+    for (k = 0; k < nvr; k++) {
+        if (vr[k] >= count) {
+            log_error(c, "%s: unknown value reference %u", function, vr[k]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2GetReal", ST_INITIALIZATION | ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (check_vrs(c, "fmi2GetReal", vr, nvr, value, NR + NU + NY)) return fmi2Error;
+    if (c->state == ST_INITIALIZATION) part_initial_outputs(&c->p, c->y);
+    for (k = 0; k < nvr; k++) {
+        unsigned v = vr[k];
+        value[k] = v < NR ? c->p.r[v] : v < NR + NU ? c->u[v - NR] : c->y[v - NR - NU];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2SetReal", ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP);
+    if (check_vrs(c, "fmi2SetReal", vr, nvr, value, NR + NU + NY)) return fmi2Error;
+    for (k = 0; k < nvr; k++) {
+        unsigned v = vr[k];
+        if (v >= NR + NU) {
+            log_error(c, "fmi2SetReal: %s is an output, it cannot be set", r_names[v]);
+            return fmi2Error;
+        }
+        if (v < NR && !(c->state & (ST_INSTANTIATED | ST_INITIALIZATION))) {
+            log_error(c, "fmi2SetReal: parameter %s (fixed) can only be set before the end of "
+                      "initialization", r_names[v]);
+            return fmi2Error;
+        }
+        if (!isfinite(value[k])) {
+            log_error(c, "fmi2SetReal: non-finite value for %s", r_names[v]);
+            return fmi2Error;
+        }
+        if (v < NR && (value[k] < r_min[v] || (r_min_excluded[v] && value[k] == r_min[v])
+                       || value[k] > r_max[v])) {
+            log_error(c, "fmi2SetReal: %s = %.17g is out of its range [%.17g, %.17g]%s",
+                      r_names[v], value[k], r_min[v], r_max[v],
+                      r_min_excluded[v] ? " (the minimum excluded)" : "");
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; k++) {
+        if (vr[k] < NR) c->p.r[vr[k]] = value[k];
+        else c->u[vr[k] - NR] = value[k];
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2GetInteger", ST_INITIALIZATION | ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (check_vrs(c, "fmi2GetInteger", vr, nvr, value, NI)) return fmi2Error;
+    for (k = 0; k < nvr; k++) value[k] = c->p.i[vr[k]];
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2SetInteger", ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP);
+    if (check_vrs(c, "fmi2SetInteger", vr, nvr, value, NI)) return fmi2Error;
+#if NI > 0
+    for (k = 0; k < nvr; k++) {
+        if (!(c->state & (ST_INSTANTIATED | ST_INITIALIZATION))) {
+            log_error(c, "fmi2SetInteger: parameter %s (fixed) can only be set before the end "
+                      "of initialization", i_names[vr[k]]);
+            return fmi2Error;
+        }
+        if (value[k] < i_min[vr[k]] || value[k] > i_max[vr[k]]) {
+            log_error(c, "fmi2SetInteger: %s = %d is out of its range [%d, %d]", i_names[vr[k]],
+                      (int)value[k], i_min[vr[k]], i_max[vr[k]]);
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; k++) c->p.i[vr[k]] = value[k];
+#else
+    (void)k;
+#endif
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Boolean value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2GetBoolean", ST_INITIALIZATION | ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (check_vrs(c, "fmi2GetBoolean", vr, nvr, value, NB)) return fmi2Error;
+    for (k = 0; k < nvr; k++) value[k] = c->p.b[vr[k]] ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Boolean value[]) {
+    Part *c = (Part *)comp;
+    size_t k;
+    CHECK(c, "fmi2SetBoolean", ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP);
+    if (check_vrs(c, "fmi2SetBoolean", vr, nvr, value, NB)) return fmi2Error;
+#if NB > 0
+    for (k = 0; k < nvr; k++) {
+        if (!(c->state & (ST_INSTANTIATED | ST_INITIALIZATION))) {
+            log_error(c, "fmi2SetBoolean: parameter %s (fixed) can only be set before the end "
+                      "of initialization", b_names[vr[k]]);
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; k++) c->p.b[vr[k]] = value[k] ? 1 : 0;
+#else
+    (void)k;
+#endif
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                         fmi2String value[]) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2GetString", ST_ANY);
+    return check_vrs(c, "fmi2GetString", vr, nvr, value, 0) ? fmi2Error : fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                         const fmi2String value[]) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2SetString", ST_ANY);
+    return check_vrs(c, "fmi2SetString", vr, nvr, value, 0) ? fmi2Error : fmi2OK;
+}
+
+/* ---------------------------------------------------------------- the schedule */
+/* the whole number of steps h in x (s), or -1 if h does not divide x */
+static long long steps_of(double x, double h) {
+    double r = x / h;
+    double k = floor(r + 0.5);
+    if (fabs(r - k) > 1e-9 * (k > 1.0 ? k : 1.0)) return -1;
+    return (long long)k;
+}
+
+/* fix the schedule at the first communication step h; 0 or logs why not */
+static int make_schedule(Part *c, double h) {
+    unsigned k;
+    size_t total = 0;
+    const double period = c->p.r[R_PERIOD], offset = c->p.r[R_OFFSET];
+    c->period_steps = steps_of(period, h);
+    if (c->period_steps < 1) {
+        log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the period "
+                  "%.17g s of %s: use the period divided by a whole number", h, period,
+                  PART_NAME);
+        return -1;
+    }
+    c->offset_steps = steps_of(offset, h);
+    if (c->offset_steps < 0) {
+        log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the offset "
+                  "%.17g s of %s", h, offset, PART_NAME);
+        return -1;
+    }
+    for (k = 0; k < NU; k++) {
+        const double d = c->p.r[R_DELAY0 + k];
+        c->delay_steps[k] = steps_of(d, h);
+        if (c->delay_steps[k] < 0) {
+            log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the delay "
+                      "%s = %.17g s", h, r_names[R_DELAY0 + k], d);
+            return -1;
+        }
+        c->ring_offset[k] = total;
+        if (c->delay_steps[k] > 0) total += (size_t)c->delay_steps[k] + 1;
+    }
+    if (total > 0) {
+        c->ring = (double *)c->cb.allocateMemory(total, sizeof(double));
+        if (!c->ring) {
+            log_error(c, "fmi2DoStep: out of memory (delay lines of %u values)", (unsigned)total);
+            return -1;
+        }
+    }
+    c->h = h;
+    return 0;
+}
+
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Part *c = (Part *)comp;
+    const double h = communicationStepSize;
+    double expected, u[PART_DIM(NU)], y[PART_DIM(NY)];
+    char why[512];
+    unsigned k;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK(c, "fmi2DoStep", ST_STEP);
+    if (!(h > 0.0) || !isfinite(h)) {
+        log_error(c, "fmi2DoStep: invalid communication step size %g", h);
+        return fmi2Error;
+    }
+    if (c->n == 0) {
+        if (make_schedule(c, h)) return fmi2Error;
+    } else if (fabs(h - c->h) > 1e-9 * c->h) {
+        log_error(c, "fmi2DoStep: the communication step changed from %.17g s to %.17g s: a "
+                  "self-timed part needs a fixed step", c->h, h);
+        return fmi2Error;
+    }
+    expected = c->start_time + (double)c->n * c->h;
+    if (!isfinite(currentCommunicationPoint)
+        || fabs(currentCommunicationPoint - expected) > 1e-9 * (fabs(expected) > 1.0 ? fabs(expected) : 1.0)) {
+        log_error(c, "fmi2DoStep: current communication point %.17g differs from the time of "
+                  "the FMU %.17g", currentCommunicationPoint, expected);
+        return fmi2Error;
+    }
+    if (c->stop_time_defined && expected + h > c->stop_time * (1.0 + 1e-12) + 1e-12) {
+        log_error(c, "fmi2DoStep: step to %.17g goes beyond the stop time %.17g", expected + h,
+                  c->stop_time);
+        return fmi2Error;
+    }
+    for (k = 0; k < NU; k++) {
+        const long long d = c->delay_steps[k];
+        u[k] = c->u[k];
+        if (d > 0) {
+            double *ring = c->ring + c->ring_offset[k];
+            ring[c->n % (d + 1)] = c->u[k];
+            if (c->n == 0) c->first[k] = c->u[k];
+            u[k] = c->n >= d ? ring[(c->n - d) % (d + 1)] : c->first[k];
+        }
+    }
+    if (c->n >= c->offset_steps && (c->n - c->offset_steps) % c->period_steps == 0) {
+        const long long fired = (c->n - c->offset_steps) / c->period_steps;
+        const double t = c->start_time + c->p.r[R_OFFSET] + (double)fired * c->p.r[R_PERIOD];
+        if (part_step(&c->p, &c->work, t, u, y, why, sizeof(why))) {
+            log_error(c, "fmi2DoStep at t = %.17g: %s", t, why);
+            c->state = ST_ERROR;
+            return fmi2Error;
+        }
+        for (k = 0; k < NY; k++) {
+            if (!isfinite(y[k])) {
+                log_error(c, "fmi2DoStep at t = %.17g: output %s is not finite (%g)", t,
+                          r_names[NR + NU + k], y[k]);
+                c->state = ST_ERROR;
+                return fmi2Error;
+            }
+        }
+        for (k = 0; k < NY; k++) c->y[k] = y[k];
+    }
+    c->n++;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component comp) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2CancelStep", ST_STEP);
+    log_error(c, "fmi2CancelStep: doStep is synchronous, there is nothing to cancel");
+    return fmi2Error;
+}
+
+/* ---------------------------------------------------------------- not provided */
+static fmi2Status not_provided(fmi2Component comp, const char *function, const char *why) {
+    Part *c = (Part *)comp;
+    CHECK(c, function, ST_ANY);
+    log_error(c, "%s: %s", function, why);
+    return fmi2Error;
+}
+
+#define NO_STATE "FMU states are not provided (canGetAndSetFMUstate=false)"
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    (void)s;
+    return not_provided(c, "fmi2GetFMUstate", NO_STATE);
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
+    (void)s;
+    return not_provided(c, "fmi2SetFMUstate", NO_STATE);
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    (void)s;
+    return not_provided(c, "fmi2FreeFMUstate", NO_STATE);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
+    (void)s;
+    (void)size;
+    return not_provided(c, "fmi2SerializedFMUstateSize", NO_STATE);
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size) {
+    (void)s;
+    (void)b;
+    (void)size;
+    return not_provided(c, "fmi2SerializeFMUstate", NO_STATE);
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t size,
+                                   fmi2FMUstate *s) {
+    (void)s;
+    (void)b;
+    (void)size;
+    return not_provided(c, "fmi2DeSerializeFMUstate", NO_STATE);
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference k[], size_t nk,
+                                        const fmi2Real dk[], fmi2Real du[]) {
+    (void)u; (void)nu; (void)k; (void)nk; (void)dk; (void)du;
+    return not_provided(c, "fmi2GetDirectionalDerivative",
+                        "a discrete part has no directional derivatives "
+                        "(providesDirectionalDerivative=false)");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return not_provided(c, "fmi2SetRealInputDerivatives",
+                        "inputs are sampled at the sample instants (canInterpolateInputs=false)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return not_provided(c, "fmi2GetRealOutputDerivatives",
+                        "outputs are held between samples (maxOutputDerivativeOrder=0)");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2GetStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (!value) {
+        log_error(c, "fmi2GetStatus: value must not be NULL");
+        return fmi2Error;
+    }
+    if (s == fmi2DoStepStatus) {
+        *value = c->state == ST_ERROR ? fmi2Error : fmi2OK;
+        return fmi2OK;
+    }
+    log_error(c, "fmi2GetStatus: status kind %d is not provided", (int)s);
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2GetRealStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (!value) {
+        log_error(c, "fmi2GetRealStatus: value must not be NULL");
+        return fmi2Error;
+    }
+    if (s == fmi2LastSuccessfulTime) {
+        *value = c->start_time + (double)c->n * c->h;
+        return fmi2OK;
+    }
+    log_error(c, "fmi2GetRealStatus: status kind %d is not provided", (int)s);
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value) {
+    Part *c = (Part *)comp;
+    (void)value;
+    CHECK(c, "fmi2GetIntegerStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    log_error(c, "fmi2GetIntegerStatus: status kind %d is not provided", (int)s);
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2GetBooleanStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    if (!value) {
+        log_error(c, "fmi2GetBooleanStatus: value must not be NULL");
+        return fmi2Error;
+    }
+    if (s == fmi2Terminated) {
+        *value = fmi2False;
+        return fmi2OK;
+    }
+    log_error(c, "fmi2GetBooleanStatus: status kind %d is not provided", (int)s);
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value) {
+    Part *c = (Part *)comp;
+    (void)value;
+    CHECK(c, "fmi2GetStringStatus", ST_STEP | ST_TERMINATED | ST_ERROR);
+    log_error(c, "fmi2GetStringStatus: status kind %d is not provided", (int)s);
+    return fmi2Discard;
+}
+
+/* Model Exchange: not this FMU's interface */
+#define NOT_ME "a discrete part is a Co-Simulation FMU only"
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) {
+    return not_provided(c, "fmi2EnterEventMode", NOT_ME);
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e) {
+    (void)e;
+    return not_provided(c, "fmi2NewDiscreteStates", NOT_ME);
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    return not_provided(c, "fmi2EnterContinuousTimeMode", NOT_ME);
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean n, fmi2Boolean *e,
+                                       fmi2Boolean *t) {
+    (void)n; (void)e; (void)t;
+    return not_provided(c, "fmi2CompletedIntegratorStep", NOT_ME);
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+    (void)time;
+    return not_provided(c, "fmi2SetTime", NOT_ME);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    (void)x; (void)nx;
+    return not_provided(c, "fmi2SetContinuousStates", NOT_ME);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
+    (void)dx; (void)nx;
+    return not_provided(c, "fmi2GetDerivatives", NOT_ME);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t ni) {
+    (void)z; (void)ni;
+    return not_provided(c, "fmi2GetEventIndicators", NOT_ME);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    (void)x; (void)nx;
+    return not_provided(c, "fmi2GetContinuousStates", NOT_ME);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    (void)x; (void)nx;
+    return not_provided(c, "fmi2GetNominalsOfContinuousStates", NOT_ME);
+}

@@ -1,0 +1,48 @@
+/* The thrust-based height (pyco/components/estimators.py, van Breugel):
+ *   z_hat = (thrust / m - g) / c^4 with c^2 = -theta_ref; held (valid = 0) while
+ *   c^2 <= min_c2 (hover). */
+
+typedef struct {
+    double z;
+} ThrustEstimatorState;
+
+static int part_check(const PartParams *p, char *why, size_t len) {
+    (void)p;
+    (void)why;
+    (void)len;
+    return 0;
+}
+
+static size_t part_work_size(const PartParams *p) {
+    (void)p;
+    return sizeof(ThrustEstimatorState);
+}
+
+static void part_reset(const PartParams *p, PartWork *work) {
+    (void)p;
+    ((ThrustEstimatorState *)work->w)->z = 0.0;
+}
+
+static void part_initial_outputs(const PartParams *p, double *y) {
+    (void)p;
+    y[Y_Z_HAT] = 0.0;
+    y[Y_VALID] = 0.0;
+}
+
+static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
+                     char *why, size_t len) {
+    ThrustEstimatorState *s = (ThrustEstimatorState *)work->w;
+    const double c2 = -u[U_THETA_REF];
+    (void)t;
+    (void)why;
+    (void)len;
+    if (c2 <= P_MIN_C2) {
+        y[Y_Z_HAT] = s->z;
+        y[Y_VALID] = 0.0;
+        return 0;
+    }
+    s->z = (u[U_THRUST] / P_MASS - P_G) / (c2 * c2);
+    y[Y_Z_HAT] = s->z;
+    y[Y_VALID] = 1.0;
+    return 0;
+}
