@@ -181,6 +181,10 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-plot", action="store_true", help="do not write plot.png (default: write it)")
     s.set_defaults(func=_run)
 
+    from .export import add_parser as _add_export
+
+    _add_export(sub, _SCENARIO_HELP, _SET_HELP)
+
     s = sub.add_parser("sweep", help="run a scenario's [sweep] grid in parallel, resumable")
     s.add_argument("scenario", metavar="SCENARIO", help=_SCENARIO_HELP + "; it needs a [sweep] table")
     s.add_argument(

@@ -36,15 +36,15 @@ static int part_step(const PartParams *p, PartWork *work, double t, const double
                      char *why, size_t len) {
     ObserverState *s = (ObserverState *)work->w;
     const double z = u[U_Z];
-    double tz, tx = 0.0;
-    if (z == 0.0) {
-        snprintf(why, len, "z = 0: theta = v / z is not defined at the ground");
-        return -1;
-    }
-    tz = u[U_VZ] / z;
+    double tz = 0.0, tx = 0.0;
+    (void)why;
+    (void)len;
+    /* z = 0 exactly: theta = v / z is not defined; an importer that starts every input at 0
+       (FMPy's simulate_ssp does) gets theta = 0 plus the noise, so the noise stays in step */
+    if (z != 0.0) tz = u[U_VZ] / z;
     if (P_NOISE_STD != 0.0) tz += pcg64_normal(&s->rng) * P_NOISE_STD;
     if (B_PLANAR) {
-        tx = u[U_VX] / z;
+        if (z != 0.0) tx = u[U_VX] / z;
         if (P_NOISE_STD != 0.0) tx += pcg64_normal(&s->rng) * P_NOISE_STD;
     }
     y[Y_THETA_Z] = tz;

@@ -1,0 +1,49 @@
+"""``pyco export``: a scenario's closed loop as an SSP 1.0 archive (``DIR/<scenario>.ssp``)."""
+
+from __future__ import annotations
+
+from ..paths import scenario_path
+from .output import check_out_dir
+
+__all__ = ["add_parser", "cmd_export"]
+
+
+def add_parser(sub, scenario_help: str, set_help: str) -> None:
+    """Register ``pyco export`` on the sub-command parser ``sub``."""
+    s = sub.add_parser(
+        "export",
+        help="write a scenario's closed loop as an SSP 1.0 archive (plant and part FMUs) for libcosim, FMPy, ...",
+    )
+    s.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
+    s.add_argument("--out", required=True, metavar="DIR", help="output folder; gets <scenario>.ssp")
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    s.add_argument(
+        "--timing",
+        choices=("pyco", "jacobi"),
+        default="pyco",
+        help="pyco (default): each delay shortened by the one base step a Jacobi importer adds, so the "
+        "loop keeps pyco's timing; jacobi: the scenario's delays as they are (pyco's [run] exchange = "
+        '"jacobi" semantics). See docs/ssp.md',
+    )
+    s.set_defaults(func=_export)
+
+
+def _export(args) -> int:
+    return cmd_export(args)
+
+
+def cmd_export(args) -> int:
+    from .. import scenario as sc
+    from ..export.ssp import export_ssp, system_description
+
+    path = scenario_path(args.scenario)
+    scn = sc.load(path, args.overrides)
+    system_description(scn, args.timing)  # every refusal before the output folder is touched
+    out = check_out_dir(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    done = export_ssp(scn, out, args.timing)
+    print(
+        f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
+        f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"
+    )
+    return 0

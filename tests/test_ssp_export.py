@@ -1,0 +1,268 @@
+"""``pyco export``: the closed loop as an SSP 1.0 archive, run by libcosim and FMPy.
+
+- the archive: one ``.ssp`` with ``SystemStructure.ssd`` and the FMUs under ``resources/``;
+  components and connectors named as pyco names its parts and signals; the scenario's
+  values as parameter bindings; the base step in libcosim's ``FixedStepAlgorithm``
+  annotation; the SSD valid against the SSP 1.0.1 schema (the Modelica Association's XSD,
+  vendored in tests/data/ssp-1.0.1 under its BSD license); every FMU valid with FMPy and
+  carrying Linux and Windows binaries;
+- libcosim (``CosimExecution.from_ssp_file``, at the SSD's base step) against ``pyco run``:
+  the detection height of ``fixed_gain_landing`` within 2 %, the hover gain of
+  ``hover_adaptive`` after 60 s within 5 %;
+- FMPy's ``simulate_ssp`` against libcosim: FMPy 0.3.32 sets every connected input to 0
+  before its first step (libcosim passes the outputs of the initialization on); given that
+  same start (an override of libcosim's first step), the plant's z agrees to 1e-6 m;
+- bad input: one line, exit 2, nothing written.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_pyco
+
+from pyco import scenario
+from pyco.export.inspect import validate_fmus
+from pyco.export.ssp import NS
+from pyco.paths import scenario_path
+
+XSD = Path(__file__).with_name("data") / "ssp-1.0.1"
+
+
+def _export(tmp, name, *overrides, timing="pyco"):
+    args = ["export", name, "--out", tmp, "--timing", timing]
+    for o in overrides:
+        args += ["--set", o]
+    proc = run_pyco(*args)
+    assert proc.returncode == 0, proc.stderr
+    path = Path(tmp) / f"{name}.ssp"
+    assert proc.stdout.strip().startswith(f"wrote {path}")
+    return path
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ssp")
+    return {
+        "fixed_gain_landing": _export(out, "fixed_gain_landing"),
+        "hover_adaptive": _export(out, "hover_adaptive"),
+    }
+
+
+def _ssd(path):
+    with zipfile.ZipFile(path) as zf:
+        return ET.fromstring(zf.read("SystemStructure.ssd"))
+
+
+def _components(root):
+    return {c.get("name"): c for c in root.iter(f"{{{NS['ssd']}}}Component")}
+
+
+def _bindings(component):
+    out = {}
+    for p in component.iter(f"{{{NS['ssv']}}}Parameter"):
+        (value,) = list(p)
+        out[p.get("name")] = value.get("value")
+    return out
+
+
+@pytest.mark.parametrize(
+    "name, parts",
+    [
+        ("fixed_gain_landing", {"observer", "controller", "cov", "detector"}),
+        ("hover_adaptive", {"observer", "controller", "cov", "adaptive", "supervisor", "gain_estimator"}),
+    ],
+)
+def test_the_archive_names_components_connectors_and_values_as_pyco_does(exported, tmp_path, name, parts):
+    path = exported[name]
+    names = zipfile.ZipFile(path).namelist()
+    assert "SystemStructure.ssd" in names
+    fmus = [n for n in names if n.endswith(".fmu")]
+    assert fmus and all(n.startswith("resources/") for n in fmus)
+    zipfile.ZipFile(path).extractall(tmp_path)
+    problems = validate_fmus([tmp_path / n for n in fmus])
+    assert all(not p for p in problems.values()), problems
+    for n in fmus:
+        inner = zipfile.ZipFile(tmp_path / n).namelist()
+        assert any(e.startswith("binaries/linux64/") for e in inner), n
+        assert any(e.startswith("binaries/win64/") for e in inner), n
+
+    root = _ssd(path)
+    comps = _components(root)
+    assert set(comps) == {"plant"} | parts
+    scn = scenario.load(scenario_path(name))
+    system = scenario.build(scn)
+    # one SSP connection per pyco connection, between connectors named as the signals
+    connections = {
+        (f"{c.get('endElement')}.{c.get('endConnector')}", f"{c.get('startElement')}.{c.get('startConnector')}")
+        for c in root.iter(f"{{{NS['ssd']}}}Connection")
+    }
+    assert connections == {(c.target, c.source) for c in system.connections}
+    for comp in system.components:
+        declared = {c.get("name") for c in comps[comp.name].iter(f"{{{NS['ssd']}}}Connector")}
+        assert set(comp.outputs) <= declared
+    # the scenario's values
+    assert _bindings(comps["plant"]) == {k: f"{float(v):g}" for k, v in scn.plant.parameters.items()}
+    obs = _bindings(comps["observer"])
+    assert float(obs["period"]) == scn.observer.period and float(obs["noise_std"]) == scn.observer.noise_std
+    cov = _bindings(comps["cov"])
+    assert int(cov["window"]) == scn.covariance.window and cov["method"] == "0"  # aligned
+    ctrl = _bindings(comps["controller"])
+    # pyco timing: the delay less the one base step of a Jacobi importer
+    assert float(ctrl["theta_delay"]) == pytest.approx(scn.observer.delay - 0.01, abs=1e-15)
+    if "adaptive" not in parts:
+        assert float(ctrl["gain"]) == scn.controller.gain  # the unconnected input's value
+    else:
+        assert float(_bindings(comps["adaptive"])["gain0"]) == scn.controller.gain
+    algo = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    assert float(algo.get("baseStepSize")) == 1.0 / system.ticks_per_second == 0.01
+
+
+def test_jacobi_timing_keeps_the_scenario_delays(tmp_path):
+    path = _export(tmp_path, "fixed_gain_landing", timing="jacobi")
+    comps = _components(_ssd(path))
+    assert float(_bindings(comps["controller"])["theta_delay"]) == 0.15
+    assert float(_bindings(comps["cov"])["thrust_delay"]) == 0.03
+
+
+def test_the_ssd_is_valid_ssp_1_0(exported):
+    from lxml import etree
+
+    ssd_schema = etree.XMLSchema(etree.parse(str(XSD / "SystemStructureDescription.xsd")))
+    ssv_schema = etree.XMLSchema(etree.parse(str(XSD / "SystemStructureParameterValues.xsd")))
+    for path in exported.values():
+        with zipfile.ZipFile(path) as zf:
+            doc = etree.fromstring(zf.read("SystemStructure.ssd"))
+        assert ssd_schema.validate(doc), ssd_schema.error_log
+        sets = doc.findall(".//ssv:ParameterSet", NS)
+        assert sets
+        for s in sets:  # the inline parameter sets against their own schema
+            assert ssv_schema.validate(etree.ElementTree(s)), ssv_schema.error_log
+
+
+# ---------------------------------------------------------------------- other masters
+def _libcosim(ssp, steps, signals, zero_start=False):
+    """Step the SSP in libcosim (the SSD's base step); the signals after each step.
+    ``zero_start``: every connected input 0 during the first step, as FMPy starts."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssp))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(man)
+    refs: dict[int, dict[str, int]] = {}
+
+    def ref(comp, var):
+        si = ex.slave_index_from_instance_name(comp)
+        if si not in refs:
+            refs[si] = {v.name.decode(): v.reference for v in ex.slave_variables(si)}
+        return si, refs[si][var]
+
+    idx = [ref(*s.split(".")) for s in signals]
+    zeroed = []
+    if zero_start:
+        for c in _ssd(ssp).iter(f"{{{NS['ssd']}}}Connection"):
+            zeroed.append(ref(c.get("endElement"), c.get("endConnector")))
+        for si, vr in zeroed:
+            man.slave_real_values(si, [vr], [0.0])
+    rows = []
+    for k in range(steps):
+        assert ex.step(), ex.status()
+        if k == 0:
+            for si, vr in zeroed:
+                man.reset_variables(si, CosimVariableType.REAL, [vr])
+        rows.append([obs.last_real_values(si, [vr])[0] for si, vr in idx])
+    return np.array(rows)
+
+
+def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(tmp_path):
+    """At a base step of 1 ms: a Jacobi master applies each thrust one base step after pyco
+    does; at 10 ms that lengthens the loop enough to move the detection height by 5 %."""
+    ov = "run.ticks_per_second=1000"
+    ssp = _export(tmp_path, "fixed_gain_landing", ov)
+    summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), [ov])).summary()
+    rows = _libcosim(
+        ssp, int(round((summary["detection_time"] + 1.0) / 1e-3)), ["detector.detected", "detector.detection_height"]
+    )
+    k = int(np.argmax(rows[:, 0] > 0.5))
+    assert rows[k, 0] == 1.0
+    height = rows[k, 1]
+    print(f"detection height: pyco {summary['detection_height']:.4f} m, libcosim {height:.4f} m")
+    assert height == pytest.approx(summary["detection_height"], rel=0.02)
+
+
+def test_libcosim_hover_gain_after_60_s_within_5_percent_of_pyco(exported):
+    result = scenario.run(scenario.load(scenario_path("hover_adaptive")))
+    assert result.time[-1] > 60.0  # the hover converges later: the gain at 60 s is pyco's
+    pyco_gain = result["gain"][np.searchsorted(result.time, 60.0)]
+    rows = _libcosim(exported["hover_adaptive"], 6000, ["adaptive.gain"])
+    print(f"gain after 60 s: pyco {pyco_gain:.3f}, libcosim {rows[-1, 0]:.3f}")
+    assert rows[-1, 0] == pytest.approx(pyco_gain, rel=0.05)
+
+
+def _fmpy_parameters(ssp):
+    """The SSD's parameter bindings as FMPy's ``simulate_ssp`` takes them (it does not apply
+    them itself): names ``component.variable``, values typed (its Boolean parsing reads
+    "false" as true)."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+
+    out = ParameterSet(name="bindings")
+    for comp in read_ssd(str(ssp)).system.elements:
+        for binding in comp.parameterBindings:
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    q = Parameter(name=f"{comp.name}.{p.name}")
+                    q.type = p.type
+                    q.value = float(p.value == "true") if p.type == "Boolean" else p.value
+                    out.parameters.append(q)
+    return out
+
+
+@pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive"])
+def test_fmpy_simulate_ssp_equals_libcosim_from_the_same_start(exported, name):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp, steps = exported[name], 1000
+    res = simulate_ssp(str(ssp), stop_time=steps * 0.01, step_size=0.01, parameter_set=_fmpy_parameters(ssp))
+    z_fmpy = res["plant.z"][:steps]  # each row: the values after the step from its time
+    z_zero = _libcosim(ssp, steps, ["plant.z"], zero_start=True)[:, 0]
+    z_init = _libcosim(ssp, steps, ["plant.z"])[:, 0]
+    same, start = np.max(np.abs(z_fmpy - z_zero)), np.max(np.abs(z_fmpy - z_init))
+    print(f"{name}: FMPy vs libcosim from FMPy's start {same:.2e} m; from libcosim's own start {start:.2e} m")
+    assert same < 1e-6
+    assert start > 1e-4  # FMPy's zero start is a real difference, not rounding
+
+
+# ---------------------------------------------------------------------- bad input
+def _assert_one_line(proc, pattern):
+    import re
+
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pyco: error: "), proc.stderr
+    assert re.search(pattern, lines[0]), lines[0]
+
+
+def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path):
+    out = tmp_path / "out"
+    _assert_one_line(run_pyco("export", "no_such_scenario", "--out", out), "no_such_scenario")
+    _assert_one_line(
+        run_pyco("export", "camera_hover_adaptive", "--out", out),
+        r'\[observer\] kind: got "camera", expected "ideal"',
+    )
+    assert not out.exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    _assert_one_line(run_pyco("export", "fixed_gain_landing", "--out", blocker / "sub"), "is a file, not a folder")
+    assert blocker.read_text() == "not a folder"
