@@ -9,7 +9,11 @@
   natively against the Linux binary gives the reference trajectory, itself checked
   against FMPy driving the same binary;
 - ``pyco build`` is deterministic with the Windows binaries too, and says in one line
-  what it skips without a cross compiler.
+  what it skips without a cross compiler;
+- the part FMUs (fmus/parts): the same symbol checks, and each part driven by the same
+  harness over 3 s of piecewise-constant inputs gives the same outputs under Wine as on
+  Linux (the observer with its noise: the generator's exp and log1p come from each
+  platform's C library).
 
 The tools (MinGW-w64, Wine, binutils) are Debian packages that ``.ci/run`` installs:
 a missing tool is a failure here, not a skip.
@@ -34,6 +38,7 @@ from pyco.errors import BuildError
 from pyco.export import EXPORTED_MODELS, default_fmu_path
 from pyco.export.build import build_fmus
 from pyco.export.codegen import GLUE_DIR
+from pyco.export.parts import PARTS, part_fmu_path
 
 REPO = Path(pyco.__file__).resolve().parent.parent
 MODELICA = REPO / "modelica"
@@ -421,3 +426,78 @@ def test_no_windows_flag_skips_the_cross_compiler(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert f"wrote {out / 'fmi2' / 'PlanarQuadrotor.fmu'} (linux64)" in proc.stdout
     assert "skipped" not in proc.stdout
+
+
+# --------------------------------------------------------------------------- part FMUs
+#: the discrete parts (fmus/parts, FMI 2 Co-Simulation)
+PART_MODELS = list(PARTS)
+#: a part's run in the harness: 3 s at a base step of 10 ms, the part's period 30 ms
+PART_STEP, PART_STEPS = 0.01, 300
+
+
+def _part_harness_args(fmu: Path):
+    """Harness arguments for a part: its period, the observer's noise, piecewise-constant inputs
+    (deterministic, positive: the observer divides by z); every output printed."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables if v.type == "Real"}
+    args = [md.guid, repr(PART_STEP), str(PART_STEPS), "p", str(vr["period"]), "0.03"]
+    if "noise_std" in vr:  # the noise generator under both platforms' libm (exp, log1p)
+        args += ["p", str(vr["noise_std"]), "0.5", "p", str(vr["seed"]), "12345"]
+    if "epsilon" in vr:  # the supervisor's hover converges at once: it lands (ramps theta_ref)
+        args += ["p", str(vr["epsilon"]), "100", "p", str(vr["ramp_time"]), "1"]
+    rng = np.random.default_rng(15)
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    for name in inputs:
+        lo, hi = (-2.0, -0.2) if name == "theta_ref" else (0.2, 2.0)  # a descent: c^2 > 0
+        for t in (0.0, 0.4, 1.1, 1.9, 2.5):
+            args += ["u", str(vr[name]), repr(t), repr(float(rng.uniform(lo, hi)))]
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    for name in outputs:
+        args += ["y", str(vr[name])]
+    return args, outputs
+
+
+@pytest.mark.parametrize("model", PART_MODELS)
+def test_part_linux_binary_needs_no_new_glibc_and_exports_only_fmi(tmp_path, model):
+    objdump = _tool("objdump", "binutils")
+    so = _read_binary(part_fmu_path(model), f"binaries/linux64/{model}.so", tmp_path / f"{model}.so")
+    out = subprocess.run([objdump, "-T", str(so)], capture_output=True, text=True, check=True).stdout
+    too_new = {s: v for s, v in _glibc_versions(out).items() if v[:2] > MAX_GLIBC}
+    assert not too_new, f"{so.name} needs symbols newer than GLIBC_2.17: {too_new}"
+    defined = [
+        line.split()[-1] for line in out.splitlines() if re.match(r"[0-9a-f]+ g\s+DF ", line) and "*UND*" not in line
+    ]
+    assert len(defined) > 40 and all(n.startswith("fmi2") for n in defined), defined
+
+
+@pytest.mark.parametrize("model", PART_MODELS)
+def test_part_windows_dll_exports_only_fmi_and_imports_only_the_system(tmp_path, model):
+    objdump = _tool("x86_64-w64-mingw32-objdump", "binutils-mingw-w64-x86-64")
+    dll = _read_binary(part_fmu_path(model), f"binaries/win64/{model}.dll", tmp_path / f"{model}.dll")
+    out = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
+    exports = _dll_exports(out)
+    assert len(exports) > 40 and all(n.startswith("fmi2") for n in exports), exports
+    assert sorted(re.findall(r"DLL Name: (\S+)", out)) == ["KERNEL32.dll", "msvcrt.dll"]
+    assert re.search(r"Time/Date\s+Thu Jan  1 00:00:00 1970", out)
+
+
+@pytest.mark.parametrize("model", PART_MODELS)
+def test_part_windows_binary_under_wine_matches_the_linux_binary(tmp_path, harness, wine, model):
+    fmu = part_fmu_path(model)
+    so = _read_binary(fmu, f"binaries/linux64/{model}.so", tmp_path / f"{model}.so")
+    dll = _read_binary(fmu, f"binaries/win64/{model}.dll", tmp_path / f"{model}.dll")
+    args, outputs = _part_harness_args(fmu)
+    native, exe = harness
+    linux = subprocess.run([str(native), str(so), "2", *args], capture_output=True, text=True, timeout=60)
+    assert linux.returncode == 0, linux.stderr
+    rows = np.array([[float(x) for x in line.split()] for line in linux.stdout.splitlines() if line.strip()])
+    assert rows.shape == (PART_STEPS + 1, len(outputs) + 1)
+    assert np.ptp(rows[:, 1:], axis=0).max() > 0  # the part computed something
+    windows = wine(exe, _windows_path(dll), "2", *args)
+    assert windows.returncode == 0, windows.stderr
+    wrows = np.array([[float(x) for x in line.split()] for line in windows.stdout.splitlines() if line.strip()])
+    diff = np.abs(wrows - rows).max()
+    print(f"{model}: Wine vs Linux, max |difference| {diff:.3g}")
+    np.testing.assert_allclose(wrows, rows, rtol=0, atol=1e-12)
