@@ -24,10 +24,13 @@ import pyco
 from pyco.errors import BuildError
 from pyco.export import EXPORTED_MODELS, default_fmu_path, repo_root
 from pyco.export.build import build_fmus, fmu_content, write_fmu
+from pyco.export.parts import PARTS
 
 REPO = Path(pyco.__file__).resolve().parent.parent
 MODELICA = REPO / "modelica"
 CONTRACT = [f"fmi{v}/{m}.fmu" for v in (2, 3) for m in EXPORTED_MODELS]
+#: the part FMUs (tests/test_part_fmus.py checks them against their sources)
+PART_CONTRACT = [f"parts/{m}.fmu" for m in PARTS]
 
 
 def run_pyco(*args, env=None, cwd=None):
@@ -78,7 +81,7 @@ def test_build_writes_every_fmu_and_reports_the_time(rebuilt):
 
 def test_committed_fmus_are_exactly_the_contract():
     committed = sorted(p.relative_to(REPO / "fmus").as_posix() for p in (REPO / "fmus").rglob("*.fmu"))
-    assert committed == sorted(CONTRACT)
+    assert committed == sorted(CONTRACT + PART_CONTRACT)
     for m in EXPORTED_MODELS:
         for v in (2, 3):
             assert default_fmu_path(m, v).is_file()
@@ -331,7 +334,7 @@ def test_example_gusty_hover_matches_an_independent_integration(examples):
 def test_validate_default_finds_zero_problems():
     proc = run_pyco("validate")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert proc.stdout.strip().endswith(f"0 problems in {len(CONTRACT)} FMUs")
+    assert proc.stdout.strip().endswith(f"0 problems in {len(CONTRACT) + len(PART_CONTRACT)} FMUs")
 
 
 def test_validate_prints_every_problem_and_exits_1(tmp_path):

@@ -47,10 +47,7 @@ def _export(tmp, name, *overrides, timing="pyco"):
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     out = tmp_path_factory.mktemp("ssp")
-    return {
-        "fixed_gain_landing": _export(out, "fixed_gain_landing"),
-        "hover_adaptive": _export(out, "hover_adaptive"),
-    }
+    return {name: _export(out, name) for name in ("fixed_gain_landing", "hover_adaptive", "edge_landing")}
 
 
 def _ssd(path):
@@ -228,7 +225,7 @@ def _fmpy_parameters(ssp):
     return out
 
 
-@pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive"])
+@pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive", "edge_landing"])
 def test_fmpy_simulate_ssp_equals_libcosim_from_the_same_start(exported, name):
     from fmpy.ssp.simulation import simulate_ssp
 

@@ -1,7 +1,8 @@
 """``pyco build``, ``pyco validate`` and ``pyco info``: the FMU export and its checks.
 
 The defaults come from :mod:`pyco.paths`: in a checkout (editable install),
-``pyco build`` reads ``modelica/`` and rewrites ``fmus/`` of that checkout and
+``pyco build`` reads ``modelica/`` and rewrites ``fmus/`` of that checkout (and, without
+``--modelica`` and without a model named, the part FMUs in ``fmus/parts``) and
 ``pyco validate`` checks them; installed, ``pyco validate`` checks the FMUs
 shipped as package data and ``pyco build`` needs ``--modelica`` and ``--out``.
 """
@@ -19,6 +20,7 @@ __all__ = ["cmd_build", "cmd_info", "cmd_validate"]
 
 
 def cmd_build(args) -> int:
+    own_sources = args.modelica is None  # the checkout's: its part FMUs are rebuilt too
     if args.modelica is None:
         found = modelica_dir()
         if found is None:
@@ -37,7 +39,7 @@ def cmd_build(args) -> int:
     built = build_fmus(args.modelica, args.out, args.models or None, progress=print, windows=args.windows)
     models = sorted({b.model for b in built})
     print(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
-    if not args.models:  # the discrete parts too (pyco/export/parts.py), into <out>/parts
+    if own_sources and not args.models:  # the discrete parts too (pyco/export/parts.py), into <out>/parts
         from ..export.parts import build_parts
 
         t0 = time.perf_counter()

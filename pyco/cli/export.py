@@ -15,7 +15,9 @@ def add_parser(sub, scenario_help: str, set_help: str) -> None:
         help="write a scenario's closed loop as an SSP 1.0 archive (plant and part FMUs) for libcosim, FMPy, ...",
     )
     s.add_argument("scenario", metavar="SCENARIO", help=scenario_help)
-    s.add_argument("--out", required=True, metavar="DIR", help="output folder; gets <scenario>.ssp")
+    s.add_argument(
+        "--out", required=True, metavar="DIR", help="output folder; gets <scenario>.ssp (required: no default)"
+    )
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     s.add_argument(
         "--timing",
