@@ -12,6 +12,8 @@
 - FMPy's ``simulate_ssp`` against libcosim: FMPy 0.3.32 sets every connected input to 0
   before its first step (libcosim passes the outputs of the initialization on); given that
   same start (an override of libcosim's first step), the plant's z agrees to 1e-6 m;
+- the export with ``--timing jacobi`` in libcosim equals the Jacobi exchange written in the test
+  from its definition with pyco's Python parts and the plant FMU, to 1e-9 m;
 - bad input: one line, exit 2, nothing written.
 """
 
@@ -263,3 +265,62 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path):
     blocker.write_text("not a folder")
     _assert_one_line(run_pyco("export", "fixed_gain_landing", "--out", blocker / "sub"), "is a file, not a folder")
     assert blocker.read_text() == "not a folder"
+
+
+# ---------------------------------------------------------------------- the Jacobi definition
+def _jacobi_reference(scn, steps):
+    """The scenario under the Jacobi exchange, written here from its definition with pyco's Python
+    parts and the plant FMU: every part and the plant step from the same communication point t_n
+    with the inputs of t_n; a part that fires at t_n makes its outputs visible at t_n + h; a link
+    with delay d reads its source's communication-point value at t_n - d (at 0 before that).
+    Returns the plant's z after each step."""
+    system = scenario.build(scn)
+    plant, N = system.plant, system.ticks_per_second
+    h = 1.0 / N
+    history: dict[str, list[float]] = {}  # signal -> its value at every communication point
+    plant.start(0.0)
+    for name, v in zip(plant.outputs, plant.get_outputs(0.0), strict=True):
+        history[f"plant.{name}"] = [v]
+    for c in system.components:
+        c.reset()
+        for name, v in zip(c.outputs, c.initial_outputs(), strict=True):
+            history[f"{c.name}.{name}"] = [v]
+    feeds = {con.target: (con.source, int(round(con.delay * N))) for con in system.connections}
+
+    def value(target, n):
+        if target in system.input_constants:
+            return system.input_constants[target]
+        source, d = feeds[target]
+        return history[source][max(n - d, 0)]
+
+    z = []
+    for n in range(steps):
+        plant.set_inputs([value(f"plant.{i}", n) if f"plant.{i}" in feeds else 0.0 for i in plant.inputs], n * h)
+        new = {}
+        for c in system.components:
+            ticks = int(round(c.period * N))
+            if n % ticks == 0:
+                new[c.name] = c.step(n * h, [value(f"{c.name}.{i}", n) for i in c.inputs])
+        plant.do_step(n * h, h)
+        for name, v in zip(plant.outputs, plant.get_outputs((n + 1) * h), strict=True):
+            history[f"plant.{name}"].append(v)
+        for c in system.components:
+            outs = new.get(c.name, [history[f"{c.name}.{o}"][-1] for o in c.outputs])
+            for name, v in zip(c.outputs, outs, strict=True):
+                history[f"{c.name}.{name}"].append(v)
+        z.append(history["plant.z"][-1])
+    plant.close()
+    return np.array(z)
+
+
+@pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive"])
+def test_libcosim_runs_the_jacobi_definition_of_the_python_parts(tmp_path, name):
+    """The export with --timing jacobi in libcosim equals the Jacobi exchange written in this test
+    with pyco's Python parts (not pyco's master: its jacobi mode comes with the master's rewrite)."""
+    ssp = _export(tmp_path, name, timing="jacobi")
+    steps = 1000
+    z_ref = _jacobi_reference(scenario.load(scenario_path(name)), steps)
+    z_lc = _libcosim(ssp, steps, ["plant.z"])[:, 0]
+    err = np.max(np.abs(z_lc - z_ref))
+    print(f"{name}: libcosim vs the Jacobi definition with the Python parts, max |dz| = {err:.2e} m")
+    assert err < 1e-9
