@@ -69,6 +69,27 @@ class PartSlave:
         self.slave.doStep(currentCommunicationPoint=self.start + self.n * h, communicationStepSize=h)
         self.n += 1
 
+    def runner(self, inputs, outputs):
+        """A fast stepper for fixed input and output lists: ``run(h, values) -> outputs``
+        (the raw FMI calls through FMPy's checked wrappers, with preallocated arrays)."""
+        from ctypes import c_double, c_uint
+
+        vin = (c_uint * len(inputs))(*[self.vars[n].valueReference for n in inputs])
+        vout = (c_uint * len(outputs))(*[self.vars[n].valueReference for n in outputs])
+        u = (c_double * len(inputs))()
+        y = (c_double * len(outputs))()
+        s, comp = self.slave, self.slave.component
+
+        def run(h, values):
+            u[:] = values
+            s.fmi2SetReal(comp, vin, len(inputs), u)
+            s.fmi2DoStep(comp, self.start + self.n * h, h, 1)
+            self.n += 1
+            s.fmi2GetReal(comp, vout, len(outputs), y)
+            return y[:]
+
+        return run
+
     def close(self):
         try:
             self.slave.terminate()

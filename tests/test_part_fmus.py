@@ -123,11 +123,9 @@ def test_part_fmus_equal_the_python_parts_on_recorded_inputs(name):
         times = np.array([t for t, _, _ in samples])
         np.testing.assert_allclose(times, comp.offset + comp.period * np.arange(len(samples)), rtol=1e-12)
         fmu = PartSlave(part_fmu_path(part_for(comp).model), part_values(comp), comp.name)
-        c = []
         try:
-            for _, u, _ in samples:
-                fmu.step(comp.period, **dict(zip(comp.inputs, u, strict=True)))
-                c.append(fmu.get(list(comp.outputs)))
+            run = fmu.runner(list(comp.inputs), list(comp.outputs))
+            c = [run(comp.period, u) for _, u, _ in samples]
         finally:
             fmu.close()
         py = np.array([y for _, _, y in samples])

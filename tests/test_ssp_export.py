@@ -35,7 +35,15 @@ from pyco.paths import scenario_path
 XSD = Path(__file__).with_name("data") / "ssp-1.0.1"
 
 
+def _export_here(tmp, name, *overrides, timing="pyco"):
+    """The export by the library call (in-process: cheaper than the command)."""
+    from pyco.export.ssp import export_ssp
+
+    return export_ssp(scenario.load(scenario_path(name), list(overrides)), tmp, timing).path
+
+
 def _export(tmp, name, *overrides, timing="pyco"):
+    """The export by the command ``pyco export``."""
     args = ["export", name, "--out", tmp, "--timing", timing]
     for o in overrides:
         args += ["--set", o]
@@ -122,7 +130,7 @@ def test_the_archive_names_components_connectors_and_values_as_pyco_does(exporte
 
 
 def test_jacobi_timing_keeps_the_scenario_delays(tmp_path):
-    path = _export(tmp_path, "fixed_gain_landing", timing="jacobi")
+    path = _export_here(tmp_path, "fixed_gain_landing", timing="jacobi")
     comps = _components(_ssd(path))
     assert float(_bindings(comps["controller"])["theta_delay"]) == 0.15
     assert float(_bindings(comps["cov"])["thrust_delay"]) == 0.03
@@ -188,7 +196,7 @@ def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(tmp_path):
     """At a base step of 1 ms: a Jacobi master applies each thrust one base step after pyco
     does; at 10 ms that lengthens the loop enough to move the detection height by 5 %."""
     ov = "run.ticks_per_second=1000"
-    ssp = _export(tmp_path, "fixed_gain_landing", ov)
+    ssp = _export_here(tmp_path, "fixed_gain_landing", ov)
     summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), [ov])).summary()
     rows = _libcosim(
         ssp, int(round((summary["detection_time"] + 1.0) / 1e-3)), ["detector.detected", "detector.detection_height"]
@@ -317,7 +325,7 @@ def _jacobi_reference(scn, steps):
 def test_libcosim_runs_the_jacobi_definition_of_the_python_parts(tmp_path, name):
     """The export with --timing jacobi in libcosim equals the Jacobi exchange written in this test
     with pyco's Python parts (not pyco's master: its jacobi mode comes with the master's rewrite)."""
-    ssp = _export(tmp_path, name, timing="jacobi")
+    ssp = _export_here(tmp_path, name, timing="jacobi")
     steps = 1000
     z_ref = _jacobi_reference(scenario.load(scenario_path(name)), steps)
     z_lc = _libcosim(ssp, steps, ["plant.z"])[:, 0]
