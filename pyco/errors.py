@@ -43,3 +43,33 @@ class SimulationError(RuntimeError):
         self.time = time
         self.component = component
         self.signal = signal
+
+
+#: characters that must not reach a terminal raw in a one-line message: C0/C1 controls (newline,
+#: carriage return, escape, ...), DEL and the Unicode line and paragraph separators
+_UNSAFE = {c for c in range(0x20)} | {0x7F} | set(range(0x80, 0xA0)) | {0x2028, 0x2029}
+
+
+def printable(text: str) -> str:
+    """``text`` with control and line-separator characters escaped (``\\n``, ``\\x1b``, ``\\u2028``).
+
+    Keys, values and paths quoted in a message go through this, so that every error stays
+    one line on the terminal whatever the input holds.
+
+    >>> printable("a\\nb\\u2028c")
+    'a\\\\nb\\\\u2028c'
+    """
+    if not any(ord(c) in _UNSAFE for c in text):
+        return text
+    out = []
+    for c in text:
+        o = ord(c)
+        if o not in _UNSAFE:
+            out.append(c)
+        elif c in "\n\r\t":
+            out.append({"\n": "\\n", "\r": "\\r", "\t": "\\t"}[c])
+        elif o < 0x100:
+            out.append(f"\\x{o:02x}")
+        else:
+            out.append(f"\\u{o:04x}")
+    return "".join(out)

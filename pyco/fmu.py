@@ -42,7 +42,7 @@ def read_description(path: str | os.PathLike):
 
 
 def unzip_fmu(path: str | os.PathLike) -> str:
-    """Unzip an FMU into a new temporary folder (``pyco-fmu-*``) and return the folder.
+    """Unzip an FMU into a new temporary folder (``pyco-fmu-<pid>-*``) and return the folder.
 
     A temp folder that is full or cannot be written is a one-line
     :class:`~pyco.errors.ResourceError` naming it, and nothing is left behind.
@@ -51,7 +51,10 @@ def unzip_fmu(path: str | os.PathLike) -> str:
 
     tmp = None
     try:
-        tmp = tempfile.mkdtemp(prefix="pyco-fmu-")
+        from .leftovers import fmu_temp_prefix, remove_stale_fmu_temps
+
+        remove_stale_fmu_temps()  # those of killed processes (their pid is in the name)
+        tmp = tempfile.mkdtemp(prefix=fmu_temp_prefix())
         fmpy.extract(str(path), tmp)
     except OSError as exc:
         if tmp is not None:

@@ -299,7 +299,9 @@ def write_chunks_atomic(path, chunks) -> None:
     ``os.replace`` (mode 0644); on failure the temporary file is removed and the error names ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    from .leftovers import tmp_prefix  # the writer's pid in the name: a later run removes it if we are killed
+
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=tmp_prefix(path.name), suffix=".tmp")
     try:
         it = iter(chunks)
         first = next(it, "")

@@ -130,10 +130,26 @@ _SET_HELP = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse whose messages never raise: a stderr that is a broken pipe or a full device keeps exit 2."""
+
+    def _print_message(self, message, file=None):
+        try:
+            super()._print_message(message, file)
+        except (OSError, ValueError):
+            pass
+
+    def exit(self, status=0, message=None):
+        if message:
+            self._print_message(message, sys.stderr)
+        _quiet_streams()
+        sys.exit(status)
+
+
 def make_parser() -> argparse.ArgumentParser:
     from .._version import __version__
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="pyco",
         description="Modelica/FMU co-simulation of optical-flow landing and stability-based distance estimation.",
         epilog="exit codes: 0 done, 1 the work ran and found problems, 2 usage or input error, 130 interrupted",
@@ -179,6 +195,12 @@ def make_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="output folder (default: a new folder results/<scenario>-<timestamp>)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.add_argument("--no-plot", action="store_true", help="do not write plot.png (default: write it)")
+    s.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into an --out that holds another scenario's run or another result "
+        "(default: refuse it; a run of the same scenario is always replaced)",
+    )
     s.set_defaults(func=_run)
 
     s = sub.add_parser("sweep", help="run a scenario's [sweep] grid in parallel, resumable")
@@ -208,6 +230,12 @@ def make_parser() -> argparse.ArgumentParser:
         "--retry-failed",
         action="store_true",
         help="on resume, run again the points that failed (default: keep their error)",
+    )
+    s.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the sweep of another scenario or grid that --out holds (its sweep.csv, fit.json, "
+        "sweep.json and runs/; default: refuse it; the same sweep is always resumed)",
     )
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=_SET_HELP)
     s.set_defaults(func=_sweep)
@@ -240,6 +268,11 @@ def make_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help=_SET_HELP + "; a smaller grid: --set 'sweep.plant.parameters.z0=[5.0, 20.0, 40.0]'",
+    )
+    s.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the sweep of another scenario or grid that --out holds (default: refuse it)",
     )
     s.set_defaults(func=_calibrate)
 
@@ -280,6 +313,11 @@ def make_parser() -> argparse.ArgumentParser:
         "--fresh",
         action="store_true",
         help="redo every experiment (default: reuse those --out already finished with the same settings)",
+    )
+    s.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into an --out that is not a reproduction (default: refuse it)",
     )
     s.set_defaults(func=_reproduce)
 
@@ -340,6 +378,68 @@ def _signals_as_interrupt():
     return previous
 
 
+def _say(text: str) -> None:
+    """One line on stderr; a stderr that is a closed pipe or a full device loses it, not the exit code."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):  # EPIPE, ENOSPC, a closed stream
+        pass
+
+
+def error_lines(exc: BaseException) -> list[str]:
+    """The ``pyco: error: ...`` lines of an error: one per line of its message, each made printable.
+
+    A message separates its problems with newlines only; any other control or line-separator
+    character (a key holding CR or U+2028) is escaped, so no problem is ever split in two.
+    """
+    from ..errors import printable
+
+    text = str(exc) or type(exc).__name__
+    return [f"pyco: error: {printable(line)}" for line in text.split("\n") if line] or [
+        f"pyco: error: {type(exc).__name__}"
+    ]
+
+
+#: an OSError of a path given by the user (name too long, not a folder, ...): exit 2; any other: exit 1
+_PATH_ERRNOS = ("ENAMETOOLONG", "ENOTDIR", "ENOENT", "ELOOP", "EISDIR", "EEXIST")
+
+
+def os_error_message(exc: OSError) -> tuple[str, int]:
+    """The one-line message and exit code of an OSError no command turned into a PycoError."""
+    import errno as _errno
+    import os
+
+    from ..errors import printable
+    from .output import disk_full_message
+
+    message = disk_full_message(exc)
+    if message is not None:
+        return message, EXIT_PROBLEMS
+    names = [f for f in (exc.filename, exc.filename2) if f is not None]
+    where = " -> ".join(printable(os.fsdecode(f) if isinstance(f, bytes) else str(f)) for f in names)
+    why = exc.strerror or (os.strerror(exc.errno) if exc.errno else type(exc).__name__)
+    code = _errno.errorcode.get(exc.errno or -1, "")
+    hint = " (a read-only file system: write elsewhere with --out)" if code == "EROFS" else ""
+    rc = EXIT_USAGE if code in _PATH_ERRNOS else EXIT_PROBLEMS
+    return f"{where + ': ' if where else ''}{why.lower() if why[:1].isupper() else why}{hint}", rc
+
+
+def _quiet_streams() -> None:
+    """Flush stdout and stderr now; a broken pipe or full device there must not change the exit code."""
+    import os
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            try:  # the interpreter's own flush at exit would fail again and exit 120
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, stream.fileno())
+                os.close(devnull)
+            except (OSError, ValueError):
+                pass
+
+
 def main(argv=None) -> int:
     from ..errors import PycoError
 
@@ -349,32 +449,29 @@ def main(argv=None) -> int:
     try:
         rc = args.func(args)
     except PycoError as exc:
-        for line in str(exc).splitlines() or [type(exc).__name__]:
-            print(f"pyco: error: {line}", file=sys.stderr)
+        for line in error_lines(exc):
+            _say(line)
         rc = exc.exit_code
-    except OSError as exc:  # disk full while the work writes: one line, not a traceback
-        from .output import disk_full_message
+    except OSError as exc:  # the environment (disk full, read-only, a name too long): one line, not a traceback
+        message, rc = os_error_message(exc)
+        from ..errors import printable
 
-        message = disk_full_message(exc)
-        if message is None:
-            raise
-        print(f"pyco: error: {message}", file=sys.stderr)
-        rc = EXIT_PROBLEMS
+        _say(f"pyco: error: {printable(message)}")
     except KeyboardInterrupt as exc:
         for sig in _STOP_SIGNALS:  # another interrupt while the process winds down
             # as the program: ignored (Python resets its own handlers while it finalizes, which
             # would let the signal kill the process instead of exit 130); in-process: exit at once
             previous[sig] = signal.SIG_IGN if argv is None else _exit_now
-        print(f"pyco: interrupted{f' ({exc})' if isinstance(exc, _Stop) else ''}", file=sys.stderr)
+        _say(f"pyco: interrupted{f' ({exc})' if isinstance(exc, _Stop) else ''}")
         rc = EXIT_INTERRUPTED
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+    if argv is None:
+        _quiet_streams()
     if rc == EXIT_INTERRUPTED and argv is None:
         # as the program, an interrupted command leaves at once: the interpreter's finalization resets the
         # signal handlers, and a signal arriving then would kill the process instead of exit 130
-        sys.stdout.flush()
-        sys.stderr.flush()
         import os
 
         os._exit(EXIT_INTERRUPTED)

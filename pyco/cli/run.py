@@ -10,8 +10,10 @@ from .progress import Progress
 
 
 def write_run(result, out: Path, plot: bool = True) -> dict:
-    """Write a result's files into ``out`` (each atomically) and return the summary."""
-    return result.write(out, plot=plot)
+    """Write a result's files into ``out`` together (:mod:`pyco.runfolder`) and return the summary."""
+    from ..runfolder import write_run as write
+
+    return write(result, out, plot=plot)
 
 
 def format_summary(s: dict) -> str:
@@ -49,6 +51,10 @@ def cmd_run(args) -> int:
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
+    if args.out:
+        from ..runfolder import check_run_folder
+
+        check_run_folder(args.out, path, overwrite=getattr(args, "overwrite", False))
     out = output_dir(args.out, path.stem)
     if "sweep" in scn.raw:
         print(
@@ -62,7 +68,7 @@ def cmd_run(args) -> int:
     print(format_summary(summary))
     for w in summary.get("warnings", []):
         print(f"pyco: warning: {w}", file=sys.stderr)
-    print(f"results in {out}/ (timeseries.csv, summary.json{'' if args.no_plot else ', plot.png'})")
+    print(f"results in {out}/ ({', '.join(summary['files'])})")
     if result.stop_reason == "error":
         return 1
     return 0
