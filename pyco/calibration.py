@@ -527,7 +527,14 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
 
 
 def calibrate(
-    plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None, retry_failed: bool = False
+    plan: CalibrationPlan,
+    out_dir,
+    *,
+    jobs=None,
+    progress=None,
+    warn=None,
+    retry_failed: bool = False,
+    overwrite: bool = False,
 ) -> Calibration:
     """Run (or resume) a calibration's sweep in ``out_dir``, fit it, write ``out_dir/calibration.json``.
 
@@ -537,7 +544,7 @@ def calibrate(
         From :func:`plan_calibration`.
     out_dir : path
         The sweep's folder (resumed if it holds an earlier run of the same grid).
-    jobs, progress, warn, retry_failed
+    jobs, progress, warn, retry_failed, overwrite
         As for :func:`pyco.sweep.run_sweep`.
 
     Returns
@@ -548,7 +555,14 @@ def calibrate(
     from .sweep import run_sweep
 
     res = run_sweep(
-        plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn, retry_failed=retry_failed
+        plan.sweep.path,
+        out_dir,
+        plan=plan.sweep,
+        jobs=jobs,
+        progress=progress,
+        warn=warn,
+        retry_failed=retry_failed,
+        overwrite=overwrite,
     )
     f = fit_converged(res["rows"], plan.sweep.keys)
     path = Path(out_dir) / FILE_NAME

@@ -102,6 +102,10 @@ def write_run(result, out, *, plot: bool = True) -> dict:
         os.chmod(stage / "summary.json", 0o644)
         _commit(stage, out, files)
         return summary
+    except OSError as exc:  # name the file the user asked for, not its staging copy
+        if isinstance(exc.filename, str) and exc.filename.startswith(str(stage)):
+            exc.filename = str(out / os.path.relpath(exc.filename, stage))
+        raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

@@ -35,6 +35,7 @@ import itertools
 import json
 import math
 import os
+import shutil
 import signal
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,8 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import PycoError, ScenarioError
+from .errors import PycoError, ScenarioError, printable
 from .results import write_atomic
+from .safeio import UnreadableFile, kind_of, read_json
 
 #: summary fields written to sweep.csv (beside the swept values)
 SUMMARY_FIELDS = (
@@ -78,30 +80,80 @@ class RunSpec:
         return [(k.split("."), v) for k, v in self.values]
 
 
+#: a sweep has at most this many grid points (the product of its axes, seeds included); a larger
+#: grid is refused before anything is allocated
+MAX_POINTS = 10_000
+#: numeric summary fields a fit may use (beside the swept keys of numeric values)
+NUMERIC_FIELDS = tuple(f for f in SUMMARY_FIELDS if f not in ("stop_reason", "converged", "error"))
+
+
+def _scalar_problem(value, depth=0) -> str | None:
+    """Why ``value`` cannot be a swept value (a date, a time, a non-finite number, deep nesting), or None."""
+    if isinstance(value, (bool, str, int)):
+        return None
+    if isinstance(value, float):
+        return None if math.isfinite(value) else f"got {value!r}, expected a finite number"
+    if isinstance(value, (list, dict)) and depth < 4:
+        for v in value.values() if isinstance(value, dict) else value:
+            why = _scalar_problem(v, depth + 1)
+            if why:
+                return why
+        return None
+    if isinstance(value, (list, dict)):
+        return "got values nested deeper than 4 levels"
+    return f"got a {type(value).__name__} ({printable(str(value))}), expected a number, string, boolean or list"
+
+
 def _grid_values(key, spec, where):
+    name = printable(repr(key))
     if isinstance(spec, list):
         if not spec:
-            raise ScenarioError(f"{where} {key!r}: expected a non-empty list")
+            raise ScenarioError(f"{where} {name}: expected a non-empty list")
+        if len(spec) > MAX_POINTS:
+            raise ScenarioError(f"{where} {name}: {len(spec)} values, expected at most {MAX_POINTS} grid points")
+        for v in spec:
+            why = _scalar_problem(v)
+            if why:
+                raise ScenarioError(f"{where} {name}: {why}")
         return list(spec)
     if isinstance(spec, dict):
         unknown = set(spec) - {"start", "stop", "step"}
         if unknown or not {"start", "stop", "step"} <= set(spec):
-            raise ScenarioError(f"{where} {key!r}: expected {{start, stop, step}}, got {sorted(spec)}")
+            shown = ", ".join(printable(repr(k)) for k in sorted(map(str, spec)))
+            raise ScenarioError(f"{where} {name}: expected {{start, stop, step}}, got {{{shown}}}")
         start, stop, step = spec["start"], spec["stop"], spec["step"]
-        if (
-            not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (start, stop, step))
-            or not step > 0
-            or stop < start
-        ):
-            raise ScenarioError(f"{where} {key!r}: expected numbers with step > 0 and stop >= start")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        return [round(start + k * step, 12) for k in range(n)]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (start, stop, step)):
+            got = ", ".join(f"{k} = {printable(repr(spec[k]))}" for k in ("start", "stop", "step"))
+            raise ScenarioError(f"{where} {name}: expected numbers start, stop, step, got {got}")
+        if not all(math.isfinite(v) for v in (start, stop, step)) or not step > 0 or stop < start:
+            raise ScenarioError(
+                f"{where} {name}: got start = {start!r}, stop = {stop!r}, step = {step!r}, "
+                "expected finite numbers with step > 0 and stop >= start"
+            )
+        span = (float(stop) - float(start)) / float(step)  # finite: a float difference of finite floats / step > 0
+        if not math.isfinite(span) or span + 1 > MAX_POINTS:
+            count = "more than 1e308" if not math.isfinite(span) else f"{math.floor(span + 1e-9) + 1:.0f}"
+            raise ScenarioError(f"{where} {name}: {count} grid points, expected at most {MAX_POINTS}")
+        n = int(math.floor(span + 1e-9)) + 1
+        values = [round(start + k * step, 12) for k in range(n)]
+        if any(not math.isfinite(v) for v in values):  # pragma: no cover - the span check above prevents it
+            raise ScenarioError(f"{where} {name}: the grid leaves the finite numbers")
+        return values
+    why = _scalar_problem(spec)
+    if why:
+        raise ScenarioError(f"{where} {name}: {why}")
     return [spec]
 
 
 def parse_sweep(raw: dict, path=None) -> tuple[list[str], list[RunSpec], dict]:
-    """The swept keys, the runs and the options of a scenario's ``[sweep]`` table."""
-    where = f"{path or '<scenario>'}: [sweep]"
+    """The swept keys, the runs and the options of a scenario's ``[sweep]`` table.
+
+    Everything is checked before any run is made: each axis (finite numbers, a positive
+    step, values of a swept value's type), the number of grid points (at most
+    :data:`MAX_POINTS`), ``seeds``, ``timeseries`` (a boolean) and ``fit`` (two
+    numeric columns of ``sweep.csv``).
+    """
+    where = f"{printable(str(path or '<scenario>'))}: [sweep]"
     table = raw.get("sweep")
     if not isinstance(table, dict) or not table:
         raise ScenarioError(f"{where}: missing or empty (a sweep needs at least one key)")
@@ -110,25 +162,61 @@ def parse_sweep(raw: dict, path=None) -> tuple[list[str], list[RunSpec], dict]:
         if key in _SPECIAL:
             continue
         if key.count(".") < 1:
-            raise ScenarioError(f"{where} {key!r}: expected a scenario key TABLE.KEY")
+            raise ScenarioError(f"{where} {printable(repr(key))}: expected a scenario key TABLE.KEY")
         keys.append(key)
         axes.append(_grid_values(key, spec, where))
-    options = {"fit": table.get("fit"), "timeseries": bool(table.get("timeseries", False))}
+    timeseries = table.get("timeseries", False)
+    if not isinstance(timeseries, bool):
+        raise ScenarioError(f"{where} timeseries: got {printable(repr(timeseries))}, expected true or false")
+    options = {"fit": table.get("fit"), "timeseries": timeseries}
     if "seeds" in table:
         seeds = table["seeds"]
-        if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds)):
-            raise ScenarioError(f"{where} seeds: expected a list of integers")
+        if not (
+            isinstance(seeds, list)
+            and seeds
+            and len(seeds) <= MAX_POINTS
+            and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**63 for s in seeds)
+        ):
+            raise ScenarioError(f"{where} seeds: expected a list of integers from 0 to 2**63 - 1")
         keys.append("run.seed")
         axes.append(seeds)
-    fit = options["fit"]
-    if fit is not None and not (isinstance(fit, dict) and set(fit) == {"x", "y"}):
-        raise ScenarioError(f"{where} fit: expected {{x = ..., y = ...}}")
+    if not keys:
+        raise ScenarioError(f"{where}: no swept key (a sweep needs at least one TABLE.KEY or seeds)")
+    points = 1
+    for axis in axes:
+        points *= len(axis)
+    if points > MAX_POINTS:
+        raise ScenarioError(
+            f"{where}: {points} grid points ({' x '.join(str(len(a)) for a in axes)}), expected at most {MAX_POINTS}"
+        )
+    _check_fit(options["fit"], keys, axes, where)
     runs = []
     for i, combo in enumerate(itertools.product(*axes)):
         values = tuple(zip(keys, combo, strict=True))
         h = hashlib.sha1(json.dumps(values, sort_keys=True).encode()).hexdigest()[:8]
         runs.append(RunSpec(i, f"{i:04d}-{h}", values))
     return keys, runs, options
+
+
+def _check_fit(fit, keys, axes, where) -> None:
+    """``fit = {x, y}`` names two numeric columns of ``sweep.csv``: a numeric summary field or swept key."""
+    if fit is None:
+        return
+    if not (isinstance(fit, dict) and set(fit) == {"x", "y"} and all(isinstance(v, str) for v in fit.values())):
+        raise ScenarioError(f'{where} fit: expected {{x = "COLUMN", y = "COLUMN"}}')
+    numeric_keys = [
+        k
+        for k, axis in zip(keys, axes, strict=True)
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in axis)
+    ]
+    allowed = list(NUMERIC_FIELDS) + numeric_keys
+    for axis_name in ("x", "y"):
+        col = fit[axis_name]
+        if col not in allowed:
+            kind = "not numeric" if col in ("run_id", *SUMMARY_FIELDS, *keys) else "not a column of sweep.csv"
+            raise ScenarioError(
+                f"{where} fit.{axis_name}: {printable(repr(col))} is {kind}, expected one of {', '.join(allowed)}"
+            )
 
 
 class SweepError(PycoError):
@@ -219,38 +307,85 @@ def _row(row, summary):
     return row
 
 
+#: a run's summary.json is at most this large (a few kB in practice)
+MAX_SUMMARY_BYTES = 4 * 1024 * 1024
+#: JSON nested deeper than this is not a summary (pyco writes at most 5 levels)
+MAX_SUMMARY_DEPTH = 32
+
+
+def _field_problem(summary: dict) -> str | None:
+    """Why a summary's fields are not those of a finished run, or None."""
+    reason = summary.get("stop_reason")
+    if not (isinstance(reason, str) and reason.isidentifier()):
+        return f"has stop_reason {printable(repr(reason))}, expected the name of a stop reason"
+    end = summary.get("end_time")
+    if not (isinstance(end, (int, float)) and not isinstance(end, bool) and math.isfinite(end)):
+        return f"has end_time {printable(repr(end))}, expected a finite number"
+    for f in NUMERIC_FIELDS:
+        v = summary.get(f)
+        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool)):
+            return f"has {f} {printable(repr(v))[:80]}, expected a number or null"
+    if summary.get("converged") is not None and not isinstance(summary.get("converged"), bool):
+        return f"has converged {printable(repr(summary.get('converged')))[:80]}, expected true, false or null"
+    err = summary.get("error")
+    if err is not None and not (isinstance(err, dict) and isinstance(err.get("message"), str)):
+        return "has an error that is not {message = TEXT, ...}"
+    if reason == "error" and err is None:
+        return 'has stop_reason "error" without an error'
+    return None
+
+
 def _load_done(out_dir: Path, spec: RunSpec):
-    """``(row, None)`` for a finished point, ``(None, None)`` for one not run, ``(None, why)`` if unreadable."""
-    p = out_dir / "runs" / spec.run_id / "summary.json"
-    if not (p.exists() or p.is_symlink()):
-        return None, None
+    """``(row, None)`` for a finished point, ``(None, None)`` for one not run, ``(None, why)`` if unreadable.
+
+    The summary is read bounded (a regular file of at most :data:`MAX_SUMMARY_BYTES`, JSON
+    nested at most :data:`MAX_SUMMARY_DEPTH` levels) and its fields are checked by type; a
+    FIFO, a device, a folder or a summary of other fields is unreadable, never waited on.
+    """
     where = f"runs/{spec.run_id}/summary.json"
-    if p.is_dir():
-        return None, f"{where} is a folder"
+    run_dir = out_dir / "runs" / spec.run_id
+    kind = kind_of(run_dir)
+    if kind is None:
+        return None, None
+    if kind != "folder":
+        return None, f"runs/{spec.run_id} is a {kind}, not a folder"
+    p = run_dir / "summary.json"
+    if kind_of(p) is None:
+        return None, None
     try:
-        summary = json.loads(p.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError:
-        return None, f"{where} is not UTF-8 text"
-    except json.JSONDecodeError as exc:
-        return None, f"{where} is not JSON ({exc.msg} at line {exc.lineno})"
-    except OSError as exc:
-        return None, f"{where} cannot be read ({exc.strerror or exc})"
+        summary = read_json(p, limit=MAX_SUMMARY_BYTES, max_depth=MAX_SUMMARY_DEPTH, what="summary")
+    except UnreadableFile as exc:
+        return None, f"{where} {_why(exc.why)}"
     if not isinstance(summary, dict):
         return None, f"{where} holds a JSON {type(summary).__name__}, not an object"
     sweep = summary.get("sweep")
     if not isinstance(sweep, dict) or sweep.get("values") != dict(spec.values):
         return None, f"{where} belongs to another point"
+    problem = _field_problem(summary)
+    if problem:
+        return None, f"{where} {problem}"
     return _row({"run_id": spec.run_id, **dict(spec.values)}, summary), None
 
 
-def _set_aside(out_dir: Path, spec: RunSpec) -> None:
-    """Move an unreadable summary that is a folder out of the way of the rerun's file."""
-    p = out_dir / "runs" / spec.run_id / "summary.json"
-    if p.is_dir() and not p.is_symlink():
-        k = 1
-        while (p.parent / f"summary.json.unreadable-{k}").exists():
-            k += 1
-        p.rename(p.parent / f"summary.json.unreadable-{k}")
+def _why(text: str) -> str:
+    return text if text.startswith(("is ", "has ", "holds ")) else f"is unreadable: {text}"
+
+
+def _set_aside(path: Path) -> Path | None:
+    """Rename ``path`` (a damaged file, folder or link) to ``<name>.unreadable-<k>`` beside it; return that."""
+    if kind_of(path) is None:
+        return None
+    k = 1
+    while kind_of(path.parent / f"{path.name}.unreadable-{k}") is not None:
+        k += 1
+    target = path.parent / f"{path.name}.unreadable-{k}"
+    try:
+        os.rename(path, target)
+    except OSError as exc:
+        raise SweepError(
+            f"{printable(str(path))}: damaged and cannot be moved aside ({exc.strerror or exc}); remove it"
+        ) from None
+    return target
 
 
 class _Lock:
@@ -265,14 +400,29 @@ class _Lock:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX: no lock
             return self
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        kind = kind_of(self.path)
+        if kind not in (None, "file") or os.path.islink(self.path):
+            raise PycoError(
+                f"--out {printable(str(self.path.parent))}: .sweep.lock is a {kind or 'link'}, expected a regular "
+                "file; remove it (no sweep runs on this folder while it is one)"
+            )
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0), 0o644)
+        except OSError as exc:
+            raise PycoError(
+                f"--out {printable(str(self.path.parent))}: cannot open .sweep.lock ({exc.strerror or exc})"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            holder = os.read(fd, 32).decode(errors="replace").strip()
+            try:
+                holder = os.read(fd, 32).decode(errors="replace").strip()
+            except OSError:
+                holder = ""
             os.close(fd)
+            holder = holder if holder.isdigit() else ""
             raise PycoError(
-                f"--out {self.path.parent}: another sweep{f' (pid {holder})' if holder else ''} "
+                f"--out {printable(str(self.path.parent))}: another sweep{f' (pid {holder})' if holder else ''} "
                 f"is running on this folder; wait for it to end or give another --out"
             ) from None
         os.ftruncate(fd, 0)
@@ -284,6 +434,122 @@ class _Lock:
         if self.fd is not None:
             os.close(self.fd)  # releases the lock
             self.fd = None
+
+
+# --------------------------------------------------------------------------- the sweep folder
+#: ``sweep.json``: which sweep a folder holds (written when a sweep starts in it)
+MANIFEST = "sweep.json"
+#: what a sweep writes into its folder (what --overwrite replaces)
+SWEEP_FILES = ("sweep.csv", "fit.json", MANIFEST, "runs")
+
+
+def manifest(plan: SweepPlan) -> dict:
+    """The identity of a sweep: its scenario file, the settings besides the grid, the grid."""
+    settings = {k: v for k, v in plan.raw.items() if k != "sweep"}
+    options = {k: v for k, v in (plan.raw.get("sweep") or {}).items() if k in ("fit", "timeseries")}
+
+    def digest(value) -> str:
+        return hashlib.sha1(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    return {
+        "scenario_file": os.path.abspath(plan.path),
+        "settings": digest(settings),
+        "keys": list(plan.keys),
+        "points": len(plan.runs),
+        "grid": digest([r.run_id for r in plan.runs]),
+        "options": digest(options),
+    }
+
+
+def _refusal(out: Path, what: str) -> PycoError:
+    return PycoError(
+        f"--out {printable(str(out))}: holds {what}; nothing was changed "
+        "(give another --out, or add --overwrite to replace it)"
+    )
+
+
+def check_sweep_folder(out, plan: SweepPlan, *, overwrite: bool = False, warn=None) -> None:
+    """Refuse ``out`` if it holds another scenario's or another grid's sweep, or another result.
+
+    Reads only (bounded): nothing is created or changed, so a refused start leaves the folder
+    as it was.  With ``overwrite`` nothing is refused (:func:`run_sweep` then replaces the
+    other sweep's files).  A sweep folder of an older pyco (no ``sweep.json``) or one whose
+    ``sweep.json`` is damaged is judged by its ``runs/`` names, which encode each point.
+    """
+    from .runfolder import OTHER_RESULTS, RUN_FILES
+
+    out = Path(out)
+    if overwrite or kind_of(out) != "folder":
+        return
+    for name, what in OTHER_RESULTS.items():
+        if what != "a sweep" and name != "calibration.json" and kind_of(out / name) is not None:
+            raise _refusal(out, f"{what} ({name})")
+    if kind_of(out / "summary.json") is not None and kind_of(out / "runs") is None:
+        raise _refusal(out, "a run (summary.json)" if kind_of(out / "timeseries.csv") else "a summary.json")
+    mine = manifest(plan)
+    m = out / MANIFEST
+    if kind_of(m) is not None:
+        try:
+            theirs = read_json(m, limit=1 << 20, max_depth=8, what="sweep manifest")
+        except UnreadableFile as exc:
+            theirs = None
+            if warn:
+                warn(f"{MANIFEST} {_why(exc.why)}; judging the folder by its runs/")
+        if isinstance(theirs, dict):
+            if theirs.get("scenario_file") != mine["scenario_file"]:
+                raise _refusal(out, f"the sweep of another scenario ({printable(str(theirs.get('scenario_file')))})")
+            for field, what in (
+                ("settings", "other settings"),
+                ("grid", "another grid"),
+                ("options", "other [sweep] options"),
+            ):
+                if theirs.get(field) != mine[field]:
+                    raise _refusal(out, f"a sweep of this scenario with {what} ({MANIFEST})")
+            return
+        if theirs is not None and warn:
+            warn(f"{MANIFEST} holds a JSON {type(theirs).__name__}, not an object; judging the folder by its runs/")
+    if kind_of(out / "runs") == "folder":
+        ids = {r.run_id for r in plan.runs}
+        try:
+            names = [e.name for e in os.scandir(out / "runs")]
+        except OSError as exc:
+            raise PycoError(f"--out {printable(str(out))}: cannot list runs/ ({exc.strerror or exc})") from None
+        foreign = [n for n in names if n.split(".unreadable-")[0] not in ids and not n.startswith(".")]
+        if foreign:
+            raise _refusal(out, f"a sweep of another grid (runs/{printable(sorted(foreign)[0])}, ...)")
+    elif kind_of(out / "runs") is None and [n for n in RUN_FILES if kind_of(out / n)]:
+        raise _refusal(out, "a run")
+
+
+def _prepare_folder(out: Path, plan: SweepPlan, overwrite: bool, warn) -> None:
+    """With the lock held: replace another sweep (``overwrite``), move damaged pieces aside, write the manifest."""
+    from .leftovers import remove_stale_tree
+
+    if overwrite:
+        theirs = None
+        try:
+            theirs = read_json(out / MANIFEST, limit=1 << 20, max_depth=8)
+        except UnreadableFile:
+            pass
+        if theirs != manifest(plan):
+            for name in SWEEP_FILES:
+                p = out / name
+                if kind_of(p) == "folder" and not p.is_symlink():
+                    shutil.rmtree(p)
+                elif kind_of(p) is not None or p.is_symlink():
+                    p.unlink()
+    remove_stale_tree(out)  # temp files of killed writers (their pid is in the name)
+    for name, want in (("runs", "folder"), ("sweep.csv", "file"), ("fit.json", "file"), (MANIFEST, "file")):
+        p = out / name
+        kind = kind_of(p)
+        if kind is not None and (kind != want or p.is_symlink()):
+            moved = _set_aside(p)
+            warn(
+                f"{name} was a {kind if not p.is_symlink() or kind == 'link' else 'link to a ' + kind}, "
+                f"not a {'regular file' if want == 'file' else want}; moved aside to {moved.name if moved else '?'}"
+                + ("; every point runs again" if name == "runs" else "")
+            )
+    write_atomic(out / MANIFEST, json.dumps(manifest(plan), indent=2) + "\n")
 
 
 def run_sweep(
@@ -299,6 +565,7 @@ def run_sweep(
     retry_failed=False,
     warn=None,
     timeout: float = 30.0,
+    overwrite: bool = False,
 ) -> dict:
     """Run (or resume) the sweep of a scenario file.
 
@@ -308,7 +575,9 @@ def run_sweep(
         The scenario (``raw``, a parsed scenario, replaces reading the file, which then
         only names it and anchors its relative paths); ignored when ``plan`` is given.
     out_dir
-        Output folder; a folder of an earlier sweep is resumed.  Locked while the sweep runs.
+        Output folder; a folder of an earlier sweep of the same scenario, settings and grid
+        is resumed.  Locked while the sweep runs.  A folder that holds another sweep or
+        another result is refused (:class:`~pyco.errors.PycoError`, nothing changed).
     jobs, scheduler
         Local processes (default: number of cores) or a Dask scheduler address.
     progress : callable, optional
@@ -316,9 +585,13 @@ def run_sweep(
     retry_failed : bool
         Run again the points whose earlier run failed.
     warn : callable, optional
-        Called with the text of each warning (unreadable summaries that are rerun).
+        Called with the text of each warning (unreadable summaries that are rerun, damaged
+        pieces of the folder moved aside).
     timeout : float
-        Dask only: seconds to wait for the scheduler and for a first worker.
+        Dask only: seconds to wait for the scheduler, for a first worker, and without any worker.
+    overwrite : bool
+        Replace the other sweep ``out_dir`` holds (its ``sweep.csv``, ``fit.json``,
+        ``sweep.json`` and ``runs/``) instead of refusing it.
 
     Returns
     -------
@@ -328,21 +601,43 @@ def run_sweep(
     """
     plan = plan or plan_sweep(scenario_path, overrides, raw=raw)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    warnings = []
+    warnings: list[str] = []
 
     def _warn(text):
         warnings.append(text)
         if warn is not None:
             warn(text)
 
-    with _Lock(out):
+    check_sweep_folder(out, plan, overwrite=overwrite, warn=_warn)
+    client = _connect_dask(scheduler, timeout) if scheduler else None  # refused: nothing created yet
+    try:
+        return _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, warnings, timeout, overwrite)
+    finally:
+        if client is not None:
+            _close_quietly(client)
+
+
+def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, warnings, timeout, overwrite) -> dict:
+    created = [p for p in (out, *out.parents) if not p.exists()]
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        lock = _Lock(out).__enter__()
+    except BaseException:
+        for p in created:  # deepest first: a refused start leaves no folder
+            try:
+                p.rmdir()
+            except OSError:
+                pass
+        raise
+    try:
+        _prepare_folder(out, plan, overwrite, _warn)
         rows, todo = {}, []
         for spec in plan.runs:
             done, why = _load_done(out, spec)
             if why:
                 _warn(f"{why}; running the point again")
-                _set_aside(out, spec)
+                run_dir = out / "runs" / spec.run_id
+                _set_aside(run_dir if kind_of(run_dir) != "folder" else run_dir / "summary.json")
             if done is not None and not (retry_failed and done["stop_reason"] == "error"):
                 rows[spec.run_id] = done
             else:
@@ -369,8 +664,8 @@ def run_sweep(
         if callable(progress):
             progress(skipped, total)
         try:
-            if scheduler:
-                _run_dask(scheduler, args, todo, str(out), keep, report, timeout)
+            if client is not None:
+                _run_dask(client, scheduler, args, todo, str(out), keep, report, timeout)
             elif (jobs or os.cpu_count() or 1) == 1 or len(todo) <= 1:
                 for spec in todo:
                     report(run_one(*args, spec, str(out), keep))
@@ -378,17 +673,19 @@ def run_sweep(
                 _run_pool(jobs or os.cpu_count() or 1, args, todo, str(out), keep, report, finish)
         finally:
             finish()
-    result: dict[str, Any] = {
-        "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
-        "skipped": skipped,
-        "fit": None,
-        "warnings": warnings,
-    }
-    result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
-    if plan.options["fit"]:
-        result["fit"] = fit_rows(result["rows"], plan.options["fit"])
-        write_atomic(out / "fit.json", json.dumps(result["fit"], indent=2) + "\n")
-    return result
+        result: dict[str, Any] = {
+            "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
+            "skipped": skipped,
+            "fit": None,
+            "warnings": warnings,
+        }
+        result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
+        if plan.options["fit"]:
+            result["fit"] = fit_rows(result["rows"], plan.options["fit"])
+            write_atomic(out / "fit.json", json.dumps(result["fit"], indent=2) + "\n")
+        return result
+    finally:
+        lock.__exit__(None, None, None)
 
 
 # --------------------------------------------------------------------------- local worker processes
@@ -427,10 +724,15 @@ def _worker_main(conn, parent: int) -> None:
         try:
             task = conn.recv()
         except (EOFError, OSError):
-            return
+            break
         if task is None:
-            return
+            break
         conn.send(run_one(*task))
+    # done: a SIGTERM from here on is the default action (an exception raised into the
+    # interpreter's shutdown would print "Exception ignored in: <module 'threading'>")
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
 
 
 class _Worker:
@@ -533,36 +835,150 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
             w.conn.send(None)
         except OSError:
             pass
+    import time
+
+    deadline = time.monotonic() + 5.0  # they leave by themselves; SIGTERM only those that hang
+    for w in workers:
+        w.proc.join(max(0.0, deadline - time.monotonic()))
     _stop(workers)
 
 
 # --------------------------------------------------------------------------- Dask
-def _run_dask(address, args, todo, out, keep, report, timeout):
+# Every Dask fault ends in one line within about ``timeout`` s: an address that refuses at
+# once (checked with a plain TCP connect before Dask retries it for ``timeout``), one that
+# never answers, no worker, the last worker lost mid-sweep (the futures would wait for a new
+# one for ever), the scheduler lost.  Dask's own loggers are silenced while pyco talks to the
+# cluster: their tracebacks (an asyncio CancelledError when the scheduler goes) are noise
+# beside pyco's line, and every finished run is in sweep.csv whatever ended the sweep.
+
+#: how often the sweep looks for workers while it waits for results, in s
+_POLL = 0.5
+
+
+def _quiet_dask_logs() -> None:
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logger = logging.getLogger(name)
+        logger.setLevel(logging.CRITICAL + 1)
+        logger.propagate = False
+
+
+def _refused_at_once(address: str, timeout: float) -> str | None:
+    """Why a ``tcp://HOST:PORT`` address refuses a plain connection at once, or None (it may be a scheduler)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    if not address.startswith("tcp://"):
+        return None
     try:
-        from dask.distributed import as_completed
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        return None
+    if not host or port is None:
+        return None
+    try:
+        with socket.create_connection((host, port), timeout=min(timeout, 5.0)):
+            return None
+    except ConnectionRefusedError:
+        return "connection refused"
+    except socket.gaierror as exc:
+        return f"unknown host ({exc.strerror or exc})"
+    except OSError:  # a timeout, an unreachable network: let Dask try for the whole timeout
+        return None
+
+
+def _connect_dask(address, timeout):
+    """A Dask client with at least one worker, or one line (exit 2) -- before the sweep makes anything."""
+    try:
+        import dask.distributed  # noqa: F401
     except ImportError:
         raise PycoError("--scheduler needs dask.distributed: pip install 'pyco[distributed]'") from None
+    _quiet_dask_logs()
+    why = _refused_at_once(str(address), timeout)
+    if why:
+        raise PycoError(f"--scheduler {printable(str(address))}: cannot connect ({why})")
     client = _connect(address, timeout)
     try:
-        try:
-            client.wait_for_workers(1, timeout=timeout)
-        except Exception:
-            raise PycoError(f"--scheduler {address}: no worker joined within {timeout:g} s") from None
-        futs = [client.submit(run_one, *args, spec, out, keep, pure=False) for spec in todo]
-        try:
-            for f in as_completed(futs):
-                report(f.result())
-        except (KeyboardInterrupt, PycoError):
-            raise
-        except Exception as exc:
-            raise SweepError(
-                f"--scheduler {address}: the sweep stopped ({type(exc).__name__}: {_one_line(exc)}); "
-                f"the finished runs are kept, run the sweep again to resume"
-            ) from None
-        finally:
-            client.cancel([f for f in futs if not f.done()])
-    finally:
+        client.wait_for_workers(1, timeout=timeout)
+    except Exception:
         _close_quietly(client)
+        raise PycoError(f"--scheduler {printable(str(address))}: no worker joined within {timeout:g} s") from None
+    except BaseException:
+        _close_quietly(client)
+        raise
+    return client
+
+
+def _workers(client, timeout: float) -> int | None:
+    """The number of workers the scheduler knows, or None if it does not answer."""
+    try:
+        info = client.scheduler_info()
+    except Exception:
+        return None
+    workers = info.get("workers") if isinstance(info, dict) else None
+    return len(workers) if isinstance(workers, dict) else None
+
+
+def _run_dask(client, address, args, todo, out, keep, report, timeout):
+    import time
+
+    from dask.distributed import wait
+
+    where = f"--scheduler {printable(str(address))}"
+    futs = [client.submit(run_one, *args, spec, out, keep, pure=False) for spec in todo]
+    pending = set(futs)
+    alone_since = None
+    try:
+        while pending:
+            try:
+                done, pending = wait(pending, timeout=_POLL, return_when="FIRST_COMPLETED")
+            except (KeyboardInterrupt, PycoError):
+                raise
+            except Exception as exc:
+                if "Timeout" not in type(exc).__name__:
+                    raise
+                done = set()
+            for f in done:
+                if f.status == "finished":
+                    report(f.result())
+                else:  # the task failed on the cluster (KilledWorker: the run killed its workers)
+                    failure = f.exception()
+                    raise SweepError(
+                        f"{where}: the sweep stopped ({type(failure).__name__}: "
+                        f"{printable(_one_line(failure))[:200]}); "
+                        "the finished runs are in sweep.csv, run the sweep again to resume"
+                    )
+            if client.status not in ("running", "connecting"):
+                raise SweepError(
+                    f"{where}: the scheduler was lost (client {client.status}); "
+                    "the finished runs are in sweep.csv, run the sweep again to resume"
+                )
+            if pending:
+                n = _workers(client, timeout)
+                if n == 0 or n is None:
+                    alone_since = alone_since or time.monotonic()
+                    if time.monotonic() - alone_since > timeout:
+                        what = "no worker left" if n == 0 else "no answer from the scheduler"
+                        raise SweepError(
+                            f"{where}: {what} for {timeout:g} s with {len(pending)} runs to do; "
+                            "the finished runs are in sweep.csv, run the sweep again to resume"
+                        )
+                else:
+                    alone_since = None
+    except (KeyboardInterrupt, PycoError):
+        raise
+    except Exception as exc:
+        raise SweepError(
+            f"{where}: the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]}); "
+            "the finished runs are in sweep.csv, run the sweep again to resume"
+        ) from None
+    finally:
+        try:
+            client.cancel([f for f in futs if not f.done()])
+        except Exception:
+            pass
 
 
 def _connect(address, timeout):
@@ -582,12 +998,13 @@ def _connect(address, timeout):
     t = threading.Thread(target=connect, daemon=True, name="pyco-dask-connect")
     t.start()
     t.join(timeout + 2.0)
+    where = f"--scheduler {printable(str(address))}"
     if "client" in box:
         return box["client"]
     if t.is_alive():
-        raise PycoError(f"--scheduler {address}: no answer as a Dask scheduler within {timeout:g} s")
+        raise PycoError(f"{where}: no answer as a Dask scheduler within {timeout:g} s")
     exc = box.get("error")
-    raise PycoError(f"--scheduler {address}: cannot connect ({type(exc).__name__}: {_one_line(exc)})")
+    raise PycoError(f"{where}: cannot connect ({type(exc).__name__}: {printable(_one_line(exc))[:300]})")
 
 
 def _one_line(exc) -> str:
@@ -611,21 +1028,41 @@ def write_table(path: Path, keys, rows) -> None:
     write_atomic(path, buf.getvalue())
 
 
+#: a fit of fewer points than this has no error estimate (a line through 2 points fits them exactly)
+MIN_FIT_POINTS = 3
+
+
 def linear_fit(x, y) -> dict:
-    """Least-squares ``y = a x + b`` with the mean and median absolute errors."""
+    """Least-squares ``y = a x + b`` with the mean and median absolute errors.
+
+    Points with a non-finite x or y are left out.  With fewer than 2 usable points (or one x
+    for all) there is no line: ``a`` and ``b`` are None; with fewer than
+    :data:`MIN_FIT_POINTS` the line passes through every point and its errors are None.
+    ``note`` says why, whenever the fit is absent or weak (else it is None).
+    """
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
+    left_out = int((~ok).sum())
     x, y = x[ok], y[ok]
-    if len(x) < 2 or np.ptp(x) == 0:
-        return {"a": None, "b": None, "mae": None, "median_ae": None, "n": int(len(x))}
+    n = int(len(x))
+    usable = f"{n} usable point{'s' if n != 1 else ''}" + (f" ({left_out} without both values)" if left_out else "")
+    empty = {"a": None, "b": None, "mae": None, "median_ae": None, "n": n}
+    if n < 2:
+        return {**empty, "note": f"no fit: {usable}, a line needs at least 2 and an error estimate {MIN_FIT_POINTS}"}
+    if np.ptp(x) == 0:
+        return {**empty, "note": f"no fit: the {usable} share one x = {x[0]:g}"}
     a, b = np.polyfit(x, y, 1)
     res = np.abs(y - (a * x + b))
+    weak = n < MIN_FIT_POINTS
     return {
         "a": float(a),
         "b": float(b),
-        "mae": float(res.mean()),
-        "median_ae": float(np.median(res)),
-        "n": int(len(x)),
+        "mae": None if weak else float(res.mean()),
+        "median_ae": None if weak else float(np.median(res)),
+        "n": n,
+        "note": f"weak fit: {usable}, the line passes through them (no error estimate below {MIN_FIT_POINTS} points)"
+        if weak
+        else None,
     }
 
 

@@ -76,7 +76,7 @@ def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path):
     assert "K = 30" in title_of(res)
 
 
-def test_a_run_that_fails_at_t0_writes_a_valid_summary(tmp_path):
+def test_a_run_that_fails_at_t0_writes_only_its_summary(tmp_path):
     broken = write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "s.toml"
     scn.write_text(
@@ -86,8 +86,8 @@ def test_a_run_that_fails_at_t0_writes_a_valid_summary(tmp_path):
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["stop_reason"] == "error" and s["samples"] == 0 and "initialization failed" in s["error"]["message"]
-    assert (tmp_path / "o" / "timeseries.csv").read_text().count("\n") == 1  # the header only
-    assert (tmp_path / "o" / "plot.png").exists()
+    # nothing that looks like a result: no header-only table, no empty plot; the summary says so
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["summary.json"] and s["files"] == ["summary.json"]
 
 
 def test_warnings_name_meaningless_results():

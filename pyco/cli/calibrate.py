@@ -64,7 +64,15 @@ def cmd_calibrate(args) -> int:
     meter = RunsMeter("calibrate")
     try:
         with meter:
-            cal = calibrate(plan, out, jobs=args.jobs, progress=meter, warn=warn, retry_failed=args.retry_failed)
+            cal = calibrate(
+                plan,
+                out,
+                jobs=args.jobs,
+                progress=meter,
+                warn=warn,
+                retry_failed=args.retry_failed,
+                overwrite=getattr(args, "overwrite", False),
+            )
     except KeyboardInterrupt:
         print(f"pyco: the finished runs are in {out}/; pyco calibrate {name} --out {out} resumes", file=sys.stderr)
         raise

@@ -10,8 +10,10 @@ from .progress import Progress
 
 
 def cmd_reproduce(args) -> int:
-    from ..reproduce import reproduce
+    from ..reproduce import check_reproduction_folder, reproduce
 
+    if args.out:
+        check_reproduction_folder(args.out, overwrite=getattr(args, "overwrite", False))
     out = output_dir(args.out, "reproduce-quick" if args.quick else "reproduce")
     t0 = time.perf_counter()
     try:

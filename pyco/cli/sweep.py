@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
+from ..errors import PycoError
 from ..paths import scenario_path
 from .output import output_dir
 from .progress import RunsMeter
@@ -17,6 +19,8 @@ def cmd_sweep(args) -> int:
 
     path = scenario_path(args.scenario)
     plan = plan_sweep(path, args.overrides)  # every grid point, before the output folder is made
+    made = None if args.out else Path("results")
+    made_base = made is not None and not made.exists()
     out = output_dir(args.out, path.stem + "-sweep")
 
     def warn(text):
@@ -35,7 +39,16 @@ def cmd_sweep(args) -> int:
                 retry_failed=args.retry_failed,
                 warn=warn,
                 timeout=args.timeout,
+                overwrite=getattr(args, "overwrite", False),
             )
+    except PycoError:
+        if made is not None:  # a refused start (an unreachable --scheduler) leaves no new folder
+            for p in (out, made) if made_base else (out,):
+                try:
+                    p.rmdir()
+                except OSError:
+                    break
+        raise
     except KeyboardInterrupt:
         print(
             f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} resumes",
@@ -53,7 +66,10 @@ def cmd_sweep(args) -> int:
             values = ", ".join(f"{k}={r[k]!r}" for k in plan.keys)
             print(f"  {r['run_id']} ({values}): {r['error']}")
         print(f"(every reason is in the error column of sweep.csv; --retry-failed --out {out} runs them again)")
-    if res["fit"] and res["fit"]["a"] is not None:
-        f = res["fit"]
-        print(f"fit {f['y']} = {f['a']:.4f} {f['x']} + {f['b']:.4f}  (mae {f['mae']:.3f}, n = {f['n']})")
+    f = res["fit"]
+    if f and f["a"] is not None:
+        mae = f"mae {f['mae']:.3f}, " if f["mae"] is not None else ""
+        print(f"fit {f['y']} = {f['a']:.4f} {f['x']} + {f['b']:.4f}  ({mae}n = {f['n']})")
+    if f and f.get("note"):
+        warn(f"fit {f['y']} over {f['x']}: {f['note']}")
     return 1 if failed else 0

@@ -16,6 +16,7 @@ sweeps inside resume from their finished runs.  ``--quick`` uses reduced grids.
 from __future__ import annotations
 
 import json
+import os
 import time
 from pathlib import Path
 
@@ -46,16 +47,18 @@ EXPERIMENTS = [
     ("robot_camera_hover", R.robot_camera_hover),
 ]
 
-__all__ = ["EXPERIMENTS", "Context", "paper", "reproduce", "write_report"]
+__all__ = ["EXPERIMENTS", "Context", "check_reproduction_folder", "paper", "reproduce", "write_report"]
 
 
 def _reusable(out: Path, quick: bool) -> dict:
     """The finished records of an earlier reproduction in ``out`` made with the same settings."""
     from .._version import __version__
 
+    from ..safeio import UnreadableFile, read_json
+
     try:
-        old = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        old = read_json(out / "results.json", what="results file")
+    except UnreadableFile:
         return {}
     if not isinstance(old, dict) or old.get("quick") != quick or old.get("pyco_version") != __version__:
         return {}
@@ -68,6 +71,44 @@ def _reusable(out: Path, quick: bool) -> dict:
         if isinstance(rec, dict) and "seconds" in rec and all((out / f).is_file() for f in figures):
             keep[name] = rec
     return keep
+
+
+def check_reproduction_folder(out, *, overwrite: bool = False, option: str = "--out") -> None:
+    """Refuse (one line, exit 2, nothing changed) an ``out`` that holds anything but a reproduction.
+
+    A reproduction's folder holds ``results.json`` from its first experiment on (with
+    ``pyco_version`` and ``experiments``); a folder without one that is not empty, or whose
+    ``results.json`` is not a reproduction's, is another result (a sweep, a run, anything):
+    refused unless ``overwrite``.
+    """
+    from ..errors import PycoError, printable
+    from ..safeio import UnreadableFile, kind_of, read_json
+
+    out = Path(out)
+    if overwrite or kind_of(out) != "folder":
+        return
+
+    def refuse(what):
+        return PycoError(
+            f"{option} {printable(str(out))}: {what}, not a reproduction; nothing was changed "
+            f"(give another {option}, or add --overwrite to write into it)"
+        )
+
+    try:
+        entries = sorted(e.name for e in os.scandir(out))
+    except OSError as exc:
+        raise PycoError(f"{option} {printable(str(out))}: cannot list the folder ({exc.strerror or exc})") from None
+    if not entries:
+        return
+    if "results.json" not in entries:
+        shown = ", ".join(printable(e) for e in entries[:3]) + (", ..." if len(entries) > 3 else "")
+        raise refuse(f"holds {shown}")
+    try:
+        old = read_json(out / "results.json", what="results file")
+    except UnreadableFile as exc:
+        raise refuse(f"its results.json {exc.why}") from None
+    if not (isinstance(old, dict) and "pyco_version" in old and isinstance(old.get("experiments"), dict)):
+        raise refuse("its results.json is not a reproduction's")
 
 
 def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False, progress=None) -> dict:

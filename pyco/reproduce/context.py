@@ -56,7 +56,9 @@ class Context:
             meter.update(done)
 
         try:
-            return run_sweep(scenario, self.sweep_dir(name), jobs=self.jobs, overrides=ov, progress=progress)
+            return run_sweep(  # an earlier reproduction's other grid (--quick or not) is replaced
+                scenario, self.sweep_dir(name), jobs=self.jobs, overrides=ov, progress=progress, overwrite=True
+            )
         finally:
             if meter is not None:
                 meter.close()
