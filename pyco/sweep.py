@@ -316,6 +316,8 @@ MAX_SUMMARY_DEPTH = 32
 def _field_problem(summary: dict) -> str | None:
     """Why a summary's fields are not those of a finished run, or None."""
     reason = summary.get("stop_reason")
+    if "stop_reason" not in summary:
+        return "has no stop_reason"
     if not (isinstance(reason, str) and reason.isidentifier()):
         return f"has stop_reason {printable(repr(reason))}, expected the name of a stop reason"
     end = summary.get("end_time")

@@ -49,3 +49,67 @@ def run_pyco(*args, cwd=None, timeout=600, env=None):
 @pytest.fixture
 def pyco_cli():
     return run_pyco
+
+
+#: a scenario of a fraction of a second (10 control steps): cheap enough to run by the dozen
+TINY = """
+[run]
+end_time = 0.3
+[plant]
+fmu = "VerticalQuadrotor"
+[observer]
+period = 0.03
+delay = 0.15
+[controller]
+gain = 5.0
+theta_ref = 0.0
+"""
+#: ``TINY`` with a 3-point sweep and a fit
+TINY_SWEEP = (
+    TINY
+    + """
+[sweep]
+"controller.gain" = [2.0, 3.0, 4.0]
+fit = {x = "controller.gain", y = "final_height"}
+"""
+)
+
+
+def pyco_main(*args, capsys):
+    """``pyco ARGS`` in this process (no interpreter start): ``(exit code, stdout, stderr)``."""
+    from pyco.cli import main
+
+    capsys.readouterr()
+    try:
+        rc = main([str(a) for a in args])
+    except SystemExit as exc:  # argparse
+        rc = exc.code if isinstance(exc.code, int) else 2
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def tree(path) -> dict:
+    """Every entry under ``path`` with its kind and content (files), for byte-identical comparisons."""
+    import os
+    import stat
+
+    path = Path(path)
+    out = {}
+    for root, dirs, files in os.walk(path):
+        for name in dirs + files:
+            p = Path(root) / name
+            st = os.lstat(p)
+            rel = str(p.relative_to(path))
+            if stat.S_ISLNK(st.st_mode):
+                out[rel] = ("link", os.readlink(p))
+            elif stat.S_ISREG(st.st_mode):
+                out[rel] = ("file", p.read_bytes())
+            else:
+                out[rel] = (stat.S_IFMT(st.st_mode), None)
+    return out
+
+
+def one_error_line(err: str) -> bool:
+    """``err`` is exactly one line ``pyco: error: ...`` (no traceback, nothing split)."""
+    lines = err.split("\n")
+    return len(lines) == 2 and lines[1] == "" and lines[0].startswith("pyco: error: ") and err.splitlines() == lines[:1]

@@ -53,7 +53,6 @@ __all__ = ["EXPERIMENTS", "Context", "check_reproduction_folder", "paper", "repr
 def _reusable(out: Path, quick: bool) -> dict:
     """The finished records of an earlier reproduction in ``out`` made with the same settings."""
     from .._version import __version__
-
     from ..safeio import UnreadableFile, read_json
 
     try:
