@@ -336,25 +336,28 @@ def from_dict(d: dict, path=None) -> Calibration:
         max_ae=_number(d, "max_ae", where),
         source=d["source"],
         applies_to=d["applies_to"],
-        points=list(d.get("points") or []),
-        excluded=list(d.get("excluded") or []),
-        runs=int(runs.get("total", n)),
+        points=d["points"] if isinstance(d.get("points"), list) else [],
+        excluded=d["excluded"] if isinstance(d.get("excluded"), list) else [],
+        runs=runs["total"] if isinstance(runs.get("total"), int) and not isinstance(runs["total"], bool) else n,
         path=Path(path) if path else None,
     )
 
 
+#: a calibration file is a few kB (its points and excluded runs); larger files are refused
+MAX_FILE_BYTES = 16 * 1024 * 1024
+#: a calibration file nested deeper than this is refused before parsing (pyco writes 4 levels)
+MAX_DEPTH = 32
+
+
 def read_calibration(path) -> Calibration:
     """Read a calibration file written by :func:`calibrate`."""
+    from .safeio import UnreadableFile, read_json
+
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-        d = json.loads(text)
-    except OSError as exc:
-        raise CalibrationError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise CalibrationError(f"{path}: not UTF-8 text") from None
-    except json.JSONDecodeError as exc:
-        raise CalibrationError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    try:  # a regular file of bounded size, JSON of bounded depth (a FIFO, /dev/zero, deep nesting: one line)
+        d = read_json(path, limit=MAX_FILE_BYTES, max_depth=MAX_DEPTH, what="calibration file")
+    except UnreadableFile as exc:
+        raise CalibrationError(str(exc)) from None
     return from_dict(d, path)
 
 

@@ -80,13 +80,15 @@ def scenario_path(spec: str | os.PathLike) -> Path:
     >>> scenario_path("edge_landing").name
     'edge_landing.toml'
     """
+    from .safeio import is_file  # a name too long or not a folder on the way: not a file, no OSError
+
     given = Path(spec)
-    if given.is_file():
+    if is_file(given):
         return given
     name = str(spec)
     if not name.startswith((".", "/", "~")) and ".." not in Path(name).parts:
         shipped = scenario_dir() / (name if name.endswith(".toml") else name + ".toml")
-        if shipped.is_file():
+        if is_file(shipped):
             return shipped
     return given
 

@@ -272,10 +272,14 @@ class SweepPlan:
 def plan_sweep(scenario_path, overrides=(), *, raw=None) -> SweepPlan:
     """Read a scenario, apply ``overrides`` and validate every point of its ``[sweep]`` grid."""
     from . import scenario as sc
+    from .scenario.load import name_set_keys
 
     raw = sc.apply_overrides(raw if raw is not None else sc.read_toml(scenario_path), overrides)
     keys, runs, options = parse_sweep(raw, scenario_path)
-    check_points(raw, runs, scenario_path)
+    try:
+        check_points(raw, runs, scenario_path)
+    except ScenarioError as exc:  # a key a --set gave is named --set, not the file that never held it
+        raise ScenarioError(name_set_keys(str(exc), scenario_path, overrides)) from None
     return SweepPlan(str(scenario_path), raw, keys, runs, options)
 
 

@@ -15,7 +15,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..errors import PycoError
+from ..errors import PycoError, printable
 
 
 def check_out_dir(path, option: str = "--out") -> Path:
@@ -27,7 +27,14 @@ def check_out_dir(path, option: str = "--out") -> Path:
     its input leaves nothing behind; the command creates them when it writes.
     """
     path = Path(path)
-    where = f"{option} {path}"
+    where = f"{option} {printable(str(path))}"
+    try:
+        return _check_out_dir(path, where)
+    except OSError as exc:  # a name too long, a loop of links, ...: the path given is unusable
+        raise PycoError(f"{where}: {(exc.strerror or str(exc)).lower()}") from None
+
+
+def _check_out_dir(path: Path, where: str) -> Path:
     if path.exists() and not path.is_dir():
         raise PycoError(f"{where}: exists and is not a folder")
     missing = []

@@ -22,7 +22,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from ..errors import PycoError, ScenarioError
+from ..errors import PycoError, ScenarioError, printable
+from ..safeio import is_file
 from . import schema as S
 
 #: a scenario file is a few kB; larger files are refused before parsing
@@ -82,8 +83,40 @@ class Scenario:
 
 
 def _where(path, table, key=None) -> str:
-    src = str(path) if path else "<scenario>"
-    return f"{src}: [{table}] {key}" if key else f"{src}: [{table}]"
+    src = printable(str(path)) if path else "<scenario>"
+    return f"{src}: [{printable(str(table))}] {printable(str(key))}" if key else f"{src}: [{printable(str(table))}]"
+
+
+def name_set_keys(message: str, path, overrides) -> str:
+    """``message`` with each problem of a key that a ``--set`` gave named ``--set TABLE.KEY``, not the file.
+
+    ``FILE: [controller] gain: got -1 ...`` becomes ``--set controller.gain: got -1 ...`` when
+    ``--set controller.gain=-1`` set it: the file never held that value.
+    """
+    keys = []
+    for ov in overrides:
+        if isinstance(ov, str) and "=" in ov:
+            parts = [p.strip() for p in ov.split("=", 1)[0].split(".")]
+            if len(parts) >= 2 and parts[0] != "sweep":
+                keys.append(parts)
+    if not keys:
+        return message
+    lines = message.split("\n")
+    for parts in keys:
+        table, key = parts[0], ".".join(parts[1:])
+        prefix = f"{_where(path, table, key)}:"
+        lines = [
+            f"--set {printable(table)}.{printable(key)}:{line[len(prefix) :]}" if line.startswith(prefix) else line
+            for line in lines
+        ]
+        indented = f"  {prefix}"
+        lines = [
+            f"  --set {printable(table)}.{printable(key)}:{line[len(indented) :]}"
+            if line.startswith(indented)
+            else line
+            for line in lines
+        ]
+    return "\n".join(lines)
 
 
 def _depth(value, level=0) -> int:
@@ -131,20 +164,17 @@ def parse_toml(text: str, where: str) -> dict:
 
 
 def read_toml(path) -> dict:
-    """Read a scenario file as a dict."""
+    """Read a scenario file as a dict (a regular file of at most :data:`MAX_FILE_BYTES`, UTF-8)."""
+    from ..safeio import UnreadableFile, kind_of, read_text
+
     path = Path(path)
     try:
-        if not path.is_file():
-            raise ScenarioError(f"{path}: scenario file not found")
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ScenarioError(f"{path}: {size} bytes, expected a scenario of at most {MAX_FILE_BYTES} bytes")
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
-    return parse_toml(text, str(path))
+        text = read_text(path, limit=MAX_FILE_BYTES, what="scenario file")
+    except UnreadableFile as exc:
+        if kind_of(path) is None:
+            raise ScenarioError(f"{printable(str(path))}: scenario file not found") from None
+        raise ScenarioError(str(exc)) from None
+    return parse_toml(text, printable(str(path)))
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -152,17 +182,18 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not isinstance(text, str) or "=" not in text:
         raise ScenarioError(f"--set {text!r}: expected KEY=VALUE, e.g. controller.gain=30")
     key, value = text.split("=", 1)
+    shown = printable(key.strip())
     parts = key.strip().split(".")
     if len(parts) < 2 or not all(p.strip() for p in parts):
         raise ScenarioError(f"--set {text!r}: expected a key TABLE.KEY, e.g. controller.gain")
     value = value.strip()
     if len(value) > S.MAX_STRING:
-        raise ScenarioError(f"--set {key.strip()}: a value of {len(value)} characters, expected at most {S.MAX_STRING}")
+        raise ScenarioError(f"--set {shown}: a value of {len(value)} characters, expected at most {S.MAX_STRING}")
     try:
-        parsed = parse_toml(f"v = {value}", f"--set {key.strip()}")["v"]
+        parsed = parse_toml(f"v = {value}", f"--set {shown}")["v"]
     except ScenarioError:
         if any(c in value for c in "[]{}\"'="):
-            raise ScenarioError(f"--set {key.strip()}: {value!r} is not a TOML value") from None
+            raise ScenarioError(f"--set {shown}: {value!r} is not a TOML value") from None
         parsed = value  # a bare word is a string
     return [p.strip() for p in parts], parsed
 
@@ -178,7 +209,7 @@ def apply_overrides(raw: dict, overrides) -> dict:
         for k in keys[:-1]:
             nxt = node.setdefault(k, {})
             if not isinstance(nxt, dict):
-                raise ScenarioError(f"--set {'.'.join(keys)}: {k} is not a table")
+                raise ScenarioError(f"--set {printable('.'.join(keys))}: {printable(str(k))} is not a table")
             node = nxt
         node[keys[-1]] = value
     return raw
@@ -201,8 +232,10 @@ def _check_table(cls, content, path, problems: list, base_dir) -> Any:
             p = Path(conv)
             if not p.is_absolute() and base_dir is not None:
                 p = base_dir / p
-            if not p.is_file():
-                problems.append(f"{_where(path, name, key)}: file not found: {p}, expected {spec.expected()}")
+            if not is_file(p):
+                problems.append(
+                    f"{_where(path, name, key)}: file not found: {printable(str(p))}, expected {spec.expected()}"
+                )
                 continue
             conv = str(p)
         values[key] = conv
@@ -286,8 +319,8 @@ def resolve_fmu(scn: Scenario) -> Path:
             p = (scn.path.resolve().parent if scn.path else Path.cwd()) / p
     else:
         p = fmu_path(spec, scn.plant.fmi_version)
-    if not p.is_file():
-        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: FMU not found: {p}")
+    if not is_file(p):
+        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: FMU not found: {printable(str(p))}")
     return p
 
 
@@ -358,10 +391,16 @@ def _start(var):
 
 
 def load(path, overrides=()) -> Scenario:
-    """Read, override and validate a scenario file (the plant FMU included)."""
+    """Read, override and validate a scenario file (the plant FMU included).
+
+    A problem of a key that an override set names the override (``--set controller.gain``).
+    """
     overrides = list(overrides)
     raw = apply_overrides(read_toml(path), overrides)
-    return _finish(validate(raw, path, overrides))
+    try:
+        return _finish(validate(raw, path, overrides))
+    except ScenarioError as exc:
+        raise ScenarioError(name_set_keys(str(exc), path, overrides)) from None
 
 
 def from_dict(raw: dict, overrides=(), path=None) -> Scenario:

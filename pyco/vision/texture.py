@@ -231,6 +231,10 @@ def procedural_texture(
     return GroundTexture(layers=tuple(out), mean=GROUND_MEAN)
 
 
+#: an image file of a ground texture is at most this large
+MAX_IMAGE_BYTES = 256 * 1024 * 1024
+
+
 def load_texture(path, *, extent: float) -> GroundTexture:
     """Load an image file as a periodic ground texture.
 
@@ -253,10 +257,14 @@ def load_texture(path, *, extent: float) -> GroundTexture:
     ValueError
         If the file does not exist or cannot be read as an image.
     """
+    from ..safeio import UnreadableFile, read_bytes
+
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise ValueError(f"texture: image file not found: {path!r}")
-    img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+    try:  # a regular file of bounded size (not a FIFO or a device: cv2.imread would block or read without end)
+        data = read_bytes(path, limit=MAX_IMAGE_BYTES, what="image file")
+    except UnreadableFile as exc:
+        raise ValueError(f"texture: {exc}") from None
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE)
     if img is None:
         raise ValueError(f"texture: cannot read {path!r} as an image")
     if not (isinstance(extent, (int, float)) and math.isfinite(extent) and extent > 0):
