@@ -278,7 +278,8 @@ def cases(base: dict, *, sweep: bool, n: int, seed: int) -> list[Case]:
                     ("controller.gain", "plant.parameters.z0", "observer.delay", "x\u2028y.z", "a\nb.c", "nodot")
                 )
                 axis = _grid(rng)
-                scn["sweep"] = {key: axis, **({"fit": scn["sweep"]["fit"]} if "fit" in scn["sweep"] and rng.random() < 0.5 else {})}
+                keep_fit = "fit" in scn["sweep"] and rng.random() < 0.5
+                scn["sweep"] = {key: axis, **({"fit": scn["sweep"]["fit"]} if keep_fit else {})}
                 labels.append(f"sweep {key!r} = {toml_value(axis)[:50]}")
             elif sweep and rng.random() < 0.2:
                 opt = rng.choice(("fit", "timeseries", "seeds"))
