@@ -864,10 +864,14 @@ _POLL = 0.5
 def _quiet_dask_logs() -> None:
     import logging
 
-    for name in ("distributed", "tornado", "asyncio"):
+    silent = logging.CRITICAL + 1
+    roots = ("distributed", "tornado", "asyncio")
+    names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in roots]
+    for name in (*roots, *names):
         logger = logging.getLogger(name)
-        logger.setLevel(logging.CRITICAL + 1)
-        logger.propagate = False
+        logger.setLevel(silent)
+        for handler in logger.handlers:
+            handler.setLevel(silent)
 
 
 def _refused_at_once(address: str, timeout: float) -> str | None:
@@ -976,10 +980,13 @@ def _run_dask(client, address, args, todo, out, keep, report, timeout):
     except (KeyboardInterrupt, PycoError):
         raise
     except Exception as exc:
-        raise SweepError(
-            f"{where}: the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]}); "
-            "the finished runs are in sweep.csv, run the sweep again to resume"
-        ) from None
+        lost = client.status not in ("running",) or "cancelled" in type(exc).__name__.lower()
+        why = (
+            f"the connection to the scheduler was lost (client {client.status})"
+            if lost
+            else f"the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]})"
+        )
+        raise SweepError(f"{where}: {why}; the finished runs are in sweep.csv, run the sweep again to resume") from None
     finally:
         try:
             client.cancel([f for f in futs if not f.done()])

@@ -1,0 +1,140 @@
+"""Dask faults end in one line within ``--timeout``, with every finished run in ``sweep.csv``.
+
+A real scheduler and a single worker (no nanny, so a killed worker stays dead) run in their own
+processes; the sweep is ``python -m pyco sweep --scheduler``.  The worker killed mid-sweep: the
+sweep ends within 40 s (``--timeout 5``), exit 1, one ``pyco: error:`` line, and ``sweep.csv``
+lists exactly the runs whose summary was written.  The scheduler killed: one line, no traceback
+text.  A refused port: one line at once, and no folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import TINY, one_error_line
+
+pytest.importorskip("distributed")
+
+#: 24 points of 3 s simulated each: the sweep is still running when a fault is injected
+SWEEP = (
+    TINY.replace("end_time = 0.3", "end_time = 3.0")
+    + """
+[sweep]
+"controller.gain" = {start = 1.0, stop = 24.0, step = 1.0}
+"""
+)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait(predicate, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"{what}: not within {timeout} s")
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """``(address, scheduler process, worker process)`` of a scheduler with one worker, all ended after."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ)
+    log = open(tmp_path / "cluster.log", "w")  # noqa: SIM115 - open for the processes' lifetime
+    sched = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port),
+         "--no-dashboard"],
+        stdout=log, stderr=log, env=env, start_new_session=True,
+    )  # fmt: skip
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny", "--nthreads", "1",
+         "--no-dashboard", "--local-directory", str(tmp_path / "dask-worker")],
+        stdout=log, stderr=log, env=env, start_new_session=True, cwd=tmp_path,
+    )  # fmt: skip
+    try:
+        _wait(lambda: "Registered to" in (tmp_path / "cluster.log").read_text(), 120, "the worker joined")
+        yield address, sched, worker
+    finally:
+        for p in (worker, sched):
+            if p.poll() is None:
+                p.kill()
+            p.wait(10)
+        log.close()
+
+
+def _sweep(scn, out, address, timeout=5):
+    return subprocess.Popen(
+        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--scheduler", address, "--timeout", str(timeout)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _finished(out: Path) -> set:
+    return {p.parent.name for p in (out / "runs").glob("*/summary.json")}
+
+
+@pytest.mark.parametrize("kill", ["worker", "scheduler"])
+def test_a_lost_worker_or_scheduler_ends_the_sweep_in_one_line_with_the_finished_runs(cluster, tmp_path, kill):
+    address, sched, worker = cluster
+    scn = tmp_path / "s.toml"
+    scn.write_text(SWEEP)
+    out = tmp_path / "out"
+    p = _sweep(scn, out, address, timeout=5)
+    try:
+        _wait(lambda: len(_finished(out)) >= 2 or p.poll() is not None, 120, "two runs finished")
+        assert p.poll() is None, p.communicate()
+        (worker if kill == "worker" else sched).send_signal(signal.SIGKILL)
+        t0 = time.monotonic()
+        _, err = p.communicate(timeout=60)
+        took = time.monotonic() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    print(f"the {kill} killed: the sweep ended {took:.1f} s later (--timeout 5)")
+    assert took < 40, f"{took:.1f} s after the {kill} was killed"
+    errors = [line for line in err.splitlines() if not line.startswith("pyco: sweep: ")]  # the progress meter
+    assert p.returncode == 1 and one_error_line("\n".join(errors) + "\n"), err
+    assert "Traceback" not in err and "CancelledError" not in err and "Exception ignored" not in err
+    assert address in err and ("no worker left" in err if kill == "worker" else "scheduler" in err), err
+    with open(out / "sweep.csv") as f:
+        rows = list(csv.DictReader(f))
+    # every run finished before the table was written is in it (a worker without its scheduler may
+    # still finish the run it holds, after the sweep ended: that summary is newer than the table)
+    written = (out / "sweep.csv").stat().st_mtime_ns
+    before = {r for r in _finished(out) if (out / "runs" / r / "summary.json").stat().st_mtime_ns <= written}
+    ids = {r["run_id"] for r in rows}
+    assert 2 <= len(rows) < 24 and before <= ids <= _finished(out), (sorted(before), sorted(ids))
+    for r in rows:  # each row is the run's own summary
+        s = json.loads((out / "runs" / r["run_id"] / "summary.json").read_text())
+        assert r["stop_reason"] == s["stop_reason"] and float(r["end_time"]) == s["end_time"]
+
+
+def test_a_refused_port_fails_at_once_and_creates_nothing(tmp_path):
+    scn = tmp_path / "s.toml"
+    scn.write_text(SWEEP)
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    t0 = time.monotonic()
+    p = _sweep(scn, tmp_path / "out", address, timeout=60)
+    _, err = p.communicate(timeout=120)
+    took = time.monotonic() - t0
+    print(f"a refused port: {took:.1f} s to the error (--timeout 60)")
+    assert p.returncode == 2 and one_error_line(err) and "connection refused" in err, err
+    assert took < 30, f"{took:.1f} s: waited for the --timeout of 60 s"
+    assert not (tmp_path / "out").exists()
