@@ -32,6 +32,14 @@ def cmd_bench_vision(args) -> int:
             json.dumps(
                 {
                     "fps": {k: round(v, 1) for k, v in res["fps"].items()},
+                    "flow_vs_opencv": {
+                        k: {
+                            "ratio": round(v["ratio"], 3),
+                            "pyco_us": round(v["pyco_s_per_frame"] * 1e6, 1),
+                            "opencv_us": round(v["opencv_s_per_frame"] * 1e6, 1),
+                        }
+                        for k, v in res["flow_vs_opencv"].items()
+                    },
                     "theta_z": {
                         "bias_rel": round(res["theta_z"]["bias_rel"], 5),
                         "rmse": round(res["theta_z"]["rmse"], 5),
@@ -77,8 +85,15 @@ def cmd_bench_vision(args) -> int:
     )
     print("  discrete relation, relative error of theta_z at -0.5 / +0.5 1/s (z 1-30 m):")
     print(f"    {rel}")
-    print(f"  speed (render + estimate, one core, {args.frames} frames):")
+    print(f"  speed, one core, {args.frames} frame pairs of a descent (best of 3, measured in this run):")
+    print("    estimate_flow against bare OpenCV on the same frames (goodFeaturesToTrack + one forward")
+    print("    calcOpticalFlowPyrLK, same settings; pyco adds the prefilter, the backward check and the fit):")
+    for k, v in res["flow_vs_opencv"].items():
+        print(
+            f"    {k:>8}: {v['pyco_s_per_frame'] * 1e6:7.0f} us against {v['opencv_s_per_frame'] * 1e6:7.0f} us"
+            f"  ratio {v['ratio']:.2f}"
+        )
+    print("    whole camera steps (render + estimate) on this machine:")
     for k, v in res["fps"].items():
-        extra = f"   [target >= 1000: {ok(v >= 1000)}]" if k == "160x120" else ""
-        print(f"    {k:>8}: {v:7.0f} frames/s{extra}")
+        print(f"    {k:>8}: {v:7.0f} frames/s")
     return 0

@@ -11,9 +11,13 @@ mean error and the RMSE ``sqrt(mean(e**2))``, with ``e`` = estimate - truth,
 over valid estimates; the summary (``--json``) is for ``|theta_z|,
 |theta_x| <= 0.3`` and heights from 1 to 30 m.
 
-Speed: frames per second of :class:`~pyco.vision.component.CameraObserver`
-steps (render + estimate) along a descent, at 160 x 120 and 320 x 240, on one
-core (``cv2.setNumThreads(1)``).
+Speed, as ratios measured in the same run (the machine's speed cancels): on the same
+pre-rendered frames of a descent, the time of :func:`~pyco.vision.flow.estimate_flow`
+against bare OpenCV doing the least a flow needs (``cv2.goodFeaturesToTrack`` and one
+forward ``cv2.calcOpticalFlowPyrLK`` with the same corner and window settings), at
+160 x 120 and 320 x 240, on one core (``cv2.setNumThreads(1)``).  The frames per second
+of whole :class:`~pyco.vision.component.CameraObserver` steps (render + estimate) are
+printed beside, as what this machine did, not against a target.
 """
 
 from __future__ import annotations
@@ -130,12 +134,65 @@ def frames_per_second(resolution, *, frames: int = 600, texture_seed: int = 0) -
     return frames / (time.perf_counter() - t0)
 
 
+def _descent_frames(resolution, frames: int, texture_seed: int = 0) -> tuple[list, Camera]:
+    """The frames of the descent of :func:`frames_per_second`, rendered once."""
+    cam = Camera(resolution=tuple(resolution))
+    ren = Renderer(cam, _procedural(texture_seed))
+    z0, theta_z, theta_x = 20.0, -0.3, 0.1
+    imgs = []
+    for k in range(frames + 1):
+        t = k / FRAME_RATE
+        z = z0 * math.exp(theta_z * t)
+        imgs.append(ren.render(theta_x * z0 * (math.exp(theta_z * t) - 1.0) / theta_z, z))
+    return imgs, cam
+
+
+def flow_vs_opencv(resolution, *, frames: int = 600, repeats: int = 3) -> dict:
+    """Seconds per frame pair of ``estimate_flow`` and of bare OpenCV on the same frames, and their ratio.
+
+    Bare OpenCV: ``cv2.goodFeaturesToTrack`` with the same corner settings and one forward
+    ``cv2.calcOpticalFlowPyrLK`` with the same window, pyramid and stopping criteria -- no
+    prefilter, no backward check, no fit.  Both are timed alternately, best of ``repeats``.
+    """
+    imgs, cam = _descent_frames(resolution, frames)
+    opts = FlowOptions()
+    dt = 1.0 / FRAME_RATE
+    md = opts.min_distance if opts.min_distance is not None else cam.resolution[0] / 16.0
+    win = (opts.win_size, opts.win_size)
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, opts.lk_iterations, opts.lk_epsilon)
+    pairs = list(zip(imgs[:-1], imgs[1:], strict=True))
+
+    def pyco_flow():
+        for prev, img in pairs:
+            estimate_flow(prev, img, dt, cam.focal_px, center=cam.center, options=opts)
+
+    def bare():
+        for prev, img in pairs:
+            pts = cv2.goodFeaturesToTrack(prev, opts.max_corners, opts.quality_level, md, blockSize=opts.block_size)
+            if pts is not None:
+                cv2.calcOpticalFlowPyrLK(prev, img, pts, None, winSize=win, maxLevel=opts.max_level, criteria=crit)
+
+    best = {"pyco": math.inf, "opencv": math.inf}
+    for _ in range(repeats):
+        for name, fn in (("pyco", pyco_flow), ("opencv", bare)):
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], (time.perf_counter() - t0) / len(pairs))
+    return {
+        "pyco_s_per_frame": best["pyco"],
+        "opencv_s_per_frame": best["opencv"],
+        "ratio": best["pyco"] / best["opencv"],
+        "frames": len(pairs),
+    }
+
+
 def run_bench(*, frames: int = 600) -> dict:
     """Run the whole bench; returns the summary and the per-band tables."""
     cv2.setNumThreads(1)
-    out: dict[str, Any] = {"fps": {}, "bands": {}}
+    out: dict[str, Any] = {"fps": {}, "flow_vs_opencv": {}, "bands": {}}
     for res in ((160, 120), (320, 240)):
         out["fps"][f"{res[0]}x{res[1]}"] = frames_per_second(res, frames=frames)
+        out["flow_vs_opencv"][f"{res[0]}x{res[1]}"] = flow_vs_opencv(res, frames=frames)
     rows = accuracy_cases((160, 120))
     sel, n_all = select(rows, SUMMARY_Z[0], SUMMARY_Z[1], SUMMARY_THETA)
     out["theta_z"] = error_stats(sel[:, 1], sel[:, 3])
