@@ -42,6 +42,29 @@ def fmu_path(model: str, fmi_version: str | int = 2) -> Path:
     return fmu_dir() / f"fmi{fmi_version}" / f"{model}.fmu"
 
 
+def fmu_spec(spec: str | os.PathLike, fmi_version: str | int = 2) -> Path:
+    """An FMU given as a file path or as the name of a shipped model (``VerticalQuadrotor``, ``fmi3/PlanarQuadrotor``).
+
+    An existing file wins; otherwise a bare name (no ``.fmu``, no folder but ``fmi2/`` or
+    ``fmi3/``) names a shipped FMU, of FMI ``fmi_version`` unless the name says which.  The
+    result may not exist: the caller reports the path.
+
+    >>> fmu_spec("VerticalQuadrotor").parent.name, fmu_spec("fmi3/VerticalQuadrotor").parent.name
+    ('fmi2', 'fmi3')
+    """
+    from .safeio import is_file
+
+    given = Path(spec)
+    if is_file(given) or str(spec).endswith(".fmu"):
+        return given
+    parts = Path(str(spec)).parts
+    if len(parts) == 2 and parts[0] in (f"fmi{v}" for v in FMI_VERSIONS):
+        return fmu_path(parts[1], parts[0][3:])
+    if len(parts) == 1:
+        return fmu_path(parts[0], fmi_version)
+    return given
+
+
 def shipped_fmus() -> list[Path]:
     """Every shipped FMU, FMI 2 first."""
     return [p for v in FMI_VERSIONS for p in sorted((fmu_dir() / f"fmi{v}").glob("*.fmu"))]

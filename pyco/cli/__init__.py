@@ -16,6 +16,12 @@ Exit codes, the same for every command:
 * 2 -- usage or input error (argparse, a scenario key, an output folder that cannot
   be written): one line ``pyco: error: ...``, never a traceback, nothing run;
 * 130 -- interrupted (SIGINT, SIGTERM and SIGHUP alike); what finished is kept.
+
+Any ``OSError`` no command turned into its own message (a read-only file system, a name too
+long, not a folder) is one line naming the file: exit 2 for a path given that cannot be used
+(``ENAMETOOLONG``, ``ENOTDIR``, ``ENOENT``, ``ELOOP``, ``EISDIR``, ``EEXIST``), else 1.  A
+stderr that is a closed pipe or a full device loses the message, never the exit code; a stdout
+whose reader left (``| head``) ends the command quietly with exit 1.
 """
 
 from __future__ import annotations
@@ -180,11 +186,21 @@ def make_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_build)
 
     s = sub.add_parser("validate", help="validate FMUs with FMPy; exit 1 if any has a problem")
-    s.add_argument("fmus", nargs="*", metavar="FMU", help="FMU files (default: the shipped FMUs)")
+    s.add_argument(
+        "fmus",
+        nargs="*",
+        metavar="FMU",
+        help="FMU files or shipped model names such as VerticalQuadrotor or fmi3/PlanarQuadrotor "
+        "(default: the shipped FMUs)",
+    )
     s.set_defaults(func=_validate)
 
     s = sub.add_parser("info", help="list the variables of an FMU")
-    s.add_argument("fmu", metavar="FMU", help="the .fmu file")
+    s.add_argument(
+        "fmu",
+        metavar="FMU",
+        help="the .fmu file, or a shipped model name such as VerticalQuadrotor (FMI 2) or fmi3/VerticalQuadrotor",
+    )
     s.set_defaults(func=_info)
 
     s = sub.add_parser("scenarios", help="list the shipped scenarios")
@@ -452,6 +468,8 @@ def main(argv=None) -> int:
         for line in error_lines(exc):
             _say(line)
         rc = exc.exit_code
+    except BrokenPipeError:  # the reader of stdout left (pyco info X | head): nothing more to say to it
+        rc = EXIT_PROBLEMS
     except OSError as exc:  # the environment (disk full, read-only, a name too long): one line, not a traceback
         message, rc = os_error_message(exc)
         from ..errors import printable

@@ -9,7 +9,6 @@ shipped as package data and ``pyco build`` needs ``--modelica`` and ``--out``.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 from ..errors import PycoError
 from ..paths import checkout, fmu_dir, modelica_dir, shipped_fmus
@@ -43,8 +42,9 @@ def cmd_build(args) -> int:
 def cmd_validate(args) -> int:
     """Validate FMUs with FMPy; prints every problem; exit code 1 if there is any, else 0."""
     from ..export.inspect import validate_fmus
+    from ..paths import fmu_spec
 
-    paths = [Path(p) for p in args.fmus] or shipped_fmus()
+    paths = [fmu_spec(p) for p in args.fmus] or shipped_fmus()
     if not paths:
         raise PycoError("no FMU to validate (none given and none shipped; run pyco build)")
     total = 0
@@ -62,9 +62,17 @@ def cmd_validate(args) -> int:
 
 def cmd_info(args) -> int:
     """Print the FMU's interfaces and a table of its variables."""
-    path = Path(args.fmu)
-    if not path.is_file():  # input errors: exit 2, like every command
-        raise PycoError(f"no such FMU: {path}")
+    from ..errors import printable
+    from ..paths import fmu_spec, shipped_fmus
+    from ..safeio import is_file
+
+    path = fmu_spec(args.fmu)
+    if not is_file(path):  # input errors: exit 2, like every command
+        names = sorted({p.stem for p in shipped_fmus()})
+        raise PycoError(
+            f"no such FMU: {printable(str(args.fmu))} (a .fmu file, or a shipped model: {', '.join(names)}; "
+            "fmi3/NAME for FMI 3)"
+        )
     from ..export.inspect import variable_table
 
     try:
