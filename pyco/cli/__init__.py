@@ -292,7 +292,11 @@ def make_parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(func=_calibrate)
 
-    s = sub.add_parser("stability", help="stability of the ZOH-discretized versus the continuous loop")
+    s = sub.add_parser(
+        "stability",
+        help="critical gains of the sampled and delayed loop the runs fly, of the ZOH-only and of the "
+        "continuous delayed loop",
+    )
     s.add_argument("--z", default="1,10", help="heights in m, comma-separated (default: 1,10)")
     s.add_argument("--period", default="0.03", help="control periods in s, comma-separated (default: 0.03)")
     s.add_argument("--delay", default="0.15", help="delays in s, comma-separated (default: 0.15)")

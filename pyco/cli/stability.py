@@ -41,8 +41,8 @@ def _fmt(v, spec=".6g"):
 
 
 def cmd_stability(args) -> int:
-    """``pyco stability``: critical gains of the ZOH loop and gains of the continuous
-    loop with delay, as a table (or JSON) and root-locus plots."""
+    """``pyco stability``: critical gains of the sampled and delayed loop (the one the runs fly),
+    of the ZOH loop and of the continuous loop with delay, as tables (or JSON) and root-locus plots."""
     zs = _number_list("--z", args.z)
     periods = _number_list("--period", args.period)
     delays = _number_list("--delay", args.delay, allow_zero=True)
@@ -62,20 +62,49 @@ def cmd_stability(args) -> int:
     if not fmu.is_file():
         raise PycoError(f"plant FMU not found: {fmu} (build it with `pyco build`)")
 
-    discrete, continuous = [], []
+    discrete, continuous, flown = [], [], []
     for z in zs:
         v = theta_ref * z
         plant = analysis.plant_at(z, v, drag, 0.0, axis, fmu)
-        for T in periods:
-            discrete.append(
-                analysis.critical_gain_discrete(
-                    z, T, vz=v if axis == "z" else 0.0, vx=v if axis == "x" else 0.0, drag=drag, axis=axis, plant=plant
-                )
-            )
+        by_delay = {}
         for tau in delays:
-            continuous.append(
-                analysis.continuous_gains(z, tau, order, drag=drag, theta_ref=theta_ref, axis=axis, plant=plant)
+            by_delay[tau] = analysis.continuous_gains(
+                z, tau, order, drag=drag, theta_ref=theta_ref, axis=axis, plant=plant
             )
+            continuous.append(by_delay[tau])
+        for T in periods:
+            zoh = analysis.critical_gain_discrete(
+                z, T, vz=v if axis == "z" else 0.0, vx=v if axis == "x" else 0.0, drag=drag, axis=axis, plant=plant
+            )
+            discrete.append(zoh)
+            for tau in delays:  # the loop the runs fly: sampled at T and delayed by tau
+                d = round(tau / T)
+                whole = abs(d * T - tau) <= 1e-9 * max(T, tau)
+                both = (
+                    analysis.critical_gain_discrete(
+                        z,
+                        T,
+                        vz=v if axis == "z" else 0.0,
+                        vx=v if axis == "x" else 0.0,
+                        drag=drag,
+                        axis=axis,
+                        plant=plant,
+                        delay_samples=d,
+                    ).critical_gain
+                    if whole
+                    else None
+                )
+                flown.append(
+                    {
+                        "z": z,
+                        "period": T,
+                        "delay": tau,
+                        "delay_samples": d if whole else None,
+                        "critical_gain_sampled_delayed": both,
+                        "critical_gain_zoh_only": zoh.critical_gain,
+                        "instability_gain_continuous_delayed": by_delay[tau].instability_gain,
+                    }
+                )
     written = analysis.write_root_locus_plots(args.out, axis, discrete, continuous) if args.out else []
 
     if args.json:
@@ -84,6 +113,7 @@ def cmd_stability(args) -> int:
                 {
                     "axis": axis,
                     "theta_ref": theta_ref,
+                    "sampled_delayed": flown,
                     "discrete": [r.as_dict() for r in discrete],
                     "continuous": [r.as_dict() for r in continuous],
                 }
@@ -92,6 +122,23 @@ def cmd_stability(args) -> int:
         return 0
     w = sys.stdout.write
     vname = "vz" if axis == "z" else "vx"
+    w(
+        f"Critical gain of the loop the runs fly: sampled (ZOH at T) and delayed by a whole number of "
+        f"periods (axis {axis}), beside the ZOH-only and the continuous delayed loop\n"
+    )
+    w(
+        f"{'z [m]':>8} {'T [s]':>7} {'delay [s]':>9} {'samples':>7} {'K sampled+delay':>15} "
+        f"{'K ZOH only':>12} {'K continuous':>12}\n"
+    )
+    for f in flown:
+        w(
+            f"{f['z']:8.4g} {f['period']:7.4g} {f['delay']:9.4g} {_fmt(f['delay_samples'], '7d')} "
+            f"{_fmt(f['critical_gain_sampled_delayed'], '15.6g')} {_fmt(f['critical_gain_zoh_only'], '12.6g')} "
+            f"{_fmt(f['instability_gain_continuous_delayed'], '12.6g')}\n"
+        )
+    if any(f["delay_samples"] is None for f in flown):
+        w("  - : the delay is not a whole number of periods (the master delays by whole samples)\n")
+    w("\n")
     w(
         f"ZOH-discretized loop (axis {axis}, drag {drag:g} 1/m, theta_ref {theta_ref:g} 1/s, "
         f"plant linearized from {fmu.name})\n"
