@@ -264,6 +264,9 @@ class Result:
         s["samples"] = n
         s["settings"] = self.parameters
         s["units"] = {"time": "s", **{c: self.unit(c) for c in self.columns()}}
+        from .codes import legend  # what the numbers of the coded columns (phase, flags) mean
+
+        s["codes"] = legend(self.columns())
         s["metadata"] = self.metadata
         return jsonable(s)
 

@@ -505,6 +505,9 @@ def check_options(table: type[Table], owner: str, **values) -> None:
 
 def markdown() -> str:
     """The schema as Markdown (``docs/scenarios.md`` is this text; a test keeps it in sync)."""
+    from ..codes import markdown_lines
+    from ..sweep import MAX_POINTS, MIN_FIT_POINTS
+
     lines = [
         "<!-- generated from pyco/scenario/schema.py by `python -m pyco.scenario.schema`; do not edit -->",
         "# Scenario files",
@@ -549,8 +552,30 @@ def markdown() -> str:
         "  thrust, ...`), then every other signal by its full name (`component.output`); units are in",
         "  `summary.json` (`units`).",
         "* `summary.json`: stop reason, end time, detection, convergence, phases, final values, warnings,",
-        "  the overrides given with `--set`, the effective values of the main settings, units and metadata.",
+        "  the overrides given with `--set`, the effective values of the main settings, units, the legend",
+        "  of the coded columns (`codes`), metadata and the files written (`files`). It is written last:",
+        "  a folder without it holds no complete run. The coded columns of `timeseries.csv`:",
+        *markdown_lines(),
         "* `plot.png`: the main signals over time.",
+        "",
+        "A run that recorded no sample (an FMU that cannot be loaded) writes only `summary.json`",
+        '(`stop_reason = "error"`). `pyco run` refuses an `--out` that holds another scenario\'s run or',
+        "another command's result (`--overwrite` writes there anyway); a run of the same scenario is replaced.",
+        "",
+        "## `[sweep]`",
+        "",
+        "Read by `pyco sweep` and `pyco calibrate`. Each key `TABLE.KEY` is an axis: a list of values",
+        "(numbers, strings, booleans or lists of them; no dates or times, no non-finite numbers) or",
+        "`{start, stop, step}` of finite numbers with `step > 0` and `stop >= start`. The runs are the",
+        "Cartesian product, at most " + f"{MAX_POINTS} grid points (`seeds` included); a larger grid is refused",
+        "before anything is allocated. `seeds = [...]`: integers, run.seed values.",
+        "`fit = {x = COLUMN, y = COLUMN}`: `y = a x + b` over two numeric columns of `sweep.csv` (a numeric",
+        "summary field or a swept key of numbers), checked before the sweep runs; `fit.json` says in `note`",
+        f"why a fit is absent (fewer than 2 usable points) or weak (fewer than {MIN_FIT_POINTS}: no error estimate).",
+        "`timeseries = true` or `false` (a boolean, not a string): keep each run's `timeseries.csv`.",
+        "A sweep folder holds `sweep.json` (the scenario file, a digest of its settings and of the grid);",
+        "a folder of another scenario's, settings' or grid's sweep, or of another result, is refused",
+        "(`--overwrite` replaces it); the same sweep resumes.",
         "",
     ]
     return "\n".join(lines)

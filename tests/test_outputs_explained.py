@@ -1,0 +1,30 @@
+"""Every coded column of timeseries.csv is explained in summary.json (``codes``) and in docs/scenarios.md."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from conftest import pyco_main
+
+from pyco.components.supervisor import PHASE_NAMES
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_phase_and_the_flags_of_a_run_are_explained(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc, _, err = pyco_main("run", "edge_landing", "--set", "run.end_time=0.5", "--out", out, "--no-plot", capsys=capsys)
+    assert rc == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    codes = summary["codes"]
+    assert codes["phase"] == {str(k): v for k, v in PHASE_NAMES.items()}
+    with open(out / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    for column, legend in codes.items():  # every code written is one the legend has
+        assert {str(int(float(r[column]))) for r in rows} <= set(legend), column
+    assert {"supervisor.detected", "supervisor.adapt"} <= set(codes)
+    doc = (ROOT / "docs" / "scenarios.md").read_text()
+    for code, name in PHASE_NAMES.items():
+        assert f"{code} {name}" in doc
