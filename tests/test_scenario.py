@@ -97,12 +97,12 @@ def test_overrides(tmp_path):
     scn = sc.load(p, ["controller.gain=30", "plant.parameters.wind_mean=-1.5", 'observer.kind="ideal"'])
     assert scn["controller"]["gain"] == 30.0
     assert scn["plant"]["parameters"] == {"wind_mean": -1.5}
-    with pytest.raises(ScenarioError, match=r"\[controller\] gainn: unknown key"):
+    with pytest.raises(ScenarioError, match=r"^--set controller.gainn: unknown key"):  # the file never held it
         sc.load(p, ["controller.gainn=3"])
     with pytest.raises(ScenarioError, match="expected KEY=VALUE"):
         sc.load(p, ["controller.gain"])
     r = pyco("run", str(p), "--set", "observer.period=abc", "--out", str(tmp_path / "o"))
-    assert r.returncode == 2 and "[observer] period: got 'abc', expected a number" in r.stderr
+    assert r.returncode == 2 and "pyco: error: --set observer.period: got 'abc', expected a number" in r.stderr
 
 
 def test_period_not_representable_in_ticks(tmp_path):

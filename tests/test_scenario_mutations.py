@@ -148,15 +148,15 @@ def test_text_mutations_give_one_line_errors_and_exit_2(tmp_path, capsys, key, r
 @pytest.mark.parametrize(
     "override, expected",
     [
-        ("covariance.window=1", r"\[covariance\] window: got 1, expected an integer >= 2"),
+        ("covariance.window=1", r"--set covariance.window: got 1, expected an integer >= 2"),
         ("plant.parameters.m=0", r"parameters.m: got 0, expected"),
         ("plant.parameters.z0=0", r"parameters.z0: got 0, expected an initial height > 0 m"),
         ("controller.thrust_min=20", r"thrust_min: got 20.0 >= thrust_max"),
         ("covariance.pairing_offset=-1", r"pairing_offset: got -1, expected an integer >= 0"),
-        ("controller.gain=1e308", r"\[controller\] gain: got 1e\+308"),
-        ("adaptive.cov_ref=1e308", r"\[adaptive\] cov_ref: got 1e\+308"),
-        ("estimators.gain_a=1e308", r"\[estimators\] gain_a: got 1e\+308"),
-        ("covariance.window=9223372036854775807", r"\[covariance\] window: got 9223372036854775807"),
+        ("controller.gain=1e308", r"--set controller.gain: got 1e\+308"),
+        ("adaptive.cov_ref=1e308", r"--set adaptive.cov_ref: got 1e\+308"),
+        ("estimators.gain_a=1e308", r"--set estimators.gain_a: got 1e\+308"),
+        ("covariance.window=9223372036854775807", r"--set covariance.window: got 9223372036854775807"),
     ],
 )
 def test_the_reported_mutations_are_one_line_errors(tmp_path, capsys, override, expected):
