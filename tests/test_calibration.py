@@ -117,7 +117,13 @@ def test_gain_a_alone_and_a_file_that_is_no_calibration_are_errors(tmp_path):
 
 def _height_legend(fig):
     ax = fig.axes[0]
-    return [line.get_label() for line in ax.get_lines()], [t.get_text() for t in ax.get_legend().get_texts()]
+
+    def flat(text):  # legend entries are wrapped
+        return text.replace("\n", " ")
+
+    return [flat(line.get_label()) for line in ax.get_lines()], [
+        flat(t.get_text()) for t in ax.get_legend().get_texts()
+    ]
 
 
 def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
@@ -168,7 +174,8 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
     fig = plot_result(r)
     _, legend = _height_legend(fig)
     plt.close(fig)
-    assert "from the gain: z = 0.12 K - 0.3 m (uncalibrated: a, b given)" in legend
+    drawn = [t for t in legend if t.startswith("from the gain: z = 0.12 K - 0.3 m (uncalibrated: a, b given)")]
+    assert len(drawn) == 1 and "not valid: never converged" in drawn[0]  # 2 s: no convergence, nothing drawn
     assert_allclose(r["z_hat_gain"], 0.12 * r["gain"] - 0.3, rtol=1e-12)
 
 
