@@ -99,6 +99,7 @@ def uninterrupted(tmp_path_factory):
     p = sweep(d / "slow.toml", "--out", d / "out", "--jobs", "2")
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
+    assert "Exception ignored" not in err and "Traceback" not in err, err  # workers leave quietly
     return (d / "out" / "sweep.csv").read_text()
 
 
