@@ -298,7 +298,11 @@ def run_one(scenario_path: str, raw: dict, spec: RunSpec, out_dir: str, keep_tim
     except Exception as exc:  # a failed run is recorded, not fatal
         summary = {"stop_reason": "error", "error": {"message": f"{type(exc).__name__}: {exc}"}}
     summary["sweep"] = {"run_id": spec.run_id, "values": dict(spec.values)}
-    write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    try:
+        write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    except OSError as exc:  # a full or read-only disk: the run is lost, the sweep goes on and says why
+        where = f"runs/{spec.run_id}/summary.json"
+        summary = {"stop_reason": "error", "error": {"message": f"{where} not written: {exc.strerror or exc}"}}
     return _row(row, summary)
 
 
@@ -1088,16 +1092,26 @@ def fit_rows(rows, fit) -> dict:
     return out
 
 
+#: a kept timeseries.csv is at most this large (a run of 1e6 s at 100 ticks/s is about 2 GB: far beyond)
+MAX_TIMESERIES_BYTES = 1 << 30
+
+
 def run_timeseries(out_dir, run_id: str, names=None) -> dict:
     """The time series a sweep kept for one run (``[sweep] timeseries = true``).
 
     Returns ``{"time": array, name: array, ...}`` for ``names`` (default: every column);
     raises :class:`~pyco.errors.PycoError` if the run kept none.
     """
+    from .safeio import read_text
+
     path = Path(out_dir) / "runs" / run_id / "timeseries.csv"
-    if not path.is_file():
+    if kind_of(path) is None:
         raise PycoError(f"{path}: no time series kept for run {run_id} (set [sweep] timeseries = true)")
-    data = np.genfromtxt(path, delimiter=",", names=True, dtype=float, deletechars="")
+    text = read_text(path, limit=MAX_TIMESERIES_BYTES, what="time series")  # a regular file, bounded
+    try:
+        data = np.genfromtxt(io.StringIO(text), delimiter=",", names=True, dtype=float, deletechars="")
+    except ValueError as exc:
+        raise PycoError(f"{path}: not a time series of pyco ({printable(_one_line(exc))[:200]})") from None
     cols: tuple[str, ...] = data.dtype.names or ()
     want = cols if names is None else ("time", *names)
     missing = [n for n in want if n not in cols]

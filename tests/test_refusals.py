@@ -187,3 +187,23 @@ def test_fits_say_why_they_are_absent_or_weak():
     three = linear_fit([0.0, 1.0, 2.0], [1.0, 3.0, 5.0])  # y = 2 x + 1 exactly
     assert three["a"] == pytest.approx(2.0) and three["b"] == pytest.approx(1.0)
     assert three["mae"] == pytest.approx(0.0, abs=1e-12) and three["note"] is None
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_a_file_system_gone_read_only_is_one_line_and_exit_1(two, tmp_path, capsys, monkeypatch, command):
+    import errno
+
+    import pyco.results
+
+    a, _ = two
+
+    def read_only(path, chunks):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(path))
+
+    monkeypatch.setattr(pyco.results, "write_chunks_atomic", read_only)
+    rc, _, err = pyco_main(
+        command, a, "--out", tmp_path / "out", *(["--jobs", "1"] if command == "sweep" else []), capsys=capsys
+    )
+    lines = [line for line in err.splitlines() if not line.startswith(("pyco: warning: ", "pyco: note: "))]
+    assert rc == 1 and len(lines) == 1 and lines[0].startswith("pyco: error: "), err
+    assert "read-only file system" in lines[0] and "Traceback" not in err

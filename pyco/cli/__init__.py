@@ -439,7 +439,7 @@ def os_error_message(exc: OSError) -> tuple[str, int]:
     where = " -> ".join(printable(os.fsdecode(f) if isinstance(f, bytes) else str(f)) for f in names)
     why = exc.strerror or (os.strerror(exc.errno) if exc.errno else type(exc).__name__)
     code = _errno.errorcode.get(exc.errno or -1, "")
-    hint = " (a read-only file system: write elsewhere with --out)" if code == "EROFS" else ""
+    hint = " (write elsewhere with --out)" if code == "EROFS" else ""
     rc = EXIT_USAGE if code in _PATH_ERRNOS else EXIT_PROBLEMS
     return f"{where + ': ' if where else ''}{why.lower() if why[:1].isupper() else why}{hint}", rc
 
