@@ -536,12 +536,12 @@ def _prepare_folder(out: Path, plan: SweepPlan, overwrite: bool, warn) -> None:
     from .leftovers import remove_stale_tree
 
     if overwrite:
-        theirs = None
-        try:
-            theirs = read_json(out / MANIFEST, limit=1 << 20, max_depth=8)
-        except UnreadableFile:
-            pass
-        if theirs != manifest(plan):
+        try:  # what a start without --overwrite would refuse is another sweep: replace it
+            check_sweep_folder(out, plan)
+            other = False
+        except PycoError:
+            other = True
+        if other:
             for name in SWEEP_FILES:
                 p = out / name
                 if kind_of(p) == "folder" and not p.is_symlink():
