@@ -76,7 +76,7 @@ class Case:
     label: str
     scenario: dict | None = None  # written as TOML
     raw: bytes | None = None  # written as is, instead of ``scenario``
-    special: str | None = None  # "fifo", "folder", "devzero", "long": the scenario argument itself
+    special: str | None = None  # "fifo", "folder", "devzero", "long", "oddname": the scenario argument itself
     args: list = field(default_factory=list)  # e.g. ["--set", "a.b=1"]
     out: str = "out"  # "long": a 300-character --out
     files: dict = field(default_factory=dict)  # name -> "fifo" | "folder" | "devzero" | bytes, made beside
@@ -248,6 +248,8 @@ def cases(base: dict, *, sweep: bool, n: int, seed: int) -> list[Case]:
         Case("scenario an integer of 5000 digits", raw=b"[run]\nend_time = " + b"9" * 5000 + b"\n"),
         Case("--out of 300 characters", scenario=copy.deepcopy(base), out="long"),
         Case("--out under a file", scenario=copy.deepcopy(base), out="file/sub"),
+        Case("--out with a newline and U+2028", scenario=copy.deepcopy(base), out="o\nu\u2028t"),
+        Case("scenario file named with CR and ESC", scenario=copy.deepcopy(base), special="oddname"),
         Case(
             "calibration a FIFO",
             scenario=_with(base, "estimators", "calibration", "cal.json"),
@@ -341,6 +343,9 @@ def materialize(case: Case, folder) -> tuple[str, str]:
         scn.symlink_to("/dev/zero")
     elif case.special == "long":
         scn = folder / ("s" * 300 + ".toml")
+    elif case.special == "oddname":
+        scn = folder / "s\r\x1b[2Jx.toml"
+        scn.write_text(to_toml(case.scenario or {}), encoding="utf-8")
     elif case.raw is not None:
         scn.write_bytes(case.raw)
     else:
