@@ -2,7 +2,7 @@
 
 A process killed with SIGKILL runs no ``finally``: it leaves its unzipped FMU
 (``<tmp>/pyco-fmu-<pid>-*``) and the temporary files of its atomic writes
-(``.<name>.<pid>.*.tmp``, beside the file written) or its staging folder
+(``.<name>.pyco-<pid>.*.tmp``, beside the file written) or its staging folder
 (``.pyco-run-<pid>-*.tmp``).  Each of these names carries the pid of its writer,
 so the next run that meets one removes it when no process of that pid lives on
 this machine; a live writer's files are never touched.  (A pid reused by an
@@ -19,7 +19,7 @@ from pathlib import Path
 
 #: prefix of the folder an FMU is unzipped into (``tempfile.mkdtemp(prefix=fmu_temp_prefix())``)
 FMU_TEMP = "pyco-fmu-"
-_PID = re.compile(r"^(?:pyco-fmu-|\.pyco-run-|\.[^/]*?\.)(\d+)[.-]")
+_PID = re.compile(r"^(?:pyco-fmu-|\.pyco-run-|\.[^/]*?\.pyco-)(\d+)[.-]")
 
 
 def fmu_temp_prefix() -> str:
@@ -28,8 +28,8 @@ def fmu_temp_prefix() -> str:
 
 
 def tmp_prefix(name: str) -> str:
-    """``.<name>.<pid>.``: the prefix of this process's temporary file for an atomic write of ``name``."""
-    return f".{name}.{os.getpid()}."
+    """``.<name>.pyco-<pid>.``: the prefix of this process's temporary file for an atomic write of ``name``."""
+    return f".{name}.pyco-{os.getpid()}."
 
 
 def alive(pid: int) -> bool:
@@ -57,7 +57,8 @@ def remove_stale(folder, *, fmu_folders: bool = False) -> list[str]:
     """Remove the leftovers of dead pyco processes directly in ``folder``; return their names.
 
     ``fmu_folders`` selects the unzipped FMUs (``pyco-fmu-<pid>-*``, in the temp folder);
-    otherwise the temporary files and staging folders of atomic writes (``.*.<pid>.*.tmp``).
+    otherwise the temporary files and staging folders of atomic writes (``.*.pyco-<pid>.*.tmp``,
+    ``.pyco-run-<pid>-*.tmp``).
     Errors (a folder that cannot be listed, a file removed meanwhile) are ignored: cleaning
     is a courtesy, never a reason for a run to fail.
     """

@@ -139,9 +139,10 @@ def test_the_leftovers_of_dead_processes_go_those_of_live_ones_stay(two, tmp_pat
             tmp / f"pyco-fmu-{dead}-abc": True,
             tmp / f"pyco-fmu-{live.pid}-abc": False,
             tmp / "pyco-fmu-oldformat": False,  # no pid: whose it is cannot be known
-            out / f".timeseries.csv.{dead}.x1.tmp": True,
+            out / f".timeseries.csv.pyco-{dead}.x1.tmp": True,
+            out / f".notes.{dead}.x1.tmp": False,  # not pyco's
             out / f".pyco-run-{dead}-x2.tmp": True,
-            out / f".summary.json.{live.pid}.x3.tmp": False,
+            out / f".summary.json.pyco-{live.pid}.x3.tmp": False,
         }
         for p in made:
             p.mkdir() if "fmu" in p.name or "run" in p.name else p.write_text("")
@@ -150,8 +151,8 @@ def test_the_leftovers_of_dead_processes_go_those_of_live_ones_stay(two, tmp_pat
             assert p.exists() != gone, p
         sweep = tmp_path / "sweep"
         assert pyco_main("sweep", a, "--out", sweep, "--jobs", "1", capsys=capsys)[0] == 0
-        stale = sweep / "runs" / "0000-7ba292ad" / f".summary.json.{dead}.x4.tmp"
-        kept = sweep / "runs" / "0000-7ba292ad" / f".summary.json.{live.pid}.x5.tmp"
+        stale = sweep / "runs" / "0000-7ba292ad" / f".summary.json.pyco-{dead}.x4.tmp"
+        kept = sweep / "runs" / "0000-7ba292ad" / f".summary.json.pyco-{live.pid}.x5.tmp"
         stale.write_text("")
         kept.write_text("")
         assert pyco_main("sweep", a, "--out", sweep, "--jobs", "1", capsys=capsys)[0] == 0
