@@ -83,8 +83,20 @@ class RunSpec:
 #: a sweep has at most this many grid points (the product of its axes, seeds included); a larger
 #: grid is refused before anything is allocated
 MAX_POINTS = 10_000
-#: numeric summary fields a fit may use (beside the swept keys of numeric values)
-NUMERIC_FIELDS = tuple(f for f in SUMMARY_FIELDS if f not in ("stop_reason", "converged", "error"))
+#: numeric summary fields (a number or null in a summary; what a fit may use beside the swept keys)
+NUMERIC_FIELDS = (
+    "end_time",
+    "detection_time",
+    "detection_height",
+    "detection_gain",
+    "converged_time",
+    "converged_height",
+    "converged_gain",
+    "final_height",
+    "final_vz",
+    "final_gain",
+    "final_cov",
+)
 
 
 def _scalar_problem(value, depth=0) -> str | None:
@@ -335,6 +347,10 @@ def _field_problem(summary: dict) -> str | None:
         v = summary.get(f)
         if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool)):
             return f"has {f} {printable(repr(v))[:80]}, expected a number or null"
+    for f in SUMMARY_FIELDS:  # any other field of the table: a plain value (a table cell), not a list or object
+        v = summary.get(f)
+        if f not in NUMERIC_FIELDS and f != "error" and isinstance(v, (list, dict)):
+            return f"has {f} {printable(repr(v))[:80]}, expected a plain value"
     if summary.get("converged") is not None and not isinstance(summary.get("converged"), bool):
         return f"has converged {printable(repr(summary.get('converged')))[:80]}, expected true, false or null"
     err = summary.get("error")
