@@ -517,7 +517,10 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
         )
     if settings is None or settings["adaptive.cov_ref"] is None:
         raise ScenarioError(f"{path}: [adaptive]: missing, expected an adaptive hover (the gain on the edge)")
-    text = path.read_bytes()
+    from .safeio import read_bytes
+    from .scenario.load import MAX_FILE_BYTES as MAX_SCENARIO_BYTES
+
+    text = read_bytes(path, limit=MAX_SCENARIO_BYTES, what="scenario file")  # read once already: bounded again
     name = _scenario_name(path, scenario)
     source = {
         "scenario": name,
