@@ -472,7 +472,8 @@ SWEEP_FILES = ("sweep.csv", "fit.json", MANIFEST, "runs")
 def manifest(plan: SweepPlan) -> dict:
     """The identity of a sweep: its scenario file, the settings besides the grid, the grid."""
     settings = {k: v for k, v in plan.raw.items() if k != "sweep"}
-    options = {k: v for k, v in (plan.raw.get("sweep") or {}).items() if k in ("fit", "timeseries")}
+    # the fit reads the table and may change; whether runs keep their time series may not
+    options = {"timeseries": bool(plan.options.get("timeseries"))}
 
     def digest(value) -> str:
         return hashlib.sha1(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -527,7 +528,7 @@ def check_sweep_folder(out, plan: SweepPlan, *, overwrite: bool = False, warn=No
             for field, what in (
                 ("settings", "other settings"),
                 ("grid", "another grid"),
-                ("options", "other [sweep] options"),
+                ("options", "another [sweep] timeseries setting"),
             ):
                 if theirs.get(field) != mine[field]:
                     raise _refusal(out, f"a sweep of this scenario with {what} ({MANIFEST})")
