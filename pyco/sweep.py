@@ -546,6 +546,10 @@ def check_sweep_folder(out, plan: SweepPlan, *, overwrite: bool = False, warn=No
             raise _refusal(out, f"a sweep of another grid (runs/{printable(sorted(foreign)[0])}, ...)")
     elif kind_of(out / "runs") is None and [n for n in RUN_FILES if kind_of(out / n)]:
         raise _refusal(out, "a run")
+    elif kind_of(out / "runs") is None and kind_of(m) is None:
+        lone = [n for n in ("sweep.csv", "fit.json") if kind_of(out / n) is not None]
+        if lone:  # not written by a sweep (a sweep's folder has runs/): someone else's file of that name
+            raise _refusal(out, f"{' and '.join(lone)} without runs/ or {MANIFEST} (not a pyco sweep)")
 
 
 def _prepare_folder(out: Path, plan: SweepPlan, overwrite: bool, warn) -> None:

@@ -208,3 +208,12 @@ def test_a_file_system_gone_read_only_is_one_line_and_exit_1(two, tmp_path, caps
     lines = [line for line in err.splitlines() if not line.startswith(("pyco: warning: ", "pyco: note: "))]
     assert rc == 1 and len(lines) == 1 and lines[0].startswith("pyco: error: "), err
     assert "read-only file system" in lines[0] and "Traceback" not in err
+
+
+def test_a_file_of_a_sweeps_name_that_no_sweep_wrote_is_not_replaced(two, tmp_path, capsys):
+    a, _ = two
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "sweep.csv").write_text("my own table\n")
+    rc, _, err = pyco_main("sweep", a, "--out", out, "--jobs", "1", capsys=capsys)
+    assert _refused(rc, err) and (out / "sweep.csv").read_text() == "my own table\n", err
