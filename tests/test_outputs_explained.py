@@ -28,3 +28,16 @@ def test_the_phase_and_the_flags_of_a_run_are_explained(tmp_path, capsys):
     doc = (ROOT / "docs" / "scenarios.md").read_text()
     for code, name in PHASE_NAMES.items():
         assert f"{code} {name}" in doc
+
+
+def test_info_and_validate_take_shipped_model_names(capsys):
+    from conftest import one_error_line
+
+    rc, out, _ = pyco_main("info", "VerticalQuadrotor", capsys=capsys)
+    assert rc == 0 and out.startswith("QuadrotorOF.VerticalQuadrotor  (FMI 2.0")
+    rc, out, _ = pyco_main("info", "fmi3/PlanarQuadrotor", capsys=capsys)
+    assert rc == 0 and out.startswith("QuadrotorOF.PlanarQuadrotor  (FMI 3.0")
+    rc, out, _ = pyco_main("validate", "VelocityQuadrotor", capsys=capsys)
+    assert rc == 0 and out.splitlines()[-1] == "0 problems in 1 FMU"
+    rc, _, err = pyco_main("info", "Nope", capsys=capsys)
+    assert rc == 2 and one_error_line(err) and "VerticalQuadrotor" in err
