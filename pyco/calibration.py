@@ -336,25 +336,28 @@ def from_dict(d: dict, path=None) -> Calibration:
         max_ae=_number(d, "max_ae", where),
         source=d["source"],
         applies_to=d["applies_to"],
-        points=list(d.get("points") or []),
-        excluded=list(d.get("excluded") or []),
-        runs=int(runs.get("total", n)),
+        points=d["points"] if isinstance(d.get("points"), list) else [],
+        excluded=d["excluded"] if isinstance(d.get("excluded"), list) else [],
+        runs=runs["total"] if isinstance(runs.get("total"), int) and not isinstance(runs["total"], bool) else n,
         path=Path(path) if path else None,
     )
 
 
+#: a calibration file is a few kB (its points and excluded runs); larger files are refused
+MAX_FILE_BYTES = 16 * 1024 * 1024
+#: a calibration file nested deeper than this is refused before parsing (pyco writes 4 levels)
+MAX_DEPTH = 32
+
+
 def read_calibration(path) -> Calibration:
     """Read a calibration file written by :func:`calibrate`."""
+    from .safeio import UnreadableFile, read_json
+
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-        d = json.loads(text)
-    except OSError as exc:
-        raise CalibrationError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise CalibrationError(f"{path}: not UTF-8 text") from None
-    except json.JSONDecodeError as exc:
-        raise CalibrationError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    try:  # a regular file of bounded size, JSON of bounded depth (a FIFO, /dev/zero, deep nesting: one line)
+        d = read_json(path, limit=MAX_FILE_BYTES, max_depth=MAX_DEPTH, what="calibration file")
+    except UnreadableFile as exc:
+        raise CalibrationError(str(exc)) from None
     return from_dict(d, path)
 
 
@@ -514,7 +517,10 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
         )
     if settings is None or settings["adaptive.cov_ref"] is None:
         raise ScenarioError(f"{path}: [adaptive]: missing, expected an adaptive hover (the gain on the edge)")
-    text = path.read_bytes()
+    from .safeio import read_bytes
+    from .scenario.load import MAX_FILE_BYTES as MAX_SCENARIO_BYTES
+
+    text = read_bytes(path, limit=MAX_SCENARIO_BYTES, what="scenario file")  # read once already: bounded again
     name = _scenario_name(path, scenario)
     source = {
         "scenario": name,
@@ -527,7 +533,14 @@ def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
 
 
 def calibrate(
-    plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None, retry_failed: bool = False
+    plan: CalibrationPlan,
+    out_dir,
+    *,
+    jobs=None,
+    progress=None,
+    warn=None,
+    retry_failed: bool = False,
+    overwrite: bool = False,
 ) -> Calibration:
     """Run (or resume) a calibration's sweep in ``out_dir``, fit it, write ``out_dir/calibration.json``.
 
@@ -537,7 +550,7 @@ def calibrate(
         From :func:`plan_calibration`.
     out_dir : path
         The sweep's folder (resumed if it holds an earlier run of the same grid).
-    jobs, progress, warn, retry_failed
+    jobs, progress, warn, retry_failed, overwrite
         As for :func:`pyco.sweep.run_sweep`.
 
     Returns
@@ -548,7 +561,14 @@ def calibrate(
     from .sweep import run_sweep
 
     res = run_sweep(
-        plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn, retry_failed=retry_failed
+        plan.sweep.path,
+        out_dir,
+        plan=plan.sweep,
+        jobs=jobs,
+        progress=progress,
+        warn=warn,
+        retry_failed=retry_failed,
+        overwrite=overwrite,
     )
     f = fit_converged(res["rows"], plan.sweep.keys)
     path = Path(out_dir) / FILE_NAME

@@ -268,6 +268,9 @@ class Result:
         s["samples"] = n
         s["settings"] = self.parameters
         s["units"] = {"time": "s", **{c: self.unit(c) for c in self.columns()}}
+        from .codes import legend  # what the numbers of the coded columns (phase, flags) mean
+
+        s["codes"] = legend(self.columns())
         s["metadata"] = self.metadata
         return jsonable(s)
 
@@ -303,7 +306,9 @@ def write_chunks_atomic(path, chunks) -> None:
     ``os.replace`` (mode 0644); on failure the temporary file is removed and the error names ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    from .leftovers import tmp_prefix  # the writer's pid in the name: a later run removes it if we are killed
+
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=tmp_prefix(path.name), suffix=".tmp")
     try:
         it = iter(chunks)
         first = next(it, "")
