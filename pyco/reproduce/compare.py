@@ -110,7 +110,7 @@ def describe(row: dict, close: float = CLOSE) -> str:
         "analytic": "the analytic value",
         "analysis": "the analysis' prediction",
         "P controller": "the P controller's",
-    }.get(row.get("what") or "", "the paper's")
+    }.get(row.get("what") or "", f"the reference ({row['what']})" if row.get("what") else "the paper's")
     if p is None:
         return f"{q}: ours is {_num(o)}{unit}; the paper gives no number to compare with."
     if row.get("claim"):

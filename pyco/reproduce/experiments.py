@@ -570,12 +570,14 @@ def hover_adaptive(ctx: Context) -> dict:
     cok = [r for r in crow if r.get("stop_reason") == "converged"]
     cfit = enough(linear_fit(column(cok, "converged_gain"), column(cok, "converged_height")))
     rec["comparisons"] += compare_fit("with the error clip |e_cov| <= cov_ref", cfit, p["fit"])
+    n_away = sum(r.get("stop_reason") == "runaway" for r in crow)
     findings.append(
         f"With the covariance error clipped to |e_cov| <= cov_ref = {abs(ad.cov_ref):g} N/s "
         f"(adaptive.error_clip, as onboard in the paper's author's implementation; then "
         f"K'(1 + P e_cov) >= K'(1 - P cov_ref) = {1 - ad.p * abs(ad.cov_ref):.4f} K' > 0): {len(cok)} of "
-        f"{len(crow)} runs converge and none runs away ({sum(r.get('stop_reason') == 'runaway' for r in crow)} "
-        f"stopped as runaway); {describe_fit('their fit', cfit, p['fit'], quick=ctx.quick)}"
+        f"{len(crow)} runs converge and "
+        + (f"{n_away} stopped as runaway (listed below, with their cause)" if n_away else "none runs away")
+        + f"; {describe_fit('their fit', cfit, p['fit'], quick=ctx.quick)}"
     )
     rec["fits"]["with the error clip"] = cfit
     rec["failed"] += [
@@ -933,7 +935,11 @@ def thrust_vs_stability(ctx: Context) -> dict:
         L = landings[w]
         all_err = e["gain_based_all_samples"]
         if not L.get("landed_phase"):
-            findings.append(f"Wind {w:+g} m/s: the hover never converged, no landing phase.")
+            findings.append(
+                f"Wind {w:+g} m/s: the hover never converged, no landing phase; the run ended with "
+                f"{L['stop_reason']} at {L['end_time']:.1f} s at {L['final_height']:.2f} m"
+                + (f" ({L['runaway']})." if L.get("runaway") else ".")
+            )
             continue
         stalled = L["highest_after"] > L["lowest_height"] + 1.0
         if stalled:
@@ -976,11 +982,25 @@ def thrust_vs_stability(ctx: Context) -> dict:
             {
                 "values": {"wind_mean": w, "z0": 20.0},
                 "stop_reason": L["stop_reason"],
+                "end_time": L["end_time"],
                 "final_height": L["final_height"],
                 "why": f"the landing stalled at {L['lowest_height']:.2f} m and climbed back",
+                "runaway": L["runaway"],
             }
             for w, L in landings.items()
             if L.get("landed_phase") and L["highest_after"] > L["lowest_height"] + 1.0
+        ]
+        + [
+            {
+                "values": {"wind_mean": w, "z0": 20.0},
+                "stop_reason": L["stop_reason"],
+                "end_time": L["end_time"],
+                "final_height": L["final_height"],
+                "why": "the hover never converged, no landing phase",
+                "runaway": L["runaway"],
+            }
+            for w, L in landings.items()
+            if not L.get("landed_phase")
         ],
         "fits": {"gain-based calibration": cal_gain, "thrust-based calibration": cal_thrust, "errors": errors},
         "settings": {**_settings(path), "winds": winds, "height_window": list(window), "z0": 20.0},
@@ -991,6 +1011,9 @@ def thrust_vs_stability(ctx: Context) -> dict:
         "_data": {"samples": samples, "window": window},
     }
 
+
+#: the camera hover's converged gains should lie within this relative band of the ideal loop's (issue 17)
+CAMERA_BAND = 0.25
 
 #: the camera hover's ablation: each row's overrides on top of the shipped scenario, and what it shows
 CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
@@ -1019,6 +1042,21 @@ CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
 )
 
 
+def _stops(runs) -> dict:
+    """``{stop: count}`` of camera-hover rows; a runaway counted by its envelope's cause (``runaway (height)``)."""
+    out: dict = {}
+    for x in runs:
+        key = x["stop_reason"]
+        if key == "runaway":
+            key = f"runaway ({x.get('runaway_cause') or 'unknown cause'})"
+        out[key] = out.get(key, 0) + 1
+    return out
+
+
+def _stops_text(stops: dict) -> str:
+    return ", ".join(f"{n} {k}" for k, n in sorted(stops.items()))
+
+
 def _camera_run(path, overrides, unset=()) -> tuple:
     """One hover run (``unset``: "table.key" removed from the file first): its summary row and result."""
     from .. import scenario as sc
@@ -1042,6 +1080,9 @@ def _camera_run(path, overrides, unset=()) -> tuple:
         "min_gain": float(np.nanmin(r["gain"])),
         "max_gain": float(np.nanmax(r["gain"])),
         "gain_nonpositive": int(np.count_nonzero(r["gain"] <= 0.0)),
+        # the envelope's stop (its one-line message, as in a sweep's row): the cause of a runaway
+        "runaway": (s.get("runaway") or {}).get("message"),
+        "runaway_cause": (s.get("runaway") or {}).get("cause"),
     }
     return row, r
 
@@ -1167,6 +1208,11 @@ def camera_hover_adaptive(ctx: Context) -> dict:
                 "max_gain": max(x["max_gain"] for x in runs),
                 "gain_nonpositive": sum(x["gain_nonpositive"] for x in runs),
                 "errors": sum(x["stop_reason"] == "error" for x in runs),
+                # how the runs ended; a runaway by the cause the envelope gave (height, gain_sign, gain)
+                "stops": _stops(runs),
+                "max_final_over_limit": max(
+                    (x["final_height"] or 0.0) / (3 * z0 + 10) for x, z0 in zip(runs, ablation_heights, strict=True)
+                ),
             }
         )
     # the published configuration with the camera itself, at one height (full run only)
@@ -1220,6 +1266,29 @@ def camera_hover_adaptive(ctx: Context) -> dict:
             + ", ".join(f"{q:.2f} (z0 = {z0:g} m)" for z0, q in kz)
             + "."
         )
+    if ratios:
+        settled = {r["plant.parameters.z0"]: r["converged_height"] for r in rows}
+        settled_ideal = {r["plant.parameters.z0"]: r["converged_height"] for r in ideal_rows}
+        off = [(z0, q) for z0, q in ratios if abs(q - 1) > CAMERA_BAND]
+        off_kz = [(z0, q) for z0, q in kz if abs(q - 1) > CAMERA_BAND]
+        findings.append(
+            f"Within {CAMERA_BAND:.0%} of the ideal loop: K/z (the gain at the same height) at "
+            f"{len(kz) - len(off_kz)} of {len(kz)} heights"
+            + ("" if not off_kz else " (not at z0 = " + ", ".join(f"{z:g} m: {q - 1:+.0%}" for z, q in off_kz) + ")")
+            + f"; the converged gains from the same z0 at {len(ratios) - len(off)} of {len(ratios)}"
+            + (
+                " (not at z0 = "
+                + "; ".join(
+                    f"{z:g} m: {q - 1:+.0%}, where the camera run settled at {settled[z]:.2f} m and the ideal "
+                    f"one at {settled_ideal[z]:.2f} m"
+                    for z, q in off
+                )
+                + ")"
+                if off
+                else ""
+            )
+            + "."
+        )
     findings.append(describe_fit("Camera hover", fit, None, quick=ctx.quick))
     findings.append(describe_fit("The same loop with the ideal observer", ifit, None, quick=ctx.quick))
     base, fix = ablation[0], ablation[5]
@@ -1228,32 +1297,49 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         f"Mechanism of the old fly-aways (ablation below, the ideal loop with the camera's timing and noise): "
         f"with the default pairing the covariance pairs each thrust with a low-passed theta that lags it "
         f"by the filter ({lag}), so in the large oscillation after the onset the covariance is negative, "
-        f"the law raises the gain while the vehicle oscillates, it climbs (up to {base['max_height_over_z0']:.0f} z0) "
-        f"and a covariance spike finally drives K = K'(1 + P e) through zero ({base['gain_nonpositive']} samples "
-        f"with K <= 0, min {base['min_gain']:.0f} m/s); {base['converged']} of {base['runs']} converge. "
-        f"Pairing 3 frames later (1 + the filter's lag + half a frame, rounded) with the floors: "
+        f"the law raises the gain while the vehicle oscillates (largest gain {base['max_gain']:.0f} m/s) and it "
+        f"climbs (up to {base['max_height_over_z0']:.2f} z0); {base['converged']} of {base['runs']} converge; "
+        f"the runs end: {_stops_text(base['stops'])}"
+        + (
+            f"; the gain went through zero at {base['gain_nonpositive']} samples (min {base['min_gain']:.3g} m/s)."
+            if base["gain_nonpositive"]
+            else f"; the gain stayed positive until the stop (smallest {base['min_gain']:.3g} m/s)."
+        )
+        + f" Pairing 3 frames later (1 + the filter's lag + half a frame, rounded) with the floors: "
         f"{fix['converged']} of {fix['runs']} converge, highest {fix['max_height_over_z0']:.2f} z0."
     )
     floors, one_sided, both, shipped_one_sided = ablation[1], ablation[2], ablation[3], ablation[8]
     two, four = ablation[6], ablation[7]
     findings.append(
         f"The pairing offset's margin: 2 frames converge {two['converged']} of {two['runs']} (highest "
-        f"{two['max_height_over_z0']:.2f} z0), 3 frames {fix['converged']} of {fix['runs']}, 4 frames "
-        f"{four['converged']} of {four['runs']} (highest {four['max_height_over_z0']:.2f} z0)."
+        f"{two['max_height_over_z0']:.2f} z0; {_stops_text(two['stops'])}), 3 frames {fix['converged']} of "
+        f"{fix['runs']}, 4 frames {four['converged']} of {four['runs']} (highest {four['max_height_over_z0']:.2f} z0)."
     )
+    if base["gain_nonpositive"]:
+        floor_text = (
+            f"the floors on K' and K keep the loop's sign ({floors['gain_nonpositive']} samples with K <= 0 "
+            f"against {base['gain_nonpositive']} without them, smallest gain {floors['min_gain']:.3g} m/s)"
+        )
+    else:
+        floor_text = (
+            f"the floors on K' and K (1 m/s) are not reached here: without them the gain stays positive too "
+            f"(smallest {base['min_gain']:.3g} m/s, with them {floors['min_gain']:.3g} m/s; the floors' mechanism "
+            "is tested on its own, tests/test_safeguards.py)"
+        )
     findings.append(
-        f"The safeguards against the failures they address: the floors on K' and K keep the loop's sign "
-        f"({floors['gain_nonpositive']} samples with K <= 0, smallest {floors['min_gain']:.3g} m/s) but not the "
-        f"climb (up to {floors['max_height_over_z0']:.0f} z0, {floors['converged']} of {floors['runs']} converge): "
-        f"they stop the symptom, not the cause. The author's one-sided clip (error_min = -cov_ref) caps the "
-        f"lowering of the gain but not its raising, which this covariance (negative in a large oscillation) "
-        f"drives: {one_sided['errors']} of {one_sided['runs']} runs end with non-finite derivatives, highest "
-        f"{one_sided['max_height_over_z0']:.0f} z0; on the shipped scenario it lets the runs climb to "
+        f"The safeguards against the failures they address: {floor_text}; they do not stop the climb (up to "
+        f"{floors['max_height_over_z0']:.2f} z0, {floors['converged']} of {floors['runs']} converge; "
+        f"{_stops_text(floors['stops'])}): they address the symptom, not the cause. The author's one-sided clip "
+        f"(error_min = -cov_ref) caps the lowering of the gain but not its raising, which this covariance "
+        f"(negative in a large oscillation) drives: highest {one_sided['max_height_over_z0']:.2f} z0, largest gain "
+        f"{one_sided['max_gain']:.0f} m/s, {one_sided['converged']} of {one_sided['runs']} converge "
+        f"({_stops_text(one_sided['stops'])}); on the shipped scenario it lets the runs climb to "
         f"{shipped_one_sided['max_height_over_z0']:.2f} z0 against {fix['max_height_over_z0']:.2f} z0 without it "
         f"(the author's covariance, of the thrust and the divergence it was computed from, is about "
         f"-K var(divergence) <= 0, so his raising side is bounded by the set point). "
         f"A clip on both sides (error_clip = cov_ref) bounds the climb "
-        f"to {both['max_height_over_z0']:.2f} z0 but converges {both['converged']} of {both['runs']}."
+        f"to {both['max_height_over_z0']:.2f} z0 but converges {both['converged']} of {both['runs']} "
+        f"({_stops_text(both['stops'])})."
     )
     if pairing is not None:
         pf, pr = pairing["cov_filtered"], pairing["cov_raw"]
@@ -1265,15 +1351,22 @@ def camera_hover_adaptive(ctx: Context) -> dict:
             + " N/s for j = 1..4, with the unfiltered theta "
             + ", ".join(f"{pr[j]:+.3f}" for j in range(1, 5))
             + f" N/s; the filter's lag at this period is {pairing['filter_lag_frames']:.2f} frames. With the "
-            "default j = 1 the law sees a negative covariance in an oscillation far beyond the edge."
+            + (
+                "default j = 1 the law sees a negative covariance in an oscillation far beyond the edge."
+                if pf[1] < 0
+                else f"default j = 1 the covariance is {pf[1]:+.3f} N/s here, not negative."
+            )
         )
     if camera_published is not None:
         cp = camera_published
+        ends = cp["stop_reason"] + (f" ({cp['runaway']})" if cp.get("runaway") else "")
+        same = cp["stop_reason"] != "converged"
         findings.append(
-            f"The camera itself with the published configuration (z0 = {cp['z0']:g} m) fails in the same way: "
-            f"{cp['stop_reason']} at {cp['end_time']:.0f} s, highest {cp['max_height']:.0f} m, "
-            f"{cp['gain_nonpositive']} samples with K <= 0 (min {cp['min_gain']:.0f} m/s): "
-            "the camera is not the cause, the loop's covariance pairing is."
+            f"The camera itself with the published configuration (z0 = {cp['z0']:g} m) "
+            + ("fails as the ideal loop does" if same else "converges")
+            + f": {ends} at {cp['end_time']:.0f} s, highest {cp['max_height']:.1f} m, "
+            f"{cp['gain_nonpositive']} samples with K <= 0 (smallest gain {cp['min_gain']:.3g} m/s)"
+            + (": the camera is not the cause, the loop's covariance pairing is." if same else ".")
         )
     table = [
         "Ablation (ideal observer, camera timing and noise "

@@ -253,6 +253,9 @@ def empty_reason(d: dict) -> str | None:
         return "no law gave a landing marker (|e_cov| < epsilon in the landing phase)"
     if "samples" in d and all(_finite(v[0]) == 0 for v in d["samples"].values()):
         return "no run gave a sample in the height window"
+    cam = d.get("camera")
+    if cam is not None and not any(_finite([r.get("converged_gain"), r.get("converged_height")]) == 2 for r in cam):
+        return "no camera hover converged (converged gain against converged height)"
     return None
 
 

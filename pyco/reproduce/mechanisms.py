@@ -202,8 +202,10 @@ def landing_in_wind(r, scn) -> dict:
     land = phase >= 1.0
     z = r["z"]
     t = r.time
+    away = next((e[3].get("message") for e in r.event_times("runaway")), None)
+    end = {"final_height": float(z[-1]), "end_time": float(t[-1]), "stop_reason": r.stop_reason, "runaway": away}
     if not land.any():
-        return {"landed_phase": False}
+        return {"landed_phase": False, **end}
     i = int(np.argmin(np.where(land, z, np.inf)))
     m, half_rho_cda = _plant(scn)
     v_air = r["plant.v_air"]
@@ -218,6 +220,5 @@ def landing_in_wind(r, scn) -> dict:
         "gain_to_descend": drag / (m * c2) if c2 > 0 else None,
         "highest_after": float(np.max(z[i:])),
         "cov_after": float(np.mean(r["cov"][i:])),
-        "final_height": float(z[-1]),
-        "stop_reason": r.stop_reason,
+        **end,
     }

@@ -50,11 +50,16 @@ def _failed(rows) -> list[str]:
     out.append("")
     away = [f for f in rows if f.get("stop_reason") == "runaway"]
     if away:
+        if len(rows) == 1:
+            who, verb = "This run", "it stopped"
+        elif len(away) == len(rows):
+            who, verb = f"All {len(rows)} of these runs", "each stopped"
+        else:
+            who, verb = f"{len(away)} of these {len(rows)} runs", "each stopped"
         out += [
-            f"{len(away)} of these {len(rows)} run{'s' if len(rows) != 1 else ''} ran away: each stopped "
-            "(stop reason `runaway`) when it left its experiment's envelope ([envelope], "
-            "pyco/components/envelope.py) instead of flying on to its end time; the table gives the "
-            "state that caused each stop.",
+            f"{who} ran away: {verb} (stop reason `runaway`) when it left its experiment's envelope "
+            "([envelope], pyco/components/envelope.py) instead of flying on to its end time; the table gives "
+            "the state that caused " + ("the stop." if len(rows) == 1 else "each stop."),
             "",
         ]
     return out
@@ -66,8 +71,9 @@ def _summary_table(records) -> list[str]:
     out = [
         f"Agreement, like compared with like: a number within {CLOSE:.0%} of the paper's, of an analytic "
         "formula's, or of the project's own analysis of the loop; a direction the paper claims "
-        '(e.g. "the PI spread is smaller") counted by whether it holds. Rows without a reference '
-        "number, or with a reference near 0 (intercepts), are not counted.",
+        '(e.g. "the PI spread is smaller") counted by whether it holds; "other": another of our own '
+        "simulations, named in the row (the camera hover against the same loop with an ideal observer). "
+        "Rows without a reference number, or with a reference near 0 (intercepts), are not counted.",
         "",
         "| experiment | comparisons | " + " | ".join(kinds) + " |",
         "|---|---|" + "---|" * len(kinds),
