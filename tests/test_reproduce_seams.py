@@ -1,0 +1,98 @@
+"""The seams of issue 17's reproduction: a failed run's cause reaches the report, no empty figure, no
+sentence beside numbers that contradict it.
+
+Each test builds its record from a run or rows made here, never from a stored reproduction.
+"""
+
+import numpy as np
+import pytest
+
+from pyco.paths import scenario_dir
+
+CAMERA = scenario_dir() / "camera_hover_adaptive.toml"
+#: the camera hover with an ideal observer (0.1 - 0.5 s a run) and an envelope 0.3 m above z0
+TIGHT = [
+    "plant.parameters.z0=4.0",
+    'observer.kind="ideal"',
+    "observer.noise_std=0.01",
+    "envelope.height_factor=1.0",
+    "envelope.height_margin=0.3",
+]
+
+
+@pytest.fixture(scope="module")
+def tight_camera_run():
+    from pyco.reproduce.experiments import _camera_run
+
+    return _camera_run(CAMERA, TIGHT)
+
+
+def test_a_camera_hover_that_leaves_its_envelope_carries_the_envelopes_cause(tight_camera_run):
+    from pyco.reproduce.context import failed
+    from pyco.reproduce.report import _failed
+
+    row, r = tight_camera_run
+    z = r["z"]
+    # the envelope's definition: the stop comes at the first sample above 1 z0 + 0.3 m
+    assert row["stop_reason"] == "runaway" and z[-1] > 4.3 >= np.max(z[:-1])
+    away = r.summary()["runaway"]
+    assert row["runaway"] == away["message"] and row["runaway_cause"] == "height"
+    row["plant.parameters.z0"] = 4.0
+    (f,) = failed([row], lambda x: x["stop_reason"] == "converged", ["plant.parameters.z0"], lambda x: "no")
+    assert f["runaway"] == away["message"] != "the run left its envelope"
+    text = "\n".join(_failed([f]))
+    assert f"ran away: {away['message']}" in text and "This run ran away: it stopped" in text
+
+
+def test_the_camera_ablation_counts_a_runaway_by_its_cause(tight_camera_run):
+    from pyco.reproduce.experiments import _stops, _stops_text
+
+    row = tight_camera_run[0]
+    stops = _stops([row, {"stop_reason": "converged"}, {"stop_reason": "converged"}])
+    assert stops == {"runaway (height)": 1, "converged": 2}
+    assert _stops_text(stops) == "2 converged, 1 runaway (height)"
+
+
+def test_a_camera_hover_without_a_converged_run_draws_no_figure_and_says_why(tmp_path):
+    from pyco.reproduce.figures import draw
+
+    rec = {
+        "title": "camera",
+        "_data": {
+            "camera": [],
+            "ideal": [{"converged_gain": 10.0, "converged_height": 3.0}],
+            "fit": {"a": None},
+            "ideal_fit": {"a": None},
+            "failed": [{"stop_reason": "runaway"}],
+        },
+    }
+    assert draw(tmp_path, "camera_hover_adaptive", rec) == []
+    assert not list(tmp_path.glob("*.png"))
+    assert "no camera hover converged" in rec["no_figure"]
+    rec["_data"]["camera"] = [{"converged_gain": 12.0, "converged_height": 3.5}]
+    del rec["no_figure"]
+    assert draw(tmp_path, "camera_hover_adaptive", rec) == ["camera_hover_adaptive.png"]
+    assert "no_figure" not in rec
+
+
+def test_a_row_against_another_simulation_is_not_described_as_the_papers():
+    from pyco.reproduce.compare import compare, describe, kind
+
+    row = compare("converged gain", 12.0, 10.0, "m/s", what="ideal loop, camera noise")
+    assert kind(row) == "other"
+    text = describe(row)
+    assert "the paper" not in text and "the reference (ideal loop, camera noise) 10" in text
+
+
+def test_a_landing_that_ran_away_before_its_landing_phase_says_so():
+    from pyco import scenario as sc
+    from pyco.reproduce.mechanisms import landing_in_wind
+
+    # the edge landing's hover from 5 m starting at K = 200, four times the loop's critical gain there
+    # (z / K* = 0.105 s), with an envelope 0.3 m above z0: the first swings of the oscillation leave it
+    ov = ["plant.parameters.z0=5.0", "controller.gain=200.0", "envelope.height_factor=1.0"]
+    scn = sc.load(scenario_dir() / "paper" / "edge_landing.toml", [*ov, "envelope.height_margin=0.3"])
+    r = sc.run(scn)
+    L = landing_in_wind(r, scn)
+    assert L["landed_phase"] is False and L["stop_reason"] == "runaway"
+    assert L["runaway"] == r.summary()["runaway"]["message"] and L["final_height"] > 5.3
