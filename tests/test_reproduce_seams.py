@@ -96,3 +96,35 @@ def test_a_landing_that_ran_away_before_its_landing_phase_says_so():
     L = landing_in_wind(r, scn)
     assert L["landed_phase"] is False and L["stop_reason"] == "runaway"
     assert L["runaway"] == r.summary()["runaway"]["message"] and L["final_height"] > 5.3
+
+
+def test_a_hover_that_ran_to_its_end_time_is_explained_by_the_criterion_it_missed():
+    from pyco.reproduce.experiments import _camera_run, _hold_criteria, _hold_text
+
+    # pairing 2 frames: the ablation's row that neither converges nor runs away
+    ov = ["plant.parameters.z0=4.0", 'observer.kind="ideal"', "observer.noise_std=0.0088"]
+    row, r = _camera_run(CAMERA, [*ov, "covariance.pairing_offset=2"])
+    assert row["stop_reason"] == "end_time"
+    h = row["hold"]
+    # the supervisor's criterion, written out here window by window over the run's second half
+    from pyco import scenario as sc
+
+    scn = sc.load(CAMERA, [*ov, "covariance.pairing_offset=2"])
+    T, sup = scn.observer.period, scn.supervisor
+    t, cov = r.at_samples("cov", T)
+    _, gain = r.at_samples("gain", T)
+    keep = t >= t[-1] / 2
+    err, g = scn.adaptive.cov_ref - cov[keep], gain[keep]
+    n = int(sup.hold_time / T + 1e-9) + 1
+    best_e, best_g, both = np.inf, np.inf, False
+    for k in range(len(err) - n + 1):
+        w, gw = err[k : k + n], g[k : k + n]
+        e = max(abs(w.mean()), abs(w[: n // 2].mean()), abs(w[n // 2 :].mean()))
+        spread = (gw.max() - gw.min()) / gw.mean()
+        best_e, best_g = min(best_e, e), min(best_g, spread)
+        both = both or (e < sup.epsilon and spread <= sup.gain_tolerance)
+    assert h["cov_error"] == pytest.approx(best_e, rel=1e-9) and h["gain_range"] == pytest.approx(best_g, rel=1e-9)
+    assert h["both"] is False and not both  # the supervisor never declared convergence: no window met both
+    text = _hold_text(h)
+    assert ("epsilon" in text) == (best_e >= sup.epsilon) and ("never settles" in text) == (best_g > sup.gain_tolerance)
+    assert _hold_criteria(r, scn) == h

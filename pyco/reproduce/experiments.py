@@ -1042,6 +1042,11 @@ CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
 )
 
 
+def _span(values, spec) -> str:
+    lo, hi = format(min(values), spec), format(max(values), spec)
+    return lo if lo == hi else f"{lo} - {hi}"
+
+
 def _stops(runs) -> dict:
     """``{stop: count}`` of camera-hover rows; a runaway counted by its envelope's cause (``runaway (height)``)."""
     out: dict = {}
@@ -1066,7 +1071,8 @@ def _camera_run(path, overrides, unset=()) -> tuple:
     for k in unset:
         table, key = k.split(".")
         raw.get(table, {}).pop(key, None)
-    r = sc.run(from_dict(raw, overrides, path))
+    scn = from_dict(raw, overrides, path)
+    r = sc.run(scn)
     s = r.summary()
     row = {
         "stop_reason": s["stop_reason"],
@@ -1084,7 +1090,79 @@ def _camera_run(path, overrides, unset=()) -> tuple:
         "runaway": (s.get("runaway") or {}).get("message"),
         "runaway_cause": (s.get("runaway") or {}).get("cause"),
     }
+    if s["stop_reason"] == "end_time":
+        row["hold"] = _hold_criteria(r, scn)
     return row, r
+
+
+def _hold_criteria(r, scn) -> dict:
+    """Why a hover ran to its end time without converging: the supervisor's criteria
+    (:meth:`pyco.components.supervisor.Supervisor.converged`) over every hold window of the run's
+    second half, each at its best.
+
+    ``cov_error``: the smallest, over the windows, of the largest |mean covariance error| of the
+    window and of its halves (converged needs < ``epsilon``); ``gain_range``: the smallest range of the
+    gain over its mean (needs <= ``gain_tolerance``); ``both``: whether one window met both; beside
+    them the mean, 5th and 95th percentile of the covariance and the gain's range over that half.
+    """
+    T = scn.controller.period or scn.observer.period
+    sup, ad = scn.supervisor, scn.adaptive
+    t, cov = r.at_samples("cov", T)
+    _, gain = r.at_samples("gain", T)
+    late = t >= t[-1] / 2
+    cov, gain = cov[late], gain[late]
+    n = max(2, int(np.floor(sup.hold_time / T + 1e-9)) + 1)
+    err = ad.cov_ref - cov
+    if len(err) < n:
+        return {}
+    from numpy.lib.stride_tricks import sliding_window_view as windows
+
+    e, g = windows(err, n), windows(gain, n)
+    half = n // 2
+    worst = np.max(np.abs([e.mean(axis=1), e[:, :half].mean(axis=1), e[:, half:].mean(axis=1)]), axis=0)
+    spread = (g.max(axis=1) - g.min(axis=1)) / g.mean(axis=1)
+    return {
+        "hold_time": sup.hold_time,
+        "epsilon": sup.epsilon,
+        "gain_tolerance": sup.gain_tolerance,
+        "cov_error": float(worst.min()),
+        "gain_range": float(spread.min()),
+        "both": bool(np.any((worst < sup.epsilon) & (spread <= sup.gain_tolerance))),
+        "cov_mean": float(np.mean(cov)),
+        "cov_p5": float(np.percentile(cov, 5)),
+        "cov_p95": float(np.percentile(cov, 95)),
+        "gain_min": float(np.min(gain)),
+        "gain_max": float(np.max(gain)),
+    }
+
+
+def _hold_text(h: dict) -> str:
+    """A sentence part on :func:`_hold_criteria`: which of the supervisor's criteria the hover missed."""
+    if not h:
+        return "the run was shorter than a hold window"
+    miss = []
+    if h["cov_error"] >= h["epsilon"]:
+        miss.append(
+            f"no hold window of {h['hold_time']:g} s has a mean covariance error below epsilon = {h['epsilon']:g} "
+            f"N/s (best {h['cov_error']:.3g})"
+        )
+    if h["gain_range"] > h["gain_tolerance"]:
+        miss.append(
+            f"the gain never settles within {h['gain_tolerance']:.0%} over a hold window "
+            f"(best {h['gain_range']:.1%} of its mean; {h['gain_min']:.3g} - {h['gain_max']:.3g} m/s)"
+        )
+    if not miss:
+        miss.append(
+            "the covariance and the gain settle, but not in the same hold window"
+            if not h["both"]
+            else "the covariance and the gain settle together; the mean theta is off 0"
+        )
+    return (
+        "over the second half of the run "
+        + " and ".join(miss)
+        + f", the covariance swinging {h['cov_p5']:+.3f} - {h['cov_p95']:+.3f} N/s (5th - 95th percentile, "
+        f"mean {h['cov_mean']:+.3f})"
+    )
 
 
 def _flow_error(r, period) -> dict:
@@ -1210,6 +1288,7 @@ def camera_hover_adaptive(ctx: Context) -> dict:
                 "errors": sum(x["stop_reason"] == "error" for x in runs),
                 # how the runs ended; a runaway by the cause the envelope gave (height, gain_sign, gain)
                 "stops": _stops(runs),
+                "holds": [x["hold"] for x in runs if "hold" in x],
                 "max_final_over_limit": max(
                     (x["final_height"] or 0.0) / (3 * z0 + 10) for x, z0 in zip(runs, ablation_heights, strict=True)
                 ),
@@ -1233,7 +1312,11 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         rows,
         lambda r: r["stop_reason"] == "converged",
         ["plant.parameters.z0"],
-        lambda r: f"did not converge (highest {r['max_height']:.1f} m, smallest gain {r['min_gain']:.2f} m/s)",
+        lambda r: (
+            f"did not converge (highest {r['max_height']:.1f} m, smallest gain {r['min_gain']:.2f} m/s"
+            + (f"; {_hold_text(r['hold'])}" if "hold" in r else "")
+            + ")"
+        ),
     )
     envelope = [r for r in rows if r["max_height"] > 2 * r["plant.parameters.z0"] + 5]
     findings = [
@@ -1341,6 +1424,34 @@ def camera_hover_adaptive(ctx: Context) -> dict:
         f"to {both['max_height_over_z0']:.2f} z0 but converges {both['converged']} of {both['runs']} "
         f"({_stops_text(both['stops'])})."
     )
+    cov_ref = sc.load(path).adaptive.cov_ref
+    verdict = {  # (covariance held in every run, gain settled in every run) -> what failed
+        (True, False): "the covariance holds its set point but the gain keeps hunting.",
+        (False, True): "the gain settles but the covariance does not hold its set point.",
+        (False, False): "in some run the covariance does not hold its set point, in some the gain does not settle.",
+        (True, True): "each settles in some window, not both in the same one (or the mean theta is off 0).",
+    }
+    for a in ablation:
+        hs = [h for h in a["holds"] if h]
+        if not hs:
+            continue
+        h0 = hs[0]
+        findings.append(
+            f"Ablation, {a['label']}: its {len(hs)} run{'s' if len(hs) != 1 else ''} that reached the end time "
+            f"without converging, over the second half of each run, best hold window ({h0['hold_time']:g} s): "
+            f"mean covariance error {_span([h['cov_error'] for h in hs], '.3g')} N/s (converged needs < "
+            f"{h0['epsilon']:g}), gain range {_span([100 * h['gain_range'] for h in hs], '.1f')} % of its mean "
+            f"(needs <= {h0['gain_tolerance']:.0%}); the covariance's mean "
+            f"{_span([h['cov_mean'] for h in hs], '+.3f')} N/s against the set point {cov_ref:g}, "
+            f"swinging {min(h['cov_p5'] for h in hs):+.3f} - {max(h['cov_p95'] for h in hs):+.3f} N/s "
+            "(5th - 95th percentile): "
+            + verdict[
+                (
+                    all(h["cov_error"] < h["epsilon"] for h in hs),
+                    all(h["gain_range"] <= h["gain_tolerance"] for h in hs),
+                )
+            ]
+        )
     if pairing is not None:
         pf, pr = pairing["cov_filtered"], pairing["cov_raw"]
         findings.append(
