@@ -1044,7 +1044,7 @@ CAMERA_ABLATION: tuple[tuple[str, list[str], list[str]], ...] = (
 
 def _span(values, spec) -> str:
     lo, hi = format(min(values), spec), format(max(values), spec)
-    return lo if lo == hi else f"{lo} - {hi}"
+    return lo if lo == hi else f"{lo} to {hi}"
 
 
 def _stops(runs) -> dict:
@@ -1426,7 +1426,8 @@ def camera_hover_adaptive(ctx: Context) -> dict:
     )
     cov_ref = sc.load(path).adaptive.cov_ref
     verdict = {  # (covariance held in every run, gain settled in every run) -> what failed
-        (True, False): "the covariance holds its set point but the gain keeps hunting.",
+        (True, False): "the covariance holds its set point; the gain does not settle within the tolerance in "
+        "every run (it hunts about its edge).",
         (False, True): "the gain settles but the covariance does not hold its set point.",
         (False, False): "in some run the covariance does not hold its set point, in some the gain does not settle.",
         (True, True): "each settles in some window, not both in the same one (or the mean theta is off 0).",
