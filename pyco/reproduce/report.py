@@ -92,6 +92,40 @@ def _summary_table(records) -> list[str]:
     return out + [""]
 
 
+def _ablation_count(records) -> list[str]:
+    """How the runs of the ablations (configurations with safeguards off, shown for contrast) ended."""
+    out = []
+    for name, rec in records.items():
+        rows = [a for a in rec.get("ablation") or [] if isinstance(a, dict) and isinstance(a.get("stops"), dict)]
+        if not rows:
+            continue
+        stops: dict = {}
+        for a in rows:
+            for k, n in a["stops"].items():
+                stops[k] = stops.get(k, 0) + n
+        away = sum(n for k, n in stops.items() if k.startswith("runaway"))
+        conv = stops.get("converged", 0)
+        total = sum(stops.values())
+        extra = rec.get("camera_published") or {}
+        out.append(
+            f"Besides these, {name}'s ablation ({len(rows)} configurations of its safeguards and pairing, the "
+            f"published law among them) ran {total} runs: {conv} converged, {away} ran away and were stopped as "
+            "`runaway`"
+            + "".join(
+                f", {n} ended with {k}"
+                for k, n in sorted(stops.items())
+                if k != "converged" and not k.startswith("runaway")
+            )
+            + (
+                f"; its camera run with the published configuration ended with {extra['stop_reason']}"
+                if extra.get("stop_reason")
+                else ""
+            )
+            + " (each configuration's outcome and its mechanism in the section)."
+        )
+    return out + [""] if out else []
+
+
 def _settings(s: dict) -> str:
     parts = []
     for k, v in s.items():
@@ -132,6 +166,7 @@ def write_report(
         f"{len(away)} of them ran away and were stopped as `runaway`" + (f": {where}." if away else "."),
         "",
     ]
+    lines += _ablation_count(records)
     lines += _summary_table(records)
     for name, rec in records.items():
         lines += [f"## {name}: {rec['title']}", "", f"*Paper: {rec.get('section', '')}.*", ""]
