@@ -50,11 +50,16 @@ def _failed(rows) -> list[str]:
     out.append("")
     away = [f for f in rows if f.get("stop_reason") == "runaway"]
     if away:
+        if len(rows) == 1:
+            who, verb = "This run", "it stopped"
+        elif len(away) == len(rows):
+            who, verb = f"All {len(rows)} of these runs", "each stopped"
+        else:
+            who, verb = f"{len(away)} of these {len(rows)} runs", "each stopped"
         out += [
-            f"{len(away)} of these {len(rows)} run{'s' if len(rows) != 1 else ''} ran away: each stopped "
-            "(stop reason `runaway`) when it left its experiment's envelope ([envelope], "
-            "pyco/components/envelope.py) instead of flying on to its end time; the table gives the "
-            "state that caused each stop.",
+            f"{who} ran away: {verb} (stop reason `runaway`) when it left its experiment's envelope "
+            "([envelope], pyco/components/envelope.py) instead of flying on to its end time; the table gives "
+            "the state that caused " + ("the stop." if len(rows) == 1 else "each stop."),
             "",
         ]
     return out
@@ -66,8 +71,9 @@ def _summary_table(records) -> list[str]:
     out = [
         f"Agreement, like compared with like: a number within {CLOSE:.0%} of the paper's, of an analytic "
         "formula's, or of the project's own analysis of the loop; a direction the paper claims "
-        '(e.g. "the PI spread is smaller") counted by whether it holds. Rows without a reference '
-        "number, or with a reference near 0 (intercepts), are not counted.",
+        '(e.g. "the PI spread is smaller") counted by whether it holds; "other": another of our own '
+        "simulations, named in the row (the camera hover against the same loop with an ideal observer). "
+        "Rows without a reference number, or with a reference near 0 (intercepts), are not counted.",
         "",
         "| experiment | comparisons | " + " | ".join(kinds) + " |",
         "|---|---|" + "---|" * len(kinds),
@@ -84,6 +90,40 @@ def _summary_table(records) -> list[str]:
     out.append("| **all** | " + str(sum(len(r.get("comparisons", [])) for r in records.values())) + " | ")
     out[-1] += " | ".join(cells) + " |"
     return out + [""]
+
+
+def _ablation_count(records) -> list[str]:
+    """How the runs of the ablations (configurations with safeguards off, shown for contrast) ended."""
+    out = []
+    for name, rec in records.items():
+        rows = [a for a in rec.get("ablation") or [] if isinstance(a, dict) and isinstance(a.get("stops"), dict)]
+        if not rows:
+            continue
+        stops: dict = {}
+        for a in rows:
+            for k, n in a["stops"].items():
+                stops[k] = stops.get(k, 0) + n
+        away = sum(n for k, n in stops.items() if k.startswith("runaway"))
+        conv = stops.get("converged", 0)
+        total = sum(stops.values())
+        extra = rec.get("camera_published") or {}
+        out.append(
+            f"Besides these, {name}'s ablation ({len(rows)} configurations of its safeguards and pairing, the "
+            f"published law among them) ran {total} runs: {conv} converged, {away} ran away and were stopped as "
+            "`runaway`"
+            + "".join(
+                f", {n} ended with {k}"
+                for k, n in sorted(stops.items())
+                if k != "converged" and not k.startswith("runaway")
+            )
+            + (
+                f"; its camera run with the published configuration ended with {extra['stop_reason']}"
+                if extra.get("stop_reason")
+                else ""
+            )
+            + " (each configuration's outcome and its mechanism in the section)."
+        )
+    return out + [""] if out else []
 
 
 def _settings(s: dict) -> str:
@@ -126,6 +166,7 @@ def write_report(
         f"{len(away)} of them ran away and were stopped as `runaway`" + (f": {where}." if away else "."),
         "",
     ]
+    lines += _ablation_count(records)
     lines += _summary_table(records)
     for name, rec in records.items():
         lines += [f"## {name}: {rec['title']}", "", f"*Paper: {rec.get('section', '')}.*", ""]
