@@ -128,9 +128,9 @@ def test_a_gain_stuck_at_zero_stops_only_while_the_vehicle_drifts():
 
 
 def test_envelope_keys_are_checked_and_named():
-    with pytest.raises(ScenarioError, match=r"\[envelope\] height_factor: got 0.5, expected a number >= 1"):
+    with pytest.raises(ScenarioError, match=r"--set envelope\.height_factor: got 0\.5, expected a number >= 1"):
         sc.load(PAPER / "hover_adaptive.toml", ["envelope.height_factor=0.5"])
-    with pytest.raises(ScenarioError, match=r"\[envelope\] unknown_key"):
+    with pytest.raises(ScenarioError, match=r"--set envelope\.unknown_key: unknown key"):
         sc.load(PAPER / "hover_adaptive.toml", ["envelope.unknown_key=1.0"])
 
 
