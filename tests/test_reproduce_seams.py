@@ -148,3 +148,41 @@ def test_the_reports_head_counts_the_ablations_runaways_apart(tmp_path):
         "2 converged, 4 ran away and were stopped as `runaway`, 4 ended with end_time; its camera run with the "
         "published configuration ended with runaway" in text
     )
+
+
+def test_a_colour_bar_of_a_plant_parameter_carries_its_unit(tmp_path, monkeypatch):
+    """The wind and start-height colour bars say their unit (m/s, m: the physics, not the code)."""
+    from matplotlib.image import imread
+
+    from pyco.reproduce import figures
+    from pyco.reproduce.experiments import _key_label
+
+    paper = scenario_dir() / "paper"
+    assert _key_label(paper / "detection_gusts.toml", "plant.parameters.wind_mean") == "wind_mean [m/s]"
+    assert _key_label(paper / "hover_adaptive.toml", "plant.parameters.z0") == "z0 [m]"
+    rows = [
+        {"k": float(k), "z": 0.1 * k, "plant.parameters.wind_mean": w} for k, w in ((10, -1.0), (20, 0.0), (30, 1.0))
+    ]
+    labels = []
+    real = figures.save_figure
+
+    def keep(fig, path):
+        labels.extend(ax.get_ylabel() for ax in fig.axes)
+        real(fig, path)
+
+    monkeypatch.setattr(figures, "save_figure", keep)
+    figures._scatter(
+        tmp_path,
+        "s",
+        {
+            "rows": rows,
+            "x": "k",
+            "y": "z",
+            "colour": "plant.parameters.wind_mean",
+            "colour_label": "wind_mean [m/s]",
+            "xlabel": "K [m/s]",
+            "ylabel": "z [m]",
+        },
+        "t",
+    )
+    assert "wind_mean [m/s]" in labels and imread(tmp_path / "s.png").size > 0

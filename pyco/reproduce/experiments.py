@@ -40,6 +40,21 @@ def _settings(path, overrides=()) -> dict:
     return out
 
 
+def _key_label(path, key: str) -> str:
+    """``key``'s last name with its unit, for a colour bar: a plant parameter's unit is the FMU's."""
+    from .. import scenario as sc
+    from ..fmu import read_description
+    from ..scenario.load import resolve_fmu
+
+    name = key.split(".")[-1]
+    if not key.startswith("plant.parameters."):
+        return name
+    md = read_description(resolve_fmu(sc.load(path)))
+    var = next((v for v in md.modelVariables if v.name == name), None)
+    unit = var and (var.unit or (var.declaredType.unit if var.declaredType else None))
+    return f"{name} [{unit}]" if unit else name
+
+
 # --------------------------------------------------------------------------- thrust-based
 def perfect_landing_thrust(ctx: Context) -> dict:
     """Thrust of a perfect constant-divergence landing versus height (the plant FMU's own
@@ -250,6 +265,7 @@ def _detection(ctx: Context, name: str, path, title: str) -> dict:
             "x": "detection_gain",
             "y": "detection_height",
             "colour": "plant.parameters.wind_mean",
+            "colour_label": _key_label(path, "plant.parameters.wind_mean"),
             "xlabel": "gain K [m/s]",
             "ylabel": "detection height z [m]",
         },
@@ -456,6 +472,7 @@ def _converged_sweep(
             "x": "converged_gain",
             "y": "converged_height",
             "colour": colour,
+            "colour_label": _key_label(path, colour) if colour else None,
             "xlabel": xlabel,
             "ylabel": "height z [m]",
             "predicted": _ab(predicted),

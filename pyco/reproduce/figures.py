@@ -24,7 +24,7 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     if colour and rows and colour in rows[0]:
         c = np.array([float(r.get(colour) or np.nan) for r in rows])
         sc = ax.scatter(x, y, c=c, cmap="coolwarm", s=26, edgecolors="k", linewidths=0.3)
-        fig.colorbar(sc, ax=ax, label=colour.split(".")[-1])
+        fig.colorbar(sc, ax=ax, label=d.get("colour_label") or colour.split(".")[-1])
     else:
         ax.scatter(x, y, s=10, color="tab:blue", label="ours")
     top = np.nanmax(x) * 1.1 if np.any(np.isfinite(x)) else 1.0
