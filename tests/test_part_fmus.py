@@ -26,9 +26,10 @@ from fmpy.fmi1 import FMICallException
 from part_driver import PartSlave
 
 from pyco import scenario
+from pyco.components.envelope import Envelope
 from pyco.export.build import fmu_content
 from pyco.export.inspect import validate_fmus
-from pyco.export.parts import PARTS, part_content, part_fmu_path, part_for, part_values
+from pyco.export.parts import ENVELOPE_CAUSES, PARTS, part_content, part_fmu_path, part_for, part_values
 from pyco.paths import scenario_dir, shipped_scenarios
 from pyco.scenario import schema as S
 
@@ -114,23 +115,123 @@ def _recorded_run(scn):
     return system, log, result
 
 
-@pytest.mark.parametrize("name", IDEAL)
-def test_part_fmus_equal_the_python_parts_on_recorded_inputs(name):
-    system, log, result = _recorded_run(scenario.load(scenario_dir() / f"{name}.toml"))
-    assert result.stop_reason != "error"
+def _envelope_rows(comp, samples):
+    """What the envelope FMU must output at each sample, from the Python envelope's stop
+    event (its time and cause) and its start height and limit."""
+    stop = comp.events[0] if comp.events else None
+    rows = []
+    for t, _, _ in samples:
+        if stop is not None and t >= stop[0]:
+            rows.append((1.0, ENVELOPE_CAUSES[stop[2]["cause"]], stop[0], stop[2]["z_start"], stop[2]["height_limit"]))
+        else:
+            rows.append((0.0, 0.0, 0.0, comp._z_start, comp._limit))
+    return rows
+
+
+_ENVELOPE_OUT = ["runaway", "cause", "runaway_time", "z_start", "height_limit"]
+
+
+def _check_parts_on_recorded_inputs(label, system, log):
     for comp in system.components:
         samples = log[comp.name]
         times = np.array([t for t, _, _ in samples])
         np.testing.assert_allclose(times, comp.offset + comp.period * np.arange(len(samples)), rtol=1e-12)
+        envelope = isinstance(comp, Envelope)
+        outputs = _ENVELOPE_OUT if envelope else list(comp.outputs)
         fmu = PartSlave(part_fmu_path(part_for(comp).model), part_values(comp), comp.name)
         try:
-            run = fmu.runner(list(comp.inputs), list(comp.outputs))
+            run = fmu.runner(list(comp.inputs), outputs)
             c = [run(comp.period, u) for _, u, _ in samples]
         finally:
             fmu.close()
-        py = np.array([y for _, _, y in samples])
-        np.testing.assert_allclose(np.array(c), py, rtol=1e-12, atol=1e-12, err_msg=f"{name}: {comp.name}")
-    assert {"observer", "controller"} <= {c.name for c in system.components}
+        py = np.array(_envelope_rows(comp, samples) if envelope else [y for _, _, y in samples])
+        np.testing.assert_allclose(np.array(c), py, rtol=1e-12, atol=1e-12, err_msg=f"{label}: {comp.name}")
+
+
+@pytest.mark.parametrize("name", IDEAL)
+def test_part_fmus_equal_the_python_parts_on_recorded_inputs(name):
+    system, log, result = _recorded_run(scenario.load(scenario_dir() / f"{name}.toml"))
+    assert result.stop_reason != "error"
+    _check_parts_on_recorded_inputs(name, system, log)
+    assert {"observer", "controller", "envelope"} <= {c.name for c in system.components}
+
+
+#: the safeguards of [adaptive] and [observer] that no shipped ideal scenario sets, each set so
+#: that it acts in the run (asserted): edge_landing's hover and landing for 150 s
+SAFEGUARDS = [
+    "run.end_time=150",
+    "adaptive.error_min=-0.001",
+    "adaptive.used_gain_min=5.0",
+    "observer.jump_max=0.025",
+    "observer.jump_step=0.01",
+]
+
+
+def test_the_safeguards_equal_the_python_parts_on_recorded_inputs():
+    system, log, result = _recorded_run(scenario.load(scenario_dir() / "edge_landing.toml", SAFEGUARDS))
+    assert result.stop_reason != "error"
+    _check_parts_on_recorded_inputs("edge_landing with the safeguards", system, log)
+    adaptive = np.array([u for _, u, _ in log["adaptive"]])
+    gain = np.array([y[0] for _, _, y in log["adaptive"]])
+    rejected = np.array([y[1] for _, _, y in log["jump"]])
+    # each option bound at some samples and not at others
+    assert 0 < np.sum(adaptive[:, 1] - adaptive[:, 0] < -0.001) < len(adaptive)
+    assert 0 < np.sum(gain == 5.0) < len(gain)
+    assert 0 < rejected.sum() < len(rejected)
+
+
+def _envelope_inputs(case, n=400, T=0.05):
+    """Synthetic (t, z, vz, gain) that leave the envelope by ``case`` (None: stay inside)."""
+    t = T * np.arange(n)
+    z = 5.0 + 0.3 * np.sin(0.9 * t)
+    vz = 0.3 * 0.9 * np.cos(0.9 * t)
+    gain = 2.0 + np.cos(0.4 * t)
+    if case == "height":
+        z = 5.0 + 0.4 * t**1.5
+    elif case == "gain_sign":
+        gain = 2.0 - 0.3 * t
+    elif case == "gain":  # the gain at the floor from 3 s on, the drift fast enough from 6 s on
+        gain = np.where(t >= 3.0, 0.0, gain)
+        vz = np.where(t >= 6.0, -0.7, 0.2)
+    return t, np.column_stack([z, vz, gain])
+
+
+@pytest.mark.parametrize(
+    "case, watch_gain, negative_gain",
+    [
+        (None, True, True),
+        ("height", True, True),
+        ("gain_sign", True, True),
+        ("gain", True, True),
+        ("gain_sign", True, False),
+        ("gain_sign", False, True),
+    ],
+)
+def test_envelope_part_latches_the_runaway_of_the_python_envelope(case, watch_gain, negative_gain):
+    """The FMU's runaway, cause, runaway_time, z_start and height_limit against the Python
+    envelope's stop event on inputs that leave the envelope by each of its causes."""
+    T = 0.05
+    t, u = _envelope_inputs(case, T=T)
+    env = Envelope("envelope", T, watch_gain=watch_gain, negative_gain=negative_gain)
+    samples = []
+    for tk, uk in zip(t, u, strict=True):
+        ins = list(uk) if watch_gain else list(uk[:2])
+        if env.stop_request is None:
+            env.step(float(tk), ins)
+        samples.append((float(tk), ins, []))
+    fmu = PartSlave(part_fmu_path("Envelope"), part_values(env))
+    try:
+        run = fmu.runner(list(env.inputs), _ENVELOPE_OUT)
+        c = np.array([run(T, ins) for _, ins, _ in samples])
+    finally:
+        fmu.close()
+    np.testing.assert_allclose(c, np.array(_envelope_rows(env, samples)), rtol=1e-12, atol=1e-12)
+    cause = env.events[0][2]["cause"] if env.events else None
+    # a negative gain that is not a stop by itself (negative_gain off, or the gain not watched)
+    # leaves the envelope only by the drift, and the drift of these inputs is |v_z| <= 0.27 m/s
+    # below the drift_speed 0.5 m/s: those runs stay inside
+    assert cause == (case if watch_gain and negative_gain else None)
+    assert c[-1, 0] == (0.0 if cause is None else 1.0)
 
 
 # ------------------------------------------------------------------------ the schedule

@@ -80,8 +80,8 @@ def _bindings(component):
 @pytest.mark.parametrize(
     "name, parts",
     [
-        ("fixed_gain_landing", {"observer", "controller", "cov", "detector"}),
-        ("hover_adaptive", {"observer", "controller", "cov", "adaptive", "supervisor", "gain_estimator"}),
+        ("fixed_gain_landing", {"observer", "controller", "cov", "detector", "envelope"}),
+        ("hover_adaptive", {"observer", "controller", "cov", "adaptive", "supervisor", "gain_estimator", "envelope"}),
     ],
 )
 def test_the_archive_names_components_connectors_and_values_as_pyco_does(exported, tmp_path, name, parts):
@@ -276,28 +276,28 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path):
 
 
 # ---------------------------------------------------------------------- the Jacobi definition
-def _jacobi_reference(scn, steps):
+def _jacobi_reference(scn, steps, system=False):
     """The scenario under the Jacobi exchange, written here from its definition with pyco's Python
     parts and the plant FMU: every part and the plant step from the same communication point t_n
     with the inputs of t_n; a part that fires at t_n makes its outputs visible at t_n + h; a link
     with delay d reads its source's communication-point value at t_n - d (at 0 before that).
-    Returns the plant's z after each step."""
-    system = scenario.build(scn)
-    plant, N = system.plant, system.ticks_per_second
+    Returns the plant's z after each step (and, with ``system``, the system that ran)."""
+    built = scenario.build(scn)
+    plant, N = built.plant, built.ticks_per_second
     h = 1.0 / N
     history: dict[str, list[float]] = {}  # signal -> its value at every communication point
     plant.start(0.0)
     for name, v in zip(plant.outputs, plant.get_outputs(0.0), strict=True):
         history[f"plant.{name}"] = [v]
-    for c in system.components:
+    for c in built.components:
         c.reset()
         for name, v in zip(c.outputs, c.initial_outputs(), strict=True):
             history[f"{c.name}.{name}"] = [v]
-    feeds = {con.target: (con.source, int(round(con.delay * N))) for con in system.connections}
+    feeds = {con.target: (con.source, int(round(con.delay * N))) for con in built.connections}
 
     def value(target, n):
-        if target in system.input_constants:
-            return system.input_constants[target]
+        if target in built.input_constants:
+            return built.input_constants[target]
         source, d = feeds[target]
         return history[source][max(n - d, 0)]
 
@@ -305,20 +305,20 @@ def _jacobi_reference(scn, steps):
     for n in range(steps):
         plant.set_inputs([value(f"plant.{i}", n) if f"plant.{i}" in feeds else 0.0 for i in plant.inputs], n * h)
         new = {}
-        for c in system.components:
+        for c in built.components:
             ticks = int(round(c.period * N))
             if n % ticks == 0:
                 new[c.name] = c.step(n * h, [value(f"{c.name}.{i}", n) for i in c.inputs])
         plant.do_step(n * h, h)
         for name, v in zip(plant.outputs, plant.get_outputs((n + 1) * h), strict=True):
             history[f"plant.{name}"].append(v)
-        for c in system.components:
+        for c in built.components:
             outs = new.get(c.name, [history[f"{c.name}.{o}"][-1] for o in c.outputs])
             for name, v in zip(c.outputs, outs, strict=True):
                 history[f"{c.name}.{name}"].append(v)
         z.append(history["plant.z"][-1])
     plant.close()
-    return np.array(z)
+    return (np.array(z), built) if system else np.array(z)
 
 
 @pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive"])
@@ -332,3 +332,24 @@ def test_libcosim_runs_the_jacobi_definition_of_the_python_parts(tmp_path, name)
     err = np.max(np.abs(z_lc - z_ref))
     print(f"{name}: libcosim vs the Jacobi definition with the Python parts, max |dz| = {err:.2e} m")
     assert err < 1e-9
+
+
+def test_an_importer_reads_the_runaway_stop_from_the_envelope_outputs(tmp_path):
+    """An SSP has no stop reason: the envelope FMU latches runaway = 1 with its cause and time.
+    hover_adaptive with a 2 cm envelope above its start height runs away by height; under the
+    Jacobi exchange libcosim's envelope.runaway_time and cause are the Python envelope's stop."""
+    ov = ["envelope.height_factor=1.0", "envelope.height_margin=0.02"]
+    scn = scenario.load(scenario_path("hover_adaptive"), ov)
+    steps = 2000
+    _, built = _jacobi_reference(scn, steps, system=True)
+    (env,) = [c for c in built.components if c.name == "envelope"]
+    assert env.stop_request == "runaway"
+    t_stop, _, details = env.events[0]
+    ssp = _export_here(tmp_path, "hover_adaptive", *ov, timing="jacobi")
+    rows = _libcosim(ssp, steps, ["envelope.runaway", "envelope.cause", "envelope.runaway_time"])
+    k = int(np.argmax(rows[:, 0] > 0.5))
+    assert rows[k - 1, 0] == 0.0 and np.all(rows[k:, 0] == 1.0)  # latched
+    assert rows[k, 2] == pytest.approx(t_stop, abs=1e-12)
+    assert (k + 1) * 0.01 == pytest.approx(t_stop + 0.01, abs=1e-9)  # visible one base step later
+    assert rows[k, 1] == 1.0 and details["cause"] == "height"  # cause code 1: height
+    print(f"runaway: Jacobi definition at {t_stop:.2f} s, libcosim's envelope.runaway_time {rows[k, 2]:.2f} s")

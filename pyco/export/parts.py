@@ -42,6 +42,7 @@ __all__ = [
     "Signal",
     "PartDef",
     "PARTS",
+    "ENVELOPE_CAUSES",
     "PART_DIR",
     "part_for",
     "part_values",
@@ -287,7 +288,9 @@ ADAPTIVE = PartDef(
         schema_param(_A, "p"),
         schema_param(_A, "error_clip", start=1.0),
         schema_param(_A, "error_max", start=0.0),
+        schema_param(_A, "error_min", start=0.0),
         schema_param(_A, "gain_min"),
+        schema_param(_A, "used_gain_min"),
         schema_param(_A, "gain_max", start=1e4),
         schema_param(_A, "feedforward"),
     ),
@@ -402,6 +405,54 @@ FILTER = PartDef(
     ("pyco.components.filters", "LowPassFilter"),
 )
 
+JUMP = PartDef(
+    "JumpLimiter",
+    "jump.c",
+    "Rejection of measurement jumps: a sample beyond jump_max of the last accepted value moves it by jump_step",
+    _params(schema_param(S.Observer, "jump_max", start=1.0, flag=False), schema_param(S.Observer, "jump_step")),
+    (Signal("x", "measurement", "1/s"),),
+    (
+        Signal("y", "accepted (or stepped) measurement", "1/s"),
+        Signal("rejected", "1 for a rejected sample, else 0"),
+    ),
+    ("pyco.components.filters", "JumpLimiter"),
+)
+
+#: the codes of the envelope's output ``cause`` (0: inside the envelope)
+ENVELOPE_CAUSES = {"height": 1, "gain_sign": 2, "gain": 3}
+
+ENVELOPE = PartDef(
+    "Envelope",
+    "envelope.c",
+    "Envelope of the experiment: runaway = 1 (latched) from the sample where the run left it; pyco stops "
+    "the run there with stop reason runaway",
+    _params(
+        schema_param(S.Envelope, "height_factor"),
+        schema_param(S.Envelope, "height_margin"),
+        schema_param(S.Envelope, "gain_floor"),
+        schema_param(S.Envelope, "gain_time"),
+        schema_param(S.Envelope, "drift_speed"),
+        schema_param(S.Envelope, "negative_gain"),
+        Param("watch_gain", "Boolean", True, "check the gain input (pyco: with [adaptive])"),
+    ),
+    (
+        Signal("z", "height", "m", 1.0),
+        Signal("vz", "vertical velocity", "m/s"),
+        Signal("gain", "gain the loop uses (read with watch_gain)", "m/s", 1.0),
+    ),
+    (
+        Signal("runaway", "1 from the sample that left the envelope on (pyco's stop reason runaway), else 0"),
+        Signal(
+            "cause",
+            "why: " + ", ".join(f"{v}: {k}" for k, v in ENVELOPE_CAUSES.items()) + " (0 inside the envelope)",
+        ),
+        Signal("runaway_time", "time of the sample that left the envelope (0 before)", "s"),
+        Signal("z_start", "height at the first sample", "m"),
+        Signal("height_limit", "height_factor max(z_start, 0) + height_margin", "m"),
+    ),
+    ("pyco.components.envelope", "Envelope"),
+)
+
 #: every part FMU, by model name
 PARTS: dict[str, PartDef] = {
     p.model: p
@@ -416,6 +467,8 @@ PARTS: dict[str, PartDef] = {
         THRUST_ESTIMATOR,
         GAIN_ESTIMATOR,
         FILTER,
+        JUMP,
+        ENVELOPE,
     )
 }
 
@@ -474,6 +527,8 @@ def part_values(component) -> dict[str, Any]:
     elif part is ADAPTIVE:
         clip, has_clip = _opt(c.error_clip)
         emax, has_emax = _opt(c.error_max)
+        emin, has_emin = _opt(c.error_min)
+        ugmin, has_ugmin = _opt(c.used_gain_min)
         gmax, has_gmax = _opt(c.gain_max)
         v.update(
             gain0=c.gain0,
@@ -482,7 +537,11 @@ def part_values(component) -> dict[str, Any]:
             has_error_clip=has_clip,
             error_max=emax if has_emax else 0.0,
             has_error_max=has_emax,
+            error_min=emin if has_emin else 0.0,
+            has_error_min=has_emin,
             gain_min=c.gain_min,
+            used_gain_min=ugmin if has_ugmin else 0.0,
+            has_used_gain_min=has_ugmin,
             gain_max=gmax if has_gmax else 1e4,
             has_gain_max=has_gmax,
             feedforward=c.feedforward,
@@ -515,6 +574,18 @@ def part_values(component) -> dict[str, Any]:
         v.update(a=c.a, b=c.b)
     elif part is FILTER:
         v.update(tau=c.tau)
+    elif part is JUMP:
+        v.update(jump_max=c.jump_max, jump_step=c.jump_step)
+    elif part is ENVELOPE:
+        v.update(
+            height_factor=c.height_factor,
+            height_margin=c.height_margin,
+            gain_floor=c.gain_floor,
+            gain_time=c.gain_time,
+            drift_speed=c.drift_speed,
+            negative_gain=c.negative_gain,
+            watch_gain=c.watch_gain,
+        )
     return v
 
 

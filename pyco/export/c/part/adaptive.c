@@ -6,8 +6,10 @@
  *
  * The safeguards are two small stages, each a list of options applied in order, so that an
  * option is one parameter in pyco/export/parts.py (ADAPTIVE) and one `if` here:
- *   limit_error  error_clip (|e| <= error_clip), error_max (e <= error_max)
- *   limit_state  gain_min <= K' <= gain_max */
+ *   limit_error  error_clip (|e| <= error_clip), error_max (e <= error_max),
+ *                error_min (e >= error_min)
+ *   limit_state  gain_min <= K' <= gain_max
+ * and the gain used K is floored at used_gain_min (with the covariance loop on). */
 
 typedef struct {
     double state; /* the gain state K' */
@@ -17,6 +19,11 @@ static int part_check(const PartParams *p, char *why, size_t len) {
     if (B_HAS_GAIN_MAX && !(P_GAIN_MIN < P_GAIN_MAX)) {
         snprintf(why, len, "gain_min = %.17g >= gain_max = %.17g, expected gain_min < gain_max",
                  P_GAIN_MIN, P_GAIN_MAX);
+        return -1;
+    }
+    if (B_HAS_ERROR_MIN && B_HAS_ERROR_MAX && P_ERROR_MIN > P_ERROR_MAX) {
+        snprintf(why, len, "error_min = %.17g > error_max = %.17g, expected error_min <= error_max",
+                 P_ERROR_MIN, P_ERROR_MAX);
         return -1;
     }
     return 0;
@@ -44,6 +51,7 @@ static double limit_error(const PartParams *p, double e) {
         if (P_ERROR_CLIP < e) e = P_ERROR_CLIP;
     }
     if (B_HAS_ERROR_MAX && e > P_ERROR_MAX) e = P_ERROR_MAX;
+    if (B_HAS_ERROR_MIN && e < P_ERROR_MIN) e = P_ERROR_MIN;
     return e;
 }
 
@@ -71,6 +79,7 @@ static int part_step(const PartParams *p, PartWork *work, double t, const double
         return 0;
     }
     y[Y_GAIN] = k + P_P * k * e;
+    if (B_HAS_USED_GAIN_MIN && y[Y_GAIN] < P_USED_GAIN_MIN) y[Y_GAIN] = P_USED_GAIN_MIN;
     next = k + u[U_I] * k * e;
     if (B_FEEDFORWARD) next *= exp(u[U_THETA_REF] * P_PERIOD);
     s->state = limit_state(p, next);

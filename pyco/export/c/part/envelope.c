@@ -1,0 +1,90 @@
+/* The envelope of the experiment (pyco/components/envelope.py).  pyco's envelope stops a run
+ * with stop reason "runaway"; an FMU cannot stop its importer's run, so this part latches
+ * the stop into its outputs instead: runaway = 1 from the sample that left the envelope on,
+ * cause = its code (1 height, 2 gain_sign, 3 gain; 0 inside), runaway_time = that sample's
+ * time (0 before).  An importer reads the run as pyco's up to runaway_time and discards the
+ * rest (docs/ssp.md).  The checks, in the order of the Python envelope:
+ *   height     z > height_factor max(z0, 0) + height_margin (z0: z at the first sample)
+ *   gain_sign  (negative_gain, watch_gain) gain < 0
+ *   gain       (watch_gain) gain <= gain_floor for at least gain_time (less 1e-9 s)
+ *              while |vz| >= drift_speed
+ * After the stop the part no longer evaluates (the Python envelope returns at once). */
+
+#define ENVELOPE_HEIGHT 1.0
+#define ENVELOPE_GAIN_SIGN 2.0
+#define ENVELOPE_GAIN 3.0
+
+typedef struct {
+    int started, stopped, low;
+    double z_start, limit, low_since;
+    double cause, time;
+} EnvelopeState;
+
+static int part_check(const PartParams *p, char *why, size_t len) {
+    (void)p;
+    (void)why;
+    (void)len;
+    return 0;
+}
+
+static size_t part_work_size(const PartParams *p) {
+    (void)p;
+    return sizeof(EnvelopeState);
+}
+
+static void part_reset(const PartParams *p, PartWork *work) {
+    (void)p;
+    memset(work->w, 0, sizeof(EnvelopeState));
+}
+
+static void part_initial_outputs(const PartParams *p, double *y) {
+    (void)p;
+    y[Y_RUNAWAY] = 0.0;
+    y[Y_CAUSE] = 0.0;
+    y[Y_RUNAWAY_TIME] = 0.0;
+    y[Y_Z_START] = 0.0;
+    y[Y_HEIGHT_LIMIT] = 0.0;
+}
+
+static void envelope_stop(EnvelopeState *s, double t, double cause) {
+    s->stopped = 1;
+    s->cause = cause;
+    s->time = t;
+}
+
+static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
+                     char *why, size_t len) {
+    EnvelopeState *s = (EnvelopeState *)work->w;
+    const double z = u[U_Z], vz = u[U_VZ], gain = u[U_GAIN];
+    (void)why;
+    (void)len;
+    if (!s->stopped) {
+        if (!s->started) {
+            s->started = 1;
+            s->z_start = z;
+            s->limit = P_HEIGHT_FACTOR * (z > 0.0 ? z : 0.0) + P_HEIGHT_MARGIN;
+        }
+        if (z > s->limit) {
+            envelope_stop(s, t, ENVELOPE_HEIGHT);
+        } else if (B_WATCH_GAIN && B_NEGATIVE_GAIN && gain < 0.0) {
+            envelope_stop(s, t, ENVELOPE_GAIN_SIGN);
+        } else if (B_WATCH_GAIN) {
+            if (gain > P_GAIN_FLOOR) {
+                s->low = 0;
+            } else {
+                if (!s->low) {
+                    s->low = 1;
+                    s->low_since = t;
+                }
+                if (t - s->low_since >= P_GAIN_TIME - 1e-9 && fabs(vz) >= P_DRIFT_SPEED)
+                    envelope_stop(s, t, ENVELOPE_GAIN);
+            }
+        }
+    }
+    y[Y_RUNAWAY] = s->stopped ? 1.0 : 0.0;
+    y[Y_CAUSE] = s->cause;
+    y[Y_RUNAWAY_TIME] = s->time;
+    y[Y_Z_START] = s->z_start;
+    y[Y_HEIGHT_LIMIT] = s->limit;
+    return 0;
+}
