@@ -29,7 +29,7 @@ from conftest import run_pyco
 
 from pyco import scenario
 from pyco.export.inspect import validate_fmus
-from pyco.export.ssp import NS
+from pyco.export.ssp import NS, fmpy_parameters
 from pyco.paths import scenario_path
 
 XSD = Path(__file__).with_name("data") / "ssp-1.0.1"
@@ -208,6 +208,37 @@ def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(tmp_path):
     assert height == pytest.approx(summary["detection_height"], rel=0.02)
 
 
+def _libcosim_detection_height(ssp, base, end):
+    rows = _libcosim(ssp, int(round(end / base)), ["detector.detected", "detector.detection_height"])
+    k = int(np.argmax(rows[:, 0] > 0.5))
+    assert rows[k, 0] == 1.0
+    return rows[k, 1]
+
+
+def test_the_detection_height_difference_by_base_step_and_timing(tmp_path):
+    """The numbers of docs/ssp.md's semantics: libcosim's detection height of fixed_gain_landing
+    against pyco run's, at base steps 10 ms and 1 ms, with the pyco and the jacobi timing.
+    The mechanism, asserted: the pyco timing's difference is the one base step of the zero-delay
+    links, so it shrinks with the base step; the jacobi timing also lengthens every sampled
+    link by a period, so it differs more than the pyco timing at either base step."""
+    diff = {}
+    for tps in (100, 1000):
+        ov = f"run.ticks_per_second={tps}"
+        summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), [ov])).summary()
+        for timing in ("pyco", "jacobi"):
+            out = tmp_path / f"{tps}-{timing}"
+            out.mkdir()
+            ssp = _export_here(out, "fixed_gain_landing", ov, timing=timing)
+            height = _libcosim_detection_height(ssp, 1.0 / tps, summary["detection_time"] * 1.6 + 1.0)
+            diff[tps, timing] = height / summary["detection_height"] - 1.0
+            print(
+                f"base step {1000 / tps:g} ms, --timing {timing}: detection height libcosim {height:.4f} m, "
+                f"pyco run {summary['detection_height']:.4f} m ({100 * diff[tps, timing]:+.1f} %)"
+            )
+    assert 0 < diff[1000, "pyco"] < diff[100, "pyco"]
+    assert diff[100, "jacobi"] > diff[100, "pyco"] and diff[1000, "jacobi"] > diff[1000, "pyco"]
+
+
 def test_libcosim_hover_gain_after_60_s_within_5_percent_of_pyco(exported):
     result = scenario.run(scenario.load(scenario_path("hover_adaptive")))
     assert result.time[-1] > 60.0  # the hover converges later: the gain at 60 s is pyco's
@@ -217,30 +248,12 @@ def test_libcosim_hover_gain_after_60_s_within_5_percent_of_pyco(exported):
     assert rows[-1, 0] == pytest.approx(pyco_gain, rel=0.05)
 
 
-def _fmpy_parameters(ssp):
-    """The SSD's parameter bindings as FMPy's ``simulate_ssp`` takes them (it does not apply
-    them itself): names ``component.variable``, values typed (its Boolean parsing reads
-    "false" as true)."""
-    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
-
-    out = ParameterSet(name="bindings")
-    for comp in read_ssd(str(ssp)).system.elements:
-        for binding in comp.parameterBindings:
-            for pset in binding.parameterValues:
-                for p in pset.parameters:
-                    q = Parameter(name=f"{comp.name}.{p.name}")
-                    q.type = p.type
-                    q.value = float(p.value == "true") if p.type == "Boolean" else p.value
-                    out.parameters.append(q)
-    return out
-
-
 @pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive", "edge_landing"])
 def test_fmpy_simulate_ssp_equals_libcosim_from_the_same_start(exported, name):
     from fmpy.ssp.simulation import simulate_ssp
 
     ssp, steps = exported[name], 1000
-    res = simulate_ssp(str(ssp), stop_time=steps * 0.01, step_size=0.01, parameter_set=_fmpy_parameters(ssp))
+    res = simulate_ssp(str(ssp), stop_time=steps * 0.01, step_size=0.01, parameter_set=fmpy_parameters(ssp))
     z_fmpy = res["plant.z"][:steps]  # each row: the values after the step from its time
     z_zero = _libcosim(ssp, steps, ["plant.z"], zero_start=True)[:, 0]
     z_init = _libcosim(ssp, steps, ["plant.z"])[:, 0]

@@ -44,7 +44,7 @@ from pathlib import Path
 
 from ..errors import PycoError
 
-__all__ = ["NS", "TIMINGS", "ExportError", "ExportedSSP", "system_description", "export_ssp"]
+__all__ = ["NS", "TIMINGS", "ExportError", "ExportedSSP", "system_description", "export_ssp", "fmpy_parameters"]
 
 #: the namespaces of SSP 1.0 and of the OSP annotation libcosim reads
 NS = {
@@ -260,3 +260,25 @@ def export_ssp(scn, out_dir, timing: str = "pyco") -> ExportedSSP:
         Path(tmp).unlink(missing_ok=True)
         raise
     return ExportedSSP(target, components, base, tuple(sorted(resources)))
+
+
+def fmpy_parameters(ssp):
+    """The parameter bindings of an exported SSD as FMPy's ``simulate_ssp`` takes them.
+
+    FMPy (0.3.32) does not apply an SSD's ``ssd:ParameterBindings`` itself and reads a
+    Boolean value ``"false"`` as true; this returns one ``fmpy.ssp.ssd.ParameterSet`` with
+    every binding named ``component.variable``, Booleans as 0/1, to pass as
+    ``simulate_ssp(..., parameter_set=fmpy_parameters(ssp))``.
+    """
+    from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+
+    out = ParameterSet(name="bindings")
+    for comp in read_ssd(str(ssp)).system.elements:
+        for binding in comp.parameterBindings:
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    q = Parameter(name=f"{comp.name}.{p.name}")
+                    q.type = p.type
+                    q.value = float(p.value == "true") if p.type == "Boolean" else p.value
+                    out.parameters.append(q)
+    return out

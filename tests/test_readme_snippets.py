@@ -1,0 +1,62 @@
+"""The README's section "Run the loop in another tool": its three blocks, run exactly as written.
+
+The blocks are read from README.md (the ``sh`` block's ``pyco`` command, then the libcosim and
+the FMPy ``python`` blocks), run in a fresh folder, and what they print is checked against
+``pyco run`` of the same scenario: both importers detect the oscillation at the height pyco
+detects it within 10 % (a Jacobi master applies each thrust one base step later, which moves
+the detection height of ``fixed_gain_landing`` by a few per cent at the 10 ms base step;
+``tests/test_ssp_export.py`` measures the difference and the 2 % at 1 ms).
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import run_pyco
+
+from pyco import scenario
+from pyco.paths import scenario_path
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+SECTION = "## Run the loop in another tool"
+
+
+def _blocks():
+    text = README.read_text(encoding="utf-8")
+    start = text.index(SECTION)
+    end = text.index("\n## ", start + len(SECTION))
+    return re.findall(r"```(\w+)\n(.*?)```", text[start:end], flags=re.S)
+
+
+def test_the_section_has_the_export_command_and_a_libcosim_and_an_fmpy_snippet():
+    kinds = [(lang, "libcosimpy" in code, "fmpy" in code) for lang, code in _blocks()]
+    assert kinds == [("sh", False, False), ("python", True, False), ("python", False, True)]
+
+
+def _height(out, tool):
+    m = re.search(rf"^{tool}: detection height (\S+) m$", out, flags=re.M)
+    assert m, out
+    return float(m.group(1))
+
+
+def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path):
+    (_, command), (_, libcosim), (_, fmpy) = _blocks()
+    for line in command.strip().splitlines():
+        argv = shlex.split(line.split("#")[0])
+        assert argv[0] == "pyco"
+        proc = run_pyco(*argv[1:], cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+    outputs = {}
+    for tool, code in (("libcosim", libcosim), ("FMPy", fmpy)):
+        proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        outputs[tool] = _height(proc.stdout, tool)
+    pyco_height = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()["detection_height"]
+    print(f"detection height: pyco run {pyco_height:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in outputs.items()))
+    for height in outputs.values():
+        assert height == pytest.approx(pyco_height, rel=0.10)
