@@ -134,6 +134,11 @@ def _plan(scn, timing="pyco"):
         plant_fmu = plant_fmu.parent.parent / "fmi2" / plant_fmu.name  # SSP importers take FMI 2
     parts = {}
     for comp in system.components:
+        if type(comp).__name__ == "FmuPart":
+            raise ExportError(
+                f"{where}: {comp.name}: a part taken from an FMU ({comp.path.name}) is not exported; "
+                "export the scenario with pyco's part"
+            )
         try:
             part = part_for(comp)
         except KeyError:

@@ -43,7 +43,8 @@ class Spec:
     """Type and constraint of one key.
 
     ``kind``: ``float``, ``int``, ``bool``, ``choice``, ``str``, ``path``,
-    ``numbers`` (a table name -> number) or ``resolution`` ([width, height]).
+    ``numbers`` (a table name -> number), ``names`` (a table name -> string) or
+    ``resolution`` ([width, height]).
     Bounds: ``lo``/``hi`` (inclusive unless ``lo_open``/``hi_open``).
     ``optional``: the key may be absent (default ``None``: "not set").
     """
@@ -70,6 +71,8 @@ class Spec:
             return "the path of an existing file"
         if self.kind == "numbers":
             return "a table of numbers, e.g. {z0 = 10.0}"
+        if self.kind == "names":
+            return 'a table of names, e.g. {theta = "e"}'
         if self.kind == "resolution":
             return "[width, height] in pixels, each 16 to 4096"
         what = "an integer" if self.kind == "int" else "a number"
@@ -110,6 +113,16 @@ class Spec:
                     return None, f"{k}: {problem}"
                 out[str(k)] = conv
             return out, None
+        if self.kind == "names":
+            if not isinstance(value, dict):
+                return None, _got(value)
+            names = {}
+            for k, v in value.items():
+                conv, problem = Spec("str", "").check(v)
+                if problem:
+                    return None, f"{k}: {problem}"
+                names[str(k)] = conv
+            return names, None
         if self.kind == "resolution":
             ok = (
                 isinstance(value, list)
@@ -166,6 +179,28 @@ def key(default, kind, doc, unit="", **spec):
     if isinstance(default, (dict, list)):
         return field(default_factory=lambda: type(default)(default), metadata={"spec": s})
     return field(default=default, metadata={"spec": s})
+
+
+def _fmu_keys():
+    """The three keys of a table whose part can be a user's FMU (pyco/components/fmu_part.py)."""
+    return (
+        key(
+            None,
+            "path",
+            "take the part from this FMI 2.0 Co-Simulation FMU (path relative to the scenario file): pyco "
+            "steps it at the part's period, offset and input delays, its variables named as the part's "
+            "inputs and outputs unless fmu_variables maps them; the table's other keys still give the "
+            "values of the part's unconnected inputs",
+        ),
+        key(
+            {},
+            "names",
+            'with fmu: the FMU variable of a part input or output, e.g. {theta = "e"} (default: the same '
+            'name); "" for a variable the FMU does not have: an unconnected input, an output no part reads, or '
+            "stamp (pyco then stamps the sample time)",
+        ),
+        key({}, "numbers", "with fmu: values of the FMU's own parameters, e.g. {K = 4.0} (Boolean: 0 or 1)"),
+    )
 
 
 class Table:
@@ -309,6 +344,10 @@ class Controller(Table):
     thrust_min: float | None = key(None, "float", "lower saturation of the thrust", "N", lo=-1e5, hi=1e5)
     thrust_max: float | None = key(None, "float", "upper saturation of the thrust", "N", lo=-1e5, hi=1e5)
     actuator_delay: float = key(0.0, "float", "delay from the thrust command to the plant", "s", lo=0.0, hi=100.0)
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
     def problems(self):
         if self.thrust_min is not None and self.thrust_max is not None and self.thrust_min >= self.thrust_max:
@@ -355,6 +394,10 @@ class Covariance(Table):
         lo=0,
         hi=1000,
     )
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
 
 @dataclass(kw_only=True)
@@ -410,6 +453,10 @@ class Adaptive(Table):
         "feed-forward of the descent: the gain state is also multiplied by "
         "exp(theta_ref T) each period (the loop's current set point)",
     )
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
     def problems(self):
         if self.gain_max is not None and self.gain_min >= self.gain_max:

@@ -16,6 +16,9 @@ provides, in the order of the data flow:
 ``envelope``    the experiment's envelope: a run that leaves it stops as ``runaway``
 ==============  ==========================================================
 
+Then a part whose table names an FMU (``[controller] fmu = "my_controller.fmu"``) is
+replaced by that FMU, at the same period, offset and connections (:mod:`.fmu_parts`).
+
 A component input that no part drives keeps its declared default (the
 controller's gain without ``[adaptive]``, its set point without
 ``[supervisor]``): the master wires it to a recorded constant.
@@ -24,7 +27,18 @@ controller's gain without ``[adaptive]``, its set point without
 from __future__ import annotations
 
 from ...errors import ScenarioError
-from . import adaptive, controller, covariance, detector, envelope, estimators, horizontal, observer, supervisor
+from . import (
+    adaptive,
+    controller,
+    covariance,
+    detector,
+    envelope,
+    estimators,
+    fmu_parts,
+    horizontal,
+    observer,
+    supervisor,
+)
 from .board import Board, build_board
 
 #: the parts, in the order they are wired
@@ -52,6 +66,7 @@ def build(scn):
                 raise
             except ValueError as exc:  # a component's own check (e.g. a plant mass beyond its bounds)
                 raise ScenarioError(f"{scn.where}: [{table}] {exc}") from None
+    fmu_parts.replace(board)  # a part taken from a user's FMU (``fmu = ...`` in its table)
     return board.system()
 
 

@@ -1,0 +1,317 @@
+"""A part of the loop taken from a user's FMU: an FMI 2.0 Co-Simulation FMU stepped as a component.
+
+A controller exported from Simulink, Dymola or OpenModelica (or one of pyco's own part FMUs,
+``fmus/parts``) takes the place of a pyco part (``[controller] fmu = "my_controller.fmu"``).
+The FMU replaces the part, not the loop: it has the part's name, inputs, outputs, period and
+offset, and pyco's master keeps every connection and its delay, so the FMU sees at each
+sample exactly what the Python part would see.
+
+Stepping.  At each sample ``t = offset + k period`` the master calls :meth:`FmuPart.step`:
+the inputs are set, the FMU does one communication step ``doStep(t, period)`` and the outputs
+it has then are the part's outputs at ``t``, held until the next sample (the ZOH of every
+pyco part).  The experiment starts at ``offset``; the outputs before the first sample are
+the FMU's after its initialization.
+
+Variables.  Each input and output of the part is the FMU variable of the same name, or the
+one :attr:`variables` maps it to; it must be a Real with causality ``input`` (``output``).
+An input that nothing drives in the scenario (held at its table's value) or an output no
+part reads may be mapped to ``""``: the FMU does not have it; such an output holds the
+replaced part's initial value, except ``stamp``, which is the sample time (what every pyco
+part stamps).  :func:`check_variables` finds every mismatch before a run and says it in
+one line.  ``parameters`` sets the FMU's own parameters (Real, Integer, Boolean).
+
+An FMU call that fails stops the run with ``stop_reason = "error"`` and the FMU's message.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import weakref
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ..errors import PycoError, SimulationError
+from .base import Component
+
+__all__ = ["FmuPartError", "FmuPart", "read_part_fmu", "check_variables"]
+
+
+class FmuPartError(PycoError):
+    """An FMU that cannot be the part (one line: the file and what is wrong); ``key`` is the
+    scenario key it concerns (``fmu``, ``fmu_variables`` or ``fmu_parameters``)."""
+
+    def __init__(self, message: str, key: str = "fmu"):
+        super().__init__(message)
+        self.key = key
+
+
+def read_part_fmu(path):
+    """The model description of an FMI 2.0 Co-Simulation FMU, or :class:`FmuPartError`."""
+    import zipfile
+
+    from fmpy import read_model_description
+
+    path = Path(path)
+    if not zipfile.is_zipfile(path):
+        raise FmuPartError(f"{path}: not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises many kinds for a broken description
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FmuPartError(f"{path}: cannot read its modelDescription.xml ({first})") from None
+    if md.fmiVersion != "2.0":
+        raise FmuPartError(f"{path}: FMI {md.fmiVersion}, expected an FMI 2.0 Co-Simulation FMU")
+    if md.coSimulation is None:
+        raise FmuPartError(f"{path}: no Co-Simulation interface, expected an FMI 2.0 Co-Simulation FMU")
+    return md
+
+
+def _describe(v) -> str:
+    return f"{v.type} {v.causality}"
+
+
+def check_variables(
+    md, part: str, inputs, outputs, variables, optional_inputs=(), optional_outputs=(), label="the FMU"
+):
+    """The FMU variable of each input and output of ``part`` (``None``: mapped to ``""``).
+
+    ``variables`` maps a part input or output to an FMU variable name; ``optional_*`` are
+    the ones that may be mapped to ``""``.  Raises :class:`FmuPartError` (one line) for an
+    unknown key, a missing variable, a variable of another type or causality, or two part
+    signals on one FMU variable.
+    """
+    by_name = {v.name: v for v in md.modelVariables}
+    own = list(inputs) + list(outputs)
+    for k in variables:
+        if k not in own:
+            raise FmuPartError(
+                f"{k!r} is not an input or output of the {part} "
+                f"(inputs: {', '.join(inputs)}; outputs: {', '.join(outputs)})",
+                "fmu_variables",
+            )
+    found: dict[str, str | None] = {}
+    taken: dict[str, str] = {}
+    for name, causality, optional in [(i, "input", optional_inputs) for i in inputs] + [
+        (o, "output", optional_outputs) for o in outputs
+    ]:
+        var = variables.get(name, name)
+        if var == "":
+            if name not in optional:
+                why = "is connected" if causality == "input" else "is read by another part"
+                raise FmuPartError(f'{name} = "": the {part}\'s {causality} {name} {why}', "fmu_variables")
+            found[name] = None
+            continue
+        v = by_name.get(var)
+        mapped = f" (mapped from the {part}'s {name})" if var != name else ""
+        if v is None:
+            hint = "" if mapped else f' (map it with fmu_variables = {{{name} = "<variable>"}})'
+            raise FmuPartError(f"{label} has no variable {var!r}{mapped}, expected a Real {causality}{hint}")
+        if v.type != "Real" or v.causality != causality:
+            raise FmuPartError(f"{label}: variable {var!r}{mapped} is a {_describe(v)}, expected a Real {causality}")
+        if var in taken:
+            raise FmuPartError(
+                f"variable {var!r} of {label} is mapped from both {taken[var]} and {name}", "fmu_variables"
+            )
+        taken[var] = name
+        found[name] = var
+    return found
+
+
+def check_parameters(md, parameters) -> list[tuple[int, str, object]]:
+    """``(value reference, type, value)`` of each FMU parameter to set, or :class:`FmuPartError`."""
+    by_name = {v.name: v for v in md.modelVariables}
+    out: list[tuple[int, str, object]] = []
+    for name, value in parameters.items():
+        v = by_name.get(name)
+        if v is None or v.causality != "parameter" or v.variability not in ("fixed", "tunable"):
+            what = "no variable" if v is None else f"the {_describe(v)} (not a parameter)"
+            raise FmuPartError(f"{name}: the FMU has {what}, expected one of its parameters", "fmu_parameters")
+        if v.type == "Real":
+            out.append((v.valueReference, "Real", float(value)))
+        elif v.type in ("Integer", "Enumeration"):
+            if not float(value).is_integer():
+                raise FmuPartError(f"{name}: got {value!r}, expected an integer ({v.type})", "fmu_parameters")
+            out.append((v.valueReference, "Integer", int(value)))
+        elif v.type == "Boolean":
+            if value not in (0, 1):
+                raise FmuPartError(f"{name}: got {value!r}, expected 0 or 1 (Boolean)", "fmu_parameters")
+            out.append((v.valueReference, "Boolean", bool(value)))
+        else:
+            raise FmuPartError(f"{name}: a {v.type} parameter, expected Real, Integer or Boolean", "fmu_parameters")
+    return out
+
+
+def _free(slave, folder):
+    try:
+        slave.terminate()
+    except Exception:  # an instance in the error state cannot terminate
+        pass
+    try:
+        slave.freeInstance()
+    except Exception:
+        pass
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+class FmuPart(Component):
+    """A part stepped from an FMI 2.0 Co-Simulation FMU.
+
+    Parameters
+    ----------
+    replaced : Component
+        The pyco part it replaces: its name, period, offset, inputs, outputs, units, input
+        defaults and initial outputs (those of dropped outputs) are taken over.
+    fmu : path
+        The FMU.
+    variables : dict, optional
+        Part input or output -> FMU variable name (``""``: the FMU does not have it).
+    parameters : dict, optional
+        FMU parameter -> value.
+    optional_inputs, optional_outputs : sequence of str
+        The part's inputs and outputs that may be mapped to ``""``.
+    """
+
+    def __init__(
+        self,
+        replaced: Component,
+        fmu,
+        *,
+        variables=None,
+        parameters=None,
+        optional_inputs=(),
+        optional_outputs=(),
+    ):
+        super().__init__(replaced.name, replaced.period, replaced.offset)
+        self.path = Path(fmu)
+        self.inputs = tuple(replaced.inputs)
+        self.outputs = tuple(replaced.outputs)
+        self.units = dict(replaced.units)
+        self.input_defaults = dict(getattr(replaced, "input_defaults", {}) or {})
+        self.input_units = dict(getattr(replaced, "input_units", {}) or {})
+        self.replaced = type(replaced).__name__
+        self._held = list(replaced.initial_outputs())
+        self.md = read_part_fmu(self.path)
+        names = check_variables(
+            self.md,
+            self.name,
+            self.inputs,
+            self.outputs,
+            dict(variables or {}),
+            optional_inputs,
+            optional_outputs,
+            label=self.path.name,
+        )
+        self._params = check_parameters(self.md, dict(parameters or {}))
+        vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self._in = [(k, vr[names[i]]) for k, i in enumerate(self.inputs) if names[i] is not None]
+        self._out = [(k, vr[names[o]]) for k, o in enumerate(self.outputs) if names[o] is not None]
+        self._stamp = [k for k, o in enumerate(self.outputs) if names[o] is None and o == "stamp"]
+        self._slave: Any = None
+        self._finalizer: weakref.finalize | None = None
+        self._initial: list[float] = list(self._held)
+
+    def _error(self, what, exc, t=None):
+        messages = getattr(self, "_log", [])
+        said = messages[-1] if messages else str(exc)
+        return SimulationError(
+            f"{self.name}: the FMU {self.path.name} failed in {what}: {said}", time=t, component=self.name
+        )
+
+    def reset(self) -> None:
+        import fmpy
+        from fmpy import calloc, free
+        from fmpy.fmi1 import FMICallException
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        super().reset()
+        if self._finalizer is not None:
+            self._finalizer()
+        self._log: list[str] = []
+
+        def logger(env, instance, status, category, message):
+            if status > 1:  # warnings and errors
+                self._log.append(message.decode(errors="replace"))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = cb  # alive as long as the instance
+        folder = fmpy.extract(str(self.path))
+        try:
+            slave = FMU2Slave(
+                guid=self.md.guid,
+                unzipDirectory=folder,
+                modelIdentifier=self.md.coSimulation.modelIdentifier,
+                instanceName=self.name,
+            )
+        except Exception as exc:  # no binary for this platform, a library that does not load
+            shutil.rmtree(folder, ignore_errors=True)
+            raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({exc})") from None
+        try:
+            slave.instantiate(callbacks=cb)
+        except Exception as exc:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise self._error("fmi2Instantiate", exc) from None
+        self._slave = slave
+        self._finalizer = weakref.finalize(self, _free, slave, folder)
+        try:
+            slave.setupExperiment(startTime=self.offset)
+            for ref, kind, value in self._params:
+                getattr(slave, f"set{kind}")([ref], [value])
+            slave.enterInitializationMode()
+            slave.exitInitializationMode()
+            y = slave.getReal([r for _, r in self._out]) if self._out else []
+        except FMICallException as exc:
+            raise self._error("its initialization", exc) from None
+        out = list(self._held)
+        for (k, _), v in zip(self._out, y, strict=True):
+            out[k] = v
+        for k in self._stamp:
+            out[k] = 0.0
+        self._initial = out
+        self._vin = [r for _, r in self._in]
+        self._kin = [k for k, _ in self._in]
+        self._vout = [r for _, r in self._out]
+
+    def initial_outputs(self) -> Sequence[float]:
+        if self._slave is None:
+            self.reset()
+        return tuple(self._initial)
+
+    def step(self, t: float, u: Sequence[float]) -> Sequence[float]:
+        from fmpy.fmi1 import FMICallException
+
+        s = self._slave
+        if s is None:
+            raise SimulationError(f"{self.name}: the FMU was not initialized (reset)", time=t, component=self.name)
+        try:
+            if self._vin:
+                s.setReal(self._vin, [float(u[k]) for k in self._kin])
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=self.period)
+            y = s.getReal(self._vout) if self._vout else []
+        except FMICallException as exc:
+            raise self._error(f"its step at t = {t:.6g} s", exc, t) from None
+        out = list(self._held)
+        for (k, _), v in zip(self._out, y, strict=True):
+            if not math.isfinite(v):
+                raise SimulationError(
+                    f"{self.name}: the FMU {self.path.name} output {self.outputs[k]} is not finite ({v})",
+                    time=t,
+                    component=self.name,
+                )
+            out[k] = v
+        for k in self._stamp:
+            out[k] = t
+        return out
+
+    def __repr__(self) -> str:
+        return f"FmuPart(name={self.name!r}, fmu={str(self.path)!r}, period={self.period!r})"

@@ -1,0 +1,45 @@
+"""``fmu = "my_part.fmu"`` in a part's table: the part taken from a user's FMU.
+
+After every table has wired its parts, each part whose table names an FMU is replaced by a
+:class:`~pyco.components.fmu_part.FmuPart` of the same name, period, offset, inputs and
+outputs; the connections and their delays stay, so pyco's master steps the FMU exactly where
+it stepped the Python part.  The FMU's variables are checked against the part's inputs and
+outputs here, before anything runs (one line, exit 2, for a missing or mistyped variable).
+"""
+
+from __future__ import annotations
+
+from ...components.fmu_part import FmuPart, FmuPartError
+from ...errors import ScenarioError
+from .board import Board
+
+#: the tables whose part can come from an FMU, and the name of that part
+FMU_TABLES = {"controller": "controller", "covariance": "cov", "adaptive": "adaptive"}
+
+
+def replace(b: Board) -> None:
+    for table, name in FMU_TABLES.items():
+        t = b.scn.tables.get(table)
+        if t is None:
+            continue
+        if t.fmu is None:
+            for key in ("fmu_variables", "fmu_parameters"):
+                if getattr(t, key):
+                    raise ScenarioError(f"{b.where(table, key)}: needs [{table}] fmu (the FMU they describe)")
+            continue
+        index = next(k for k, c in enumerate(b.components) if c.name == name)
+        old = b.components[index]
+        connected = {c.target for c in b.connections}
+        read = {c.source for c in b.connections}
+        try:
+            b.components[index] = FmuPart(
+                old,
+                t.fmu,
+                variables=t.fmu_variables,
+                parameters=t.fmu_parameters,
+                optional_inputs=[i for i in old.inputs if f"{name}.{i}" not in connected],
+                # stamp: pyco stamps the sample time, as every part does
+                optional_outputs=[o for o in old.outputs if f"{name}.{o}" not in read or o == "stamp"],
+            )
+        except FmuPartError as exc:
+            raise ScenarioError(f"{b.where(table, exc.key)}: {exc}") from None
