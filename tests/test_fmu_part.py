@@ -10,6 +10,7 @@ with (``pyco.export.parts.part_values``, read from the Python part the scenario 
 - a copy of the controller FMU whose variables are renamed (only its modelDescription.xml: the
   binary knows value references) runs with ``fmu_variables`` mapping them, and equals too; an
   output mapped to ``""`` (``stamp``: the sample time; ``error``: the part's initial value);
+- an FMU that fails in its step ends the run as `error` with its message;
 - a missing, mistyped or doubly mapped variable, an unknown mapping key or parameter, a file
   that is no FMI 2 Co-Simulation FMU: one line naming the file, key and variable, exit 2.
 """
@@ -192,3 +193,14 @@ def test_pyco_run_refuses_a_mistyped_variable_in_one_line_exit_2(tmp_path):
     assert "[controller] fmu: DivergenceController.fmu: variable 'period'" in lines[0]
     assert "is a Real parameter, expected a Real output" in lines[0]
     assert not Path(out).exists()
+
+
+def test_an_fmu_that_fails_in_its_step_ends_the_run_as_error_with_its_message():
+    """The controller FMU given a period of 0.07 s is stepped every 0.03 s: its glue refuses the
+    step, and the run stops at the first sample with the FMU's logged reason."""
+    ov = _overrides("fixed_gain_landing", ["controller"]) + ["controller.fmu_parameters.period=0.07"]
+    result = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), ov))
+    assert result.stop_reason == "error" and result.error["time"] == 0.0
+    assert result.error["component"] == "controller"
+    assert "DivergenceController.fmu failed in its step at t = 0 s" in result.error["message"]
+    assert "does not divide the period 0.07" in result.error["message"]
