@@ -879,12 +879,49 @@ def _run_pool(jobs, args, todo, out, keep, report, finish):
 # Every Dask fault ends in one line within about ``timeout`` s: an address that refuses at
 # once (checked with a plain TCP connect before Dask retries it for ``timeout``), one that
 # never answers, no worker, the last worker lost mid-sweep (the futures would wait for a new
-# one for ever), the scheduler lost.  Dask's own loggers are silenced while pyco talks to the
-# cluster: their tracebacks (an asyncio CancelledError when the scheduler goes) are noise
+# one for ever), the scheduler lost or silent.  Dask's own loggers are silenced while pyco talks
+# to the cluster: their tracebacks (an asyncio CancelledError when the scheduler goes) are noise
 # beside pyco's line, and every finished run is in sweep.csv whatever ended the sweep.
+#
+# While the sweep waits for results, no call to Dask may block without a bound: each runs in a
+# daemon thread joined with a timeout (:func:`_within`).  Dask itself waits for ever in places:
+# a future reported finished whose worker dies before its result is gathered is reset to pending
+# and ``result()`` (or, once the scheduler reports the data lost, ``exception()``) waits for a
+# recompute that no worker will run; an ``identity`` query to a scheduler that stops answering
+# (stopped, swapped out, its host gone) never returns.  The "no worker for ``timeout``" rule is a
+# monotonic deadline that only an answer with a worker, or a result, moves on.
 
 #: how often the sweep looks for workers while it waits for results, in s
 _POLL = 0.5
+
+#: the longest one call to Dask may take while the sweep waits for results, in s
+_CALL = 5.0
+
+
+class _NoAnswer(Exception):
+    """A call to Dask did not return within its bound."""
+
+
+def _within(seconds: float, call, *args, **kwargs):
+    """``call(*args, **kwargs)`` in a daemon thread: its value or exception, or :class:`_NoAnswer` after ``seconds``."""
+    import threading
+
+    box: dict[str, Any] = {}
+
+    def target():
+        try:
+            box["value"] = call(*args, **kwargs)
+        except BaseException as exc:  # handed to the caller (a thread's own traceback would be noise)
+            box["error"] = exc
+
+    t = threading.Thread(target=target, daemon=True, name="pyco-dask-call")
+    t.start()
+    t.join(max(0.0, seconds))
+    if t.is_alive():
+        raise _NoAnswer(f"no answer within {seconds:g} s")
+    if "error" in box:
+        raise box["error"]
+    return box.get("value")
 
 
 def _quiet_dask_logs() -> None:
@@ -947,10 +984,10 @@ def _connect_dask(address, timeout):
     return client
 
 
-def _workers(client, timeout: float) -> int | None:
-    """The number of workers the scheduler knows, or None if it does not answer."""
+def _workers(client, seconds: float) -> int | None:
+    """The number of workers the scheduler knows, or None if it does not answer within ``seconds``."""
     try:
-        info = client.scheduler_info()
+        info = _within(seconds, client.scheduler_info)
     except Exception:
         return None
     workers = info.get("workers") if isinstance(info, dict) else None
@@ -963,46 +1000,58 @@ def _run_dask(client, address, args, todo, out, keep, report, timeout):
     from dask.distributed import wait
 
     where = f"--scheduler {printable(str(address))}"
+    resume = "the finished runs are in sweep.csv, run the sweep again to resume"
     futs = [client.submit(run_one, *args, spec, out, keep, pure=False) for spec in todo]
     pending = set(futs)
-    alone_since = None
+    # the sweep ends when this passes: only an answer naming a worker, or a result, moves it on
+    alone_until = time.monotonic() + timeout
+    none_left = False  # the scheduler said "no worker" since the last worker or result
+
+    def budget() -> float:  # one call's bound: at most _CALL, and short once the deadline is near
+        return min(_CALL, max(_POLL, alone_until - time.monotonic()))
+
     try:
         while pending:
             try:
-                done, pending = wait(pending, timeout=_POLL, return_when="FIRST_COMPLETED")
+                done, pending = _within(budget() + _POLL, wait, pending, timeout=_POLL, return_when="FIRST_COMPLETED")
             except (KeyboardInterrupt, PycoError):
                 raise
             except Exception as exc:
-                if "Timeout" not in type(exc).__name__:
+                if not isinstance(exc, _NoAnswer) and "Timeout" not in type(exc).__name__:
                     raise
                 done = set()
             for f in done:
-                if f.status == "finished":
-                    report(f.result())
-                else:  # the task failed on the cluster (KilledWorker: the run killed its workers)
-                    failure = f.exception()
-                    raise SweepError(
-                        f"{where}: the sweep stopped ({type(failure).__name__}: "
-                        f"{printable(_one_line(failure))[:200]}); "
-                        "the finished runs are in sweep.csv, run the sweep again to resume"
-                    )
-            if client.status not in ("running", "connecting"):
-                raise SweepError(
-                    f"{where}: the scheduler was lost (client {client.status}); "
-                    "the finished runs are in sweep.csv, run the sweep again to resume"
-                )
-            if pending:
-                n = _workers(client, timeout)
-                if n == 0 or n is None:
-                    alone_since = alone_since or time.monotonic()
-                    if time.monotonic() - alone_since > timeout:
-                        what = "no worker left" if n == 0 else "no answer from the scheduler"
+                status = f.status
+                if status == "cancelled":  # the client cancels every future when it loses the scheduler
+                    gone = f"the connection to the scheduler was lost (client {client.status})"
+                    raise SweepError(f"{where}: {gone}; {resume}")
+                try:
+                    if status == "finished":
+                        row = _within(budget() + 1.0, f.result, timeout=budget())
+                    elif status == "error":  # the task failed on the cluster (KilledWorker: the run killed its workers)
+                        failure = _within(budget() + 1.0, f.exception, timeout=budget())
                         raise SweepError(
-                            f"{where}: {what} for {timeout:g} s with {len(pending)} runs to do; "
-                            "the finished runs are in sweep.csv, run the sweep again to resume"
+                            f"{where}: the sweep stopped ({type(failure).__name__}: "
+                            f"{printable(_one_line(failure))[:200]}); {resume}"
                         )
-                else:
-                    alone_since = None
+                    else:  # reset since wait() saw it done (its data lost with its worker): wait again
+                        pending.add(f)
+                        continue
+                except (_NoAnswer, TimeoutError):  # the result went with its worker: the summary is on disk
+                    pending.add(f)
+                    continue
+                report(row)
+                alone_until, none_left = time.monotonic() + timeout, False
+            if client.status not in ("running", "connecting"):
+                raise SweepError(f"{where}: the scheduler was lost (client {client.status}); {resume}")
+            if pending:
+                n = _workers(client, budget())
+                if n:
+                    alone_until, none_left = time.monotonic() + timeout, False
+                none_left = none_left or n == 0
+                if time.monotonic() > alone_until:
+                    what = "no worker left" if none_left else "no answer from the scheduler"
+                    raise SweepError(f"{where}: {what} for {timeout:g} s with {len(pending)} runs to do; {resume}")
     except (KeyboardInterrupt, PycoError):
         raise
     except Exception as exc:
@@ -1012,10 +1061,10 @@ def _run_dask(client, address, args, todo, out, keep, report, timeout):
             if lost
             else f"the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]})"
         )
-        raise SweepError(f"{where}: {why}; the finished runs are in sweep.csv, run the sweep again to resume") from None
+        raise SweepError(f"{where}: {why}; {resume}") from None
     finally:
         try:
-            client.cancel([f for f in futs if not f.done()])
+            _within(_CALL, client.cancel, [f for f in futs if not f.done()])
         except Exception:
             pass
 
@@ -1052,7 +1101,7 @@ def _one_line(exc) -> str:
 
 def _close_quietly(client) -> None:
     try:
-        client.close(timeout=5)
+        _within(_CALL + 1.0, client.close, timeout=_CALL)
     except Exception:
         pass
 
