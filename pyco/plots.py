@@ -68,7 +68,7 @@ def _panels(result):
     r = result
     panels = []
     height = [("z", {"color": "k", "lw": 1.0}, "true height")]
-    legend = _gain_height_legend(r.parameters) if "z_hat_gain" in r else None
+    legend = _gain_height_legend(r.settings) if "z_hat_gain" in r else None
     if legend is not None:
         height.append(("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--"}, legend))
     if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
@@ -135,7 +135,7 @@ def title_of(result, title=None) -> str:
     head = title or str(result.metadata.get("scenario", ""))
     if len(head) > TITLE_CHARS:
         head = head[: TITLE_CHARS - 3] + "..."
-    p = result.parameters
+    p = result.settings
     settings = []
     for key, fmt in (
         ("gain", "K = {:g}"),
@@ -163,7 +163,7 @@ def plot_result(result, path=None, title=None):
     panels = _panels(result)
     plt, fig, axes = _figure(len(panels))
     t = result.time
-    p = result.parameters
+    p = result.settings
     for ax, (ylabel, lines) in zip(axes, panels, strict=True):
         for name, style, legend in lines:
             style = dict(style)

@@ -16,12 +16,15 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 from ._version import __version__
+from .events import CONVERGED, DETECTION, PHASE
+from .recorder import ColumnStore
 
 
 def _name_the_file(exc: BaseException, path: Path) -> None:
@@ -67,6 +70,11 @@ FINAL = {
 class Result:
     """The recording of one run.
 
+    The first argument is the ticks with ``signals`` a dict of arrays, or a
+    store of :mod:`pyco.recorder` (``signals=None``): a run streamed to a file
+    is then read block by block (:meth:`to_csv`, :meth:`summary`) and its
+    arrays are loaded only when asked for.
+
     Attributes
     ----------
     time : numpy.ndarray
@@ -85,8 +93,8 @@ class Result:
         The main signals: short name -> full signal name (``{"z": "plant.z"}``).
     aliases : dict[str, str]
         Other names of signals (a zero-delay connection target -> its source).
-    parameters : dict
-        The main settings of the system (effective values).
+    settings : dict
+        The main settings of the system (effective values; ``summary["settings"]``).
     metadata : dict
     """
 
@@ -103,19 +111,19 @@ class Result:
         metadata=None,
         main=None,
         aliases=None,
-        parameters=None,
+        settings=None,
     ):
-        self.ticks = np.asarray(ticks, dtype=np.int64)
+        self._store = ticks if signals is None else ColumnStore(ticks, signals)
         self.ticks_per_second = int(ticks_per_second)
-        self.time = self.ticks / self.ticks_per_second
-        self.signals = dict(signals)
+        self._time: np.ndarray | None = None
+        self.signals = _Signals(self._store)
         self.units: dict[str, str] = dict(units)
         self.events = list(events)
         self.stop_reason = stop_reason
         self.error = error
         self.metadata = {"package_version": __version__, **(metadata or {})}
         self.aliases = dict(aliases or {})
-        self.parameters = dict(parameters or {})
+        self.settings = dict(settings or {})
         main = dict(main) if main is not None else {}
         ordered: dict[str, str] = {}
         for alias, sig in main.items():
@@ -123,11 +131,38 @@ class Result:
             for name, (num, den, unit) in DERIVED.items():
                 if num == alias and den in main and name not in main:
                     derived = f"derived.{name}"
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        self.signals[derived] = self._full(main[num]) / self._full(main[den])
+                    self.signals.derive(
+                        derived, self.aliases.get(main[num], main[num]), self.aliases.get(main[den], main[den])
+                    )
                     self.units[derived] = unit
                     ordered[name] = derived
         self.main = ordered
+
+    @property
+    def ticks(self) -> np.ndarray:
+        """Event times in integer ticks."""
+        return self._store.ticks()
+
+    @property
+    def time(self) -> np.ndarray:
+        """Event times in seconds (``ticks / ticks_per_second``)."""
+        if self._time is None or len(self._time) != len(self._store):
+            self._time = self._store.ticks() / self.ticks_per_second
+        return self._time
+
+    def _resolve(self, name: str) -> str:
+        """The full signal name of a main, full or alias name."""
+        if name in self.main:
+            name = self.main[name]
+        return self.aliases.get(name, name)
+
+    def _last(self, name: str) -> float:
+        return float(self.signals.last(self._resolve(name)))
+
+    def _chunks(self, name: str, rows: int = 65536) -> Iterator[np.ndarray]:
+        """The values of ``name`` in blocks of ``rows`` (memory flat for a streamed run)."""
+        for _, (col,) in self.signals.blocks([self._resolve(name)], rows):
+            yield col
 
     def _full(self, name: str) -> np.ndarray:
         name = self.aliases.get(name, name)
@@ -148,7 +183,7 @@ class Result:
         return name == "time" or name in self.main or name in self.signals or name in self.aliases
 
     def __len__(self) -> int:
-        return len(self.time)
+        return len(self._store)
 
     def columns(self) -> list[str]:
         """Column names of :meth:`to_csv`: the main signals, then every other signal."""
@@ -178,14 +213,14 @@ class Result:
         Units are in :attr:`units` and the summary, not in the file.
         """
         cols = self.columns()
-        arrays = [self.time] + [self[c] for c in cols]
+        full = [self._resolve(c) for c in cols]
         header = ",".join(["time"] + [_csv_name(c) for c in cols]) + "\n"
+        N = self.ticks_per_second
 
         def chunks():
             yield header
-            n = len(self)
-            for lo in range(0, n, chunk_rows):
-                block = [a[lo : lo + chunk_rows].tolist() for a in arrays]
+            for ticks, arrays in self.signals.blocks(full, chunk_rows):
+                block = [(ticks / N).tolist()] + [a.tolist() for a in arrays]
                 yield "".join(",".join(map(repr, row)) + "\n" for row in zip(*block, strict=True))
 
         if path is None:
@@ -203,7 +238,7 @@ class Result:
         if n == 0:
             return ["the run recorded no sample"]
         for name in self.main:
-            if name.endswith("valid") and not np.any(self[name] > 0.5):
+            if name.endswith("valid") and not any(np.any(c > 0.5) for c in self._chunks(name)):
                 what = {
                     "flow_valid": "no camera frame gave a valid flow estimate: the controller never "
                     "received a measurement",
@@ -211,17 +246,18 @@ class Result:
                 }.get(name, f"{name} was never valid")
                 out.append(what)
         if "gain" in self.main:
-            gain = self["gain"]
-            lo = self.parameters.get("gain_min")
-            hi = self.parameters.get("gain_max")
-            bad = gain <= 0
-            if np.any(bad):
-                out.append(f"the gain was <= 0 at {int(bad.sum())} of {n} samples (min {float(gain.min()):.4g})")
-            if hi is not None and np.any(gain > hi * (1 + 1e-12)):
-                out.append(f"the gain exceeded gain_max = {hi:g} (max {float(gain.max()):.4g})")
-            if lo is not None and lo > 0 and np.any(gain < lo * (1 - 1e-12)):
-                out.append(f"the gain fell below gain_min = {lo:g} (min {float(gain.min()):.4g})")
-        cal = self.parameters.get("calibration")  # a calibration made for another loop (pyco.calibration)
+            lo = self.settings.get("gain_min")
+            hi = self.settings.get("gain_max")
+            parts = [(int((c <= 0).sum()), float(c.min()), float(c.max())) for c in self._chunks("gain")]
+            bad = sum(p[0] for p in parts)
+            gmin, gmax = min(p[1] for p in parts), max(p[2] for p in parts)
+            if bad:
+                out.append(f"the gain was <= 0 at {bad} of {n} samples (min {gmin:.4g})")
+            if hi is not None and gmax > hi * (1 + 1e-12):
+                out.append(f"the gain exceeded gain_max = {hi:g} (max {gmax:.4g})")
+            if lo is not None and lo > 0 and gmin < lo * (1 - 1e-12):
+                out.append(f"the gain fell below gain_min = {lo:g} (min {gmin:.4g})")
+        cal = self.settings.get("calibration")  # a calibration made for another loop (pyco.calibration)
         if isinstance(cal, dict) and cal.get("warning"):
             out.append(cal["warning"])
         return out
@@ -229,10 +265,11 @@ class Result:
     def summary(self) -> dict:
         """Stop reason, end time, detection, convergence, phases, final values, warnings, settings."""
         n = len(self)
-        s: dict = {"stop_reason": self.stop_reason, "end_time": float(self.time[-1]) if n else 0.0}
+        end = self._store.last_tick() / self.ticks_per_second if n else 0.0
+        s: dict = {"stop_reason": self.stop_reason, "end_time": end}
         if self.error:
             s["error"] = self.error
-        det = self.event_times("detection")
+        det = self.event_times(DETECTION)
         if det:
             t, _comp, _kind, d = det[0]
             s["detection_time"] = t
@@ -241,28 +278,25 @@ class Result:
         if n:
             for key, name in FINAL.items():
                 if key in self.main:
-                    s[name] = float(self[key][-1])
-        phases = [{"time": e[0], **e[3]} for e in self.events if e[2] == "phase"]
+                    s[name] = self._last(key)
+        phases = [{"time": e[0], **e[3]} for e in self.events if e[2] == PHASE]
         if phases:
             s["phases"] = phases
-        conv = self.event_times("converged")
+        conv = self.event_times(CONVERGED)
         if conv:
             s["converged_time"] = conv[0][0]
             s.update({f"converged_{k}": v for k, v in conv[0][3].items()})
-        nconv = self.event_times("not_converged")
-        if nconv:
-            s["not_converged"] = {"time": nconv[0][0], **nconv[0][3]}
         if "phase" in self.main:  # a supervisor: the hover converged, or the run says it did not
             s["converged"] = bool(conv) or any(p.get("phase") == "landing" for p in phases)
             if not s["converged"] and "not_converged" not in s and n:
                 s["not_converged"] = {
                     "time": s["end_time"],
-                    **{k: float(self[k][-1]) for k in ("cov_error", "gain", "z", "vz") if k in self.main},
+                    **{k: self._last(k) for k in ("cov_error", "gain", "z", "vz") if k in self.main},
                 }
         s["warnings"] = self.warnings()
         s["events"] = len(self.events)
         s["samples"] = n
-        s["settings"] = self.parameters
+        s["settings"] = self.settings
         s["units"] = {"time": "s", **{c: self.unit(c) for c in self.columns()}}
         s["metadata"] = self.metadata
         return jsonable(s)
@@ -288,6 +322,66 @@ class Result:
         from .plots import plot_result
 
         return plot_result(self, path, **kw)
+
+
+class _Signals(Mapping):
+    """The signals of a result by full name: the store's columns and the derived ratios (``derived.theta_z``)."""
+
+    def __init__(self, store):
+        self._store = store
+        self._derived: dict[str, tuple[str, str]] = {}
+        self._cache: dict[str, np.ndarray] = {}
+
+    def derive(self, name: str, num: str, den: str) -> None:
+        self._derived[name] = (num, den)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in self._derived:
+            if name not in self._cache:
+                num, den = self._derived[name]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    value = self[num] / self[den]
+                if not isinstance(self._store, ColumnStore):
+                    return value
+                self._cache[name] = value
+            return self._cache[name]
+        if name in self._store.names:
+            return self._store.column(name)
+        raise KeyError(name)
+
+    def __iter__(self):
+        return iter(list(self._store.names) + list(self._derived))
+
+    def __len__(self) -> int:
+        return len(self._store.names) + len(self._derived)
+
+    def __contains__(self, name) -> bool:
+        return name in self._derived or name in self._store.names
+
+    def last(self, name: str):
+        if name in self._derived:
+            num, den = self._derived[name]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.float64(self.last(num)) / np.float64(self.last(den))
+        return self._store.last(name)
+
+    def blocks(self, names, rows: int):
+        """``(ticks, [column, ...])`` blocks of ``rows`` rows; derived columns computed per block."""
+        base: list[str] = []
+        for n in names:
+            base.extend(self._derived.get(n, (n,)))
+        base = list(dict.fromkeys(base))
+        where = {n: i for i, n in enumerate(base)}
+        for ticks, cols in self._store.blocks(base, rows):
+            out = []
+            for n in names:
+                if n in self._derived:
+                    num, den = self._derived[n]
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        out.append(cols[where[num]] / cols[where[den]])
+                else:
+                    out.append(cols[where[n]])
+            yield ticks, out
 
 
 def _csv_name(name: str) -> str:

@@ -125,7 +125,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
 
     path = ROOT / "scenarios" / "edge_landing.toml"
     ok = sc.run(sc.load(path, ["run.end_time=3.0"]))
-    assert ok.parameters["calibration"]["applies"] is True
+    assert ok.settings["calibration"]["applies"] is True
     assert not [w for w in ok.summary()["warnings"] if "calibration" in w]
     fig = plot_result(ok)
     lines, legend = _height_legend(fig)
@@ -153,7 +153,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
 def test_a_different_landing_cov_ref_is_another_edge():
     scn = sc.load(ROOT / "scenarios" / "edge_landing.toml", ["run.end_time=1.0", "supervisor.landing_cov_ref=0.1"])
     r = sc.run(scn)
-    assert r.parameters["calibration"]["mismatch"] == [
+    assert r.settings["calibration"]["mismatch"] == [
         "supervisor.landing_cov_ref = 0.1 (calibrated with adaptive.cov_ref = 0.05)"
     ]
 
@@ -164,7 +164,7 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
     raw = _edge(gain_a=0.12, gain_b=-0.3)
     raw["run"]["end_time"] = 2.0
     r = sc.run(sc.from_dict(raw))
-    assert "calibration" not in r.parameters
+    assert "calibration" not in r.settings
     fig = plot_result(r)
     _, legend = _height_legend(fig)
     plt.close(fig)
@@ -174,7 +174,7 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
 
 def test_no_gain_based_height_without_a_calibration_or_a_b():
     r = sc.run(sc.from_dict({**_edge(), "run": {"end_time": 1.0}}))
-    assert "z_hat_gain" not in r.main and "gain_a" not in r.parameters
+    assert "z_hat_gain" not in r.main and "gain_a" not in r.settings
 
 
 def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
@@ -185,7 +185,7 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
     for p in files:
         system = build(sc.load(p))
         if "z_hat_gain" in system.main:
-            used = system.parameters.get("calibration")
+            used = system.settings.get("calibration")
             assert isinstance(used, dict), f"{p.name}: a, b typed in by hand"
             assert used["applies"], (p.name, used["mismatch"])
             using.append(p.relative_to(ROOT / "scenarios").as_posix())

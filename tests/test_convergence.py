@@ -74,7 +74,7 @@ def test_a_converged_hover_is_a_hover():
     res = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", ["plant.parameters.z0=5.0"]))
     s = res.summary()
     assert res.stop_reason == "converged" and s["converged"] is True
-    hold = int(round(res.parameters["hold_time"] / T))
+    hold = int(round(res.settings["hold_time"] / T))
     # the covariance averaged over the hold is at its set point (within epsilon; 1.5 epsilon allows for the
     # recorder's sample alignment with the supervisor's window)
     assert abs(np.mean(res["cov_error"][-hold:])) < 1.5 * 0.005
@@ -89,7 +89,7 @@ def test_the_camera_hover_from_6_m_reports_that_it_did_not_converge():
     res = sc.run(sc.load(scenario_dir() / "camera_hover_adaptive.toml", ["plant.parameters.z0=6.0"]))
     s = res.summary()
     if s["converged"]:
-        hold = int(round(res.parameters["hold_time"] / (1 / 15)))
+        hold = int(round(res.settings["hold_time"] / (1 / 15)))
         assert np.max(np.abs(res["vz"][-hold:])) < 0.3
     else:
         assert res.stop_reason != "converged" and "not_converged" in s

@@ -105,7 +105,7 @@ def test_warnings_name_meaningless_results():
         sig,
         {},
         main={"z": "plant.z", "vz": "plant.vz", "flow_valid": "obs.valid", "gain": "ad.gain"},
-        parameters={"gain_max": 0.5},
+        settings={"gain_max": 0.5},
     )
     w = r.warnings()
     assert any("no camera frame gave a valid flow estimate" in x for x in w)
@@ -117,7 +117,7 @@ def test_warnings_name_meaningless_results():
         {**sig, "obs.valid": np.ones(n), "ad.gain": np.full(n, 0.3)},
         {},
         main={"z": "plant.z", "flow_valid": "obs.valid", "gain": "ad.gain"},
-        parameters={"gain_max": 0.5},
+        settings={"gain_max": 0.5},
     )
     assert ok.warnings() == []
 

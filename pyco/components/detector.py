@@ -11,6 +11,7 @@ recorded as an event with the time, the true height and the gain; with
 
 from __future__ import annotations
 
+from ..events import DETECTION
 from ..scenario.schema import Detector as _Table
 from ..scenario.schema import check_options
 from .base import Component
@@ -54,7 +55,7 @@ class OscillationDetector(Component):
         cov, theta, z, gain = u
         if not self._detected and cov > self.cov_threshold and theta > self.theta_threshold:
             self._detected = True
-            self.events.append((t, "detection", {"height": z, "gain": gain, "cov": cov, "theta": theta}))
+            self.events.append((t, DETECTION, {"height": z, "gain": gain, "cov": cov, "theta": theta}))
             if self.stop:
                 self.stop_request = "detector"
         return (1.0 if self._detected else 0.0,)

@@ -61,6 +61,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
+from ..events import CONVERGED, PHASE
 from ..scenario.schema import Adaptive as _Adaptive
 from ..scenario.schema import Supervisor as _Table
 from ..scenario.schema import check_options
@@ -147,7 +148,7 @@ class Supervisor(Component):
 
     def _enter(self, phase, t, z, gain):
         self._phase = phase
-        self.events.append((t, "phase", {"phase": PHASE_NAMES[phase], "height": z, "gain": gain}))
+        self.events.append((t, PHASE, {"phase": PHASE_NAMES[phase], "height": z, "gain": gain}))
 
     def converged(self) -> bool:
         """The hover criterion over the last ``hold_time`` (see the module docstring)."""
@@ -180,7 +181,7 @@ class Supervisor(Component):
                     self._enter(LANDING, t, z, gain)
                     self._t_landing = t
                 else:
-                    self.events.append((t, "converged", {"height": z, "gain": gain, "cov": cov}))
+                    self.events.append((t, CONVERGED, {"height": z, "gain": gain, "cov": cov}))
                     self.stop_request = "converged"
         elif self._phase == LANDING and (gain <= self.gain_min or detected > 0.5):
             self._enter(FINAL, t, z, gain)

@@ -104,7 +104,7 @@ class Board:
                 self.connections,
                 ticks_per_second=self.scn.run.ticks_per_second,
                 main=self.main,
-                parameters=self.settings,
+                settings=self.settings,
             )
         except SystemBuildError as exc:
             # the one way a valid scenario fails here: a period or delay that is not whole ticks
