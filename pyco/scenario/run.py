@@ -44,4 +44,11 @@ def run(scn, progress=None, *, recorder: Recorder | None = None) -> Result:
         "overrides": [_override_text(o) for o in scn.overrides],
         "parameters": dict(scn.plant.parameters),
     }
-    return Master(system).run(scn.run.end_time, stops=stops, recorder=recorder, metadata=meta, progress=progress)
+    return Master(system).run(
+        scn.run.end_time,
+        stops=stops,
+        recorder=recorder,
+        metadata=meta,
+        progress=progress,
+        exchange=scn.run.exchange,
+    )

@@ -207,6 +207,14 @@ class Run(Table):
         None, "int", "the tick of the master (default: the coarsest exact one)", "1/s", lo=1, hi=MAX_TICKS_PER_SECOND
     )
     stop_on_touchdown: bool = key(True, "bool", "stop when the height z reaches 0")
+    exchange: str = key(
+        "pyco",
+        "choice",
+        "exchange semantics of the master: pyco (event-driven; a zero-delay link delivers within the "
+        "instant, in dependency order) or jacobi (libcosim's fixed step of one tick: every part steps from "
+        "the same communication point; a zero-delay link from a part arrives one tick late)",
+        choices=("pyco", "jacobi"),
+    )
 
 
 @dataclass(kw_only=True)
