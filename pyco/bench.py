@@ -1,42 +1,105 @@
-"""``pyco bench master``: the cost of the master's bookkeeping next to the FMU call.
+"""``pyco bench master``: the master next to FMPy, in the same process and run.
 
 The closed loop (plant FMU + ideal observer + P controller + covariance monitor
-+ adaptive gain, T = 0.03 s) is timed against ``fmpy.simulate_fmu`` of the same
-FMU stepped the same number of times with a constant input, in the same
-process and run.  Each figure is the best of ``repeats`` runs (the machines are
-shared and noisy; the best run is the least disturbed one).
++ adaptive gain, T = 0.03 s) is run three ways:
+
+* the project's master (:func:`pyco.scenario.run` of :func:`closed_loop_scenario`);
+* ``fmpy.simulate_fmu`` of the same FMU stepped the same number of times with a
+  constant input (FMPy's own loop and recorder: the floor of any Python master);
+* :func:`plain_fmpy_loop`, the same closed loop written as a user of FMPy would
+  write it: the FMU stepped through FMPy's public API, the observer, the
+  covariance window, the adaptive gain and the P controller inline, a row
+  recorded per step.
+
+Each figure is the best of ``repeats`` runs, the three taken in turn (the
+machines are shared and noisy; the best run is the least disturbed one).
 """
 
 from __future__ import annotations
 
+import shutil
 import time
+from collections import deque
 
 PERIOD = 0.03
+#: the bench's loop
+Z0, GAIN, NOISE_STD, WINDOW, COV_REF, SEED = 10.0, 5.0, 0.01, 20, 0.05, 1
 
 
 def closed_loop_scenario(steps: int) -> dict:
     """Hover at 10 m with an adaptive P loop for ``steps`` control periods."""
     return {
-        "run": {"end_time": round(steps * PERIOD, 6), "seed": 1, "name": "bench", "stop_on_touchdown": False},
-        "plant": {"fmu": "VerticalQuadrotor", "parameters": {"z0": 10.0, "vz0": 0.0}},
-        "observer": {"kind": "ideal", "period": PERIOD, "noise_std": 0.01},
-        "controller": {"kind": "P", "gain": 5.0, "theta_ref": 0.0},
-        "covariance": {"window": 20, "method": "aligned"},
-        "adaptive": {"cov_ref": 0.05, "p": 0.0, "i": 0.0},
+        "run": {"end_time": round(steps * PERIOD, 6), "seed": SEED, "name": "bench", "stop_on_touchdown": False},
+        "plant": {"fmu": "VerticalQuadrotor", "parameters": {"z0": Z0, "vz0": 0.0}},
+        "observer": {"kind": "ideal", "period": PERIOD, "noise_std": NOISE_STD},
+        "controller": {"kind": "P", "gain": GAIN, "theta_ref": 0.0},
+        "covariance": {"window": WINDOW, "method": "aligned"},
+        "adaptive": {"cov_ref": COV_REF, "p": 0.0, "i": 0.0},
     }
 
 
-def _best(fn, repeats):
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+def plain_fmpy_loop(fmu: str, steps: int, *, p: float = 0.0, i: float = 0.0) -> list:
+    """The bench's closed loop as a plain FMPy loop; the rows ``(t, z, vz, theta, thrust, gain, cov)``.
+
+    The loop of the scenario above: theta = vz/z + noise, each thrust paired
+    with the theta of the next period, cov over the last ``WINDOW`` pairs (0
+    until full), the adaptive gain ``K = K'(1 + p e)``, ``K' <- K'(1 + i e)``
+    with ``e = cov_ref - cov``, and ``thrust = m (g + K (0 - theta))``.
+    """
+    import fmpy
+    import numpy as np
+    from fmpy.fmi2 import FMU2Slave
+
+    md = fmpy.read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    start = {v.name: v.start for v in md.modelVariables}
+    m, g = float(start["m"]), float(start["g"])
+    folder = fmpy.extract(fmu)
+    slave = FMU2Slave(
+        guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plain"
+    )
+    try:
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.setReal([vr["z0"], vr["vz0"]], [Z0, 0.0])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        rng = np.random.default_rng(np.random.SeedSequence([SEED, 1]).generate_state(1)[0])
+        noise = (rng.standard_normal(steps + 1) * NOISE_STD).tolist()
+        out_vrs, in_vrs = [vr["z"], vr["vz"]], [vr["thrust"]]
+        xs: deque = deque(maxlen=WINDOW)
+        ys: deque = deque(maxlen=WINDOW)
+        gain_state, last_thrust, rows = GAIN, None, []
+        for k in range(steps + 1):
+            t = k * PERIOD
+            z, vz = slave.getReal(out_vrs)
+            theta = vz / z + noise[k]
+            if last_thrust is not None:
+                xs.append(last_thrust)
+                ys.append(theta)
+            cov = 0.0
+            if len(xs) == WINDOW:
+                mx, my = sum(xs) / WINDOW, sum(ys) / WINDOW
+                cov = sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / (WINDOW - 1)
+            e = COV_REF - cov
+            gain = gain_state + p * gain_state * e
+            gain_state += i * gain_state * e
+            thrust = m * (g + gain * (0.0 - theta))
+            rows.append((t, z, vz, theta, thrust, gain, cov))
+            if k == steps:
+                break
+            slave.setReal(in_vrs, [thrust])
+            slave.doStep(currentCommunicationPoint=t, communicationStepSize=PERIOD)
+            last_thrust = thrust
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+        shutil.rmtree(folder, ignore_errors=True)
+    return rows
 
 
 def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
-    """Microseconds per control step of pyco and of ``fmpy.simulate_fmu``."""
+    """Microseconds per control step of the master, of ``simulate_fmu`` and of the plain loop; the ratios."""
     import fmpy
     import numpy as np
 
@@ -44,15 +107,14 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
 
     scn = sc.from_dict(closed_loop_scenario(steps))
     fmu = str(sc.resolve_fmu(scn))
-    n_events = []
+    stop = steps * PERIOD
+    inp = np.array([(0.0, 9.81), (stop, 9.81)], dtype=[("time", float), ("thrust", float)])
+    finals = {}
 
     def run_pyco():
         r = sc.run(scn)
         assert r.stop_reason == "end_time", r.stop_reason
-        n_events.append(len(r))
-
-    stop = steps * PERIOD
-    inp = np.array([(0.0, 9.81), (stop, 9.81)], dtype=[("time", float), ("thrust", float)])
+        finals["pyco"] = (len(r), float(r["z"][-1]))
 
     def run_fmpy():
         fmpy.simulate_fmu(
@@ -61,16 +123,27 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
             output_interval=PERIOD,
             fmi_type="CoSimulation",
             input=inp,
-            start_values={"z0": 10.0},
+            start_values={"z0": Z0},
             output=["z", "vz"],
         )
 
-    t_pyco = _best(run_pyco, repeats)
-    t_fmpy = _best(run_fmpy, repeats)
+    def run_plain():
+        rows = plain_fmpy_loop(fmu, steps)
+        finals["plain"] = (len(rows), rows[-1][1])
+
+    best = {"pyco": float("inf"), "fmpy": float("inf"), "plain": float("inf")}
+    for _ in range(repeats):
+        for name, fn in (("pyco", run_pyco), ("fmpy", run_fmpy), ("plain", run_plain)):
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return {
         "steps": steps,
-        "pyco_us_per_step": 1e6 * t_pyco / steps,
-        "fmpy_us_per_step": 1e6 * t_fmpy / steps,
-        "ratio": t_pyco / t_fmpy,
-        "events": n_events[-1],
+        "pyco_us_per_step": 1e6 * best["pyco"] / steps,
+        "fmpy_us_per_step": 1e6 * best["fmpy"] / steps,
+        "plain_us_per_step": 1e6 * best["plain"] / steps,
+        "ratio": best["pyco"] / best["fmpy"],
+        "ratio_plain": best["pyco"] / best["plain"],
+        "events": finals["pyco"][0],
+        "final_z": {"pyco": finals["pyco"][1], "plain": finals["plain"][1]},
     }

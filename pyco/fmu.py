@@ -264,6 +264,22 @@ class FmuPlant:
         if status > 1:
             self._check(status, "doStep", t)
 
+    def advance(self, values: Sequence[float], t: float, h: float) -> list:
+        """:meth:`set_inputs`, :meth:`do_step` and :meth:`get_outputs` at ``t + h`` in one call (the hot loop's)."""
+        buf = self._val_in
+        for i in range(self._nin):
+            buf[i] = values[i]
+        status = self._c_set(*self._set_args)
+        if status > 1:
+            self._check(status, "setReal", t)
+        status = self._c_step(self._comp, t, h, *self._step_args)
+        if status > 1:
+            self._check(status, "doStep", t)
+        status = self._c_get(*self._get_args)
+        if status > 1:
+            self._check(status, "getReal", t + h)
+        return self._val_out[:]
+
     def get_outputs(self, t: float) -> list:
         """The current values of :attr:`outputs`."""
         status = self._c_get(*self._get_args)

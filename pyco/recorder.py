@@ -1,9 +1,9 @@
 """Recording a run: every signal at every row, in float64 blocks, in memory or streamed to a file.
 
 The master hands the recorder the list of current signal values at each row
-(:meth:`Recorder.record`, the observer hook ``sampled``).  Rows are staged in a
-Python list of at most ``block_rows`` rows and then packed into a ``float64``
-block, so the hot path stays a list append.  In memory (the default) the
+(:meth:`Recorder.record`, the observer hook ``sampled``).  Rows are copied into
+a C buffer of doubles (``array("d").extend``: no Python float is kept) and
+every ``block_rows`` rows packed into a ``float64`` block.  In memory (the default) the
 blocks are kept and joined at the end (8 bytes per value).  With ``path`` (or
 ``stream=True``: a temporary file removed with the store) each block is
 written to the file as it fills -- one row is the tick then every value, as
@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import tempfile
 import weakref
+from array import array
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO
@@ -139,8 +140,8 @@ class Recorder:
         self.names: list[str] = []
         self._blocks: list[np.ndarray] = []
         self._tick_blocks: list[np.ndarray] = []
-        self._rows: list[list[float]] = []
-        self._ticks: list[int] = []
+        self._rows = array("d")
+        self._ticks = array("q")
         self._path = None if path is None else Path(path)
         self._temp = stream and path is None
         self._file: IO[bytes] | None = None
@@ -149,7 +150,8 @@ class Recorder:
     def start(self, names, ticks_per_second: int | None = None) -> None:
         """Begin a recording of the signals ``names`` (called by the master)."""
         self.names = list(names)
-        self._blocks, self._tick_blocks, self._rows, self._ticks, self._n = [], [], [], [], 0
+        self._blocks, self._tick_blocks, self._n = [], [], 0
+        self._rows, self._ticks = array("d"), array("q")
         self._close()
         if self._temp:
             fd, name = tempfile.mkstemp(prefix="pyco-recording-", suffix=".f64")
@@ -160,9 +162,9 @@ class Recorder:
 
     def record(self, tick: int, values: list) -> None:
         """Store the values of every signal at ``tick`` (a copy is taken)."""
-        self._rows.append(values[:])
+        self._rows.extend(values)
         self._ticks.append(tick)
-        if len(self._rows) >= self.block_rows:
+        if len(self._ticks) >= self.block_rows:
             self._pack()
 
     #: the observer hook (:mod:`pyco.master.observers`)
@@ -178,11 +180,11 @@ class Recorder:
             self._file.flush()
 
     def _pack(self) -> None:
-        if not self._rows:
+        if not self._ticks:
             return
-        block = np.array(self._rows, dtype=np.float64)
-        ticks = np.array(self._ticks, dtype=np.int64)
-        self._rows, self._ticks = [], []
+        ticks = np.frombuffer(self._ticks, dtype=np.int64).copy()
+        block = np.frombuffer(self._rows, dtype=np.float64).reshape(len(ticks), len(self.names)).copy()
+        self._rows, self._ticks = array("d"), array("q")
         self._n += len(ticks)
         if self._file is None:
             self._blocks.append(block)

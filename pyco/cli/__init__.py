@@ -286,7 +286,7 @@ def make_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="benchmarks: master overhead, optical-flow accuracy and speed")
     bench = s.add_subparsers(dest="what", metavar="{master,vision}")
     bench.required = True
-    b = bench.add_parser("master", help="cost per control step of the master next to fmpy.simulate_fmu")
+    b = bench.add_parser("master", help="cost per control step: the master, fmpy.simulate_fmu and a plain FMPy loop")
     b.add_argument(
         "--steps",
         type=_at_least(100),

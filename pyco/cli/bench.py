@@ -11,16 +11,19 @@ from ..vision.bench import FRAME_RATE, SUMMARY_THETA, SUMMARY_Z, run_bench
 def cmd_bench_master(args) -> int:
     """``pyco bench master [--steps N] [--json]`` (``--steps`` is checked by the parser: at least 100)."""
     r = bench_master(args.steps)
+    keys = ("pyco_us_per_step", "fmpy_us_per_step", "plain_us_per_step", "ratio", "ratio_plain")
     if args.json:
-        print(json.dumps({k: round(r[k], 3) for k in ("pyco_us_per_step", "fmpy_us_per_step", "ratio")}))
+        print(json.dumps({k: round(r[k], 3) for k in keys}))
     else:
-        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3):")
+        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3, the three in turn, one process):")
         print(
-            f"  pyco master      {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
+            f"  pyco master       {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
             f" adaptive gain, plant FMU)"
         )
-        print(f"  fmpy.simulate_fmu{r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
-        print(f"  ratio            {r['ratio']:8.2f}   (the project keeps it <= 1.3)")
+        print(f"  fmpy.simulate_fmu {r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
+        print(f"  plain FMPy loop   {r['plain_us_per_step']:8.2f} us/step  (the same closed loop written inline)")
+        print(f"  master / simulate_fmu {r['ratio']:6.2f}   (the project keeps it <= 1.3)")
+        print(f"  master / plain loop   {r['ratio_plain']:6.2f}   (the project keeps it <= 1.5)")
     return 0
 
 

@@ -9,12 +9,16 @@ from ..errors import SimulationError, SystemBuildError
 from ..recorder import Recorder
 from ..results import Result
 from ..timebase import to_ticks
-from .loop import run_jacobi, run_pyco
+from .loop import run_jacobi, run_pyco, run_table
 from .observers import Progress, StopConditions, hooks
 from .schedule import Schedule, compile_schedule
 from .system import StopBelow, System
 
-_LOOPS = {"pyco": run_pyco, "jacobi": run_jacobi}
+
+def _loop_of(schedule: Schedule):
+    if schedule.exchange == "jacobi":
+        return run_jacobi
+    return run_table if schedule.table is not None else run_pyco
 
 
 class Master:
@@ -70,7 +74,8 @@ class Master:
         schedule = self.schedule(end_time, stops=stops, exchange=exchange)
         recorder = Recorder() if recorder is None else recorder
         before = [Progress(progress)] if progress is not None else []
-        everyone = [*before, StopConditions(schedule.stops), recorder, *observers]
+        stop = [StopConditions(schedule.stops)] if schedule.stops else []
+        everyone = [*before, *stop, recorder, *observers]
         for o in everyone:
             o.start(schedule.names, schedule.ticks_per_second)
         stop_reason, error = self._loop(schedule, hooks(everyone, "sampled"), hooks(everyone, "stepped"))
@@ -84,7 +89,7 @@ class Master:
         try:
             try:
                 plant.start(0.0)
-                return _LOOPS[schedule.exchange](schedule, plant, values, sampled, stepped), None
+                return _loop_of(schedule)(schedule, plant, values, sampled, stepped), None
             except SimulationError as exc:
                 return "error", {
                     "message": str(exc),

@@ -121,6 +121,133 @@ def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
                 return reason
 
 
+def _fast_events(table) -> tuple[list, list]:
+    """Per event: the firings as plain tuples and the releases as ``(slot, popleft)``.
+
+    In the table loop each delay line holds bare values: the table knows when
+    they are due (exactly one at each release tick of the line).
+    """
+    fires, releases = [], []
+    for ev_fires, ev_lines in zip(table.fires, table.lines, strict=True):
+        fires.append(
+            tuple(
+                (
+                    f.step,
+                    f.get,
+                    f.n,
+                    f.base,
+                    f.end,
+                    tuple((k, tuple(line.queue.append for line in ls)) for k, ls in f.delayed),
+                    f.comp,
+                )
+                for f in ev_fires
+            )
+        )
+        releases.append(tuple((line.slot, line.queue.popleft) for line in ev_lines))
+    return fires, releases
+
+
+def _first_event(fires, values, names, lines) -> str | None:
+    """Tick 0 of the table loop: a delayed receiver sees its source's t = 0 value at once."""
+    stop_reason = None
+    slot_of = {id(line.queue): line.slot for line in lines}
+    for step, get, n, base, end, delayed, comp in fires:
+        out = step(0.0, get(values))
+        if len(out) != n:
+            raise SimulationError(
+                f"{comp.name}.step returned {len(out)} values for {n} outputs", time=0.0, component=comp.name
+            )
+        values[base:end] = out
+        s = sum(out)
+        if s - s != 0.0:
+            _not_finite(values, base, end, names, 0.0, comp.name)
+        for k, appends in delayed:
+            for append in appends:
+                append(out[k])
+                values[slot_of[id(append.__self__)]] = out[k]
+        if comp.stop_request and stop_reason is None:
+            stop_reason = comp.stop_request
+    return stop_reason
+
+
+def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
+    """Event-driven exchange (``"pyco"``) through the schedule's event table (same semantics as :func:`run_pyco`).
+
+    The events come from the table (no search for the next one); at each, only
+    the components due fire and only the delay lines due release.
+    """
+    N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
+    table = schedule.table
+    assert table is not None
+    plant_u = _prepare(schedule)
+    ev_ticks, n_all, n_prefix, length = table.ticks, len(table.ticks), table.n_prefix, table.length
+    ev_fires, ev_releases = _fast_events(table)
+    set_inputs, do_step, get_outputs = plant.set_inputs, plant.do_step, plant.get_outputs
+    values[:n_plant] = get_outputs(0.0)
+    s = sum(values[:n_plant])
+    if s - s != 0.0:
+        _not_finite(values, 0, n_plant, names, 0.0, PLANT)
+    stop_reason = _first_event(ev_fires[0], values, names, schedule.lines)
+    advance = getattr(plant, "advance", None)
+    tick = j = shift = 0
+    t = 0.0
+    while True:
+        for fn in sampled:
+            fn(tick, values)
+        if stop_reason is not None:
+            return stop_reason
+        if tick >= end_tick:
+            return "end_time"
+        j += 1  # 4. step the plant exactly to the next event
+        if j == n_all:
+            j, shift = n_prefix, shift + length
+        nxt = ev_ticks[j] + shift
+        fires, releases = ev_fires[j], ev_releases[j]
+        if nxt >= end_tick:
+            if nxt > end_tick:
+                fires = releases = ()
+            nxt = end_tick
+        # 3. the plant inputs held from this event to the next
+        if advance is not None:
+            y = advance(plant_u(values), t, (nxt - tick) / N)
+            tick = nxt
+            t = tick / N
+        else:
+            set_inputs(plant_u(values), t)
+            do_step(t, (nxt - tick) / N)
+            tick = nxt
+            t = tick / N
+            y = get_outputs(t)
+        values[:n_plant] = y
+        s = sum(y)
+        if s - s != 0.0:
+            _not_finite(values, 0, n_plant, names, t, PLANT)
+        for fn in stepped:
+            reason = fn(tick, values)
+            if reason is not None:
+                for fn2 in sampled:
+                    fn2(tick, values)
+                return reason
+        for slot, popleft in releases:  # 1. release the delayed values due now
+            values[slot] = popleft()
+        for step, get, n, base, end, delayed, comp in fires:  # 2. fire the due components in dependency order
+            out = step(t, get(values))
+            if len(out) != n:
+                raise SimulationError(
+                    f"{comp.name}.step returned {len(out)} values for {n} outputs", time=t, component=comp.name
+                )
+            values[base:end] = out
+            s = sum(out)
+            if s - s != 0.0:
+                _not_finite(values, base, end, names, t, comp.name)
+            for k, appends in delayed:
+                v = out[k]
+                for append in appends:
+                    append(v)
+            if comp.stop_request and stop_reason is None:
+                stop_reason = comp.stop_request
+
+
 def _fire_jacobi(due: list[Fire], values: list, t: float, names) -> str | None:
     """Fire ``due`` from the same values (all inputs read before any output is written)."""
     inputs = [f.get(values) for f in due]

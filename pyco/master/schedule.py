@@ -29,6 +29,7 @@ Two exchange semantics (``exchange``):
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -39,6 +40,8 @@ from .system import PLANT, StopBelow, System
 
 #: the exchange semantics a master offers (see the module docstring)
 EXCHANGES = ("pyco", "jacobi")
+#: an event table longer than this (transient + one hyperperiod) is not built: the loop finds events as it goes
+MAX_TABLE_EVENTS = 100_000
 
 
 def _no_inputs(values) -> tuple:
@@ -94,6 +97,8 @@ class Schedule:
     plant_defaults: list[float]
     stops: list[tuple[int, float, str]] = field(default_factory=list)
     plant_input_names: Sequence[str] = ()
+    #: the events of the run as a table (``"pyco"`` exchange), or None (too long: found as the loop goes)
+    table: EventTable | None = None
 
     def check(self) -> None:
         """Raise :class:`SystemBuildError` if an index or a tick is out of place."""
@@ -135,6 +140,53 @@ class Schedule:
         for i, threshold, reason in self.stops:
             lines.append(f"  stop {reason}: {self.names[i]} <= {threshold!r}")
         return "\n".join(lines)
+
+
+@dataclass
+class EventTable:
+    """Every event tick of a run, what fires and what is released there: a transient, then a cycle.
+
+    Each component fires at ``first + n period``; each delay line releases at
+    ``source first + delay + n source period``.  After the last first tick
+    ``start`` the pattern repeats every ``length`` ticks (the lcm of the
+    periods): ``ticks[:n_prefix]`` are the events before ``start``,
+    ``ticks[n_prefix:]`` one cycle from ``start``.  Tick 0 is always an event.
+    """
+
+    ticks: list[int]
+    fires: list[tuple[Fire, ...]]
+    lines: list[tuple[DelayLine, ...]]
+    n_prefix: int
+    length: int
+
+
+def event_table(fires: Sequence[Fire], lines: Sequence[DelayLine], limit: int = MAX_TABLE_EVENTS) -> EventTable | None:
+    """The :class:`EventTable` of a schedule, or None when it would have more than ``limit`` events."""
+    source = {id(line): f for f in fires for _, ls in f.delayed for line in ls}
+    progs = [(f.first_tick, f.period) for f in fires]
+    progs += [(source[id(line)].first_tick + line.ticks, source[id(line)].period) for line in lines]
+    start = max([a for a, _ in progs], default=0)
+    length = math.lcm(*[p for _, p in progs]) if progs else 1
+    if sum((start + length - a) // p + 1 for a, p in progs) > 4 * limit:
+        return None
+    due: dict[int, tuple[list, list]] = {0: ([], [])}
+    for f in fires:
+        for t in range(f.first_tick, start + length, f.period):
+            due.setdefault(t, ([], []))[0].append(f)
+    for line in lines:
+        f = source[id(line)]
+        for t in range(f.first_tick + line.ticks, start + length, f.period):
+            due.setdefault(t, ([], []))[1].append(line)
+    if len(due) > limit:
+        return None
+    ticks = sorted(due)
+    return EventTable(
+        ticks=ticks,
+        fires=[tuple(due[t][0]) for t in ticks],
+        lines=[tuple(due[t][1]) for t in ticks],
+        n_prefix=sum(1 for t in ticks if t < start),
+        length=length,
+    )
 
 
 def _slots(system: System) -> tuple[list[str], dict[str, str], list[DelayLine], dict[str, int], list[float]]:
@@ -231,5 +283,7 @@ def compile_schedule(
         stops=_stops(system, stops, names),
         plant_input_names=tuple(plant.inputs),
     )
+    if exchange == "pyco":
+        schedule.table = event_table(fires, lines, MAX_TABLE_EVENTS)
     schedule.check()
     return schedule
