@@ -147,3 +147,65 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
         "events": finals["pyco"][0],
         "final_z": {"pyco": finals["pyco"][1], "plain": finals["plain"][1]},
     }
+
+
+# --------------------------------------------------------------------------- recorder memory
+def record_child(end_time: float, out: str, stream: bool) -> None:
+    """Run the bench's hover (:func:`closed_loop_scenario`) to ``end_time``, write ``timeseries.csv``
+    and ``summary.json`` into ``out`` (no plot), print ``rows stop_reason peak_rss_kib``
+    (run in a fresh process by :func:`bench_recorder`)."""
+    import resource
+
+    from . import scenario as sc
+    from .recorder import Recorder
+
+    raw = closed_loop_scenario(1)
+    raw["run"]["end_time"] = end_time
+    result = sc.run(sc.from_dict(raw), recorder=Recorder(stream=stream))
+    result.write(out, plot=False)
+    print(len(result), result.stop_reason, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
+def _child(end_time: float, out, stream: bool) -> dict:
+    import subprocess
+    import sys
+
+    code = f"from pyco.bench import record_child; record_child({end_time!r}, {str(out)!r}, {stream!r})"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    if p.returncode != 0:
+        raise RuntimeError(f"the recording run failed: {p.stderr.strip().splitlines()[-1:]}")
+    rows, stop, peak = p.stdout.split()[-3:]
+    return {"rows": int(rows), "stop_reason": stop, "peak_mib": int(peak) / 1024}
+
+
+def _same_file(a, b, chunk: int = 1 << 24) -> bool:
+    with open(a, "rb") as fa, open(b, "rb") as fb:
+        while True:
+            x, y = fa.read(chunk), fb.read(chunk)
+            if x != y:
+                return False
+            if not x:
+                return True
+
+
+def bench_recorder(hours: float = 24.0, short: float = 3.0, *, compare: bool = True) -> dict:
+    """Peak memory of the bench's hover (T = 0.03 s, every signal recorded) streamed to its files for
+    ``hours`` simulated hours and for ``short`` seconds, each in a fresh process; with ``compare``,
+    the long run's files against those of the in-memory recorder."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory(prefix="pyco-bench-recorder-") as tmp:
+        tmp_path = Path(tmp)
+        res = {
+            "short": {"end_time": short, **_child(short, tmp_path / "short", True)},
+            "long": {"end_time": hours * 3600.0, **_child(hours * 3600.0, tmp_path / "long", True)},
+        }
+        if compare:
+            res["in_memory"] = {"end_time": hours * 3600.0, **_child(hours * 3600.0, tmp_path / "mem", False)}
+            res["files_equal"] = {
+                name: _same_file(tmp_path / "long" / name, tmp_path / "mem" / name)
+                for name in ("timeseries.csv", "summary.json")
+            }
+    res["difference_mib"] = res["long"]["peak_mib"] - res["short"]["peak_mib"]
+    return res

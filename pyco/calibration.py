@@ -5,8 +5,8 @@ the height, but the factor belongs to the loop: the sample period, the delay,
 the filter, the covariance window and pairing and the covariance set point all
 move the edge (``K = 2z/T`` for the bare ZOH loop; the delay lowers it).  A
 calibration is therefore a record of *which loop* it was made for as much as
-of its two numbers.  :func:`calibrate` runs a scenario's hover sweep
-(:func:`pyco.sweep.run_sweep`), fits ``z = a K + b`` over the runs whose hover
+of its two numbers.  :func:`pyco.calibrate.calibrate` runs a scenario's hover sweep
+(:func:`pyco.sweep.run_sweep`), fits ``z = a K + b`` (:func:`fit_converged`) over the runs whose hover
 converged (the supervisor's hold-time rule, see
 :mod:`pyco.components.supervisor`) and returns a :class:`Calibration` that
 carries
@@ -27,26 +27,21 @@ what a hover sweep varies; the drag parameters do not move the hover's edge
 (the drag's slope is zero at v_air = 0, and the calibration's wind points carry
 its effect into the scatter); the outer loop's P and I change how fast the gain
 finds the edge, not where the edge is.  This module prints nothing (the command
-is :mod:`pyco.cli.calibrate`).
+is :mod:`pyco.cli.calibrate`).  This module is the calibration file and the fit, below the
+scenarios that read it; making one (planning and running the sweep) is :mod:`pyco.calibrate`.
 """
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import math
-import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .sweep import SweepPlan
-
-from .errors import PycoError, ScenarioError
+from .errors import PycoError
 
 #: what a calibration file says it is
 FORMAT = "pyco calibration 1"
@@ -89,41 +84,22 @@ class CalibrationError(PycoError):
 
 
 # --------------------------------------------------------------------------- the loop
-@functools.lru_cache(maxsize=16)
-def _fmu_default(fmu: str, name: str):
-    from .fmu import read_description
-
-    for v in read_description(fmu).modelVariables:
-        if v.name == name and v.causality == "parameter":
-            try:
-                return float(v.start)
-            except (TypeError, ValueError):
-                return None
-    return None
-
-
-def loop_settings(scn, *, plant: str | None = None, period: float | None = None, mass: float | None = None) -> dict:
+def loop_settings(scn, *, plant: str, period: float, mass: float) -> dict:
     """The settings of a scenario's loop that a calibration is valid for (:data:`LOOP_KEYS`).
 
-    Values are the effective ones (the controller's period defaults to the
-    observer's, its mass to the plant's ``m``).  ``plant``, ``period`` and
-    ``mass`` may be given when they are known already (a built system); the
-    plant is the FMU's model name, not its path or FMI version.
+    ``plant`` (the FMU's model name, not its path or FMI version), ``period``
+    and ``mass`` are the effective values, computed once by the scenario
+    (:func:`pyco.scenario.load.effective_loop`); the rest is read from ``scn``.
     """
-    from .scenario.load import resolve_fmu
-
     ob, ct, cov, ad = scn.observer, scn.controller, scn.covariance, scn.adaptive
-    fmu = resolve_fmu(scn)
-    if mass is None:
-        mass = ct.mass if ct.mass is not None else scn.plant.parameters.get("m", _fmu_default(str(fmu), "m"))
     return {
-        "plant.fmu": plant if plant is not None else fmu.stem,
+        "plant.fmu": plant,
         "observer.kind": ob.kind,
         "observer.period": ob.period,
         "observer.delay": ob.delay,
         "observer.filter_tau": ob.filter_tau,
         "controller.kind": ct.kind,
-        "controller.period": period if period is not None else (ct.period if ct.period is not None else ob.period),
+        "controller.period": period,
         "controller.mass": mass,
         "covariance.axis": cov.axis if cov is not None else None,
         "covariance.window": cov.window if cov is not None else None,
@@ -444,127 +420,3 @@ def fit_converged(rows, keys=()) -> dict:
         "points": points,
         "excluded": excluded,
     }
-
-
-# --------------------------------------------------------------------------- the command's work
-@dataclass
-class CalibrationPlan:
-    """A validated calibration: the sweep plan, the source record and the loop it is for."""
-
-    sweep: SweepPlan
-    source: dict
-    applies_to: dict
-
-    @property
-    def runs(self) -> int:
-        return len(self.sweep.runs)
-
-
-def _scenario_name(path: Path, given) -> str:
-    """A shipped scenario by its name (``paper/hover_adaptive``), any other by the path as given."""
-    from .paths import scenario_dir
-
-    try:
-        rel = path.resolve().relative_to(scenario_dir().resolve())
-    except ValueError:
-        return str(given)
-    return rel.with_suffix("").as_posix()
-
-
-def command_text(scenario: str, overrides=()) -> str:
-    """The ``pyco calibrate`` command line that makes a calibration (``--out`` aside)."""
-    parts = ["pyco", "calibrate", scenario]
-    for ov in overrides:
-        parts += ["--set", ov]
-    return " ".join(shlex.quote(p) for p in parts)
-
-
-def plan_calibration(scenario, overrides=()) -> CalibrationPlan:
-    """Read a scenario, validate its hover sweep and the loop it calibrates; nothing runs.
-
-    The ``[sweep]`` needs ``fit = {x = "converged_gain", y = "converged_height"}`` and must not vary a
-    setting of :data:`LOOP_KEYS` (one calibration is for one loop).
-    """
-    from . import scenario as sc
-    from ._version import __version__
-    from .paths import scenario_path
-    from .sweep import plan_sweep
-
-    path = scenario_path(scenario)
-    overrides = [str(o) for o in overrides]
-    plan = plan_sweep(path, overrides)
-    fit = plan.options.get("fit")
-    if fit != FIT:
-        raise ScenarioError(
-            f'{path}: [sweep] fit: got {fit!r}, expected {{x = "converged_gain", '
-            f'y = "converged_height"}} (a hover sweep whose converged gain and height are fitted)'
-        )
-    settings: dict | None = None
-    varied: list[str] = []
-    for spec in plan.runs:
-        ls = loop_settings(sc.from_dict(plan.raw, spec.overrides, path=path))
-        if settings is None:
-            settings = ls
-        else:
-            varied += [k for k in LOOP_KEYS if not _same(settings[k], ls[k]) and k not in varied]
-    if varied:
-        raise ScenarioError(
-            f"{path}: [sweep]: varies {', '.join(varied)}; a calibration is for one loop, "
-            f"expected a sweep over heights and disturbances only"
-        )
-    if settings is None or settings["adaptive.cov_ref"] is None:
-        raise ScenarioError(f"{path}: [adaptive]: missing, expected an adaptive hover (the gain on the edge)")
-    text = path.read_bytes()
-    name = _scenario_name(path, scenario)
-    source = {
-        "scenario": name,
-        "sha256": hashlib.sha256(text).hexdigest(),
-        "overrides": overrides,
-        "pyco_version": __version__,
-        "command": command_text(name, overrides),
-    }
-    return CalibrationPlan(sweep=plan, source=source, applies_to=settings)
-
-
-def calibrate(
-    plan: CalibrationPlan, out_dir, *, jobs=None, progress=None, warn=None, retry_failed: bool = False
-) -> Calibration:
-    """Run (or resume) a calibration's sweep in ``out_dir``, fit it, write ``out_dir/calibration.json``.
-
-    Parameters
-    ----------
-    plan : CalibrationPlan
-        From :func:`plan_calibration`.
-    out_dir : path
-        The sweep's folder (resumed if it holds an earlier run of the same grid).
-    jobs, progress, warn, retry_failed
-        As for :func:`pyco.sweep.run_sweep`.
-
-    Returns
-    -------
-    Calibration
-        With ``path`` the file written.  Failed and non-converged runs are in ``excluded``.
-    """
-    from .sweep import run_sweep
-
-    res = run_sweep(
-        plan.sweep.path, out_dir, plan=plan.sweep, jobs=jobs, progress=progress, warn=warn, retry_failed=retry_failed
-    )
-    f = fit_converged(res["rows"], plan.sweep.keys)
-    path = Path(out_dir) / FILE_NAME
-    cal = Calibration(
-        a=f["a"],
-        b=f["b"],
-        n=f["n"],
-        mae=f["mae"],
-        median_ae=f["median_ae"],
-        max_ae=f["max_ae"],
-        source=plan.source,
-        applies_to=plan.applies_to,
-        points=f["points"],
-        excluded=f["excluded"],
-        runs=len(res["rows"]),
-        path=path,
-    )
-    cal.write(path)
-    return cal

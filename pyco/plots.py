@@ -15,7 +15,7 @@ import io
 
 import numpy as np
 
-from .results import write_atomic
+from .atomic import write_atomic
 
 #: at most this many characters of a scenario name in a title
 TITLE_CHARS = 80

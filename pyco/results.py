@@ -14,28 +14,15 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import IO, Any
 
 import numpy as np
 
 from ._version import __version__
+from .atomic import write_atomic, write_chunks_atomic
 from .events import CONVERGED, DETECTION, PHASE
 from .recorder import ColumnStore
-
-
-def _name_the_file(exc: BaseException, path: Path) -> None:
-    """An OSError of a write (``ENOSPC`` from ``write``/``close``) names no file: name the one written."""
-    if isinstance(exc, OSError) and exc.filename is None:
-        exc.filename = str(path)
-
-
-def write_atomic(path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace`` (mode 0644)."""
-    write_chunks_atomic(path, [data])
 
 
 def jsonable(v):
@@ -386,29 +373,3 @@ class _Signals(Mapping):
 
 def _csv_name(name: str) -> str:
     return name if not any(c in name for c in ',"\n') else '"' + name.replace('"', '""') + '"'
-
-
-def write_chunks_atomic(path, chunks) -> None:
-    """Write ``chunks`` (all text or all bytes) to ``path`` through a temporary file and
-    ``os.replace`` (mode 0644); on failure the temporary file is removed and the error names ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        it = iter(chunks)
-        first = next(it, "")
-        binary = isinstance(first, bytes)
-        f: IO[Any] = os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8")
-        with f:
-            f.write(first)
-            for c in it:
-                f.write(c)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        _name_the_file(exc, path)
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from pyco import calibrate as mk
 from pyco import calibration as cal
 from pyco import scenario as sc
 from pyco.errors import ScenarioError
@@ -200,16 +201,16 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
 # --------------------------------------------------------------------------- planning
 def test_a_sweep_without_the_converged_fit_or_over_a_loop_setting_is_refused():
     with pytest.raises(ScenarioError, match=r"\[sweep\] fit: got None, expected \{x = \"converged_gain\""):
-        cal.plan_calibration("paper/edge_landing")
+        mk.plan_calibration("paper/edge_landing")
     with pytest.raises(ScenarioError, match=r"\[sweep\]: varies observer.delay; a calibration is for one loop"):
-        cal.plan_calibration("paper/hover_adaptive", ["sweep.observer.delay=[0.1, 0.15]"])
+        mk.plan_calibration("paper/hover_adaptive", ["sweep.observer.delay=[0.1, 0.15]"])
 
 
 # --------------------------------------------------------------------------- the shipped calibration
 def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_it_is(tmp_path):
     shipped = json.loads(SHIPPED.read_text())
     c = cal.from_dict(shipped, SHIPPED)
-    plan = cal.plan_calibration("paper/hover_adaptive", REDUCED)
+    plan = mk.plan_calibration("paper/hover_adaptive", REDUCED)
     # the same command: the scenario, its text, the loop; only the grid may have been reduced
     assert shipped["source"]["scenario"] == plan.source["scenario"] == "paper/hover_adaptive"
     assert shipped["source"]["sha256"] == hashlib.sha256(HOVER.read_bytes()).hexdigest() == plan.source["sha256"], (
@@ -217,7 +218,7 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
     )
     assert shipped["applies_to"] == plan.applies_to
     assert all(o.startswith("sweep.") for o in shipped["source"]["overrides"])
-    assert shipped["source"]["command"] == cal.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
+    assert shipped["source"]["command"] == mk.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
     # its numbers are the fit of its own points
     k = np.array([p["gain"] for p in c.points])
     z = np.array([p["height"] for p in c.points])
@@ -225,7 +226,7 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
     assert_allclose([c.a, c.b], np.polyfit(k, z, 1), rtol=1e-12)
     assert_allclose(c.max_ae, np.abs(z - c.height(k)).max(), rtol=1e-12)
     # and its points are those runs: the reduced grid reruns some of them
-    again = cal.calibrate(plan, tmp_path / "out", jobs=1)
+    again = mk.calibrate(plan, tmp_path / "out", jobs=1)
     assert (tmp_path / "out" / "calibration.json").is_file()
     by_values = {json.dumps(p["values"], sort_keys=True): p for p in c.points}
     left_out = {json.dumps(e["values"], sort_keys=True) for e in c.excluded}

@@ -91,6 +91,12 @@ def _bench_master(args):
     return cmd_bench_master(args)
 
 
+def _bench_recorder(args):
+    from .bench import cmd_bench_recorder
+
+    return cmd_bench_recorder(args)
+
+
 def _bench_vision(args):
     from .bench import cmd_bench_vision
 
@@ -283,8 +289,8 @@ def make_parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(func=_reproduce)
 
-    s = sub.add_parser("bench", help="benchmarks: master overhead, optical-flow accuracy and speed")
-    bench = s.add_subparsers(dest="what", metavar="{master,vision}")
+    s = sub.add_parser("bench", help="benchmarks: master overhead, recorder memory, optical-flow accuracy and speed")
+    bench = s.add_subparsers(dest="what", metavar="{master,recorder,vision}")
     bench.required = True
     b = bench.add_parser("master", help="cost per control step: the master, fmpy.simulate_fmu and a plain FMPy loop")
     b.add_argument(
@@ -306,6 +312,15 @@ def make_parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
     b.set_defaults(func=_bench_vision)
+    b = bench.add_parser("recorder", help="peak memory of a long streamed run next to a short one")
+    b.add_argument(
+        "--hours", type=float, default=24.0, metavar="H", help="simulated hours of the long run (default: 24)"
+    )
+    b.add_argument(
+        "--no-compare", action="store_true", help="skip the in-memory run whose files the streamed ones must equal"
+    )
+    b.add_argument("--json", action="store_true", help="print one JSON line (default: a table)")
+    b.set_defaults(func=_bench_recorder)
     return p
 
 

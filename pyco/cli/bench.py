@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..bench import PERIOD, bench_master
+from ..bench import PERIOD, bench_master, bench_recorder
 from ..vision.bench import FRAME_RATE, SUMMARY_THETA, SUMMARY_Z, run_bench
 
 
@@ -24,6 +24,28 @@ def cmd_bench_master(args) -> int:
         print(f"  plain FMPy loop   {r['plain_us_per_step']:8.2f} us/step  (the same closed loop written inline)")
         print(f"  master / simulate_fmu {r['ratio']:6.2f}   (the project keeps it <= 1.3)")
         print(f"  master / plain loop   {r['ratio_plain']:6.2f}   (the project keeps it <= 1.5)")
+    return 0
+
+
+def cmd_bench_recorder(args) -> int:
+    """``pyco bench recorder [--hours H] [--no-compare] [--json]``."""
+    r = bench_recorder(args.hours, compare=not args.no_compare)
+    if args.json:
+        print(json.dumps(r))
+        return 0
+    print("peak memory of the bench's hover (T = 0.03 s, every signal recorded), a fresh process each, no plot:")
+    for key in ("short", "long", "in_memory"):
+        if key in r:
+            x = r[key]
+            how = "in memory" if key == "in_memory" else "streamed"
+            print(
+                f"  {x['end_time']:>9g} s {how:9}: {x['peak_mib']:8.1f} MiB peak RSS, {x['rows']} rows, "
+                f"stop {x['stop_reason']}"
+            )
+    print(f"  streamed long - short: {r['difference_mib']:+.1f} MiB   (the project keeps it within 20 MiB)")
+    if "files_equal" in r:
+        same = ", ".join(f"{k} {'equal' if v else 'DIFFERENT'}" for k, v in r["files_equal"].items())
+        print(f"  streamed vs in-memory files of the long run: {same}")
     return 0
 
 

@@ -50,7 +50,7 @@ def format_calibration(cal) -> str:
 
 
 def cmd_calibrate(args) -> int:
-    from ..calibration import FILE_NAME, calibrate, plan_calibration
+    from ..calibrate import FILE_NAME, calibrate, plan_calibration
 
     path = scenario_path(args.scenario)
     name = args.scenario if not str(args.scenario).endswith(".toml") else path.stem

@@ -14,7 +14,7 @@ bounds e_cov from above only -- ``error_max = cov_ref`` counts a negative
 covariance as zero (no oscillation), which keeps the gain from running away
 when, far beyond the edge, the oscillation changes mode and the covariance
 changes sign; ``gain_min``/``gain_max`` bound K'.  Defaults and bounds are
-those of the scenario table ``[adaptive]`` (:class:`pyco.scenario.schema.Adaptive`).
+those of the scenario table ``[adaptive]`` (:class:`pyco.components.options.Adaptive`).
 
 Feed-forward of the descent (``feedforward``, off by default).  The edge gain
 is proportional to the height, and in a landing at ``theta = theta_ref`` (= -c^2)
@@ -40,9 +40,9 @@ from __future__ import annotations
 
 import math
 
-from ..scenario.schema import Adaptive as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Adaptive as _Table
 
 
 class AdaptiveGain(Component):

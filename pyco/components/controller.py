@@ -13,16 +13,16 @@ thrust_max]``; while saturated the integral does not wind up.  ``theta_ref``
 and ``gain`` are inputs (from a supervisor and an adaptive gain); unconnected,
 they hold the constructor's values.  The output ``stamp`` is the time the
 thrust was computed.  Defaults and bounds of the options are those of the
-scenario table ``[controller]`` (:class:`pyco.scenario.schema.Controller`).
+scenario table ``[controller]`` (:class:`pyco.components.options.Controller`).
 """
 
 from __future__ import annotations
 
 import math
 
-from ..scenario.schema import Controller as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Controller as _Table
 
 
 class DivergenceController(Component):

@@ -40,9 +40,9 @@ from __future__ import annotations
 
 from collections import deque
 
-from ..scenario.schema import Covariance as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Covariance as _Table
 
 METHODS = ("aligned", "current", "theta_past")
 
@@ -65,7 +65,7 @@ class CovarianceMonitor(Component):
     does not use may be left unconnected.  ``pairing_offset`` (aligned): the
     theta captured this many periods after the thrust.  Outputs ``cov`` and
     ``pairs`` (pairs in the window).  Defaults and bounds are those of the
-    scenario table ``[covariance]`` (:class:`pyco.scenario.schema.Covariance`).
+    scenario table ``[covariance]`` (:class:`pyco.components.options.Covariance`).
     """
 
     inputs = ("thrust", "thrust_stamp", "theta", "theta_stamp")

@@ -12,9 +12,9 @@ recorded as an event with the time, the true height and the gain; with
 from __future__ import annotations
 
 from ..events import DETECTION
-from ..scenario.schema import Detector as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Detector as _Table
 
 
 class OscillationDetector(Component):

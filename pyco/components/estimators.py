@@ -18,9 +18,9 @@ factor belongs to the loop (period, delay, covariance window and set point), so
 
 from __future__ import annotations
 
-from ..scenario.schema import Estimators as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Estimators as _Table
 
 
 class ThrustHeightEstimator(Component):

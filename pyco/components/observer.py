@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scenario.schema import Observer as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Observer as _Table
 
 _BLOCK = 4096
 

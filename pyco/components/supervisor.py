@@ -53,7 +53,7 @@ A run that ends in the hover without converging is reported by
 :meth:`pyco.results.Result.summary` as ``converged: false`` with the final
 covariance error and gain.  Defaults and
 bounds are those of the scenario table ``[supervisor]``
-(:class:`pyco.scenario.schema.Supervisor`).
+(:class:`pyco.components.options.Supervisor`).
 """
 
 from __future__ import annotations
@@ -62,10 +62,10 @@ import math
 from collections import deque
 
 from ..events import CONVERGED, PHASE
-from ..scenario.schema import Adaptive as _Adaptive
-from ..scenario.schema import Supervisor as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Adaptive as _Adaptive
+from .options import Supervisor as _Table
 
 HOVER, LANDING, FINAL = 0, 1, 2
 PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}

@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import math
 
-from ..scenario.schema import Controller as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Controller as _Table
 
 
 class VelocityController(Component):

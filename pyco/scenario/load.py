@@ -299,11 +299,39 @@ def _parameters(fmu: str, mtime_ns: int, size: int) -> dict:
     return {v.name: v for v in md.modelVariables if v.causality == "parameter"}
 
 
+def fmu_parameters(fmu: Path) -> dict:
+    """The parameters of an FMU by name (its description read once per file version: path, mtime, size)."""
+    st = fmu.stat()
+    return _parameters(str(fmu), st.st_mtime_ns, st.st_size)
+
+
+def effective_loop(scn: Scenario) -> dict:
+    """The loop's derived settings, computed here once for the wiring and the calibrations.
+
+    ``plant``: the FMU's model name; ``period``: the controller's period (default
+    the observer's); ``mass``: the controller's mass (default the plant's ``m``,
+    as given in ``[plant] parameters`` or the FMU's start value).
+    """
+    fmu = resolve_fmu(scn)
+    ct, ob = scn.controller, scn.observer
+    if ct.mass is not None:
+        mass = ct.mass
+    elif "m" in scn.plant.parameters:
+        mass = float(scn.plant.parameters["m"])
+    else:
+        var = fmu_parameters(fmu).get("m")
+        mass = _start(var) if var is not None else None
+        if mass is None:
+            raise ScenarioError(
+                f"{_where(scn.path, 'controller', 'mass')}: {fmu.name} has no parameter m, expected the mass given here"
+            )
+    return {"plant": fmu.stem, "period": ct.period if ct.period is not None else ob.period, "mass": mass}
+
+
 def check_plant(scn: Scenario, fmu: Path) -> None:
     """Check ``[plant] parameters`` against the FMU's parameters, their bounds and the physics."""
     try:
-        st = fmu.stat()
-        params = _parameters(str(fmu), st.st_mtime_ns, st.st_size)
+        params = fmu_parameters(fmu)
     except PycoError as exc:
         raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
     problems = []

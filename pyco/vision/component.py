@@ -20,7 +20,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..components.base import Component
-from ..scenario.schema import Observer as _Table
+from ..components.options import Observer as _Table
 from .camera import LOD_BIAS, Camera, Renderer
 from .flow import FlowOptions, estimate_flow
 from .texture import GroundTexture, load_texture, procedural_texture

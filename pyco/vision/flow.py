@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from ..scenario.schema import Observer as _Observer
+from ..components.options import Observer as _Observer
 
 #: median of a 2-D isotropic Gaussian residual norm, in units of its per-axis sigma
 _RAYLEIGH_MEDIAN = math.sqrt(2.0 * math.log(2.0))

@@ -116,7 +116,7 @@ class Board:
 def build_board(scn) -> Board:
     """Create the plant of a scenario and the board its parts are wired on."""
     from ...fmu import FmuPlant
-    from ..load import resolve_fmu
+    from ..load import effective_loop, resolve_fmu
 
     fmu = resolve_fmu(scn)
     try:
@@ -136,9 +136,9 @@ def build_board(scn) -> Board:
                 f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "
                 "quadrotor plant with outputs z and vz"
             )
-    ct, ob = scn.controller, scn.observer
-    mass = ct.mass if ct.mass is not None else plant.parameter("m")
-    period = ct.period if ct.period is not None else ob.period
+    ob = scn.observer
+    loop = effective_loop(scn)
+    period, mass = loop["period"], loop["mass"]
     board = Board(scn=scn, plant=plant, period=period, mass=mass, g=plant.parameter("g"), planar=planar)
     board.main.update({"z": "plant.z", "vz": "plant.vz"})
     if planar:

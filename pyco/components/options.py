@@ -1,0 +1,260 @@
+"""The option tables of the parts: every key of ``[observer]`` ... ``[estimators]`` once.
+
+Each table is a dataclass of :mod:`pyco.spec` keys (type, default, unit, bounds,
+meaning).  The components take their defaults from these classes and check
+their options with :func:`pyco.spec.check_options`; the scenario schema
+(:mod:`pyco.scenario.schema`) collects them with ``[run]`` and ``[plant]``, and
+``docs/scenarios.md`` is generated from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..spec import MAX_END_TIME, REQUIRED, Table, key
+
+
+@dataclass(kw_only=True)
+class Observer(Table):
+    NAME = "observer"
+    DOC = "The optical-flow observer: ideal (true theta plus noise) or the rendered camera."
+    kind: str = key(
+        "ideal",
+        "choice",
+        "ideal: theta = v/z plus noise; camera: rendered images and OpenCV flow",
+        choices=("ideal", "camera"),
+    )
+    period: float = key(REQUIRED, "float", "sample period (camera: 1/frame rate)", "s", lo=1e-4, hi=10.0)
+    delay: float = key(0.0, "float", "transport delay from capture to the controller", "s", lo=0.0, hi=100.0)
+    noise_std: float = key(0.0, "float", "ideal: std of the Gaussian noise on theta", "1/s", lo=0.0, hi=100.0)
+    filter_tau: float = key(
+        0.0, "float", "time constant of a first-order low-pass on theta (0: none)", "s", lo=0.0, hi=100.0
+    )
+    resolution: list = key([160, 120], "resolution", "camera: [width, height] in pixels")
+    fov_deg: float = key(60.0, "float", "camera: horizontal field of view", "deg", lo=1.0, hi=170.0)
+    max_corners: int = key(40, "int", "camera: at most this many Shi-Tomasi corners", lo=1, hi=10000)
+    min_corners: int = key(6, "int", "camera: fewer tracked corners give no estimate", lo=3, hi=10000)
+    pixel_noise_std: float = key(0.0, "float", "camera: std of the pixel noise in grey levels", "1", lo=0.0, hi=255.0)
+    exposure: float = key(0.0, "float", "camera: motion-blur window", "s", lo=0.0, hi=1.0)
+    texture: str | None = key(None, "path", "camera: ground texture image (default: procedural, seeded)")
+    texture_extent: float = key(
+        10.0, "float", "camera: ground width covered by the texture image", "m", lo=0.0, lo_open=True, hi=1e5
+    )
+
+    def problems(self):
+        if self.min_corners > self.max_corners:
+            return [
+                (
+                    "min_corners",
+                    f"got {self.min_corners} > max_corners = {self.max_corners}, expected min_corners <= max_corners",
+                )
+            ]
+        return []
+
+
+_GAIN_MAX = 1e4
+
+
+@dataclass(kw_only=True)
+class Controller(Table):
+    NAME = "controller"
+    DOC = "The divergence controller u_z = K (theta_ref - theta), thrust = m (g + u_z) (the efference copy)."
+    kind: str = key("P", "choice", "proportional or proportional-integral", choices=("P", "PI"))
+    gain: float = key(
+        REQUIRED,
+        "float",
+        "proportional gain K (the initial gain with [adaptive])",
+        "m/s",
+        lo=0.0,
+        lo_open=True,
+        hi=_GAIN_MAX,
+    )
+    integral_gain: float = key(0.0, "float", "I of the PI controller", "m", lo=0.0, hi=_GAIN_MAX)
+    theta_ref: float = key(0.0, "float", "set point of theta_z (-c^2 for a landing)", "1/s", lo=-100.0, hi=100.0)
+    period: float | None = key(None, "float", "control period (default: the observer's period)", "s", lo=1e-4, hi=10.0)
+    mass: float | None = key(
+        None, "float", "mass in the efference copy (default: the plant's m)", "kg", lo=0.0, lo_open=True, hi=1e4
+    )
+    thrust_min: float | None = key(None, "float", "lower saturation of the thrust", "N", lo=-1e5, hi=1e5)
+    thrust_max: float | None = key(None, "float", "upper saturation of the thrust", "N", lo=-1e5, hi=1e5)
+    actuator_delay: float = key(0.0, "float", "delay from the thrust command to the plant", "s", lo=0.0, hi=100.0)
+
+    def problems(self):
+        if self.thrust_min is not None and self.thrust_max is not None and self.thrust_min >= self.thrust_max:
+            return [
+                (
+                    "thrust_min",
+                    f"got {self.thrust_min} >= thrust_max = {self.thrust_max}, expected thrust_min < thrust_max",
+                )
+            ]
+        return []
+
+
+@dataclass(kw_only=True)
+class Horizontal(Table):
+    NAME = "horizontal"
+    DOC = "The horizontal loop of the appendix: u_x = K_x (theta_x_ref - theta_x) (planar plant)."
+    kind: str = key("P", "choice", "controller of theta_x", choices=("P", "PI"))
+    gain: float = key(REQUIRED, "float", "proportional gain K_x", "m/s", lo=0.0, lo_open=True, hi=_GAIN_MAX)
+    integral_gain: float = key(0.0, "float", "I of the PI controller", "m", lo=0.0, hi=_GAIN_MAX)
+    theta_ref: float = key(0.0, "float", "set point of theta_x", "1/s", lo=-100.0, hi=100.0)
+
+
+@dataclass(kw_only=True)
+class Covariance(Table):
+    NAME = "covariance"
+    DOC = "The covariance monitor cov(thrust, theta) over the last N samples."
+    window: int = key(20, "int", "number of samples N", lo=2, hi=100000)
+    method: str = key(
+        "aligned",
+        "choice",
+        "pairing of thrust and theta (see pyco/components/covariance.py)",
+        choices=("aligned", "current", "theta_past"),
+    )
+    lag: int = key(1, "int", "theta_past: lag in samples", lo=1, hi=100000)
+    axis: str = key(
+        "z", "choice", "loop monitored: z (theta_z, thrust) or x (theta_x, thrust_x; planar plant)", choices=("z", "x")
+    )
+    pairing_offset: int = key(
+        1, "int", "aligned: pair each thrust with the theta captured this many periods later", lo=0, hi=1000
+    )
+
+
+@dataclass(kw_only=True)
+class Detector(Table):
+    NAME = "detector"
+    DOC = "The oscillation detector: cov > cov_threshold and theta > theta_threshold."
+    cov_threshold: float = key(0.01, "float", "covariance threshold", "N/s", lo=-1e4, hi=1e4)
+    theta_threshold: float = key(0.01, "float", "theta threshold", "1/s", lo=-100.0, hi=100.0)
+    stop: bool = key(True, "bool", "stop the run at the detection")
+
+
+@dataclass(kw_only=True)
+class Adaptive(Table):
+    NAME = "adaptive"
+    DOC = "The adaptive gain: K = K' (1 + P e_cov), K'(t+T) = K' (1 + I e_cov), e_cov = cov_ref - cov."
+    cov_ref: float = key(0.05, "float", "covariance set point", "N/s", lo=-1e3, hi=1e3)
+    p: float = key(REQUIRED, "float", "P of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
+    i: float = key(REQUIRED, "float", "I of the outer loop (relative to the gain)", "s/N", lo=0.0, hi=1e4)
+    error_clip: float | None = key(
+        None, "float", "clip |cov_ref - cov| to this value", "N/s", lo=0.0, lo_open=True, hi=1e3
+    )
+    error_max: float | None = key(
+        None, "float", "upper bound of cov_ref - cov (= cov_ref: a negative cov counts as 0)", "N/s", lo=-1e3, hi=1e3
+    )
+    gain_min: float = key(0.0, "float", "lower bound of the gain state", "m/s", lo=0.0, hi=_GAIN_MAX)
+    gain_max: float | None = key(
+        None, "float", "upper bound of the gain state", "m/s", lo=0.0, lo_open=True, hi=_GAIN_MAX
+    )
+    feedforward: bool = key(
+        False,
+        "bool",
+        "feed-forward of the descent: the gain state is also multiplied by "
+        "exp(theta_ref T) each period (the loop's current set point)",
+    )
+
+    def problems(self):
+        if self.gain_max is not None and self.gain_min >= self.gain_max:
+            return [("gain_min", f"got {self.gain_min} >= gain_max = {self.gain_max}, expected gain_min < gain_max")]
+        return []
+
+
+@dataclass(kw_only=True)
+class Supervisor(Table):
+    NAME = "supervisor"
+    DOC = "The supervisor of the landing on the edge of oscillation: hover, landing, final landing."
+    landing: bool = key(True, "bool", "land after the hover (false: stop when the hover converges)")
+    landing_method: str = key(
+        "adaptive",
+        "choice",
+        "adaptive: the covariance loop keeps the gain on the edge "
+        "during the descent; exponential: the gain is scheduled "
+        "K_h exp(theta_ref t) from the edge gain K_h of the hover, "
+        "the covariance loop off (Ho, de Croon et al.)",
+        choices=("adaptive", "exponential"),
+    )
+    epsilon: float = key(
+        0.005, "float", "hover converged when |cov_ref - cov| < epsilon", "N/s", lo=0.0, lo_open=True, hi=1e3
+    )
+    start_cov: float | None = key(
+        None, "float", "start the landing when cov >= start_cov instead", "N/s", lo=-1e3, hi=1e3
+    )
+    min_hover_time: float = key(0.0, "float", "do not leave the hover before this time", "s", lo=0.0, hi=MAX_END_TIME)
+    landing_theta_ref: float = key(-0.05, "float", "theta_ref of the landing (-c^2)", "1/s", lo=-100.0, hi=100.0)
+    landing_cov_ref: float | None = key(
+        None, "float", "cov_ref of the landing (default: [adaptive] cov_ref)", "N/s", lo=-1e3, hi=1e3
+    )
+    ramp_time: float = key(0.0, "float", "ramp of the set-point change", "s", lo=0.0, hi=1e4)
+    gain_min: float = key(0.0, "float", "final landing when the gain drops to this value", "m/s", lo=0.0, hi=_GAIN_MAX)
+    landing_i: float | None = key(
+        None, "float", "I of the outer loop during the landing (default: [adaptive] i)", "s/N", lo=0.0, hi=1e4
+    )
+    hold_time: float = key(
+        0.0,
+        "float",
+        "converged only if the mean cov_ref - cov over this time and over "
+        "each of its halves is within epsilon (0: the first sample with "
+        "|cov_ref - cov| < epsilon, the paper's criterion; take two "
+        "oscillation periods)",
+        "s",
+        lo=0.0,
+        hi=1e4,
+    )
+    gain_tolerance: float = key(
+        1e6,
+        "float",
+        "converged only if the gain's range over the hold time is within this fraction of its mean",
+        "1",
+        lo=0.0,
+    )
+    theta_tolerance: float = key(
+        1e6, "float", "converged only if the mean measured theta over the hold time is within this of 0", "1/s", lo=0.0
+    )
+
+
+@dataclass(kw_only=True)
+class Estimators(Table):
+    NAME = "estimators"
+    DOC = (
+        "Height estimators: thrust-based (van Breugel) and gain-based z = a K + b (with [adaptive]; "
+        "only when a calibration or a, b are given)."
+    )
+    thrust: bool = key(True, "bool", "thrust-based height z = u_z / c^4")
+    calibration: str | None = key(
+        None,
+        "path",
+        "gain-based height from a calibration file of `pyco calibrate` "
+        "(relative to the scenario file); a run on another loop than "
+        "the calibration's warns and draws no gain-based height",
+    )
+    gain_a: float | None = key(
+        None,
+        "float",
+        "gain-based height z = a K + b typed in by hand (uncalibrated; with gain_b, instead of calibration): a",
+        "s",
+        lo=-1e3,
+        hi=1e3,
+    )
+    gain_b: float | None = key(None, "float", "gain-based height z = a K + b typed in by hand: b", "m", lo=-1e4, hi=1e4)
+
+    def problems(self):
+        by_hand = [k for k in ("gain_a", "gain_b") if getattr(self, k) is not None]
+        if self.calibration is not None and by_hand:
+            return [
+                (
+                    "calibration",
+                    f"got both calibration and {' and '.join(by_hand)}, expected one of them "
+                    "(a calibration file, or gain_a and gain_b by hand)",
+                )
+            ]
+        if len(by_hand) == 1:
+            other = "gain_b" if by_hand[0] == "gain_a" else "gain_a"
+            return [(by_hand[0], f"got {by_hand[0]} without {other}, expected both (z = gain_a K + gain_b)")]
+        if self.calibration is not None:
+            from ..calibration import CalibrationError, read_calibration
+
+            try:
+                read_calibration(self.calibration)
+            except CalibrationError as exc:
+                return [("calibration", str(exc))]
+        return []

@@ -1,0 +1,213 @@
+"""Typed option specs: the machinery below the scenario schema and the components.
+
+A :class:`Table` is a dataclass whose fields carry a :class:`Spec` (type,
+unit, bounds, description) made with :func:`key`; :func:`check_options` checks
+a component's options against a table and names every problem.  The parts'
+tables are declared in :mod:`pyco.components.options` and the scenario schema
+(:mod:`pyco.scenario.schema`) collects them, so a default or a constraint has
+one definition and the components need nothing from :mod:`pyco.scenario`.
+
+Why dataclasses and a small validator rather than pydantic or msgspec: the
+tables are flat, the checks are a handful of bounds and cross-key rules, and
+the messages must follow the project's one-line format
+(``FILE: [table] key: what was wrong, what is expected``); a hand-written
+validator of 200 lines does that without a dependency that would itself need
+its errors rewritten.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+#: marks a key that has no default
+REQUIRED: Any = dataclasses.MISSING
+
+#: every number in a scenario is at most this large in magnitude unless its key says otherwise
+MAX_MAGNITUDE = 1e6
+#: strings (names, paths) are at most this long
+MAX_STRING = 1000
+#: the finest tick a system may use (integer ticks of 1/N s)
+MAX_TICKS_PER_SECOND = 10**7
+#: the longest simulation: end_time * MAX_TICKS_PER_SECOND stays far below 2**53 (exact float ticks)
+MAX_END_TIME = 1e6
+#: integers such as a covariance window are at most this large
+MAX_INT = 10**6
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Type and constraint of one key.
+
+    ``kind``: ``float``, ``int``, ``bool``, ``choice``, ``str``, ``path``,
+    ``numbers`` (a table name -> number) or ``resolution`` ([width, height]).
+    Bounds: ``lo``/``hi`` (inclusive unless ``lo_open``/``hi_open``).
+    ``optional``: the key may be absent (default ``None``: "not set").
+    """
+
+    kind: str
+    doc: str
+    unit: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple = ()
+    optional: bool = False
+
+    def expected(self) -> str:
+        """What a value must be, in words."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            return "one of " + ", ".join(f'"{c}"' for c in self.choices)
+        if self.kind == "str":
+            return f"a string of at most {MAX_STRING} characters"
+        if self.kind == "path":
+            return "the path of an existing file"
+        if self.kind == "numbers":
+            return "a table of numbers, e.g. {z0 = 10.0}"
+        if self.kind == "resolution":
+            return "[width, height] in pixels, each 16 to 4096"
+        what = "an integer" if self.kind == "int" else "a number"
+        lo, hi = self.lo, self.hi
+        if hi is None:
+            hi = MAX_INT if self.kind == "int" else MAX_MAGNITUDE
+        if lo is None:
+            lo = -hi
+        left = f"> {_fmt(lo)}" if self.lo_open else f">= {_fmt(lo)}"
+        right = f"< {_fmt(hi)}" if self.hi_open else f"<= {_fmt(hi)}"
+        unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
+        return f"{what} {left} and {right}{unit}"
+
+    def check(self, value: Any) -> tuple[Any, str | None]:
+        """``(converted value, None)`` or ``(None, problem)``."""
+        if self.kind == "bool":
+            return (value, None) if isinstance(value, bool) else (None, _got(value))
+        if self.kind == "choice":
+            if isinstance(value, int) and not isinstance(value, bool):
+                value = str(value)
+            return (value, None) if isinstance(value, str) and value in self.choices else (None, _got(value))
+        if self.kind in ("str", "path"):
+            if not isinstance(value, str):
+                return None, _got(value)
+            if len(value) > MAX_STRING:
+                return None, f"got a string of {len(value)} characters"
+            if any(ord(ch) < 32 for ch in value):
+                return None, "got a string with control characters"
+            return value, None
+        if self.kind == "numbers":
+            if not isinstance(value, dict):
+                return None, _got(value)
+            out = {}
+            for k, v in value.items():
+                number = Spec("float", "")
+                conv, problem = number.check(v)
+                if problem:
+                    return None, f"{k}: {problem}"
+                out[str(k)] = conv
+            return out, None
+        if self.kind == "resolution":
+            ok = (
+                isinstance(value, list)
+                and len(value) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 4096 for v in value)
+            )
+            return (list(value), None) if ok else (None, _got(value))
+        if self.kind == "int":
+            if not isinstance(value, int) or isinstance(value, bool):
+                return None, _got(value)
+            conv = value
+        else:
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                return None, _got(value)
+            try:
+                conv = float(value)
+            except OverflowError:
+                return None, "got an integer too large for a number"
+            if not math.isfinite(conv):
+                return None, f"got {value!r}"
+        hi = self.hi if self.hi is not None else (MAX_INT if self.kind == "int" else MAX_MAGNITUDE)
+        lo = self.lo if self.lo is not None else -hi
+        if conv < lo or (self.lo_open and conv == lo) or conv > hi or (self.hi_open and conv == hi):
+            return None, f"got {_short(value)}"
+        return conv, None
+
+
+def _fmt(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:20] + "..." + f" ({len(text)} characters)"
+
+
+def _got(value) -> str:
+    kind = {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "an array",
+        dict: "a table",
+    }.get(type(value), type(value).__name__)
+    if isinstance(value, (bool, int, float)) or (isinstance(value, str) and len(value) <= 40):
+        return f"got {_short(value)}"
+    return f"got {kind}"
+
+
+def key(default, kind, doc, unit="", **spec):
+    """A dataclass field with its :class:`Spec`; ``default=None`` makes the key optional."""
+    s = Spec(kind, doc, unit, optional=default is None, **spec)
+    if isinstance(default, (dict, list)):
+        return field(default_factory=lambda: type(default)(default), metadata={"spec": s})
+    return field(default=default, metadata={"spec": s})
+
+
+class Table:
+    """Base of the table classes: their specs, defaults and cross-key checks."""
+
+    NAME: ClassVar[str] = ""
+    DOC: ClassVar[str] = ""
+
+    @classmethod
+    def specs(cls) -> dict[str, Spec]:
+        return {f.name: f.metadata["spec"] for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+
+    @classmethod
+    def default(cls, name: str):
+        """The default of key ``name`` (``REQUIRED`` when it has none)."""
+        f = {f.name: f for f in dataclasses.fields(cls)}[name]  # type: ignore[arg-type]
+        if f.default is not dataclasses.MISSING:
+            return f.default
+        if f.default_factory is not dataclasses.MISSING:
+            return f.default_factory()
+        return REQUIRED
+
+    def problems(self) -> list[tuple[str, str]]:
+        """Cross-key problems as ``(key, message)``; each table adds its rules."""
+        return []
+
+
+# --- the tables ----------------------------------------------------------------------
+
+
+def check_options(table: type[Table], owner: str, **values) -> None:
+    """Check component options against a table's specs; raise ``ValueError`` naming every problem.
+
+    ``None`` is accepted for optional keys.  Keys that are not in the table are not checked.
+    """
+    specs = table.specs()
+    problems = []
+    for name, value in values.items():
+        spec = specs.get(name)
+        if spec is None or (value is None and spec.optional):
+            continue
+        _, problem = spec.check(value)
+        if problem:
+            problems.append(f"{name}: {problem}, expected {spec.expected()}")
+    if problems:
+        raise ValueError(f"{owner}: " + "; ".join(problems))
