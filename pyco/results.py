@@ -146,7 +146,7 @@ class Result:
     def _last(self, name: str) -> float:
         return float(self.signals.last(self._resolve(name)))
 
-    def _chunks(self, name: str, rows: int = 65536) -> Iterator[np.ndarray]:
+    def _chunks(self, name: str, rows: int = 4096) -> Iterator[np.ndarray]:
         """The values of ``name`` in blocks of ``rows`` (memory flat for a streamed run)."""
         for _, (col,) in self.signals.blocks([self._resolve(name)], rows):
             yield col

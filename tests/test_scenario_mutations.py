@@ -150,7 +150,7 @@ def test_text_mutations_give_one_line_errors_and_exit_2(tmp_path, capsys, key, r
     [
         ("covariance.window=1", r"\[covariance\] window: got 1, expected an integer >= 2"),
         ("plant.parameters.m=0", r"parameters.m: got 0, expected"),
-        ("plant.parameters.z0=0", r"parameters.z0: got 0, expected an initial height > 0 m"),
+        ("plant.parameters.z0=0", r"parameters.z0: got 0, expected >= 0.001 m"),
         ("controller.thrust_min=20", r"thrust_min: got 20.0 >= thrust_max"),
         ("covariance.pairing_offset=-1", r"pairing_offset: got -1, expected an integer >= 0"),
         ("controller.gain=1e308", r"\[controller\] gain: got 1e\+308"),

@@ -1,20 +1,20 @@
 within QuadrotorOF;
 model VelocityQuadrotor "Velocity-commanded vertical quadrotor: the AR drone's onboard vertical velocity loop on the point mass with drag, wind, gusts and propeller efficiency (exported as FMU)"
-  parameter Real m(unit="kg") = 0.42 "Mass of the quadrotor (Parrot AR drone 2.0 with indoor hull)";
+  parameter Real m(unit="kg", min=1e-3) = 0.42 "Mass of the quadrotor (Parrot AR drone 2.0 with indoor hull; at least a gram: the dynamics divide by it)";
   parameter Real g(unit="m/s2") = 9.81 "Gravitational acceleration";
-  parameter Real rho(unit="kg/m3") = 1.204 "Air density";
-  parameter Real C_D(unit="1") = 0.25 "Drag coefficient";
-  parameter Real A(unit="m2") = 0.25 "Reference area for drag";
+  parameter Real rho(unit="kg/m3", min=0) = 1.204 "Air density";
+  parameter Real C_D(unit="1", min=0) = 0.25 "Drag coefficient";
+  parameter Real A(unit="m2", min=0) = 0.25 "Reference area for drag";
   parameter Real wind_mean(unit="m/s") = 0 "Mean vertical wind velocity, up positive";
   parameter Real gust_amplitude(unit="m/s") = 0 "Amplitude W of the vertical gust W sin(a t)";
   parameter Real gust_frequency(unit="rad/s") = 1 "Angular frequency a of the vertical gust";
   parameter Real efficiency_slope(unit="s/m") = 0 "Propeller efficiency slope b";
   parameter Real efficiency_offset(unit="N.s/m") = 0 "Propeller efficiency offset c";
-  parameter Real tau(unit="s") = 0.3 "Time constant of the onboard vertical velocity loop, tau dvz/dt = vz_cmd - vz (an assumption, see the documentation)";
-  parameter Real vz_cmd_max(unit="m/s") = 0.75 "Saturation of the vertical velocity command, |vz_cmd| <= vz_cmd_max (the paper's 0.75 m/s)";
+  parameter Real tau(unit="s", min=1e-3) = 0.3 "Time constant of the onboard vertical velocity loop, tau dvz/dt = vz_cmd - vz (an assumption, see the documentation)";
+  parameter Real vz_cmd_max(unit="m/s", min=0) = 0.75 "Saturation of the vertical velocity command, |vz_cmd| <= vz_cmd_max (the paper's 0.75 m/s)";
   parameter Real thrust_min(unit="N") = 0 "Smallest rotor thrust (the rotors do not reverse)";
   parameter Real thrust_max(unit="N") = 8.2 "Largest rotor thrust (about twice the weight m g of the default mass)";
-  parameter Real z0(unit="m") = 3.5 "Initial height";
+  parameter Real z0(unit="m", min=1e-3) = 3.5 "Initial height (above the ground: there is no ground model, and theta = v/z needs z > 0)";
   parameter Real vz0(unit="m/s") = 0 "Initial vertical velocity";
   input Real vz_cmd(unit="m/s") "Commanded vertical velocity v_z' (the efference copy), up positive";
   output Real z(unit="m") "Height above the ground, up positive";

@@ -1,6 +1,6 @@
 within QuadrotorOF;
 model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag, wind, gusts and propeller efficiency (exported as FMU)"
-  parameter Real m(unit="kg", min=0) = 1 "Mass of the quadrotor";
+  parameter Real m(unit="kg", min=1e-3) = 1 "Mass of the quadrotor (at least a gram: the dynamics divide by it)";
   parameter Real g(unit="m/s2") = 9.81 "Gravitational acceleration";
   parameter Real rho(unit="kg/m3", min=0) = 1.204 "Air density";
   parameter Real C_D(unit="1", min=0) = 0.25 "Drag coefficient";
@@ -10,7 +10,7 @@ model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag,
   parameter Real gust_frequency(unit="rad/s") = 1 "Angular frequency a of the vertical gust";
   parameter Real efficiency_slope(unit="s/m") = 0 "Propeller efficiency slope b";
   parameter Real efficiency_offset(unit="N.s/m") = 0 "Propeller efficiency offset c";
-  parameter Real z0(unit="m") = 10 "Initial height";
+  parameter Real z0(unit="m", min=1e-3) = 10 "Initial height (above the ground: there is no ground model, and theta = v/z needs z > 0)";
   parameter Real vz0(unit="m/s") = 0 "Initial vertical velocity";
   input Real thrust(unit="N") "Commanded upward thrust u_z' (the efference copy)";
   output Real z(unit="m") "Height above the ground, up positive";

@@ -2,10 +2,20 @@
 
 Each loop knows the schedule, the plant and the observers' hooks (see
 :mod:`pyco.master.observers`) and nothing else: no names are looked up, nothing
-is built, and nothing is recorded except through ``sampled``.  Both return the
+is built, and nothing is recorded except through ``sampled``.  All return the
 stop reason; a :class:`~pyco.errors.SimulationError` (an FMU status above
 warning, a component returning the wrong number of values, NaN or inf in any
 signal) propagates to the caller with its time, component and signal.
+
+* :func:`run_table` -- ``exchange = "pyco"`` through the schedule's event table
+  (the events known in advance: no search for the next one, only the parts due
+  fire, only the delay lines due release);
+* :func:`run_pyco` -- the same semantics finding each next event as it goes (a
+  system whose event table would be too long);
+* :func:`run_jacobi` -- ``exchange = "jacobi"``.
+
+A finiteness check costs one ``sum``: a sum of finite values that is not
+finite (an overflow) sends the values to :func:`_not_finite`, which checks each.
 """
 
 from __future__ import annotations
@@ -32,7 +42,7 @@ def _getter(slots, defaults=None):
 
 
 def _not_finite(values, lo, hi, names, t, component) -> None:
-    """Raise for the first NaN or inf in ``values[lo:hi]`` (the loops call it only when the sum is not finite)."""
+    """Raise for the first NaN or inf in ``values[lo:hi]``."""
     for i in range(lo, hi):
         v = values[i]
         if not (v - v == 0.0):  # false for nan and +-inf
@@ -41,12 +51,12 @@ def _not_finite(values, lo, hi, names, t, component) -> None:
             )
 
 
-def _wrong_length(f: Fire, out, t) -> SimulationError:
-    c = f.comp
-    return SimulationError(f"{c.name}.step returned {len(out)} values for {f.n} outputs", time=t, component=c.name)
+def _wrong_length(comp, n: int, out, t) -> SimulationError:
+    return SimulationError(f"{comp.name}.step returned {len(out)} values for {n} outputs", time=t, component=comp.name)
 
 
 def _prepare(schedule: Schedule):
+    """Reset the firings and delay lines; return the plant-input getter."""
     for f in schedule.fires:
         f.next_tick = f.first_tick
         f.get = _getter(f.inputs)
@@ -55,72 +65,40 @@ def _prepare(schedule: Schedule):
     return _getter(schedule.plant_inputs, schedule.plant_defaults)
 
 
-def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
-    """Event-driven exchange (``"pyco"``): the plant stepped from event to event."""
-    N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
-    fires, lines = schedule.fires, schedule.lines
-    plant_u = _prepare(schedule)
+def _advance_of(plant):
+    """``advance(u, t, h) -> outputs at t + h``: the plant's own, or set, step and get."""
+    advance = getattr(plant, "advance", None)
+    if advance is not None:
+        return advance
     set_inputs, do_step, get_outputs = plant.set_inputs, plant.do_step, plant.get_outputs
-    stop_reason = None
-    tick = 0
-    values[:n_plant] = get_outputs(0.0)
-    s = sum(values[:n_plant])
+
+    def advance_by_parts(u, t, h):
+        set_inputs(u, t)
+        do_step(t, h)
+        return get_outputs(t + h)
+
+    return advance_by_parts
+
+
+def _read_plant(values, y, n_plant, names, t) -> None:
+    values[:n_plant] = y
+    s = sum(y)
     if s - s != 0.0:
-        _not_finite(values, 0, n_plant, names, 0.0, PLANT)
-    while True:
-        t = tick / N
-        for line in lines:  # 1. release the delayed values due now
-            q = line.queue
-            while q and q[0][0] <= tick:
-                values[line.slot] = q.popleft()[1]
-        for f in fires:  # 2. fire the due components in dependency order
-            if f.next_tick != tick:
-                continue
-            out = f.step(t, f.get(values))
-            if len(out) != f.n:
-                raise _wrong_length(f, out, t)
-            values[f.base : f.end] = out
-            s = sum(out)
-            if s - s != 0.0:
-                _not_finite(values, f.base, f.end, names, t, f.comp.name)
-            for k, delayed in f.delayed:
-                v = out[k]
-                for line in delayed:
-                    line.queue.append((tick + line.ticks, v))
-                    if tick == 0:  # the source's value at t = 0 until the first release
-                        values[line.slot] = v
-            f.next_tick = tick + f.period
-            if f.comp.stop_request and stop_reason is None:
-                stop_reason = f.comp.stop_request
-        set_inputs(plant_u(values), t)  # 3. hold the plant inputs until the next event
-        for fn in sampled:
-            fn(tick, values)
-        if stop_reason is not None:
-            return stop_reason
-        if tick >= end_tick:
-            return "end_time"
-        nxt = end_tick  # 4. step the plant exactly to the next event
-        for f in fires:
-            if f.next_tick < nxt:
-                nxt = f.next_tick
-        for line in lines:
-            if line.queue and line.queue[0][0] < nxt:
-                nxt = line.queue[0][0]
-        do_step(t, (nxt - tick) / N)
-        tick = nxt
-        t = tick / N
-        values[:n_plant] = get_outputs(t)
-        s = sum(values[:n_plant])
-        if s - s != 0.0:
-            _not_finite(values, 0, n_plant, names, t, PLANT)
-        for fn in stepped:
-            reason = fn(tick, values)
-            if reason is not None:
-                for fn2 in sampled:
-                    fn2(tick, values)
-                return reason
+        _not_finite(values, 0, n_plant, names, t, PLANT)
 
 
+def _stop_after_step(stepped, sampled, tick, values) -> str | None:
+    """The first stop reason of the ``stepped`` hooks; its state is recorded as a last row."""
+    for fn in stepped:
+        reason = fn(tick, values)
+        if reason is not None:
+            for record in sampled:
+                record(tick, values)
+            return reason
+    return None
+
+
+# --------------------------------------------------------------------------- the table loop
 def _fast_events(table) -> tuple[list, list]:
     """Per event: the firings as plain tuples and the releases as ``(slot, popleft)``.
 
@@ -147,107 +125,155 @@ def _fast_events(table) -> tuple[list, list]:
     return fires, releases
 
 
-def _first_event(fires, values, names, lines) -> str | None:
-    """Tick 0 of the table loop: a delayed receiver sees its source's t = 0 value at once."""
-    stop_reason = None
-    slot_of = {id(line.queue): line.slot for line in lines}
+def _fire_event(fires, values, t, names) -> str | None:
+    """Fire the components due at an event, in dependency order; the first stop request."""
+    stop = None
     for step, get, n, base, end, delayed, comp in fires:
-        out = step(0.0, get(values))
+        out = step(t, get(values))
         if len(out) != n:
-            raise SimulationError(
-                f"{comp.name}.step returned {len(out)} values for {n} outputs", time=0.0, component=comp.name
-            )
+            raise _wrong_length(comp, n, out, t)
         values[base:end] = out
         s = sum(out)
         if s - s != 0.0:
-            _not_finite(values, base, end, names, 0.0, comp.name)
+            _not_finite(values, base, end, names, t, comp.name)
         for k, appends in delayed:
+            v = out[k]
             for append in appends:
-                append(out[k])
-                values[slot_of[id(append.__self__)]] = out[k]
-        if comp.stop_request and stop_reason is None:
-            stop_reason = comp.stop_request
-    return stop_reason
+                append(v)
+        if comp.stop_request and stop is None:
+            stop = comp.stop_request
+    return stop
+
+
+def _first_event(fires, values, names, lines) -> str | None:
+    """Tick 0 of the table loop: a delayed receiver sees its source's t = 0 value as soon as the source fires."""
+    slot_of = {id(line.queue): line.slot for line in lines}
+    stop = None
+    for fire in fires:
+        request = _fire_event((fire,), values, 0.0, names)
+        stop = request if stop is None else stop
+        for _, appends in fire[5]:
+            for append in appends:
+                queue = append.__self__
+                values[slot_of[id(queue)]] = queue[-1]
+    return stop
 
 
 def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
-    """Event-driven exchange (``"pyco"``) through the schedule's event table (same semantics as :func:`run_pyco`).
-
-    The events come from the table (no search for the next one); at each, only
-    the components due fire and only the delay lines due release.
-    """
+    """Event-driven exchange (``"pyco"``) through the schedule's event table (the semantics of :func:`run_pyco`)."""
     N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
     table = schedule.table
     assert table is not None
     plant_u = _prepare(schedule)
     ev_ticks, n_all, n_prefix, length = table.ticks, len(table.ticks), table.n_prefix, table.length
     ev_fires, ev_releases = _fast_events(table)
-    set_inputs, do_step, get_outputs = plant.set_inputs, plant.do_step, plant.get_outputs
-    values[:n_plant] = get_outputs(0.0)
-    s = sum(values[:n_plant])
-    if s - s != 0.0:
-        _not_finite(values, 0, n_plant, names, 0.0, PLANT)
+    advance = _advance_of(plant)
+    _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
     stop_reason = _first_event(ev_fires[0], values, names, schedule.lines)
-    advance = getattr(plant, "advance", None)
     tick = j = shift = 0
     t = 0.0
     while True:
-        for fn in sampled:
-            fn(tick, values)
+        for record in sampled:
+            record(tick, values)
         if stop_reason is not None:
             return stop_reason
         if tick >= end_tick:
             return "end_time"
-        j += 1  # 4. step the plant exactly to the next event
+        j += 1  # the next event; the plant steps exactly to it with the inputs held
         if j == n_all:
             j, shift = n_prefix, shift + length
-        nxt = ev_ticks[j] + shift
-        fires, releases = ev_fires[j], ev_releases[j]
+        nxt, fires, releases = ev_ticks[j] + shift, ev_fires[j], ev_releases[j]
         if nxt >= end_tick:
-            if nxt > end_tick:
-                fires = releases = ()
-            nxt = end_tick
-        # 3. the plant inputs held from this event to the next
-        if advance is not None:
-            y = advance(plant_u(values), t, (nxt - tick) / N)
-            tick = nxt
-            t = tick / N
-        else:
-            set_inputs(plant_u(values), t)
-            do_step(t, (nxt - tick) / N)
-            tick = nxt
-            t = tick / N
-            y = get_outputs(t)
+            nxt, fires, releases = (nxt, fires, releases) if nxt == end_tick else (end_tick, (), ())
+        y = advance(plant_u(values), t, (nxt - tick) / N)
+        tick = nxt
+        t = tick / N
         values[:n_plant] = y
         s = sum(y)
         if s - s != 0.0:
             _not_finite(values, 0, n_plant, names, t, PLANT)
-        for fn in stepped:
-            reason = fn(tick, values)
-            if reason is not None:
-                for fn2 in sampled:
-                    fn2(tick, values)
-                return reason
-        for slot, popleft in releases:  # 1. release the delayed values due now
+        if stepped and (reason := _stop_after_step(stepped, sampled, tick, values)) is not None:
+            return reason
+        for slot, popleft in releases:  # the delayed values due now
             values[slot] = popleft()
-        for step, get, n, base, end, delayed, comp in fires:  # 2. fire the due components in dependency order
-            out = step(t, get(values))
-            if len(out) != n:
-                raise SimulationError(
-                    f"{comp.name}.step returned {len(out)} values for {n} outputs", time=t, component=comp.name
-                )
-            values[base:end] = out
-            s = sum(out)
-            if s - s != 0.0:
-                _not_finite(values, base, end, names, t, comp.name)
-            for k, appends in delayed:
-                v = out[k]
-                for append in appends:
-                    append(v)
-            if comp.stop_request and stop_reason is None:
-                stop_reason = comp.stop_request
+        if fires:
+            stop_reason = _fire_event(fires, values, t, names)
 
 
+# --------------------------------------------------------------------------- the search loop
+def _release_due(lines, values, tick) -> None:
+    for line in lines:
+        q = line.queue
+        while q and q[0][0] <= tick:
+            values[line.slot] = q.popleft()[1]
+
+
+def _fire_due(fires: list[Fire], values, tick, t, names) -> str | None:
+    """Fire the components due at ``tick`` in dependency order; the first stop request."""
+    stop = None
+    for f in fires:
+        if f.next_tick != tick:
+            continue
+        out = f.step(t, f.get(values))
+        if len(out) != f.n:
+            raise _wrong_length(f.comp, f.n, out, t)
+        values[f.base : f.end] = out
+        s = sum(out)
+        if s - s != 0.0:
+            _not_finite(values, f.base, f.end, names, t, f.comp.name)
+        for k, delayed in f.delayed:
+            for line in delayed:
+                line.queue.append((tick + line.ticks, out[k]))
+                if tick == 0:  # the source's value at t = 0 until the first release
+                    values[line.slot] = out[k]
+        f.next_tick = tick + f.period
+        if f.comp.stop_request and stop is None:
+            stop = f.comp.stop_request
+    return stop
+
+
+def _next_event(fires, lines, end_tick) -> int:
+    nxt = end_tick
+    for f in fires:
+        nxt = min(nxt, f.next_tick)
+    for line in lines:
+        if line.queue:
+            nxt = min(nxt, line.queue[0][0])
+    return nxt
+
+
+def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
+    """Event-driven exchange (``"pyco"``): the plant stepped from event to event, each found as the loop goes.
+
+    At an event: the delayed values due are released, the due components fire
+    in dependency order, the row is recorded; the plant then steps to the next
+    event (a firing, a release or the end) with its inputs held.
+    """
+    N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
+    fires, lines = schedule.fires, schedule.lines
+    plant_u = _prepare(schedule)
+    advance = _advance_of(plant)
+    _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
+    tick = 0
+    while True:
+        t = tick / N
+        _release_due(lines, values, tick)
+        stop_reason = _fire_due(fires, values, tick, t, names)
+        for record in sampled:
+            record(tick, values)
+        if stop_reason is not None:
+            return stop_reason
+        if tick >= end_tick:
+            return "end_time"
+        nxt = _next_event(fires, lines, end_tick)
+        y = advance(plant_u(values), t, (nxt - tick) / N)
+        tick = nxt
+        _read_plant(values, y, n_plant, names, tick / N)
+        if stepped and (reason := _stop_after_step(stepped, sampled, tick, values)) is not None:
+            return reason
+
+
+# --------------------------------------------------------------------------- Jacobi
 def _fire_jacobi(due: list[Fire], values: list, t: float, names) -> str | None:
     """Fire ``due`` from the same values (all inputs read before any output is written)."""
     inputs = [f.get(values) for f in due]
@@ -255,7 +281,7 @@ def _fire_jacobi(due: list[Fire], values: list, t: float, names) -> str | None:
     stop = None
     for f, out in zip(due, outs, strict=True):
         if len(out) != f.n:
-            raise _wrong_length(f, out, t)
+            raise _wrong_length(f.comp, f.n, out, t)
         values[f.base : f.end] = out
         s = sum(out)
         if s - s != 0.0:
@@ -267,45 +293,44 @@ def _fire_jacobi(due: list[Fire], values: list, t: float, names) -> str | None:
 
 
 def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
-    """Fixed-step Jacobi exchange (``"jacobi"``): every part steps from the same communication point."""
+    """Fixed-step Jacobi exchange (``"jacobi"``): every part steps from the same communication point.
+
+    At tick k the values are those of the communication point t_k (the plant's
+    state after its step to t_k, the parts' outputs of their firings before k,
+    the delayed slots the source's value at t_k - d); the row is recorded, the
+    plant's inputs are set from them, the due parts fire from them, and the
+    plant steps one tick.
+    """
     N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
     fires, lines = schedule.fires, schedule.lines
     plant_u = _prepare(schedule)
+    advance = _advance_of(plant)
     for line in lines:  # the source's communication-point values t_k - d .. t_k
         line.queue = deque(maxlen=line.ticks + 1)
-    h = 1.0 / N
-    stop_reason = None
+    _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
     tick = 0
-    values[:n_plant] = plant.get_outputs(0.0)
-    s = sum(values[:n_plant])
-    if s - s != 0.0:
-        _not_finite(values, 0, n_plant, names, 0.0, PLANT)
     while True:
         t = tick / N
         for line in lines:
             line.queue.append(values[line.source])
             values[line.slot] = line.queue[0]
-        for fn in sampled:
-            fn(tick, values)
-        if stop_reason is not None:
-            return stop_reason
+        for record in sampled:
+            record(tick, values)
         if tick >= end_tick:
             return "end_time"
-        plant.set_inputs(plant_u(values), t)
+        u = plant_u(values)
         due = [f for f in fires if f.next_tick == tick]
-        if due:
-            stop_reason = _fire_jacobi(due, values, t, names)
-            if stop_reason is not None:
-                return stop_reason
-        plant.do_step(t, h)
+        if due and (stop := _fire_jacobi(due, values, t, names)) is not None:
+            return stop
+        y = advance(u, t, 1.0 / N)
         tick += 1
-        t = tick / N
-        values[:n_plant] = plant.get_outputs(t)
-        s = sum(values[:n_plant])
-        if s - s != 0.0:
-            _not_finite(values, 0, n_plant, names, t, PLANT)
+        _read_plant(values, y, n_plant, names, tick / N)
         for fn in stepped:
             reason = fn(tick, values)
             if reason is not None:
-                stop_reason = reason
-                break
+                for line in lines:
+                    line.queue.append(values[line.source])
+                    values[line.slot] = line.queue[0]
+                for record in sampled:
+                    record(tick, values)
+                return reason

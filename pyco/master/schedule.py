@@ -106,19 +106,21 @@ class Schedule:
         if len(self.initial) != n or len(set(self.names)) != n:
             raise SystemBuildError("schedule: slot names and initial values do not match")
         for f in self.fires:
-            if f.period <= 0 or f.first_tick < 0 or not all(0 <= i < n for i in f.inputs):
-                raise SystemBuildError(f"schedule: {f.comp.name} has a bad period, offset or input slot")
-            if not self.n_plant <= f.base <= f.end <= n:
-                raise SystemBuildError(f"schedule: {f.comp.name} writes outside its outputs")
+            self._check_fire(f, n)
         for line in self.lines:
             if line.ticks <= 0 or not (0 <= line.source < n and 0 <= line.slot < n):
                 raise SystemBuildError(f"schedule: delay line {line.target} is out of place")
-        for j in self.plant_inputs:
-            if j is not None and not 0 <= j < n:
-                raise SystemBuildError("schedule: a plant input reads outside the slots")
+        if not all(j is None or 0 <= j < n for j in self.plant_inputs):
+            raise SystemBuildError("schedule: a plant input reads outside the slots")
         for i, _, reason in self.stops:
             if not 0 <= i < self.n_plant:
                 raise SystemBuildError(f"schedule: stop {reason!r} does not read a plant output")
+
+    def _check_fire(self, f: Fire, n: int) -> None:
+        if f.period <= 0 or f.first_tick < 0 or not all(0 <= i < n for i in f.inputs):
+            raise SystemBuildError(f"schedule: {f.comp.name} has a bad period, offset or input slot")
+        if not self.n_plant <= f.base <= f.end <= n:
+            raise SystemBuildError(f"schedule: {f.comp.name} writes outside its outputs")
 
     def describe(self) -> str:
         """The schedule in words: slots, firings, delay lines, plant inputs, stops."""
@@ -160,23 +162,27 @@ class EventTable:
     length: int
 
 
-def event_table(fires: Sequence[Fire], lines: Sequence[DelayLine], limit: int = MAX_TABLE_EVENTS) -> EventTable | None:
-    """The :class:`EventTable` of a schedule, or None when it would have more than ``limit`` events."""
+def _progressions(fires: Sequence[Fire], lines: Sequence[DelayLine]) -> list[tuple[int, int, object]]:
+    """``(first tick, period, who)``: each firing, and each delay line's releases (its source's period)."""
     source = {id(line): f for f in fires for _, ls in f.delayed for line in ls}
-    progs = [(f.first_tick, f.period) for f in fires]
-    progs += [(source[id(line)].first_tick + line.ticks, source[id(line)].period) for line in lines]
-    start = max([a for a, _ in progs], default=0)
-    length = math.lcm(*[p for _, p in progs]) if progs else 1
-    if sum((start + length - a) // p + 1 for a, p in progs) > 4 * limit:
-        return None
-    due: dict[int, tuple[list, list]] = {0: ([], [])}
-    for f in fires:
-        for t in range(f.first_tick, start + length, f.period):
-            due.setdefault(t, ([], []))[0].append(f)
+    progs: list[tuple[int, int, object]] = [(f.first_tick, f.period, f) for f in fires]
     for line in lines:
         f = source[id(line)]
-        for t in range(f.first_tick + line.ticks, start + length, f.period):
-            due.setdefault(t, ([], []))[1].append(line)
+        progs.append((f.first_tick + line.ticks, f.period, line))
+    return progs
+
+
+def event_table(fires: Sequence[Fire], lines: Sequence[DelayLine], limit: int = MAX_TABLE_EVENTS) -> EventTable | None:
+    """The :class:`EventTable` of a schedule, or None when it would have more than ``limit`` events."""
+    progs = _progressions(fires, lines)
+    start = max([a for a, _, _ in progs], default=0)
+    length = math.lcm(*[p for _, p, _ in progs]) if progs else 1
+    if sum((start + length - a) // p + 1 for a, p, _ in progs) > 4 * limit:
+        return None
+    due: dict[int, tuple[list, list]] = {0: ([], [])}
+    for first, period, who in progs:  # firings first (in firing order), then lines: the loop's order
+        for t in range(first, start + length, period):
+            due.setdefault(t, ([], []))[0 if isinstance(who, Fire) else 1].append(who)
     if len(due) > limit:
         return None
     ticks = sorted(due)

@@ -200,9 +200,8 @@ class System:
             raise SystemBuildError(f"ticks_per_second must be a positive integer, got {ticks_per_second!r}")
         return ticks_per_second, check_all(times, ticks_per_second)
 
-    def _firing_order(self) -> list[Component]:
-        """Topological order of the zero-delay graph; delayed edges are honoured
-        where they do not conflict (so receivers see a source's t = 0 value)."""
+    def _dependencies(self) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
+        """``(hard, soft)``: component -> the components it reads without delay / with a delay."""
         hard: dict[str, set[str]] = {c.name: set() for c in self.components}
         soft: dict[str, set[str]] = {c.name: set() for c in self.components}
         for con in self.connections:
@@ -213,6 +212,12 @@ class System:
             if tc == sc:
                 raise SystemBuildError(f"algebraic loop: {con.source} -> {con.target} without delay")
             (soft if con.delay > 0 else hard)[tc].add(sc)
+        return hard, soft
+
+    def _firing_order(self) -> list[Component]:
+        """Topological order of the zero-delay graph; delayed edges are honoured
+        where they do not conflict (so receivers see a source's t = 0 value)."""
+        hard, soft = self._dependencies()
         done: list[str] = []
         remaining = [c.name for c in self.components]
         while remaining:

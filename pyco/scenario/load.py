@@ -184,6 +184,21 @@ def apply_overrides(raw: dict, overrides) -> dict:
     return raw
 
 
+def _check_value(spec, value, base_dir) -> tuple[Any, str | None]:
+    """``(converted value, None)`` or ``(None, problem)``; a path is resolved and must exist."""
+    conv, problem = spec.check(value)
+    if problem:
+        return None, f"{problem}, expected {spec.expected()}"
+    if spec.kind == "path":
+        p = Path(conv)
+        if not p.is_absolute() and base_dir is not None:
+            p = base_dir / p
+        if not p.is_file():
+            return None, f"file not found: {p}, expected {spec.expected()}"
+        conv = str(p)
+    return conv, None
+
+
 def _check_table(cls, content, path, problems: list, base_dir) -> Any:
     name = cls.NAME
     specs = cls.specs()
@@ -193,18 +208,10 @@ def _check_table(cls, content, path, problems: list, base_dir) -> Any:
         if spec is None:
             problems.append(f"{_where(path, name, key)}: unknown key, expected one of {', '.join(specs)}")
             continue
-        conv, problem = spec.check(value)
+        conv, problem = _check_value(spec, value, base_dir)
         if problem:
-            problems.append(f"{_where(path, name, key)}: {problem}, expected {spec.expected()}")
+            problems.append(f"{_where(path, name, key)}: {problem}")
             continue
-        if spec.kind == "path":
-            p = Path(conv)
-            if not p.is_absolute() and base_dir is not None:
-                p = base_dir / p
-            if not p.is_file():
-                problems.append(f"{_where(path, name, key)}: file not found: {p}, expected {spec.expected()}")
-                continue
-            conv = str(p)
         values[key] = conv
     missing = [k for k in specs if k not in values and cls.default(k) is S.REQUIRED]
     for k in missing:
@@ -218,42 +225,47 @@ def _check_table(cls, content, path, problems: list, base_dir) -> Any:
     return table
 
 
-def validate(raw: dict, path=None, overrides=()) -> Scenario:
-    """Check ``raw`` against the schema; raise one :class:`ScenarioError` listing every problem."""
-    base_dir = Path(path).resolve().parent if path else None
-    problems: list[str] = []
+def _read_tables(raw: dict, path, problems: list, base_dir) -> dict:
+    """Every table of ``raw`` checked against the schema (problems collected)."""
     tables = {}
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{path or '<scenario>'}: expected a TOML document of tables")
-    if _depth(raw) > MAX_NESTING:
-        raise ScenarioError(f"{path or '<scenario>'}: arrays or tables nested deeper than {MAX_NESTING} levels")
     for name, content in raw.items():
-        if name in S.EXTRA_TABLES:
-            if not isinstance(content, dict):
-                problems.append(f"{_where(path, name)}: got {type(content).__name__}, expected a table")
-            continue
-        cls = S.TABLES.get(name)
-        if cls is None:
+        known = name in S.TABLES or name in S.EXTRA_TABLES
+        if not known:
             problems.append(
                 f"{_where(path, name)}: unknown table, expected one of "
                 f"{', '.join(list(S.TABLES) + list(S.EXTRA_TABLES))}"
             )
-            continue
-        if not isinstance(content, dict):
+        elif not isinstance(content, dict):
             problems.append(f"{_where(path, name)}: got {type(content).__name__}, expected a table")
-            continue
-        table = _check_table(cls, content, path, problems, base_dir)
-        if table is not None:
-            tables[name] = table
+        elif name in S.TABLES:
+            table = _check_table(S.TABLES[name], content, path, problems, base_dir)
+            if table is not None:
+                tables[name] = table
     for name in S.ALWAYS_TABLES:
         if name not in raw:
             tables[name] = S.TABLES[name]()
-    for name in S.REQUIRED_TABLES:
-        if name not in raw:
-            problems.append(f"{_where(path, name)}: missing, expected a [{name}] table")
+    return tables
+
+
+def _presence_problems(raw: dict, path) -> list[str]:
+    """Required tables that are missing, and tables without the table they need."""
+    out = [f"{_where(path, name)}: missing, expected a [{name}] table" for name in S.REQUIRED_TABLES if name not in raw]
     for dependent, needs in S.NEEDS.items():
         if dependent in raw and needs not in raw:
-            problems.append(f"{_where(path, dependent)}: needs a [{needs}] table")
+            out.append(f"{_where(path, dependent)}: needs a [{needs}] table")
+    return out
+
+
+def validate(raw: dict, path=None, overrides=()) -> Scenario:
+    """Check ``raw`` against the schema; raise one :class:`ScenarioError` listing every problem."""
+    base_dir = Path(path).resolve().parent if path else None
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path or '<scenario>'}: expected a TOML document of tables")
+    if _depth(raw) > MAX_NESTING:
+        raise ScenarioError(f"{path or '<scenario>'}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    problems: list[str] = []
+    tables = _read_tables(raw, path, problems, base_dir)
+    problems += _presence_problems(raw, path)
     if not problems:
         problems += _cross_checks(tables, path)
     if problems:
@@ -329,45 +341,35 @@ def effective_loop(scn: Scenario) -> dict:
 
 
 def check_plant(scn: Scenario, fmu: Path) -> None:
-    """Check ``[plant] parameters`` against the FMU's parameters, their bounds and the physics."""
+    """Check ``[plant] parameters`` against the FMU's parameters and their bounds.
+
+    The bounds of the physics (a mass of at least a gram, an initial height
+    above the ground, a density, drag coefficient and area >= 0, ...) are the
+    ``min``/``max`` of the Modelica model (modelica/), read from the FMU.
+    """
     try:
         params = fmu_parameters(fmu)
     except PycoError as exc:
         raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
     problems = []
-    values = {name: _start(v) for name, v in params.items()}
     for name, value in scn.plant.parameters.items():
         where = _where(scn.path, "plant", f"parameters.{name}")
         var = params.get(name)
         if var is None:
             problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {', '.join(params)}")
-            continue
-        lo, hi = _bound(var.min), _bound(var.max)
-        if lo is not None and value < lo or hi is not None and value > hi:
-            rng = (
-                f"{'' if lo is None else f'>= {lo:g}'}{' and ' if lo is not None and hi is not None else ''}"
-                f"{'' if hi is None else f'<= {hi:g}'}"
-            )
-            problems.append(f"{where}: got {value:g}, expected {rng} {var.unit or ''}".rstrip())
-            continue
-        values[name] = value
-    for name, rule, ok in _PHYSICS:
-        if name in values and values[name] is not None and not ok(values[name]):
-            given = name in scn.plant.parameters
-            where = _where(scn.path, "plant", f"parameters.{name}")
-            problems.append(f"{where}: got {values[name]:g}{'' if given else ' (the FMU default)'}, expected {rule}")
+        elif (expected := _out_of_bounds(value, var)) is not None:
+            problems.append(f"{where}: got {value:g}, expected {expected}")
     if problems:
         raise ScenarioError("\n".join(problems))
 
 
-#: rules of the physics that the master's components rely on (whatever the FMU declares)
-_PHYSICS = (
-    ("m", "a mass > 0 kg", lambda v: v > 0),
-    ("z0", "an initial height > 0 m (theta = v/z is undefined on the ground)", lambda v: v > 0),
-    ("rho", "an air density >= 0 kg/m3", lambda v: v >= 0),
-    ("C_D", "a drag coefficient >= 0", lambda v: v >= 0),
-    ("A", "an area >= 0 m2", lambda v: v >= 0),
-)
+def _out_of_bounds(value: float, var) -> str | None:
+    """What ``value`` must be, in words, if it is outside the variable's ``min``/``max``; else None."""
+    lo, hi = _bound(var.min), _bound(var.max)
+    if not (lo is not None and value < lo or hi is not None and value > hi):
+        return None
+    rng = " and ".join(t for t in (lo is not None and f">= {lo:g}", hi is not None and f"<= {hi:g}") if t)
+    return f"{rng} {var.unit or ''}".rstrip()
 
 
 def _bound(x):

@@ -64,6 +64,12 @@ def wire(b: Board) -> None:
                 "flow_valid": "observer.valid",
             }
         )
+    _wire_measurement(b)
+
+
+def _wire_measurement(b: Board) -> None:
+    """The loops' measurements: the observer's theta, or the low-pass filter's output."""
+    ob = b.scn.observer
     b.measurement = "observer.theta_z"
     b.measurement_x = "observer.theta_x"
     if ob.filter_tau > 0:
