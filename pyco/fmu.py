@@ -1,4 +1,13 @@
-"""Loading and stepping plant FMUs (FMI 2.0 and 3.0 Co-Simulation) through FMPy.
+"""Loading and stepping plant FMUs (FMI 2.0 and 3.0) through FMPy.
+
+:class:`FmuSession` is one instance of an FMU and the only place pyco makes one
+(the master's plant and the analyses' Model Exchange evaluations alike): a
+context manager that unzips, loads, instantiates, sets parameters and
+initializes, refuses a second start, and on close terminates, frees and removes
+the unzipped folder -- on every path, reporting what failed.  FMPy changes the
+process's working folder while it loads a binary; sessions hold a lock around
+that moment, so threads of one process (Dask workers) load FMUs one at a time
+and get their working folder back (pyco itself only uses absolute paths there).
 
 :class:`FmuPlant` is the master's view of a plant: named inputs and outputs,
 ``set_inputs`` / ``do_step`` / ``get_outputs``.  The hot path calls the FMU's C
@@ -14,6 +23,7 @@ import errno
 import os
 import shutil
 import tempfile
+import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -67,6 +77,166 @@ def unzip_fmu(path: str | os.PathLike) -> str:
     return tmp
 
 
+#: held while FMPy loads a binary (it changes the process's working folder meanwhile)
+_LOAD_LOCK = threading.Lock()
+#: the FMPy classes of a session: (FMI major version, interface) -> (module, class)
+_CLASSES = {
+    ("2", "CoSimulation"): ("fmpy.fmi2", "FMU2Slave"),
+    ("2", "ModelExchange"): ("fmpy.fmi2", "FMU2Model"),
+    ("3", "CoSimulation"): ("fmpy.fmi3", "FMU3Slave"),
+}
+
+
+class FmuSession:
+    """One instance of an FMU: a context manager (``with FmuSession(...) as s: s.fmu...``).
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` file.
+    interface : {"CoSimulation", "ModelExchange"}
+        Model Exchange is offered for FMI 2.0.
+    parameters : mapping, optional
+        Values set by value reference before initialization (``{vr: value}``).
+    instance_name : str
+    start_time : float
+    md : model description, optional
+        The FMU's, if read already.
+
+    :meth:`start` (or entering the ``with``) makes the instance, once: a second
+    start is a :class:`~pyco.errors.PycoError`.  :meth:`close` terminates (if
+    initialized), frees and removes the unzipped folder, each even if an
+    earlier one failed, then raises one :class:`~pyco.errors.SimulationError`
+    naming every failure.  A failure while starting leaves nothing behind.
+    """
+
+    def __init__(
+        self,
+        path,
+        *,
+        interface: str = "CoSimulation",
+        parameters: Mapping[int, float] | None = None,
+        instance_name: str = "pyco",
+        start_time: float = 0.0,
+        md=None,
+    ):
+        self.path = Path(path)
+        self.md = md if md is not None else read_description(self.path)
+        self.major = self.md.fmiVersion[0]
+        if (self.major, interface) not in _CLASSES:
+            raise PycoError(f"{self.path.name}: FMI {self.md.fmiVersion} {interface} is not supported here")
+        self.interface = interface
+        self.parameters = dict(parameters or {})
+        self.instance_name = instance_name
+        self.start_time = float(start_time)
+        self.fmu: Any = None
+        self._tmp: str | None = None
+        #: the folder the FMU was unzipped into (removed by now), to name files in messages as in the FMU
+        self.unzipped: str | None = None
+        self._state = "new"  # new -> instantiated -> initialized -> closed
+        self._started = False
+
+    @property
+    def model_identifier(self) -> str:
+        part = self.md.coSimulation if self.interface == "CoSimulation" else self.md.modelExchange
+        if part is None:
+            raise PycoError(f"{self.path.name}: the FMU has no {self.interface} interface")
+        return part.modelIdentifier
+
+    def start(self):
+        """Unzip, load, instantiate, set the parameters and initialize; return the FMPy instance."""
+        if self._started:
+            raise PycoError(f"{self.path.name}: this FMU session was started already; make a new one")
+        self._started = True
+        ident = self.model_identifier
+        try:
+            self._tmp = self.unzipped = unzip_fmu(self.path)
+            self.fmu = self._load(ident)
+            self.fmu.instantiate()
+            self._state = "instantiated"
+            self._initialize()
+            self._state = "initialized"
+        except BaseException:
+            self._cleanup()
+            raise
+        return self.fmu
+
+    def _load(self, ident: str):
+        import importlib
+
+        module, name = _CLASSES[(self.major, self.interface)]
+        cls = getattr(importlib.import_module(module), name)
+        token = self.md.guid if self.major == "2" else self.md.instantiationToken
+        with _LOAD_LOCK:
+            cwd = os.getcwd()
+            try:
+                return cls(guid=token, unzipDirectory=self._tmp, modelIdentifier=ident, instanceName=self.instance_name)
+            finally:
+                if os.getcwd() != cwd:  # FMPy does not change back when loading fails
+                    os.chdir(cwd)
+
+    def _initialize(self) -> None:
+        fmu, vrs, vals = self.fmu, list(self.parameters), [float(v) for v in self.parameters.values()]
+        if self.major == "2":
+            fmu.setupExperiment(startTime=self.start_time)
+            if vrs:
+                fmu.setReal(vrs, vals)
+            fmu.enterInitializationMode()
+        else:
+            if vrs:
+                fmu.setFloat64(vrs, vals)
+            fmu.enterInitializationMode(startTime=self.start_time)
+        fmu.exitInitializationMode()
+
+    def function(self, name: str):
+        """The FMU's C function ``name`` (e.g. ``"fmi2DoStep"``) as FMPy typed it, for a hot loop."""
+        return getattr(self.fmu.dll, name)
+
+    def _cleanup(self) -> list[str]:
+        """Terminate, free, remove the folder: each attempted; the failures, in words."""
+        failures = []
+        fmu, self.fmu = self.fmu, None
+        if fmu is not None and self._state == "initialized":
+            try:
+                fmu.terminate()
+            except Exception as exc:
+                failures.append(f"terminate: {exc}")
+        if fmu is not None and self._state in ("instantiated", "initialized"):
+            try:
+                fmu.freeInstance()
+            except Exception as exc:
+                failures.append(f"freeInstance: {exc}")
+        self._state = "closed"
+        if self._tmp is not None:
+            try:
+                shutil.rmtree(self._tmp)
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                failures.append(f"removing the unzipped folder: {exc}")
+            self._tmp = None
+        return failures
+
+    def close(self) -> None:
+        """End the session (see the class); a failure raises after everything was attempted."""
+        failures = self._cleanup()
+        if failures:
+            raise SimulationError(f"{self.path.name}: closing the FMU failed: {'; '.join(failures)}", component="plant")
+
+    def __enter__(self):
+        self.start()
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc is None:
+            self.close()
+            return False
+        failures = self._cleanup()  # the error in flight stays the error; the failures are attached
+        if failures and hasattr(exc, "add_note"):
+            exc.add_note(f"{self.path.name}: closing the FMU also failed: {'; '.join(failures)}")
+        return False
+
+
 class FmuPlant:
     """A plant FMU instantiated for Co-Simulation.
 
@@ -84,9 +254,10 @@ class FmuPlant:
 
     Notes
     -----
-    The FMU is unzipped into a temporary folder on :meth:`start` and removed
-    by :meth:`close`, which always terminates and frees the instance; use the
-    plant as a context manager or call :meth:`close` in a ``finally``.
+    :meth:`start` opens an :class:`FmuSession` (the FMU unzipped into a
+    temporary folder); :meth:`close` ends it (terminate, free, remove the
+    folder, every step attempted, a failure reported); use the plant as a
+    context manager or call :meth:`close` in a ``finally``.
     """
 
     def __init__(
@@ -121,7 +292,7 @@ class FmuPlant:
         self.units = {name: (self.variables[name].unit or "") for name in self.inputs + self.outputs}
         self.instance_name = instance_name
         self._fmu: Any = None
-        self._tmp: str | None = None
+        self._session: FmuSession | None = None
 
     # -- description ---------------------------------------------------------------
     def _var(self, name, causality=None):
@@ -144,55 +315,44 @@ class FmuPlant:
 
     # -- life cycle ----------------------------------------------------------------
     def start(self, start_time: float = 0.0) -> None:
-        """Unzip, instantiate, set the parameters and initialize at ``start_time``."""
-        self._tmp = unzip_fmu(self.path)
-        cwd = os.getcwd()  # FMPy changes into the binary's folder to load it, and not back on failure
+        """Start a new :class:`FmuSession` at ``start_time`` (one at a time: close it first)."""
+        if self._session is not None:
+            raise PycoError(f"{self.path.name}: the plant is started already; close it before starting it again")
+        session = FmuSession(
+            self.path,
+            parameters={self.variables[n].valueReference: float(v) for n, v in self.parameters.items()},
+            instance_name=self.instance_name,
+            start_time=start_time,
+            md=self.md,
+        )
         try:
-            ident = self.md.coSimulation.modelIdentifier
-            kw = dict(unzipDirectory=self._tmp, modelIdentifier=ident, instanceName=self.instance_name)
-            par_vr = [self.variables[n].valueReference for n in self.parameters]
-            par_val = [float(self.parameters[n]) for n in self.parameters]
-            if self.fmi_version.startswith("2"):
-                from fmpy.fmi2 import FMU2Slave
-
-                fmu = FMU2Slave(guid=self.md.guid, **kw)
-                fmu.instantiate()
-                self._fmu = fmu
-                fmu.setupExperiment(startTime=start_time)
-                if par_vr:
-                    fmu.setReal(par_vr, par_val)
-                fmu.enterInitializationMode()
-                fmu.exitInitializationMode()
-                f = fmu._functions
-                self._c_set, self._c_get, self._c_step = f["fmi2SetReal"], f["fmi2GetReal"], f["fmi2DoStep"]
-            else:
-                from fmpy.fmi3 import FMU3Slave
-
-                fmu = FMU3Slave(guid=self.md.instantiationToken, **kw)
-                fmu.instantiate()
-                self._fmu = fmu
-                if par_vr:
-                    fmu.setFloat64(par_vr, par_val)
-                fmu.enterInitializationMode(startTime=start_time)
-                fmu.exitInitializationMode()
-                f = fmu._functions
-                self._c_set, self._c_get, self._c_step = f["fmi3SetFloat64"], f["fmi3GetFloat64"], f["fmi3DoStep"]
-        except SimulationError:
-            os.chdir(cwd)
-            self.close()
+            session.start()
+        except (SimulationError, PycoError):
             raise
         except Exception as exc:
-            os.chdir(cwd)
-            unzipped = self._tmp
-            self.close()
             # the unzipped folder is gone: name the files as in the FMU (binaries/linux64/...)
-            msg = " ".join(str(exc).replace(unzipped + os.sep, "").split())
+            text = str(exc).replace(session.unzipped + os.sep, "") if session.unzipped else str(exc)
+            msg = " ".join(text.split())
             if len(msg) > 300:
                 msg = msg[:300] + "..."
             raise SimulationError(f"{self.path.name}: initialization failed: {msg}") from exc
-        if os.getcwd() != cwd:
-            os.chdir(cwd)
-        self._comp = fmu.component
+        self._session = session
+        self._fmu = session.fmu
+        self._bind(session)
+
+    @property
+    def folder(self) -> str | None:
+        """The folder the running session unzipped the FMU into (None when not started)."""
+        return self._session.unzipped if self._session is not None else None
+
+    def _bind(self, session: FmuSession) -> None:
+        """Pre-allocated buffers and the C functions of the hot path."""
+        v3 = self.fmi_version.startswith("3")
+        names = (
+            ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep") if v3 else ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+        )
+        self._c_set, self._c_get, self._c_step = (session.function(n) for n in names)
+        self._comp = self._fmu.component
         nin, nout = len(self.inputs), len(self.outputs)
         self._vr_in = (ctypes.c_uint32 * nin)(*[self.variables[n].valueReference for n in self.inputs])
         self._val_in = (ctypes.c_double * nin)()
@@ -202,7 +362,7 @@ class FmuPlant:
         self._step_args: tuple
         self._get_args: tuple
         self._set_args: tuple
-        if self.fmi_version.startswith("3"):
+        if v3:
             self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             self._last = ctypes.c_double()
             self._step_args = (
@@ -220,26 +380,23 @@ class FmuPlant:
             self._set_args = (self._comp, self._vr_in, nin, self._val_in)
 
     def close(self) -> None:
-        """Terminate and free the instance, unload the library, remove the unzipped files."""
-        fmu, self._fmu = self._fmu, None
-        if fmu is not None:
-            try:
-                fmu.terminate()
-            except Exception:
-                pass
-            try:
-                fmu.freeInstance()
-            except Exception:
-                pass
-        if self._tmp is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
-            self._tmp = None
+        """End the session: terminate, free, remove the unzipped files; a failure is a :class:`SimulationError`."""
+        session, self._session, self._fmu = self._session, None, None
+        if session is not None:
+            session.close()
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, exc, tb):
+        if exc is None:
+            self.close()
+        else:  # the error in flight stays the error
+            try:
+                self.close()
+            except SimulationError as close_error:
+                if hasattr(exc, "add_note"):
+                    exc.add_note(str(close_error))
         return False
 
     # -- hot path ------------------------------------------------------------------

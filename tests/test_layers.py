@@ -130,3 +130,13 @@ def test_no_long_or_complex_function_in_the_master_recorder_scenarios_and_compon
             bad.append(f"{path.relative_to(PYCO.parent)}:{b.lineno} {b.fullname}: {lines} lines, CC {b.complexity}")
     assert seen > 100  # radon read the files
     assert bad == [], f"over {MAX_LINES} lines or CC {MAX_CC}:\n" + "\n".join(bad)
+
+
+def test_no_private_attribute_of_fmpy_is_used():
+    # FMPy's public API serves: FmuSession.function reads the typed C functions from the loaded library (``dll``)
+    bad = []
+    for path in sorted(PYCO.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Attribute) and node.attr in ("_functions", "_call"):
+                bad.append(f"{path.relative_to(PYCO.parent)}:{node.lineno} .{node.attr}")
+    assert bad == []

@@ -89,7 +89,7 @@ def test_fmu_is_terminated_and_freed_on_interrupt_and_error(exc, monkeypatch):
     real_close = type(plant).close
 
     def close(self):
-        calls.append(self._tmp)
+        calls.append(self.folder)
         real_close(self)
 
     monkeypatch.setattr(type(plant), "close", close)

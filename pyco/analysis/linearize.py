@@ -19,7 +19,6 @@ gusts, no propeller-efficiency model) linearized for one loop at one height.
 
 from __future__ import annotations
 
-import shutil
 from ctypes import c_double as _c_double
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PycoError
-from ..fmu import unzip_fmu
+from ..fmu import FmuSession
 
 __all__ = [
     "ANALYSIS_PARAMETERS",
@@ -233,7 +232,6 @@ class _ModelExchange:
 
     def __init__(self, fmu_path, parameters):
         from fmpy import read_model_description
-        from fmpy.fmi2 import FMU2Model
 
         path = _check_fmu(fmu_path)
         md = read_model_description(str(path))
@@ -255,25 +253,18 @@ class _ModelExchange:
         self.dx_refs = [d.variable.valueReference for d in md.derivatives]
         self.n = len(self.states)
         self.provides_dd = bool(md.modelExchange.providesDirectionalDerivative)
-        self._dir = unzip_fmu(path)
-        self.fmu: Any = None
+        self._session = FmuSession(
+            path,
+            interface="ModelExchange",
+            parameters={self.vars[name].valueReference: float(v) for name, v in parameters.items()},
+            instance_name="pyco_linearize",
+            md=md,
+        )
+        self.fmu: Any = self._session.start()
         try:
-            self.fmu = FMU2Model(
-                guid=md.guid,
-                unzipDirectory=self._dir,
-                modelIdentifier=md.modelExchange.modelIdentifier,
-                instanceName="pyco_linearize",
-            )
-            self.fmu.instantiate()
-            self._instantiated = True
-            for name, value in parameters.items():
-                self.fmu.setReal([self.vars[name].valueReference], [float(value)])
-            self.fmu.setupExperiment(startTime=0.0)
-            self.fmu.enterInitializationMode()
-            self.fmu.exitInitializationMode()
             self.fmu.enterContinuousTimeMode()
-        except BaseException:
-            self.close()
+        except BaseException as exc:
+            self._session.__exit__(type(exc), exc, exc.__traceback__)
             raise
 
     def ref(self, name):
@@ -305,16 +296,19 @@ class _ModelExchange:
         return np.array(cols, dtype=float).T
 
     def close(self):
-        try:
-            if self.fmu is not None and getattr(self, "_instantiated", False):
-                try:
-                    self.fmu.terminate()
-                finally:
-                    self.fmu.freeInstance()
-        finally:
-            self.fmu = None
-            if getattr(self, "_dir", None):
-                shutil.rmtree(self._dir, ignore_errors=True)
+        """End the session (terminate, free, remove the unzipped folder); a failure is reported."""
+        self.fmu = None
+        self._session.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc is None:
+            self.close()
+        else:
+            self._session.__exit__(exc_type, exc, tb)
+        return False
 
 
 #: public name of the Model Exchange session (evaluate the plant's right-hand side)
@@ -428,8 +422,7 @@ def linearize(
     if axis == "x":
         params.update({"wind_x_mean": float(wind_x), "x0": 0.0, "vx0": float(vx)})
     params.update(parameters or {})
-    session = _ModelExchange(fmu_path, params)
-    try:
+    with _ModelExchange(fmu_path, params) as session:
         if method == "auto":
             method = "directional" if session.provides_dd else "finite-difference"
         elif method == "directional" and not session.provides_dd:
@@ -445,8 +438,6 @@ def linearize(
         A = _jacobian(session, x, inputs, list(session.state_names), method, step)
         b_thrust = _jacobian(session, x, inputs, [spec.control_input], method, step)
         mass = session.get("m")
-    finally:
-        session.close()
 
     names = session.state_names
     C = np.zeros((1, len(names)))

@@ -302,29 +302,20 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
     the input ``vz_cmd``.  ``parameters`` are FMU parameter values (default: the
     FMU's, with gusts and propeller losses as given).
     """
-    import shutil
+    from pathlib import Path
 
     import fmpy
-    from fmpy.fmi2 import FMU2Model
 
-    from ..fmu import unzip_fmu
+    from ..errors import PycoError
+    from ..fmu import FmuSession
     from ..paths import fmu_path
 
     path = str(fmu or fmu_path("VelocityQuadrotor", 2))
     md = fmpy.read_model_description(path)
     vrs = {v.name: v.valueReference for v in md.modelVariables}
-    unzip = unzip_fmu(path)
-    m = FMU2Model(
-        guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearize"
-    )
-    try:
-        m.instantiate()
-        m.setupExperiment(startTime=0.0)
-        params = dict(parameters or {})
-        if params:
-            m.setReal([vrs[k] for k in params], [float(v) for v in params.values()])
-        m.enterInitializationMode()
-        m.exitInitializationMode()
+    params = {vrs[k]: float(v) for k, v in (parameters or {}).items()}
+    with FmuSession(path, interface="ModelExchange", parameters=params, instance_name="linearize", md=md) as s:
+        m = s.fmu
         m.enterContinuousTimeMode()
         order = [d.variable.derivative.name for d in md.derivatives]  # state order
         nx = len(order)
@@ -341,10 +332,20 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
         for _ in range(30):  # Newton on der(vz)(u) = 0
             r = f(x0, u)[1]
             drdu = (f(x0, u + step)[1] - f(x0, u - step)[1]) / (2 * step)
+            if drdu == 0.0:
+                raise PycoError(
+                    f"{Path(path).name}: the trim command did not converge at z = {z:g} m: "
+                    f"vz_cmd has no effect on der(vz) there (saturated?)"
+                )
             du = -r / drdu
             u += du
             if abs(du) < 1e-13:
                 break
+        else:
+            raise PycoError(
+                f"{Path(path).name}: the trim command did not converge at z = {z:g} m, vz = {vz:g} m/s "
+                f"(last step {du:.3g} m/s, residual der(vz) = {f(x0, u)[1]:.3g} m/s2)"
+            )
         A = np.zeros((2, 2))
         for j, name in enumerate(("z", "vz")):
             xp, xm = dict(x0), dict(x0)
@@ -352,8 +353,4 @@ def linearize_fmu(z: float, vz: float = 0.0, *, fmu=None, parameters=None, step:
             xm[name] -= step
             A[:, j] = (f(xp, u) - f(xm, u)) / (2 * step)
         B = (f(x0, u + step) - f(x0, u - step)) / (2 * step)
-        m.terminate()
-    finally:
-        m.freeInstance()
-        shutil.rmtree(unzip, ignore_errors=True)
     return A, B, u

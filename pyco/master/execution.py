@@ -15,6 +15,10 @@ from .schedule import Schedule, compile_schedule
 from .system import StopBelow, System
 
 
+def _error(exc: SimulationError) -> dict:
+    return {"message": str(exc), "time": exc.time, "component": exc.component, "signal": exc.signal}
+
+
 def _loop_of(schedule: Schedule):
     if schedule.exchange == "jacobi":
         return run_jacobi
@@ -84,21 +88,24 @@ class Master:
         return self._result(schedule, recorder, stop_reason, error, metadata)
 
     def _loop(self, schedule: Schedule, sampled, stepped) -> tuple[str, dict | None]:
+        """Start the plant, run the loop, close the plant (always); a failure to close is the run's error."""
         plant = self.system.plant
         values = list(schedule.initial)
+        stop_reason, error = "error", None
         try:
-            try:
-                plant.start(0.0)
-                return _loop_of(schedule)(schedule, plant, values, sampled, stepped), None
-            except SimulationError as exc:
-                return "error", {
-                    "message": str(exc),
-                    "time": exc.time,
-                    "component": exc.component,
-                    "signal": exc.signal,
-                }
+            plant.start(0.0)
+            stop_reason = _loop_of(schedule)(schedule, plant, values, sampled, stepped)
+        except SimulationError as exc:
+            error = _error(exc)
         finally:
-            plant.close()
+            try:
+                plant.close()
+            except SimulationError as exc:
+                if error is None:
+                    stop_reason, error = "error", _error(exc)
+                else:
+                    error["message"] += f"; and then: {exc}"
+        return stop_reason, error
 
     def _result(self, schedule: Schedule, recorder, stop_reason, error, metadata) -> Result:
         sysm, plant = self.system, self.system.plant
