@@ -301,21 +301,40 @@ def _translation_error(lib: ModelicaLibrary, full_name: str, exc: Exception) -> 
 
 
 # --------------------------------------------------------------------------- translation
-def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
-    """Flatten model ``name`` of ``lib`` and solve it into an :class:`ExplicitModel`.
+class _Symbols:
+    """What the flattened class says about its names: units, descriptions, bounds (one translation)."""
 
-    Raises
-    ------
-    BuildError
-        Unknown model, a name or function pymoca cannot resolve, or equations
-        outside the supported subset.
-    """
-    import casadi as ca
+    def __init__(self, lib: ModelicaLibrary, full_name: str, meta):
+        self.lib, self.full_name, self.meta = lib, full_name, meta  # meta: name -> ast.Symbol, in declaration order
+
+    def unit(self, n):
+        value = getattr(getattr(self.meta.get(n), "unit", None), "value", None)
+        return value if isinstance(value, str) and value else None
+
+    def description(self, n):
+        sym = self.meta.get(n)
+        return modelica_string((sym.comment or "").strip()) if sym is not None else ""
+
+    def range(self, n):
+        sym, bounds = self.meta.get(n), []
+        for attr in ("min", "max"):
+            value = getattr(getattr(sym, attr, None), "value", None)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                where = _find_text(self.lib, self.full_name, n)
+                raise BuildError(f"{where}: the {attr} of {ascii(n)} must be a literal number")
+            bounds.append(None if value is None or math.isinf(float(value)) else float(value))
+        return bounds
+
+
+def _public(n: str) -> bool:
+    return "." not in n and "[" not in n
+
+
+def _flatten(lib: ModelicaLibrary, full_name: str):
+    """Phase 1: flatten with pymoca and generate the CasADi model; ``(flat class, model)``."""
     from pymoca import tree as pmtree
     from pymoca.backends.casadi import generator
 
-    full_name = lib.resolve(name)
-    src = _display(lib.file_of(full_name))
     check_class_name(lib, full_name)
     try:
         flat = pmtree.flatten(lib.tree, full_name)
@@ -324,31 +343,11 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         raise
     except Exception as exc:
         raise _translation_error(lib, full_name, exc) from None
-    flat_class = next(iter(flat.classes.values()))
-    meta = flat_class.symbols  # name -> ast.Symbol, in declaration order
+    return next(iter(flat.classes.values())), model
 
-    def unit_of(n):
-        sym = meta.get(n)
-        value = getattr(getattr(sym, "unit", None), "value", None)
-        return value if isinstance(value, str) and value else None
 
-    def description_of(n):
-        sym = meta.get(n)
-        return modelica_string((sym.comment or "").strip()) if sym is not None else ""
-
-    def public(n):
-        return "." not in n and "[" not in n
-
-    def range_of(n):
-        sym, bounds = meta.get(n), []
-        for attr in ("min", "max"):
-            value = getattr(getattr(sym, attr, None), "value", None)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
-                where = _find_text(lib, full_name, n)
-                raise BuildError(f"{where}: the {attr} of {ascii(n)} must be a literal number")
-            bounds.append(None if value is None or math.isinf(float(value)) else float(value))
-        return bounds
-
+def _check_supported(model, full_name: str, src: str) -> list:
+    """Phase 2: refuse what the export does not support; the public inputs."""
     if model.initial_equations:
         raise BuildError(
             f"{src}: model {full_name}: initial equations are not supported; "
@@ -363,46 +362,54 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
                 f"{src}: model {full_name}: variable {v.symbol.name()} is not a "
                 "scalar Real (only scalar Real variables are supported)"
             )
-
-    t = model.time
-    states = [v.symbol for v in model.states]
-    ders = [v.symbol for v in model.der_states]
-    algs = [v.symbol for v in model.alg_states]
-    inputs = [v for v in model.inputs if public(v.symbol.name())]
+    inputs = [v for v in model.inputs if _public(v.symbol.name())]
     if len(inputs) != len(model.inputs):
-        hidden = [v.symbol.name() for v in model.inputs if not public(v.symbol.name())]
+        hidden = [v.symbol.name() for v in model.inputs if not _public(v.symbol.name())]
         raise BuildError(f"{src}: model {full_name}: inputs of components are not connected: " + ", ".join(hidden))
+    return inputs
 
-    # ---- parameters: top-level ones are free, component ones bound to them
-    free_params, bound = [], {}
+
+def _parameter(v, lib, full_name, src, free_params, bound) -> None:
+    import casadi as ca
+
+    pname, value = v.symbol.name(), v.value
+    if isinstance(value, ca.MX):
+        if ca.depends_on(value, v.symbol):
+            short = pname.split(".")[-1]
+            where = _locate(lib, full_name, rf"\b{re.escape(short)}\s*=\s*{re.escape(short)}\b")
+            raise BuildError(
+                f"{where}: parameter {pname} is bound to itself (pymoca resolves the "
+                f"modifier '{short}={short}' inside the component): give the component "
+                "parameter a different name"
+            )
+        if _public(pname):
+            raise BuildError(
+                f"{src}: model {full_name}: parameter {pname} is bound to an "
+                "expression of other parameters; exported parameters must have "
+                "literal values"
+            )
+        bound[pname] = (v.symbol, value)
+        return
+    value = float(value)
+    if math.isnan(value):
+        raise BuildError(f"{src}: model {full_name}: parameter {pname} has no value")
+    if _public(pname):
+        free_params.append((v.symbol, value))
+    else:
+        bound[pname] = (v.symbol, ca.MX(value))
+
+
+def _parameters(model, lib, full_name, src):
+    """Phase 3: top-level parameters are free, component ones bound to them (substituted until only free remain).
+
+    Returns ``(free_params, bound_syms, bound_vals)``.
+    """
+    import casadi as ca
+
+    free_params: list = []
+    bound: dict = {}
     for v in model.parameters:
-        pname = v.symbol.name()
-        value = v.value
-        if isinstance(value, ca.MX):
-            if ca.depends_on(value, v.symbol):
-                short = pname.split(".")[-1]
-                where = _locate(lib, full_name, rf"\b{re.escape(short)}\s*=\s*{re.escape(short)}\b")
-                raise BuildError(
-                    f"{where}: parameter {pname} is bound to itself (pymoca resolves the "
-                    f"modifier '{short}={short}' inside the component): give the component "
-                    "parameter a different name"
-                )
-            if public(pname):
-                raise BuildError(
-                    f"{src}: model {full_name}: parameter {pname} is bound to an "
-                    "expression of other parameters; exported parameters must have "
-                    "literal values"
-                )
-            bound[pname] = (v.symbol, value)
-        else:
-            value = float(value)
-            if math.isnan(value):
-                raise BuildError(f"{src}: model {full_name}: parameter {pname} has no value")
-            if public(pname):
-                free_params.append((v.symbol, value))
-            else:
-                bound[pname] = (v.symbol, ca.MX(value))
-    # substitute bound parameters until only free ones remain
+        _parameter(v, lib, full_name, src, free_params, bound)
     bound_syms = [s for s, _ in bound.values()]
     bound_vals = [e for _, e in bound.values()]
     for _ in range(len(bound) + 1):
@@ -411,11 +418,18 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         bound_vals = ca.substitute(bound_vals, bound_syms, bound_vals)
     else:
         raise BuildError(f"{src}: model {full_name}: cyclic parameter bindings")
+    return free_params, bound_syms, bound_vals
 
-    # ---- sort and solve the residuals, one equation and one unknown at a time
-    residuals = [
-        ca.substitute(e, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) if bound_syms else e for e in model.equations
-    ]
+
+def _substituted(e, bound_syms, bound_vals):
+    import casadi as ca
+
+    return ca.substitute(e, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) if bound_syms else e
+
+
+def _solve(model, ders, algs, bound_syms, bound_vals, full_name, src) -> dict:
+    """Phase 4: sort and solve the residuals, one equation and one unknown at a time."""
+    residuals = [_substituted(e, bound_syms, bound_vals) for e in model.equations]
     unknowns = ders + algs
     if len(residuals) != len(unknowns):
         missing = ", ".join(u.name() for u in unknowns)
@@ -423,103 +437,94 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
             f"{src}: model {full_name} is not balanced: {len(residuals)} equations "
             f"for {len(unknowns)} unknowns ({missing})"
         )
-    solution = _solve_triangular(residuals, unknowns, full_name, src)
+    return _solve_triangular(residuals, unknowns, full_name, src)
 
-    # ---- public names: a state aliased by a top-level variable takes its name
-    alg_names = [s.name() for s in algs]
+
+def _states(model, solution, names: _Symbols, declared, bound_syms, bound_vals):
+    """Phase 5: public names of the states (a state aliased by a top-level variable takes its name), in
+    declaration order, with their start expressions; ``(states, ders, state_vars, x0_exprs)``."""
+    import casadi as ca
+
+    states = [v.symbol for v in model.states]
+    ders = [v.symbol for v in model.der_states]
+    alg_names = [v.symbol.name() for v in model.alg_states]
     alias: dict[str, str] = {}
     for x in states:
         for n in alg_names:
-            if public(n) and n not in alias.values() and ca.is_equal(solution[n], x, 2):
+            if _public(n) and n not in alias.values() and ca.is_equal(solution[n], x, 2):
                 alias[x.name()] = n
                 break
-    declared = declaration_order(lib, full_name)
-    declared = [n for n in declared if n in meta] + [n for n in meta if n not in declared]
     state_vars = []
     for x in states:
         n = alias.get(x.name(), x.name())
-        state_vars.append(
-            Variable(n, "state", unit_of(n) or unit_of(x.name()), description_of(n) or description_of(x.name()))
-        )
+        unit = names.unit(n) or names.unit(x.name())
+        state_vars.append(Variable(n, "state", unit, names.description(n) or names.description(x.name())))
     order = sorted(
         range(len(states)),
         key=lambda i: declared.index(state_vars[i].name) if state_vars[i].name in declared else len(declared) + i,
     )
-    states = [states[i] for i in order]
-    ders = [ders[i] for i in order]
-    state_vars = [state_vars[i] for i in order]
     x0_exprs = []
     for v in (model.states[i] for i in order):
         start = v.start
         if isinstance(start, ca.MX):
-            start = ca.substitute(start, ca.vertcat(*bound_syms), ca.vertcat(*bound_vals)) if bound_syms else start
+            start = _substituted(start, bound_syms, bound_vals)
         else:
             start = ca.MX(float(getattr(start, "value", start)))
         x0_exprs.append(start)
+    return [states[i] for i in order], [ders[i] for i in order], [state_vars[i] for i in order], x0_exprs
 
-    der_vars = [
-        Variable(
-            f"der({sv.name})", "derivative", _derivative_unit(sv.unit), f"Time derivative of {sv.name}", state=sv.name
-        )
-        for sv in state_vars
-    ]
+
+def _outputs(names: _Symbols, declared, state_vars, algs, full_name, src) -> list[str]:
+    """Phase 6: the public outputs (not states), each determined by an equation."""
     state_names = {sv.name for sv in state_vars}
-    outputs = []
-    for n in declared:
-        sym = meta[n]
-        if public(n) and "output" in sym.prefixes and n not in state_names:
-            outputs.append(n)
-    out_syms = {s.name(): s for s in algs}
+    outputs = [n for n in declared if _public(n) and "output" in names.meta[n].prefixes and n not in state_names]
+    out_syms = {s.name() for s in algs}
     for n in outputs:
         if n not in out_syms:
             raise BuildError(f"{src}: model {full_name}: output {n} is not determined by an equation")
+    return outputs
 
-    param_vars = [
-        Variable(
-            s.name(),
-            "parameter",
-            unit_of(s.name()),
-            description_of(s.name()),
-            start=val,
-            min=range_of(s.name())[0],
-            max=range_of(s.name())[1],
-        )
-        for s, val in free_params
-    ]
-    param_vars.sort(key=lambda v: declared.index(v.name))
-    psym = {s.name(): s for s, _ in free_params}
-    input_vars = [
-        Variable(
-            v.symbol.name(),
-            "input",
-            unit_of(v.symbol.name()),
-            description_of(v.symbol.name()),
-            start=_start_value(v.start),
-            min=range_of(v.symbol.name())[0],
-            max=range_of(v.symbol.name())[1],
-        )
-        for v in inputs
-    ]
-    input_vars.sort(key=lambda v: declared.index(v.name))
-    output_vars = [Variable(n, "output", unit_of(n), description_of(n)) for n in outputs]
+
+def _interface(names: _Symbols, declared, free_params, inputs, outputs, state_vars):
+    """Phase 7: the exported variables with units, descriptions and bounds; ``(params, inputs, outputs)``."""
+
+    def var(n, causality, **kw):
+        lo, hi = names.range(n)
+        return Variable(n, causality, names.unit(n), names.description(n), min=lo, max=hi, **kw)
+
+    def by_declaration(v):
+        return declared.index(v.name)
+
+    param_vars = sorted((var(s.name(), "parameter", start=val) for s, val in free_params), key=by_declaration)
+    input_vars = sorted(
+        (var(v.symbol.name(), "input", start=_start_value(v.start)) for v in inputs), key=by_declaration
+    )
+    output_vars = [Variable(n, "output", names.unit(n), names.description(n)) for n in outputs]
     for v in param_vars + input_vars + state_vars + output_vars:
         if not v.description:
-            where = _locate(lib, full_name, rf"\b{re.escape(v.name)}\b")
-            raise BuildError(f"{where}: variable {v.name} of {full_name} has no description string")
+            where = _locate(names.lib, names.full_name, rf"\b{re.escape(v.name)}\b")
+            raise BuildError(f"{where}: variable {v.name} of {names.full_name} has no description string")
+    return param_vars, input_vars, output_vars
 
+
+def _functions(model, solution, parts, full_name, src):
+    """Phase 8: the CasADi functions ``ode(t, x, u, p) -> (xdot, y)`` and ``start(p) -> x0``, expanded."""
+    import casadi as ca
+
+    states, ders, x0_exprs, free_params, inputs, param_vars, input_vars, outputs = parts
+    psym = {s.name(): s for s, _ in free_params}
     p = ca.vertcat(*[psym[v.name] for v in param_vars]) if param_vars else ca.MX(0, 1)
     u = (
         ca.vertcat(*[next(i.symbol for i in inputs if i.symbol.name() == v.name) for v in input_vars])
         if input_vars
         else ca.MX(0, 1)
     )
-    x = ca.vertcat(*states)
+    t, x = model.time, ca.vertcat(*states)
     xdot = ca.vertcat(*[solution[d.name()] for d in ders])
     y = ca.vertcat(*[solution[n] for n in outputs]) if outputs else ca.MX(0, 1)
-    ode_mx = ca.Function(
-        f"{full_name.split('.')[-1]}_ode", [t, x, u, p], [xdot, y], ["t", "x", "u", "p"], ["xdot", "y"]
-    )
-    start_mx = ca.Function(f"{full_name.split('.')[-1]}_start", [p], [ca.vertcat(*x0_exprs)], ["p"], ["x0"])
+    short = full_name.split(".")[-1]
+    ode_mx = ca.Function(f"{short}_ode", [t, x, u, p], [xdot, y], ["t", "x", "u", "p"], ["xdot", "y"])
+    start_mx = ca.Function(f"{short}_start", [p], [ca.vertcat(*x0_exprs)], ["p"], ["x0"])
     try:
         ode = ode_mx.expand()
         start_fn = start_mx.expand()
@@ -530,9 +535,52 @@ def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
         raise BuildError(
             f"{src}: model {full_name}: equations depend on unknown symbols " + ", ".join(str(f) for f in free)
         )
+    return ode, start_fn, (t, x, u, p)
+
+
+def translate(lib: ModelicaLibrary, name: str) -> ExplicitModel:
+    """Flatten model ``name`` of ``lib`` and solve it into an :class:`ExplicitModel`.
+
+    The phases, in order: flatten (:func:`_flatten`), refuse the unsupported
+    (:func:`_check_supported`), bind the parameters (:func:`_parameters`),
+    solve the equations (:func:`_solve`), name and order the states
+    (:func:`_states`), the outputs (:func:`_outputs`) and the interface
+    (:func:`_interface`), build the functions (:func:`_functions`), then the
+    event form, the indicators and the text checks.
+
+    Raises
+    ------
+    BuildError
+        Unknown model, a name or function pymoca cannot resolve, or equations
+        outside the supported subset.
+    """
+    import casadi as ca
+
+    full_name = lib.resolve(name)
+    src = _display(lib.file_of(full_name))
+    flat_class, model = _flatten(lib, full_name)
+    names = _Symbols(lib, full_name, flat_class.symbols)
+    inputs = _check_supported(model, full_name, src)
+    algs = [v.symbol for v in model.alg_states]
+    free_params, bound_syms, bound_vals = _parameters(model, lib, full_name, src)
+    solution = _solve(model, [v.symbol for v in model.der_states], algs, bound_syms, bound_vals, full_name, src)
+    declared = declaration_order(lib, full_name)
+    declared = [n for n in declared if n in names.meta] + [n for n in names.meta if n not in declared]
+    states, ders, state_vars, x0_exprs = _states(model, solution, names, declared, bound_syms, bound_vals)
+    der_vars = [
+        Variable(
+            f"der({sv.name})", "derivative", _derivative_unit(sv.unit), f"Time derivative of {sv.name}", state=sv.name
+        )
+        for sv in state_vars
+    ]
+    outputs = _outputs(names, declared, state_vars, algs, full_name, src)
+    param_vars, input_vars, output_vars = _interface(names, declared, free_params, inputs, outputs, state_vars)
+    parts = (states, ders, x0_exprs, free_params, inputs, param_vars, input_vars, outputs)
+    ode, start_fn, (t, x, u, p) = _functions(model, solution, parts, full_name, src)
     ode, n_kinks = event_form(ode)
+    alg_names = [s.name() for s in algs]
     alg_fn = ca.Function("alg", [t, x, u, p], [ca.vertcat(*[solution[n] for n in alg_names])]) if alg_names else None
-    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, meta, declared)
+    indicator_vars = _name_indicators(ode, n_kinks, alg_fn, alg_names, param_vars, input_vars, names.meta, declared)
     param_vars = _excluded_minima(ode, start_fn, param_vars, input_vars)
     result = ExplicitModel(
         name=full_name.split(".")[-1],
