@@ -108,7 +108,9 @@ def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
     scn = sc.from_dict(closed_loop_scenario(steps))
     fmu = str(sc.resolve_fmu(scn))
     stop = steps * PERIOD
-    inp = np.array([(0.0, 9.81), (stop, 9.81)], dtype=[("time", float), ("thrust", float)])
+    start = {v.name: v.start for v in fmpy.read_model_description(fmu).modelVariables}
+    hover = float(start["m"]) * float(start["g"])  # the constant input: the hover thrust m g
+    inp = np.array([(0.0, hover), (stop, hover)], dtype=[("time", float), ("thrust", float)])
     finals = {}
 
     def run_pyco():

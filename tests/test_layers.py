@@ -140,3 +140,17 @@ def test_no_private_attribute_of_fmpy_is_used():
             if isinstance(node, ast.Attribute) and node.attr in ("_functions", "_call"):
                 bad.append(f"{path.relative_to(PYCO.parent)}:{node.lineno} .{node.attr}")
     assert bad == []
+
+
+def test_the_python_gravity_is_the_plants():
+    from pyco.constants import G
+    from pyco.fmu import read_description
+    from pyco.paths import fmu_path
+
+    for model in ("VerticalQuadrotor", "PlanarQuadrotor", "VelocityQuadrotor"):
+        g = next(v for v in read_description(fmu_path(model, 2)).modelVariables if v.name == "g")
+        assert float(g.start) == G, model
+    literal = [
+        p.name for p in PYCO.rglob("*.py") if "9.81" in p.read_text(encoding="utf-8") and p.name != "constants.py"
+    ]
+    assert literal == []

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from ..constants import G
 from ..spec import check_options
 from .base import Component
 from .options import Controller as _Table
@@ -63,7 +64,7 @@ class DivergenceController(Component):
         integral_gain=_Table.default("integral_gain"),
         theta_ref=_Table.default("theta_ref"),
         mass=1.0,
-        g=9.81,
+        g=G,
         axis="z",
         thrust_min=None,
         thrust_max=None,

@@ -18,6 +18,7 @@ factor belongs to the loop (period, delay, covariance window and set point), so
 
 from __future__ import annotations
 
+from ..constants import G
 from ..spec import check_options
 from .base import Component
 from .options import Estimators as _Table
@@ -32,7 +33,7 @@ class ThrustHeightEstimator(Component):
     outputs = ("z_hat", "valid")
     units = {"z_hat": "m", "valid": "1"}
 
-    def __init__(self, name, period, *, mass=1.0, g=9.81, min_c2=1e-6, theta_ref=0.0, offset=0.0):
+    def __init__(self, name, period, *, mass=1.0, g=G, min_c2=1e-6, theta_ref=0.0, offset=0.0):
         super().__init__(name, period, offset)
         self.input_defaults = {"theta_ref": float(theta_ref)}
         if not mass > 0:
