@@ -16,6 +16,7 @@ import io
 import numpy as np
 
 from .atomic import write_atomic
+from .events import CONVERGED, DETECTION, KINDS, PHASE
 
 #: at most this many characters of a scenario name in a title
 TITLE_CHARS = 80
@@ -183,10 +184,10 @@ def plot_result(result, path=None, title=None):
         ax.legend(loc="best", fontsize=6)
     labelled = set()
     for te, _comp, kind, d in result.events:
-        if kind not in ("detection", "phase", "converged"):
+        if kind not in KINDS:
             continue
-        text = d.get("phase", kind) if kind == "phase" else kind
-        color = {"detection": "r", "converged": "b"}.get(kind, "g")
+        text = d.get("phase", kind) if kind == PHASE else kind
+        color = {DETECTION: "r", CONVERGED: "b"}.get(kind, "g")
         for ax in axes:
             ax.axvline(te, color=color, lw=0.8, alpha=0.7)
         if (kind, text) not in labelled:

@@ -170,9 +170,6 @@ class Recorder:
     #: the observer hook (:mod:`pyco.master.observers`)
     sampled = record
 
-    def stepped(self, tick, values):
-        return None
-
     def finish(self) -> None:
         """Pack the last rows (and flush them to the file when streaming)."""
         self._pack()

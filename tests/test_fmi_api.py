@@ -524,7 +524,14 @@ def test_named_refusals(report):
     for key in ("domain_m_0.0", "domain_m_-1.0", "domain_rho_-0.1", "domain_C_D_-1.0", "domain_A_-2.0"):
         status, messages = s[key]
         assert status == 3 and "out of its domain" in messages[0], (key, messages)
-    assert "m = 0 is out of its domain: it must be > 0" in s["domain_m_0.0"][1][0]
+    # the bound is the Modelica model's min of m (modelica/QuadrotorOF/VerticalQuadrotor.mo), read from the FMU
+    from pyco.fmu import read_description
+    from pyco.paths import fmu_path
+
+    variables = read_description(fmu_path("VerticalQuadrotor", v)).modelVariables
+    m_min = next(float(x.min) for x in variables if x.name == "m")
+    assert m_min > 0
+    assert f"m = 0 is out of its domain: it must be >= {m_min:g}" in s["domain_m_0.0"][1][0]
     assert s["domain_rho_0"][0] == 0  # a vacuum is allowed
 
 

@@ -44,3 +44,26 @@ def test_the_schedule_reads_as_text_and_is_checked():
     sch.fires[0].inputs.append(10**6)  # an input slot that does not exist
     with pytest.raises(SystemBuildError, match="bad period, offset or input slot"):
         sch.check()
+
+
+def test_an_observer_sees_every_row_and_can_stop_the_run():
+    from pyco.master import Observer
+    from pyco.master.observers import hooks
+    from pyco.recorder import Recorder
+
+    class Enough(Observer):
+        def start(self, names, ticks_per_second):
+            self.rows, self.n = 0, ticks_per_second
+
+        def sampled(self, tick, values):
+            self.rows += 1
+
+        def stepped(self, tick, values):
+            return "enough" if tick >= self.n // 2 else None
+
+    scn = sc.load(scenario_dir() / "hover_adaptive.toml", ["run.end_time=2.0"])
+    obs = Enough()
+    r = Master(sc.build(scn)).run(2.0, observers=[obs])
+    assert r.stop_reason == "enough" and r.time[-1] == 0.51  # the first event at or after 0.5 s (T = 0.03 s)
+    assert obs.rows == len(r)
+    assert hooks([Recorder()], "stepped") == [] and len(hooks([Recorder()], "sampled")) == 1
