@@ -46,6 +46,7 @@ def cmd_run(args) -> int:
     import sys
 
     from .. import scenario as sc
+    from ..recorder import Recorder
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
@@ -57,7 +58,8 @@ def cmd_run(args) -> int:
             file=sys.stderr,
         )
     with Progress(scn.run.end_time, f"run {path.stem}", "s simulated") as bar:
-        result = sc.run(scn, progress=bar.update)
+        # the rows streamed to a temporary file as they are recorded: memory flat in the run's length
+        result = sc.run(scn, progress=bar.update, recorder=Recorder(stream=True))
     summary = write_run(result, out, plot=not args.no_plot)
     print(format_summary(summary))
     for w in summary.get("warnings", []):

@@ -6,8 +6,11 @@ delayed connection (what its receiver sees) and a slot per unconnected input
 (its constant).  It records, for each component in firing order, where its
 inputs are read and its outputs written (:class:`Fire`); for each delayed
 connection its source, its slot and its delay in ticks (:class:`DelayLine`);
-the slot of each plant input (or its start value); and the stop conditions as
-slot indices.  The loops in :mod:`pyco.master.loop` only execute it.
+the slot of each plant input (or its start value); the stop conditions as
+slot indices; and the events of the run as a table (:class:`EventTable`: what
+fires and what is released at each event tick, a transient then one cycle of
+the periods' least common multiple).  The loops in :mod:`pyco.master.loop`
+only execute it; :meth:`Schedule.describe` prints it.
 
 Two exchange semantics (``exchange``):
 
