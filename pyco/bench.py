@@ -98,7 +98,7 @@ def plain_fmpy_loop(fmu: str, steps: int, *, p: float = 0.0, i: float = 0.0) -> 
     return rows
 
 
-def bench_master(steps: int = 20000, repeats: int = 3) -> dict:
+def bench_master(steps: int = 20000, repeats: int = 5) -> dict:
     """Microseconds per control step of the master, of ``simulate_fmu`` and of the plain loop; the ratios."""
     import fmpy
     import numpy as np

@@ -167,8 +167,19 @@ class Recorder:
         if len(self._ticks) >= self.block_rows:
             self._pack()
 
-    #: the observer hook (:mod:`pyco.master.observers`)
-    sampled = record
+    @property
+    def sampled(self):
+        """The observer hook (:mod:`pyco.master.observers`): :meth:`record` with its buffers bound
+        (read after :meth:`start`; the buffers are emptied in place, never replaced, during a recording)."""
+        rows, ticks, block_rows, pack = self._rows, self._ticks, self.block_rows, self._pack
+
+        def sampled(tick: int, values: list) -> None:
+            rows.extend(values)
+            ticks.append(tick)
+            if len(ticks) >= block_rows:
+                pack()
+
+        return sampled
 
     def finish(self) -> None:
         """Pack the last rows (and flush them to the file when streaming)."""
@@ -179,9 +190,9 @@ class Recorder:
     def _pack(self) -> None:
         if not self._ticks:
             return
-        ticks = np.frombuffer(self._ticks, dtype=np.int64).copy()
-        block = np.frombuffer(self._rows, dtype=np.float64).reshape(len(ticks), len(self.names)).copy()
-        self._rows, self._ticks = array("d"), array("q")
+        ticks = np.array(self._ticks, dtype=np.int64)
+        block = np.array(self._rows, dtype=np.float64).reshape(len(ticks), len(self.names))
+        del self._rows[:], self._ticks[:]
         self._n += len(ticks)
         if self._file is None:
             self._blocks.append(block)

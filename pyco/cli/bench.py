@@ -15,7 +15,7 @@ def cmd_bench_master(args) -> int:
     if args.json:
         print(json.dumps({k: round(r[k], 3) for k in keys}))
     else:
-        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3, the three in turn, one process):")
+        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 5, the three in turn, one process):")
         print(
             f"  pyco master       {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
             f" adaptive gain, plant FMU)"
