@@ -5,6 +5,7 @@ import pytest
 
 import pyco.master.schedule as schedule_mod
 from pyco import scenario as sc
+from pyco.components.base import Component
 from pyco.errors import SystemBuildError
 from pyco.master import Master
 from pyco.paths import scenario_dir
@@ -67,3 +68,52 @@ def test_an_observer_sees_every_row_and_can_stop_the_run():
     assert r.stop_reason == "enough" and r.time[-1] == 0.51  # the first event at or after 0.5 s (T = 0.03 s)
     assert obs.rows == len(r)
     assert hooks([Recorder()], "stepped") == [] and len(hooks([Recorder()], "sampled")) == 1
+
+
+class _Plant:
+    inputs, outputs, units = ("u",), ("y",), {}
+
+    def start(self, t0):
+        self.y = 1.0
+
+    def set_inputs(self, u, t):
+        pass
+
+    def do_step(self, t, h):
+        pass
+
+    def get_outputs(self, t):
+        return [self.y]
+
+    def close(self):
+        pass
+
+
+class _Bad(Component):
+    """Returns two outputs, then (from t = 0.5 s) ``bad`` instead."""
+
+    inputs, outputs = ("y",), ("a", "b")
+
+    def __init__(self, name, bad):
+        super().__init__(name, 0.1)
+        self.bad = bad
+
+    def step(self, t, u):
+        return self.bad if t >= 0.5 else (u[0], 2.0)
+
+
+@pytest.mark.parametrize("table", [True, False])
+@pytest.mark.parametrize(
+    ("bad", "match"),
+    [((1.0,), "bad.step returned 1 values for 2 outputs"), ((1.0, float("inf")), "bad.b = inf at t = 0.5 s")],
+)
+def test_a_wrong_number_of_outputs_or_an_inf_is_an_error_in_both_loops(table, bad, match, monkeypatch):
+    from pyco.master import Connection, System
+
+    if not table:
+        monkeypatch.setattr(schedule_mod, "MAX_TABLE_EVENTS", 0)
+    system = System(_Plant(), [_Bad("bad", bad)], [Connection("bad.y", "plant.y"), Connection("plant.u", "bad.a")])
+    assert (Master(system).schedule(1.0).table is not None) == table
+    r = Master(system).run(1.0)
+    assert r.stop_reason == "error" and r.error["component"] == "bad" and r.error["time"] == pytest.approx(0.5)
+    assert match in r.error["message"]

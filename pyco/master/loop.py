@@ -21,6 +21,7 @@ finite (an overflow) sends the values to :func:`_not_finite`, which checks each.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from operator import itemgetter
 
 from ..errors import SimulationError
@@ -117,6 +118,7 @@ def _fast_events(table) -> tuple[list, list]:
                     f.end,
                     tuple((k, tuple(line.queue.append for line in ls)) for k, ls in f.delayed),
                     f.comp,
+                    tuple(f.inputs),
                 )
                 for f in ev_fires
             )
@@ -128,7 +130,7 @@ def _fast_events(table) -> tuple[list, list]:
 def _fire_event(fires, values, t, names) -> str | None:
     """Fire the components due at an event, in dependency order; the first stop request."""
     stop = None
-    for step, get, n, base, end, delayed, comp in fires:
+    for step, get, n, base, end, delayed, comp, _ in fires:
         out = step(t, get(values))
         if len(out) != n:
             raise _wrong_length(comp, n, out, t)
@@ -145,6 +147,53 @@ def _fire_event(fires, values, t, names) -> str | None:
     return stop
 
 
+def _no_event(values, t) -> None:
+    return None
+
+
+def _compile_event(fires, releases, names) -> Callable[[list, float], str | None]:
+    """One event of the table as a function ``(values, t) -> stop request or None``.
+
+    The releases, then each firing in dependency order, written out with the
+    slots as literals: the inputs read, the outputs unpacked (a wrong number of
+    values raises), each output checked finite, written to its slot and handed
+    to the delay lines it feeds, the stop request read.  It does what
+    :func:`_fire_event` does, without the loops and lookups.
+    """
+    if not fires and not releases:
+        return _no_event
+    env: dict = {"_wrong_length": _wrong_length, "_not_finite": _not_finite, "names": names}
+    lines = ["def event(values, t):"]
+    for r, (slot, popleft) in enumerate(releases):
+        env[f"pop{r}"] = popleft
+        lines.append(f"    values[{slot}] = pop{r}()")
+    lines.append("    stop = None")
+    for i, (step, _, n, base, end, delayed, comp, inputs) in enumerate(fires):
+        env[f"step{i}"], env[f"comp{i}"] = step, comp
+        ins = ", ".join(f"values[{j}]" for j in inputs)
+        outs = [f"o{i}_{k}" for k in range(n)]
+        lines.append(f"    out = step{i}(t, ({ins}{',' if ins else ''}))")
+        lines.append("    try:")
+        lines.append(f"        {', '.join(outs)}{',' if n else ''} = out" if n else "        assert len(out) == 0")
+        lines.append("    except (TypeError, ValueError, AssertionError):")
+        lines.append(f"        raise _wrong_length(comp{i}, {n}, out, t) from None")
+        if n:
+            lines.append("    if " + " or ".join(f"{o} - {o} != 0.0" for o in outs) + ":")
+            lines.append(f"        values[{base}:{end}] = out")
+            lines.append(f"        _not_finite(values, {base}, {end}, names, t, comp{i}.name)")
+        lines += [f"    values[{base + k}] = {o}" for k, o in enumerate(outs)]
+        for k, appends in delayed:
+            for a_, append in enumerate(appends):
+                env[f"app{i}_{k}_{a_}"] = append
+                lines.append(f"    app{i}_{k}_{a_}({outs[k]})")
+        lines.append(f"    r = comp{i}.stop_request")
+        lines.append("    if r and stop is None:")
+        lines.append("        stop = r")
+    lines.append("    return stop")
+    exec(compile("\n".join(lines), f"<pyco event of {len(fires)} firings>", "exec"), env)
+    return env["event"]
+
+
 def _first_event(fires, values, names, lines) -> str | None:
     """Tick 0 of the table loop: a delayed receiver sees its source's t = 0 value as soon as the source fires."""
     slot_of = {id(line.queue): line.slot for line in lines}
@@ -152,7 +201,7 @@ def _first_event(fires, values, names, lines) -> str | None:
     for fire in fires:
         request = _fire_event((fire,), values, 0.0, names)
         stop = request if stop is None else stop
-        for _, appends in fire[5]:
+        for _, appends in fire[5]:  # (k, appends) of the delayed outputs
             for append in appends:
                 queue = append.__self__
                 values[slot_of[id(queue)]] = queue[-1]
@@ -167,6 +216,7 @@ def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
     plant_u = _prepare(schedule)
     ev_ticks, n_all, n_prefix, length = table.ticks, len(table.ticks), table.n_prefix, table.length
     ev_fires, ev_releases = _fast_events(table)
+    events = [_compile_event(f, r, names) for f, r in zip(ev_fires, ev_releases, strict=True)]
     advance = _advance_of(plant)
     _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
     stop_reason = _first_event(ev_fires[0], values, names, schedule.lines)
@@ -182,9 +232,9 @@ def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
         j += 1  # the next event; the plant steps exactly to it with the inputs held
         if j == n_all:
             j, shift = n_prefix, shift + length
-        nxt, fires, releases = ev_ticks[j] + shift, ev_fires[j], ev_releases[j]
+        nxt, event = ev_ticks[j] + shift, events[j]
         if nxt >= end_tick:
-            nxt, fires, releases = (nxt, fires, releases) if nxt == end_tick else (end_tick, (), ())
+            nxt, event = (nxt, event) if nxt == end_tick else (end_tick, _no_event)
         y = advance(plant_u(values), t, (nxt - tick) / N)
         tick = nxt
         t = tick / N
@@ -194,10 +244,7 @@ def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
             _not_finite(values, 0, n_plant, names, t, PLANT)
         if stepped and (reason := _stop_after_step(stepped, sampled, tick, values)) is not None:
             return reason
-        for slot, popleft in releases:  # the delayed values due now
-            values[slot] = popleft()
-        if fires:
-            stop_reason = _fire_event(fires, values, t, names)
+        stop_reason = event(values, t)  # the delayed values due now, then the components due
 
 
 # --------------------------------------------------------------------------- the search loop
