@@ -28,6 +28,8 @@ from typing import IO
 
 import numpy as np
 
+from .errors import ResourceError
+
 _F8 = np.dtype("<f8")
 
 
@@ -154,10 +156,28 @@ class Recorder:
         self._rows, self._ticks = array("d"), array("q")
         self._close()
         if self._temp:
-            fd, name = tempfile.mkstemp(prefix="pyco-recording-", suffix=".f64")
+            self._path = None
+
+    @property
+    def streaming(self) -> bool:
+        return self._temp or self._path is not None
+
+    def _open(self) -> None:
+        """Open the file at the first block (so nothing is made before the run has rows)."""
+        if self._temp:
+            folder = tempfile.gettempdir()
+            try:
+                fd, name = tempfile.mkstemp(prefix="pyco-recording-", suffix=".f64")
+            except OSError as exc:
+                reason = os.strerror(exc.errno).lower() if exc.errno else str(exc)
+                raise ResourceError(
+                    f"cannot write the recording into the temp folder {folder}: {reason} "
+                    "(free some space there or set TMPDIR to a writable folder)"
+                ) from None
             self._path = Path(name)
             self._file = os.fdopen(fd, "wb")
-        elif self._path is not None:
+        else:
+            assert self._path is not None
             self._file = open(self._path, "wb")  # noqa: SIM115 (kept open across the run, closed by store())
 
     def record(self, tick: int, values: list) -> None:
@@ -194,15 +214,27 @@ class Recorder:
         block = np.array(self._rows, dtype=np.float64).reshape(len(ticks), len(self.names))
         del self._rows[:], self._ticks[:]
         self._n += len(ticks)
-        if self._file is None:
+        if not self.streaming:
             self._blocks.append(block)
             self._tick_blocks.append(ticks)
             return
+        if self._file is None:
+            self._open()
+        assert self._file is not None
         width = block.shape[1] + 1
         out = np.empty((len(ticks), width), dtype=_F8)
         out[:, 0] = ticks
         out[:, 1:] = block
         out.tofile(self._file)
+
+    def abort(self) -> None:
+        """The run failed: close and remove a streamed file (nothing half-written is left)."""
+        self._close()
+        if self.streaming and self._path is not None:
+            _unlink(str(self._path))
+        if self._temp:
+            self._path = None
+        self._rows, self._ticks = array("d"), array("q")
 
     def _close(self) -> None:
         if self._file is not None:
@@ -219,7 +251,7 @@ class Recorder:
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """``(ticks, data)``: int64 ticks and a float64 array of shape (rows, signals) (in memory)."""
-        if self._path is not None:
+        if self.streaming:
             self.finish()
             st = self.store()
             return st.ticks(), np.column_stack([st.column(n) for n in self.names]) if self.names else np.zeros((0, 0))
@@ -235,8 +267,11 @@ class Recorder:
     def store(self) -> ColumnStore | FileStore:
         """What a :class:`~pyco.results.Result` reads (the recording is finished first)."""
         self.finish()
-        if self._path is not None:
+        if self.streaming:
+            if self._file is None:  # no block yet: an empty file
+                self._open()
             self._close()
+            assert self._path is not None
             return FileStore(self._path, self.names, self._n, remove=self._temp)
         ticks, data = self.arrays()
         return ColumnStore(ticks, {n: data[:, i] for i, n in enumerate(self.names)})

@@ -51,3 +51,41 @@ def test_a_streamed_recording_keeps_its_memory_flat_in_the_run_length(tmp_path):
     assert long - short < 0.1 * in_memory, (short, long)
     lines = (tmp_path / "t100000.csv").read_text().splitlines()
     assert len(lines) == 100_001 and lines[-1].startswith("999.99,49999.5,-24999.75,")
+
+
+def test_a_streamed_recording_is_removed_when_the_run_raises(tmp_path, monkeypatch):
+    import tempfile
+
+    import pytest
+
+    from pyco.components.controller import DivergenceController
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    step = DivergenceController.step
+
+    def interrupted(self, t, u):
+        if t >= 2.0:
+            raise KeyboardInterrupt
+        return step(self, t, u)
+
+    monkeypatch.setattr(DivergenceController, "step", interrupted)
+    scn = sc.load(scenario_dir() / "hover_adaptive.toml", ["run.end_time=5.0"])
+    with pytest.raises(KeyboardInterrupt):
+        sc.run(scn, recorder=Recorder(stream=True, block_rows=10))  # blocks written before the interrupt
+    assert list(tmp_path.glob("pyco-recording-*")) == []
+
+
+def test_a_temp_folder_that_cannot_take_the_recording_is_one_line(tmp_path, monkeypatch):
+    import tempfile
+
+    import pytest
+
+    from pyco.errors import ResourceError
+
+    (tmp_path / "afile").write_text("")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "afile" / "temp"))
+    rec = Recorder(stream=True, block_rows=2)
+    rec.start(["a"], 10)
+    rec.sampled(0, [1.0])
+    with pytest.raises(ResourceError, match=r"cannot write the recording into the temp folder .*afile/temp: not a dir"):
+        rec.sampled(1, [2.0])

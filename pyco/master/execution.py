@@ -82,7 +82,12 @@ class Master:
         everyone = [*before, *stop, recorder, *observers]
         for o in everyone:
             o.start(schedule.names, schedule.ticks_per_second)
-        stop_reason, error = self._loop(schedule, hooks(everyone, "sampled"), hooks(everyone, "stepped"))
+        try:
+            stop_reason, error = self._loop(schedule, hooks(everyone, "sampled"), hooks(everyone, "stepped"))
+        except BaseException:
+            for abort in hooks(everyone, "abort"):
+                abort()
+            raise
         for o in everyone:
             o.finish()
         return self._result(schedule, recorder, stop_reason, error, metadata)

@@ -10,8 +10,9 @@ called with the tick and the list of slot values (never to be kept: it changes):
   may return a stop reason (a string) to end the run.
 
 ``start(names, ticks_per_second)`` comes before the first row, ``finish()``
-after the last (also on an error).  :class:`Observer` is the base with no-op
-hooks; the loop calls only the hooks a class overrides.  A
+after the last (also on an error stop); ``abort()`` instead when the run
+raised.  :class:`Observer` is the base with no-op hooks; the loop calls only
+the hooks a class overrides.  A
 :class:`~pyco.recorder.Recorder` is an observer.
 """
 
@@ -34,7 +35,10 @@ class Observer:
         return None
 
     def finish(self) -> None:
-        """After the last row, whatever ended the run."""
+        """After the last row of a run that ended (by a stop, the end time or an error stop)."""
+
+    def abort(self) -> None:
+        """The run raised (an interrupt, a failure outside the loop): release what was made."""
 
 
 def hooks(observers: Sequence, name: str) -> list[Callable]:
