@@ -15,7 +15,8 @@ import io
 
 import numpy as np
 
-from .results import write_atomic
+from .atomic import write_atomic
+from .events import CONVERGED, DETECTION, PHASE
 
 #: at most this many characters of a scenario name in a title
 TITLE_CHARS = 80
@@ -82,7 +83,7 @@ def _panels(result):
     panels = []
     horizontal = horizontal_loop(r)
     height = [("z", {"color": "k", "lw": 1.0}, "true height")]
-    legend = _gain_height_legend(r.parameters) if "z_hat_gain" in r else None
+    legend = _gain_height_legend(r.settings) if "z_hat_gain" in r else None
     if legend is not None:
         since = gain_height_valid_from(r)
         valid = r.time >= since if since is not None else np.zeros(len(r), bool)
@@ -174,7 +175,7 @@ def title_of(result, title=None) -> str:
     head = printable(title or str(result.metadata.get("scenario", "")))
     if len(head) > TITLE_CHARS:
         head = head[: TITLE_CHARS - 3] + "..."
-    p = result.parameters
+    p = result.settings
     gains = (
         (("gain", "vertical K_z = {:g} (fixed)"), ("gain_x", "horizontal K_x = {:g} at the start (adapted)"))
         if horizontal_loop(result)
@@ -217,7 +218,7 @@ def zoom_window(result) -> tuple[float, float] | None:
     if not events or duration <= 0:
         return None
     te = float(events[0][0])
-    period = result.parameters.get("period") or result.parameters.get("observer_period") or 0.03
+    period = result.settings.get("period") or result.settings.get("observer_period") or 0.03
     width = max(ZOOM_PERIODS * float(period), 0.02 * duration)
     if width > ZOOM_FRACTION * duration:
         return None
@@ -228,10 +229,10 @@ def _event_lines(result):
     """The events drawn as vertical lines: [(time, colour, style, label)], one label per kind."""
     out, labelled = [], set()
     for te, _comp, kind, d in result.events:
-        if kind not in ("detection", "phase", "converged"):
+        if kind not in (DETECTION, PHASE, CONVERGED):
             continue
-        text = f"phase {d.get('phase')}" if kind == "phase" else kind
-        color = {"detection": "r", "converged": "b"}.get(kind, "g")
+        text = f"phase {d.get('phase')}" if kind == PHASE else kind
+        color = {DETECTION: "r", CONVERGED: "b"}.get(kind, "g")
         style = {"phase landing": "--", "phase final_landing": ":"}.get(text, "-")
         label = f"{text} at t = {te:.2f} s" if (kind, text) not in labelled else None
         labelled.add((kind, text))
@@ -288,7 +289,7 @@ def plot_result(result, path=None, title=None):
         gridspec_kw={"width_ratios": [3, 1.3]} if window else None,
     )
     t = result.time
-    p = result.parameters
+    p = result.settings
     events = _event_lines(result)
     for row, (ylabel, lines) in enumerate(panels):
         drawn = []

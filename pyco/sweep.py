@@ -46,6 +46,7 @@ import numpy as np
 from .errors import PycoError, ScenarioError, printable
 from .results import write_atomic
 from .safeio import UnreadableFile, kind_of, read_json
+from .scenario.schema import MAX_POINTS, MIN_FIT_POINTS
 
 #: summary fields written to sweep.csv (beside the swept values)
 SUMMARY_FIELDS = (
@@ -81,9 +82,6 @@ class RunSpec:
         return [(k.split("."), v) for k, v in self.values]
 
 
-#: a sweep has at most this many grid points (the product of its axes, seeds included); a larger
-#: grid is refused before anything is allocated
-MAX_POINTS = 10_000
 #: numeric summary fields (a number or null in a summary; what a fit may use beside the swept keys)
 NUMERIC_FIELDS = (
     "end_time",
@@ -1065,10 +1063,6 @@ def write_table(path: Path, keys, rows) -> None:
     for r in sorted(rows, key=lambda r: r["run_id"]):
         w.writerow(["" if r.get(h) is None else (repr(r[h]) if isinstance(r[h], float) else r[h]) for h in header])
     write_atomic(path, buf.getvalue())
-
-
-#: a fit of fewer points than this has no error estimate (a line through 2 points fits them exactly)
-MIN_FIT_POINTS = 3
 
 
 def linear_fit(x, y) -> dict:

@@ -194,6 +194,7 @@ def test_fits_say_why_they_are_absent_or_weak():
 def test_a_file_system_gone_read_only_is_one_line_and_exit_1(two, tmp_path, capsys, monkeypatch, command):
     import errno
 
+    import pyco.atomic
     import pyco.results
 
     a, _ = two
@@ -201,6 +202,8 @@ def test_a_file_system_gone_read_only_is_one_line_and_exit_1(two, tmp_path, caps
     def read_only(path, chunks):
         raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(path))
 
+    # the atomic writer (pyco.atomic) as every writer calls it: write_atomic through its module, the CSV through results
+    monkeypatch.setattr(pyco.atomic, "write_chunks_atomic", read_only)
     monkeypatch.setattr(pyco.results, "write_chunks_atomic", read_only)
     rc, _, err = pyco_main(
         command, a, "--out", tmp_path / "out", *(["--jobs", "1"] if command == "sweep" else []), capsys=capsys

@@ -30,17 +30,18 @@ The stop is an event ``runaway`` whose details are the cause, the state (time,
 no outputs and reads only (``z, vz`` and, with ``watch_gain``, ``gain``), so a run
 that stays inside its envelope is the same run with or without it.  Defaults and
 bounds are those of the scenario table ``[envelope]``
-(:class:`pyco.scenario.schema.Envelope`).
+(:class:`pyco.components.options.Envelope`).
 """
 
 from __future__ import annotations
 
-from ..scenario.schema import Envelope as _Table
-from ..scenario.schema import check_options
+from ..events import RUNAWAY
+from ..spec import check_options
 from .base import Component
+from .options import Envelope as _Table
 
-#: the stop reason of a run that left its envelope
-RUNAWAY = "runaway"
+# RUNAWAY (pyco.events): the stop reason of a run that left its envelope, and its event kind
+__all__ = ["RUNAWAY", "Envelope"]
 
 
 class Envelope(Component):

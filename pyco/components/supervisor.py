@@ -53,7 +53,7 @@ A run that ends in the hover without converging is reported by
 :meth:`pyco.results.Result.summary` as ``converged: false`` with the final
 covariance error and gain.  Defaults and
 bounds are those of the scenario table ``[supervisor]``
-(:class:`pyco.scenario.schema.Supervisor`).
+(:class:`pyco.components.options.Supervisor`).
 """
 
 from __future__ import annotations
@@ -61,10 +61,11 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from ..scenario.schema import Adaptive as _Adaptive
-from ..scenario.schema import Supervisor as _Table
-from ..scenario.schema import check_options
+from ..events import CONVERGED, PHASE
+from ..spec import check_options
 from .base import Component
+from .options import Adaptive as _Adaptive
+from .options import Supervisor as _Table
 
 HOVER, LANDING, FINAL = 0, 1, 2
 PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}
@@ -147,7 +148,7 @@ class Supervisor(Component):
 
     def _enter(self, phase, t, z, gain):
         self._phase = phase
-        self.events.append((t, "phase", {"phase": PHASE_NAMES[phase], "height": z, "gain": gain}))
+        self.events.append((t, PHASE, {"phase": PHASE_NAMES[phase], "height": z, "gain": gain}))
 
     def converged(self) -> bool:
         """The hover criterion over the last ``hold_time`` (see the module docstring)."""
@@ -180,7 +181,7 @@ class Supervisor(Component):
                     self._enter(LANDING, t, z, gain)
                     self._t_landing = t
                 else:
-                    self.events.append((t, "converged", {"height": z, "gain": gain, "cov": cov}))
+                    self.events.append((t, CONVERGED, {"height": z, "gain": gain, "cov": cov}))
                     self.stop_request = "converged"
         elif self._phase == LANDING and (gain <= self.gain_min or detected > 0.5):
             self._enter(FINAL, t, z, gain)
