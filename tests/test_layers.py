@@ -9,8 +9,6 @@ size and cyclomatic complexity come from radon.
 import ast
 from pathlib import Path
 
-import pytest
-
 PYCO = Path(__file__).resolve().parent.parent / "pyco"
 #: where the size and complexity bars hold
 SMALL = ["master", "recorder.py", "scenario", "components"]
@@ -111,7 +109,8 @@ def test_the_components_import_nothing_from_the_scenarios():
 
 
 def _blocks():
-    radon = pytest.importorskip("radon.complexity")
+    from radon import complexity as radon  # declared in the test extra: missing, the test fails
+
     for where in SMALL:
         paths = [PYCO / where] if where.endswith(".py") else sorted((PYCO / where).rglob("*.py"))
         for path in paths:
