@@ -283,3 +283,37 @@ def test_calibrate_refuses_before_running(tmp_path):
     r = pyco("calibrate", "paper/edge_landing", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "pyco: error:" in r.stderr and "[sweep] fit" in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_the_effective_mass_follows_the_fmu_file_when_it_changes(tmp_path):
+    # the loop's derived settings are computed once (scenario.load.effective_loop) from a cache of the
+    # FMU's parameters keyed by its path, mtime and size: a rewritten FMU is read again
+    import os
+    import zipfile
+
+    from pyco.paths import fmu_path
+    from pyco.scenario.load import effective_loop
+
+    def write(dst, mass: str):
+        with zipfile.ZipFile(fmu_path("VerticalQuadrotor", 2)) as src, zipfile.ZipFile(dst, "w") as out:
+            for item in src.infolist():
+                data = src.read(item)
+                if item.filename == "modelDescription.xml":
+                    data = data.replace(
+                        b'unit="kg" min="0.001" start="1.0"', f'unit="kg" min="0.001" start="{mass}"'.encode()
+                    )
+                out.writestr(item, data)
+
+    fmu = tmp_path / "Plant.fmu"
+    raw = {
+        "run": {"end_time": 1.0},
+        "plant": {"fmu": str(fmu)},
+        "observer": {"period": 0.03},
+        "controller": {"gain": 5.0},
+    }
+    write(fmu, "1.0")
+    assert effective_loop(sc.from_dict(raw)) == {"plant": "Plant", "period": 0.03, "mass": 1.0}
+    write(fmu, "1.25")
+    st = fmu.stat()
+    os.utime(fmu, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # a new mtime even on a coarse clock
+    assert effective_loop(sc.from_dict(raw))["mass"] == 1.25
