@@ -29,6 +29,7 @@ from typing import IO
 import numpy as np
 
 from .errors import ResourceError
+from .leftovers import recording_temp_prefix
 
 _F8 = np.dtype("<f8")
 
@@ -167,7 +168,8 @@ class Recorder:
         if self._temp:
             folder = tempfile.gettempdir()
             try:
-                fd, name = tempfile.mkstemp(prefix="pyco-recording-", suffix=".f64")
+                # the pid in the name: a later run removes the file if this process is killed (pyco.leftovers)
+                fd, name = tempfile.mkstemp(prefix=recording_temp_prefix(), suffix=".f64")
             except OSError as exc:
                 reason = os.strerror(exc.errno).lower() if exc.errno else str(exc)
                 raise ResourceError(

@@ -139,6 +139,8 @@ def test_the_leftovers_of_dead_processes_go_those_of_live_ones_stay(two, tmp_pat
             tmp / f"pyco-fmu-{dead}-abc": True,
             tmp / f"pyco-fmu-{live.pid}-abc": False,
             tmp / "pyco-fmu-oldformat": False,  # no pid: whose it is cannot be known
+            tmp / f"pyco-recording-{dead}-abc.f64": True,  # a streamed recording of a killed run
+            tmp / f"pyco-recording-{live.pid}-abc.f64": False,
             out / f".timeseries.csv.pyco-{dead}.x1.tmp": True,
             out / f".notes.{dead}.x1.tmp": False,  # not pyco's
             out / f".pyco-run-{dead}-x2.tmp": True,
