@@ -154,17 +154,19 @@ def bench_master(steps: int = 20000, repeats: int = 5) -> dict:
 # --------------------------------------------------------------------------- recorder memory
 def record_child(end_time: float, out: str, stream: bool) -> None:
     """Run the bench's hover (:func:`closed_loop_scenario`) to ``end_time``, write ``timeseries.csv``
-    and ``summary.json`` into ``out`` (no plot), print ``rows stop_reason peak_rss_kib``
+    and ``summary.json`` into ``out`` as ``pyco run --no-plot`` does (staged, ``summary.json`` last:
+    :func:`pyco.runfolder.write_run`), print ``rows stop_reason peak_rss_kib``
     (run in a fresh process by :func:`bench_recorder`)."""
     import resource
 
     from . import scenario as sc
     from .recorder import Recorder
+    from .runfolder import write_run
 
     raw = closed_loop_scenario(1)
     raw["run"]["end_time"] = end_time
     result = sc.run(sc.from_dict(raw), recorder=Recorder(stream=stream))
-    result.write(out, plot=False)
+    write_run(result, out, plot=False)
     print(len(result), result.stop_reason, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
