@@ -955,6 +955,19 @@ def _workers(client, timeout: float) -> int | None:
     return len(workers) if isinstance(workers, dict) else None
 
 
+def _fetch(future, timeout: float):
+    """A finished run's row, or None if it does not arrive within ``timeout`` s.
+
+    A run's row stays on the worker that ran it until the client fetches it; a worker killed
+    in between takes it along, and an unbounded ``result()`` would wait for it forever."""
+    try:
+        return future.result(timeout=timeout)
+    except Exception as exc:
+        if "Timeout" not in type(exc).__name__:
+            raise
+        return None
+
+
 def _run_dask(client, address, args, todo, out, keep, report, timeout):
     import time
 
@@ -976,9 +989,13 @@ def _run_dask(client, address, args, todo, out, keep, report, timeout):
                 done = set()
             for f in done:
                 if f.status == "finished":
-                    report(f.result())
+                    row = _fetch(f, timeout)
+                    if row is None:  # its result went with its worker: wait for it again (rerun, or no worker left)
+                        pending.add(f)
+                        continue
+                    report(row)
                 else:  # the task failed on the cluster (KilledWorker: the run killed its workers)
-                    failure = f.exception()
+                    failure = f.exception(timeout=timeout)
                     raise SweepError(
                         f"{where}: the sweep stopped ({type(failure).__name__}: "
                         f"{printable(_one_line(failure))[:200]}); "
