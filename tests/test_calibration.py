@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from pyco import calibrate as mk
 from pyco import calibration as cal
 from pyco import scenario as sc
 from pyco.errors import ScenarioError
@@ -131,7 +132,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
 
     path = ROOT / "scenarios" / "edge_landing.toml"
     ok = sc.run(sc.load(path, ["run.end_time=3.0"]))
-    assert ok.parameters["calibration"]["applies"] is True
+    assert ok.settings["calibration"]["applies"] is True
     assert not [w for w in ok.summary()["warnings"] if "calibration" in w]
     fig = plot_result(ok)
     lines, legend = _height_legend(fig)
@@ -159,7 +160,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
 def test_a_different_landing_cov_ref_is_another_edge():
     scn = sc.load(ROOT / "scenarios" / "edge_landing.toml", ["run.end_time=1.0", "supervisor.landing_cov_ref=0.1"])
     r = sc.run(scn)
-    assert r.parameters["calibration"]["mismatch"] == [
+    assert r.settings["calibration"]["mismatch"] == [
         "supervisor.landing_cov_ref = 0.1 (calibrated with adaptive.cov_ref = 0.05)"
     ]
 
@@ -170,7 +171,7 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
     raw = _edge(gain_a=0.12, gain_b=-0.3)
     raw["run"]["end_time"] = 2.0
     r = sc.run(sc.from_dict(raw))
-    assert "calibration" not in r.parameters
+    assert "calibration" not in r.settings
     fig = plot_result(r)
     _, legend = _height_legend(fig)
     plt.close(fig)
@@ -181,7 +182,7 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
 
 def test_no_gain_based_height_without_a_calibration_or_a_b():
     r = sc.run(sc.from_dict({**_edge(), "run": {"end_time": 1.0}}))
-    assert "z_hat_gain" not in r.main and "gain_a" not in r.parameters
+    assert "z_hat_gain" not in r.main and "gain_a" not in r.settings
 
 
 def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
@@ -192,7 +193,7 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
     for p in files:
         system = build(sc.load(p))
         if "z_hat_gain" in system.main:
-            used = system.parameters.get("calibration")
+            used = system.settings.get("calibration")
             assert isinstance(used, dict), f"{p.name}: a, b typed in by hand"
             assert used["applies"], (p.name, used["mismatch"])
             using.append(p.relative_to(ROOT / "scenarios").as_posix())
@@ -207,16 +208,16 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
 # --------------------------------------------------------------------------- planning
 def test_a_sweep_without_the_converged_fit_or_over_a_loop_setting_is_refused():
     with pytest.raises(ScenarioError, match=r"\[sweep\] fit: got None, expected \{x = \"converged_gain\""):
-        cal.plan_calibration("paper/edge_landing")
+        mk.plan_calibration("paper/edge_landing")
     with pytest.raises(ScenarioError, match=r"\[sweep\]: varies observer.delay; a calibration is for one loop"):
-        cal.plan_calibration("paper/hover_adaptive", ["sweep.observer.delay=[0.1, 0.15]"])
+        mk.plan_calibration("paper/hover_adaptive", ["sweep.observer.delay=[0.1, 0.15]"])
 
 
 # --------------------------------------------------------------------------- the shipped calibration
 def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_it_is(tmp_path):
     shipped = json.loads(SHIPPED.read_text())
     c = cal.from_dict(shipped, SHIPPED)
-    plan = cal.plan_calibration("paper/hover_adaptive", REDUCED)
+    plan = mk.plan_calibration("paper/hover_adaptive", REDUCED)
     # the same command: the scenario, its text, the loop; only the grid may have been reduced
     assert shipped["source"]["scenario"] == plan.source["scenario"] == "paper/hover_adaptive"
     assert shipped["source"]["sha256"] == hashlib.sha256(HOVER.read_bytes()).hexdigest() == plan.source["sha256"], (
@@ -224,7 +225,7 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
     )
     assert shipped["applies_to"] == plan.applies_to
     assert all(o.startswith("sweep.") for o in shipped["source"]["overrides"])
-    assert shipped["source"]["command"] == cal.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
+    assert shipped["source"]["command"] == mk.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
     # its numbers are the fit of its own points
     k = np.array([p["gain"] for p in c.points])
     z = np.array([p["height"] for p in c.points])
@@ -232,7 +233,7 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
     assert_allclose([c.a, c.b], np.polyfit(k, z, 1), rtol=1e-12)
     assert_allclose(c.max_ae, np.abs(z - c.height(k)).max(), rtol=1e-12)
     # and its points are those runs: the reduced grid reruns some of them
-    again = cal.calibrate(plan, tmp_path / "out", jobs=1)
+    again = mk.calibrate(plan, tmp_path / "out", jobs=1)
     assert (tmp_path / "out" / "calibration.json").is_file()
     by_values = {json.dumps(p["values"], sort_keys=True): p for p in c.points}
     left_out = {json.dumps(e["values"], sort_keys=True) for e in c.excluded}
@@ -289,3 +290,37 @@ def test_calibrate_refuses_before_running(tmp_path):
     r = pyco("calibrate", "paper/edge_landing", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "pyco: error:" in r.stderr and "[sweep] fit" in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_the_effective_mass_follows_the_fmu_file_when_it_changes(tmp_path):
+    # the loop's derived settings are computed once (scenario.load.effective_loop) from a cache of the
+    # FMU's parameters keyed by its path, mtime and size: a rewritten FMU is read again
+    import os
+    import zipfile
+
+    from pyco.paths import fmu_path
+    from pyco.scenario.load import effective_loop
+
+    def write(dst, mass: str):
+        with zipfile.ZipFile(fmu_path("VerticalQuadrotor", 2)) as src, zipfile.ZipFile(dst, "w") as out:
+            for item in src.infolist():
+                data = src.read(item)
+                if item.filename == "modelDescription.xml":
+                    data = data.replace(
+                        b'unit="kg" min="0.001" start="1.0"', f'unit="kg" min="0.001" start="{mass}"'.encode()
+                    )
+                out.writestr(item, data)
+
+    fmu = tmp_path / "Plant.fmu"
+    raw = {
+        "run": {"end_time": 1.0},
+        "plant": {"fmu": str(fmu)},
+        "observer": {"period": 0.03},
+        "controller": {"gain": 5.0},
+    }
+    write(fmu, "1.0")
+    assert effective_loop(sc.from_dict(raw)) == {"plant": "Plant", "period": 0.03, "mass": 1.0}
+    write(fmu, "1.25")
+    st = fmu.stat()
+    os.utime(fmu, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # a new mtime even on a coarse clock
+    assert effective_loop(sc.from_dict(raw))["mass"] == 1.25

@@ -77,7 +77,7 @@ def test_a_converged_hover_is_a_hover():
     res = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", ["plant.parameters.z0=5.0"]))
     s = res.summary()
     assert res.stop_reason == "converged" and s["converged"] is True
-    hold = int(round(res.parameters["hold_time"] / T))
+    hold = int(round(res.settings["hold_time"] / T))
     # the covariance averaged over the hold is at its set point (within epsilon; 1.5 epsilon allows for the
     # recorder's sample alignment with the supervisor's window)
     assert abs(np.mean(res["cov_error"][-hold:])) < 1.5 * 0.005
@@ -96,7 +96,7 @@ def test_the_camera_hover_from_6_m_converges_only_while_hovering():
     res = sc.run(sc.load(scenario_dir() / "camera_hover_adaptive.toml", ["plant.parameters.z0=6.0"]))
     s = res.summary()
     if s["converged"]:
-        hold = res.time > res.time[-1] - res.parameters["hold_time"]
+        hold = res.time > res.time[-1] - res.settings["hold_time"]
         assert abs(np.mean(res["vz"][hold])) < 0.1
         assert np.ptp(res["z"][hold]) < 0.2 * s["converged_height"]
         assert abs(s["converged_height"] - 6.0) < 0.25 * 6.0

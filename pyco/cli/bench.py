@@ -4,23 +4,48 @@ from __future__ import annotations
 
 import json
 
-from ..bench import PERIOD, bench_master
+from ..bench import PERIOD, bench_master, bench_recorder
 from ..vision.bench import FRAME_RATE, SUMMARY_THETA, SUMMARY_Z, run_bench
 
 
 def cmd_bench_master(args) -> int:
     """``pyco bench master [--steps N] [--json]`` (``--steps`` is checked by the parser: at least 100)."""
     r = bench_master(args.steps)
+    keys = ("pyco_us_per_step", "fmpy_us_per_step", "plain_us_per_step", "ratio", "ratio_plain")
     if args.json:
-        print(json.dumps({k: round(r[k], 3) for k in ("pyco_us_per_step", "fmpy_us_per_step", "ratio")}))
+        print(json.dumps({k: round(r[k], 3) for k in keys}))
     else:
-        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 3):")
+        print(f"closed loop, {r['steps']} control steps of {PERIOD} s (best of 5, the three in turn, one process):")
         print(
-            f"  pyco master      {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
+            f"  pyco master       {r['pyco_us_per_step']:8.2f} us/step  (observer, P controller, covariance,"
             f" adaptive gain, plant FMU)"
         )
-        print(f"  fmpy.simulate_fmu{r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
-        print(f"  ratio            {r['ratio']:8.2f}   (the project keeps it <= 1.3)")
+        print(f"  fmpy.simulate_fmu {r['fmpy_us_per_step']:8.2f} us/step  (same FMU, constant input)")
+        print(f"  plain FMPy loop   {r['plain_us_per_step']:8.2f} us/step  (the same closed loop written inline)")
+        print(f"  master / simulate_fmu {r['ratio']:6.2f}   (the project keeps it <= 1.3)")
+        print(f"  master / plain loop   {r['ratio_plain']:6.2f}   (the project keeps it <= 1.5)")
+    return 0
+
+
+def cmd_bench_recorder(args) -> int:
+    """``pyco bench recorder [--hours H] [--no-compare] [--json]``."""
+    r = bench_recorder(args.hours, compare=not args.no_compare)
+    if args.json:
+        print(json.dumps(r))
+        return 0
+    print("peak memory of the bench's hover (T = 0.03 s, every signal recorded), a fresh process each, no plot:")
+    for key in ("short", "long", "in_memory"):
+        if key in r:
+            x = r[key]
+            how = "in memory" if key == "in_memory" else "streamed"
+            print(
+                f"  {x['end_time']:>9g} s {how:9}: {x['peak_mib']:8.1f} MiB peak RSS, {x['rows']} rows, "
+                f"stop {x['stop_reason']}"
+            )
+    print(f"  streamed long - short: {r['difference_mib']:+.1f} MiB   (the project keeps it within 20 MiB)")
+    if "files_equal" in r:
+        same = ", ".join(f"{k} {'equal' if v else 'DIFFERENT'}" for k, v in r["files_equal"].items())
+        print(f"  streamed vs in-memory files of the long run: {same}")
     return 0
 
 

@@ -22,7 +22,7 @@ covariance error, however large, flips the sign of the loop (without it
 ``K = K'(1 + P e)`` is negative once ``e < -1/P``).  The order is: clip e
 (error_clip, then error_max, then error_min), form K and K', bound K' to
 [gain_min, gain_max] and K to at least used_gain_min.  Defaults and bounds are
-those of the scenario table ``[adaptive]`` (:class:`pyco.scenario.schema.Adaptive`).
+those of the scenario table ``[adaptive]`` (:class:`pyco.components.options.Adaptive`).
 
 Feed-forward of the descent (``feedforward``, off by default).  The edge gain
 is proportional to the height, and in a landing at ``theta = theta_ref`` (= -c^2)
@@ -48,9 +48,9 @@ from __future__ import annotations
 
 import math
 
-from ..scenario.schema import Adaptive as _Table
-from ..scenario.schema import check_options
+from ..spec import check_options
 from .base import Component
+from .options import Adaptive as _Table
 
 
 class AdaptiveGain(Component):

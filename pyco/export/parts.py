@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
 
+from ..constants import G
 from ..errors import BuildError
 from ..scenario import schema as S
 
@@ -209,7 +210,7 @@ CONTROLLER = PartDef(
         Param(
             "g",
             "Real",
-            9.81,
+            G,
             "gravity in the efference copy (the plant's g; 0 for the horizontal axis)",
             "m/s2",
             0.0,
@@ -374,7 +375,7 @@ THRUST_ESTIMATOR = PartDef(
     "Thrust-based height z = (thrust / m - g) / c^4 (van Breugel), held in hover",
     (
         Param("mass", "Real", 1.0, "mass in the efference copy", "kg", 0.0, 1e4, True),
-        Param("g", "Real", 9.81, "gravity in the efference copy", "m/s2", 0.0, 100.0),
+        Param("g", "Real", G, "gravity in the efference copy", "m/s2", 0.0, 100.0),
         Param("min_c2", "Real", 1e-6, "c^2 = -theta_ref at or below which the estimate is held", "1/s", 0.0, 100.0),
     ),
     (Signal("thrust", "thrust", "N"), Signal("theta_ref", "set point -c^2", "1/s")),
