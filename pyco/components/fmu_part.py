@@ -103,13 +103,7 @@ def check_variables(
                 raise FmuPartError(f'{name} = "": the {part}\'s {causality} {name} {why}', "fmu_variables")
             found[name] = None
             continue
-        v = by_name.get(var)
-        mapped = f" (mapped from the {part}'s {name})" if var != name else ""
-        if v is None:
-            hint = "" if mapped else f' (map it with fmu_variables = {{{name} = "<variable>"}})'
-            raise FmuPartError(f"{label} has no variable {var!r}{mapped}, expected a Real {causality}{hint}")
-        if v.type != "Real" or v.causality != causality:
-            raise FmuPartError(f"{label}: variable {var!r}{mapped} is a {_describe(v)}, expected a Real {causality}")
+        _check_variable(by_name.get(var), var, name, causality, part, label)
         if var in taken:
             raise FmuPartError(
                 f"variable {var!r} of {label} is mapped from both {taken[var]} and {name}", "fmu_variables"
@@ -117,6 +111,16 @@ def check_variables(
         taken[var] = name
         found[name] = var
     return found
+
+
+def _check_variable(v, var: str, name: str, causality: str, part: str, label: str) -> None:
+    """``v`` (the FMU's variable ``var``, or None) is a Real of ``causality``, or :class:`FmuPartError`."""
+    mapped = f" (mapped from the {part}'s {name})" if var != name else ""
+    if v is None:
+        hint = "" if mapped else f' (map it with fmu_variables = {{{name} = "<variable>"}})'
+        raise FmuPartError(f"{label} has no variable {var!r}{mapped}, expected a Real {causality}{hint}")
+    if v.type != "Real" or v.causality != causality:
+        raise FmuPartError(f"{label}: variable {var!r}{mapped} is a {_describe(v)}, expected a Real {causality}")
 
 
 def check_parameters(md, parameters) -> list[tuple[int, str, object]]:
@@ -220,21 +224,27 @@ class FmuPart(Component):
         )
 
     def reset(self) -> None:
-        import fmpy
+        super().reset()
+        if self._finalizer is not None:
+            self._finalizer()
+        self._log: list[str] = []
+        slave, folder = self._instantiate(self._make_callbacks())
+        self._slave = slave
+        self._finalizer = weakref.finalize(self, _free, slave, folder)
+        self._initialize(slave)
+        self._vin = [r for _, r in self._in]
+        self._kin = [k for k, _ in self._in]
+        self._vout = [r for _, r in self._out]
+
+    def _make_callbacks(self):
+        """FMI 2 callbacks whose logger keeps the FMU's warnings and errors in ``self._log``."""
         from fmpy import calloc, free
-        from fmpy.fmi1 import FMICallException
         from fmpy.fmi2 import (
-            FMU2Slave,
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
             fmi2CallbackFunctions,
             fmi2CallbackLoggerTYPE,
         )
-
-        super().reset()
-        if self._finalizer is not None:
-            self._finalizer()
-        self._log: list[str] = []
 
         def logger(env, instance, status, category, message):
             if status > 1:  # warnings and errors
@@ -245,6 +255,13 @@ class FmuPart(Component):
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = cb  # alive as long as the instance
+        return cb
+
+    def _instantiate(self, cb):
+        """The instantiated slave and its unzip folder (removed again if either step fails)."""
+        import fmpy
+        from fmpy.fmi2 import FMU2Slave
+
         folder = fmpy.extract(str(self.path))
         try:
             slave = FMU2Slave(
@@ -261,8 +278,12 @@ class FmuPart(Component):
         except Exception as exc:
             shutil.rmtree(folder, ignore_errors=True)
             raise self._error("fmi2Instantiate", exc) from None
-        self._slave = slave
-        self._finalizer = weakref.finalize(self, _free, slave, folder)
+        return slave, folder
+
+    def _initialize(self, slave) -> None:
+        """Parameters set, initialization done, the initial outputs read into ``self._initial``."""
+        from fmpy.fmi1 import FMICallException
+
         try:
             slave.setupExperiment(startTime=self.offset)
             for ref, kind, value in self._params:
@@ -278,9 +299,6 @@ class FmuPart(Component):
         for k in self._stamp:
             out[k] = 0.0
         self._initial = out
-        self._vin = [r for _, r in self._in]
-        self._kin = [k for k, _ in self._in]
-        self._vout = [r for _, r in self._out]
 
     def initial_outputs(self) -> Sequence[float]:
         if self._slave is None:

@@ -18,28 +18,37 @@ FMU_TABLES = {"controller": "controller", "covariance": "cov", "adaptive": "adap
 
 
 def replace(b: Board) -> None:
+    """Each part whose table names an ``fmu`` becomes an :class:`FmuPart` wrapping the Python part."""
     for table, name in FMU_TABLES.items():
         t = b.scn.tables.get(table)
         if t is None:
             continue
         if t.fmu is None:
-            for key in ("fmu_variables", "fmu_parameters"):
-                if getattr(t, key):
-                    raise ScenarioError(f"{b.where(table, key)}: needs [{table}] fmu (the FMU they describe)")
+            _no_fmu_keys(b, table, t)
             continue
-        index = next(k for k, c in enumerate(b.components) if c.name == name)
-        old = b.components[index]
-        connected = {c.target for c in b.connections}
-        read = {c.source for c in b.connections}
-        try:
-            b.components[index] = FmuPart(
-                old,
-                t.fmu,
-                variables=t.fmu_variables,
-                parameters=t.fmu_parameters,
-                optional_inputs=[i for i in old.inputs if f"{name}.{i}" not in connected],
-                # stamp: pyco stamps the sample time, as every part does
-                optional_outputs=[o for o in old.outputs if f"{name}.{o}" not in read or o == "stamp"],
-            )
-        except FmuPartError as exc:
-            raise ScenarioError(f"{b.where(table, exc.key)}: {exc}") from None
+        _replace_one(b, table, name, t)
+
+
+def _no_fmu_keys(b: Board, table: str, t) -> None:
+    for key in ("fmu_variables", "fmu_parameters"):
+        if getattr(t, key):
+            raise ScenarioError(f"{b.where(table, key)}: needs [{table}] fmu (the FMU they describe)")
+
+
+def _replace_one(b: Board, table: str, name: str, t) -> None:
+    index = next(k for k, c in enumerate(b.components) if c.name == name)
+    old = b.components[index]
+    connected = {c.target for c in b.connections}
+    read = {c.source for c in b.connections}
+    try:
+        b.components[index] = FmuPart(
+            old,
+            t.fmu,
+            variables=t.fmu_variables,
+            parameters=t.fmu_parameters,
+            optional_inputs=[i for i in old.inputs if f"{name}.{i}" not in connected],
+            # stamp: pyco stamps the sample time, as every part does
+            optional_outputs=[o for o in old.outputs if f"{name}.{o}" not in read or o == "stamp"],
+        )
+    except FmuPartError as exc:
+        raise ScenarioError(f"{b.where(table, exc.key)}: {exc}") from None
