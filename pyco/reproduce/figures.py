@@ -38,7 +38,8 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     ax.set_ylabel(d["ylabel"])
     ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:  # no fit and colour-coded points: nothing to name
+        ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, out / f"{name}.png")
     return [f"{name}.png"]
