@@ -347,7 +347,7 @@ def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str
     state after its step to t_k, the parts' outputs of their firings before k,
     the delayed slots the source's value at t_k - d); the row is recorded, the
     plant's inputs are set from them, the due parts fire from them, and the
-    plant steps one tick.
+    plant steps one tick, from t_k to exactly t_{k+1} (``h = t_{k+1} - t_k``).
     """
     N, end_tick, n_plant, names = schedule.ticks_per_second, schedule.end_tick, schedule.n_plant, schedule.names
     fires, lines = schedule.fires, schedule.lines
@@ -370,7 +370,9 @@ def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str
         due = [f for f in fires if f.next_tick == tick]
         if due and (stop := _fire_jacobi(due, values, t, names)) is not None:
             return stop
-        y = advance(u, t, 1.0 / N)
+        # the step ends on the next communication point: h = t_{k+1} - t_k in floating point, as
+        # libcosim steps (1/N from t_k can miss t_{k+1} by an ulp; the loop amplifies it)
+        y = advance(u, t, (tick + 1) / N - t)
         tick += 1
         _read_plant(values, y, n_plant, names, tick / N)
         for fn in stepped:
