@@ -26,8 +26,10 @@ Two exchange semantics (``exchange``):
     are those of its firings at ticks before ``k`` (a zero-delay link from a part
     arrives one tick late; a chain of parts adds one tick per link); a link with
     delay ``d`` reads the source's value at the communication point ``t_k - d``
-    (before ``t = d``: its value at ``t = 0``).  The rows recorded are the values
-    at the communication points.
+    (before ``t = d``: its value at ``t = 0``).  The plant steps from ``t_k = k/N``
+    over ``t_{k+1} - t_k`` (in floating point, ending exactly on ``t_{k+1}``, as
+    libcosim's integer clock does).  The rows recorded are the values at the
+    communication points.
 """
 
 from __future__ import annotations
