@@ -133,7 +133,7 @@ def test_an_interrupted_parallel_sweep_stops_keeps_its_runs_and_resumes(slow, tm
     again = sweep(slow, "--out", out, "--jobs", "2")
     stdout, err = again.communicate(timeout=300)
     assert again.returncode == 0, err
-    assert f"({len(finished)} already done, 0 failed)" in stdout
+    assert f"({len(finished)} already done, 0 failed)" in stdout, (stdout, err, finished)  # err: why a run reran
     assert (out / "sweep.csv").read_text() == uninterrupted
 
 
