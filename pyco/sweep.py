@@ -348,13 +348,18 @@ def _field_problem(summary: dict) -> str | None:
             return f"has {f} {printable(repr(v))[:80]}, expected a number or null"
     for f in SUMMARY_FIELDS:  # any other field of the table: a plain value (a table cell), not a list or object
         v = summary.get(f)
-        if f not in NUMERIC_FIELDS and f != "error" and isinstance(v, (list, dict)):
+        if f not in NUMERIC_FIELDS and f not in ("error", "runaway") and isinstance(v, (list, dict)):
             return f"has {f} {printable(repr(v))[:80]}, expected a plain value"
     if summary.get("converged") is not None and not isinstance(summary.get("converged"), bool):
         return f"has converged {printable(repr(summary.get('converged')))[:80]}, expected true, false or null"
     err = summary.get("error")
     if err is not None and not (isinstance(err, dict) and isinstance(err.get("message"), str)):
         return "has an error that is not {message = TEXT, ...}"
+    away = summary.get("runaway")
+    if away is not None and not (isinstance(away, dict) and isinstance(away.get("message"), str)):
+        return "has a runaway that is not {message = TEXT, ...}"
+    if reason == "runaway" and away is None:
+        return 'has stop_reason "runaway" without its runaway entry'
     if reason == "error" and err is None:
         return 'has stop_reason "error" without an error'
     return None

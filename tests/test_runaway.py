@@ -244,3 +244,25 @@ def test_a_figure_without_points_is_not_drawn_and_the_report_says_why(tmp_path):
     row = next(line for line in lines if line.startswith("| empty |"))
     cells = dict(zip(header.split("|"), row.split("|"), strict=True))
     assert cells[" direction "] == " 1 of 1 " and " paper " not in cells  # no paper row: no paper column
+
+
+def test_a_sweep_with_runaways_resumes_them_as_finished(tmp_path):
+    """A run stopped as runaway is a finished point: a resume takes it, never runs it again.
+
+    (Its summary holds the runaway entry as an object, as it holds an error; the resume once
+    read that as a damaged summary and reran the point at every resume.)"""
+    from pyco.sweep import run_sweep
+
+    scn = tmp_path / "s.toml"
+    scn.write_text(
+        '[run]\nend_time = 300.0\nseed = 1\n[plant]\nfmu = "VerticalQuadrotor"\n'
+        "parameters = {z0 = 6.0, vz0 = 0.0}\n[observer]\nperiod = 0.03\ndelay = 0.15\n"
+        "[controller]\ngain = 5.0\ntheta_ref = 0.0\n[covariance]\n"
+        '[sweep]\n"plant.parameters.wind_mean" = [0.0, 1.0]\n'
+    )
+    first = run_sweep(scn, tmp_path / "out", jobs=1)
+    reasons = sorted(r["stop_reason"] for r in first["rows"])
+    assert "runaway" in reasons, reasons  # the updraft lifts the P loop out of its envelope
+    warnings: list = []
+    again = run_sweep(scn, tmp_path / "out", jobs=1, warn=warnings.append)
+    assert again["skipped"] == 2 and not warnings, (again["skipped"], warnings)
