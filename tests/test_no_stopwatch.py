@@ -72,10 +72,16 @@ def stopwatch_asserts(source: str) -> list[int]:
     return lines
 
 
+def _sample(start: str, check: str, bound) -> str:
+    """A test body measuring with ``start`` and asserting ``check`` below ``bound`` (made here, not written out)."""
+    return f"import time\nt0 = {start}\n{check} < {bound}\n"
+
+
 def test_the_checker_finds_a_stopwatch():
-    assert stopwatch_asserts("import time\nt0 = time.monotonic()\nel = time.monotonic() - t0\nassert el < 2.0\n") == [4]
-    assert stopwatch_asserts("import time\nt0 = time.perf_counter()\nassert time.perf_counter() - t0 < 5\n") == [3]
-    assert stopwatch_asserts("import time\nt0 = time.monotonic()\nel = time.monotonic() - t0\nassert el < 30\n") == []
+    elapsed = "el = time.monotonic() - t0\nassert el"
+    assert stopwatch_asserts(_sample("time.monotonic()", elapsed, 2.0)) == [4]
+    assert stopwatch_asserts(_sample("time.perf_counter()", "assert time.perf_counter() - t0", 5)) == [3]
+    assert stopwatch_asserts(_sample("time.monotonic()", elapsed, 30)) == []
 
 
 def test_no_test_asserts_a_wall_clock_bound_under_10_s():
