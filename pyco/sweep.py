@@ -317,10 +317,14 @@ def run_one(scenario_path: str, raw: dict, spec: RunSpec, out_dir: str, keep_tim
     return _row(row, summary)
 
 
+#: summary fields that are objects with a ``message``: the table shows the message
+MESSAGE_FIELDS = ("error", "runaway")
+
+
 def _row(row, summary):
     for f in SUMMARY_FIELDS:
         v = summary.get(f)
-        if f in ("error", "runaway") and isinstance(v, dict):
+        if f in MESSAGE_FIELDS and isinstance(v, dict):
             v = v.get("message")
         row[f] = v
     return row
@@ -348,7 +352,7 @@ def _field_problem(summary: dict) -> str | None:
             return f"has {f} {printable(repr(v))[:80]}, expected a number or null"
     for f in SUMMARY_FIELDS:  # any other field of the table: a plain value (a table cell), not a list or object
         v = summary.get(f)
-        if f not in NUMERIC_FIELDS and f not in ("error", "runaway") and isinstance(v, (list, dict)):
+        if f not in NUMERIC_FIELDS and f not in MESSAGE_FIELDS and isinstance(v, (list, dict)):
             return f"has {f} {printable(repr(v))[:80]}, expected a plain value"
     if summary.get("converged") is not None and not isinstance(summary.get("converged"), bool):
         return f"has converged {printable(repr(summary.get('converged')))[:80]}, expected true, false or null"
