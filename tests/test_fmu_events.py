@@ -207,3 +207,51 @@ def test_model_exchange_handles_the_clip_as_events(version):
     # the indicator the FMU reports is the clip's argument
     avail = [thrust_available(t, (0.0, vz), u) for t, vz in zip(res["time"], res["vz"], strict=True)]
     np.testing.assert_allclose(res["propeller.thrust_available"], avail, atol=1e-9)
+
+
+def _open(version):
+    """A Co-Simulation instance initialized with P and the thrust input left at its start value."""
+    path = str(default_fmu_path("VerticalQuadrotor", version))
+    md = read_model_description(path)
+    unzipdir = fmpy.extract(path)
+    cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
+    s = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
+    s.instantiate()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    get = s.getReal if version == 2 else s.getFloat64
+    set_ = s.setReal if version == 2 else s.setFloat64
+    if version == 2:
+        s.setupExperiment(startTime=0.0)
+    set_([vr[k] for k in P], list(P.values()))
+    s.enterInitializationMode() if version == 2 else s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+
+    def close():
+        s.terminate()
+        s.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+    return s, vr, get, set_, close
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_outputs_read_after_the_inputs_come_from_those_inputs(version):
+    """At a communication point, the effective thrust and the acceleration read after setting
+    the thrust are those of that thrust and the state (the branch of the clip the next step
+    starts on), computed here from the paper's equations, on both sides of the clip.  Before,
+    the clip stayed on the branch of the initialization: thrust 0 at the start gave
+    thrust_effective 0 after setting 9.81 N."""
+    s, vr, get, set_, close = _open(version)
+    try:
+        for k, u in enumerate([9.81, 0.0, 14.0, 3.0]):
+            t = k * DT
+            set_([vr["thrust"]], [u])
+            z, vz, eff, az = get([vr["z"], vr["vz"], vr["thrust_effective"], vr["az"]])
+            on = thrust_available(t, [z, vz], u) > 0
+            assert eff == pytest.approx(max(thrust_available(t, [z, vz], u), 0.0), abs=1e-12)
+            pos = v_air(t, vz) > 0
+            assert az == pytest.approx(rhs(t, [z, vz], u, on, pos)[1], abs=1e-12)
+            assert get([vr["thrust_effective"]])[0] == eff  # a second read changes nothing
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=DT)
+    finally:
+        close()

@@ -5,6 +5,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from pyco import scenario as sc
+from pyco.paths import scenario_path
 
 T = 0.03
 
@@ -122,3 +123,23 @@ def test_fmu_status_error_is_reported_with_time():
             plant.do_step(0.0, -1.0)
     finally:
         plant.close()
+
+
+@pytest.mark.parametrize("loop", ["table", "search", "jacobi"])
+def test_the_first_row_comes_from_the_inputs_of_the_first_step(loop, monkeypatch):
+    """The row of t = 0 shows the plant's outputs for the inputs it steps with from t = 0 (the
+    effective thrust and the acceleration are direct feedthroughs of the thrust).  Checked
+    against the trajectory itself: the change of v_z over the first step equals the trapezoid of
+    the acceleration at its two ends, and the effective thrust at t = 0 is the one held over the
+    step (read at its end).  Before, the first row showed the FMU's initialization with its
+    start input (thrust_effective 0, az = -7.81 m/s^2 against +2.0 on the trajectory)."""
+    from pyco.master import schedule as schedule_module
+
+    if loop == "search":  # no event table: the loop that finds each next event
+        monkeypatch.setattr(schedule_module, "MAX_TABLE_EVENTS", 0)
+    overrides = ["run.end_time=0.3"] + (['run.exchange="jacobi"'] if loop == "jacobi" else [])
+    r = sc.run(sc.load(scenario_path("fixed_gain_landing"), overrides))
+    t, vz, az, eff = (np.asarray(r[n]) for n in ("time", "vz", "plant.az", "thrust_effective"))
+    h = t[1] - t[0]
+    assert eff[0] == eff[1] > 9.0  # the thrust held over the first step (the hover thrust)
+    assert vz[1] - vz[0] == pytest.approx(0.5 * h * (az[0] + az[1]), abs=2e-4)

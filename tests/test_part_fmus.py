@@ -268,7 +268,8 @@ def test_a_step_that_does_not_divide_the_period_is_refused():
     try:
         with pytest.raises(FMICallException):
             part.step(0.007, theta=0.0)
-        assert any("does not divide the period 0.029999999999999999 s of DivergenceController" in m for m in part.log)
+        hint = "does not divide the period 0.03 s of DivergenceController: use the period divided"
+        assert any(hint in m for m in part.log)
     finally:
         part.close()
     part = _controller()
@@ -277,6 +278,14 @@ def test_a_step_that_does_not_divide_the_period_is_refused():
         with pytest.raises(FMICallException):
             part.slave.doStep(currentCommunicationPoint=0.01, communicationStepSize=0.02)
         assert any("the communication step changed from 0.01 s to 0.02 s" in m for m in part.log)
+    finally:
+        part.close()
+    part = _controller(offset=0.015)  # 0.01 divides the period 0.03, not the offset
+    try:
+        with pytest.raises(FMICallException):
+            part.step(0.01, theta=0.0)
+        hint = "does not divide the offset 0.015 s of DivergenceController: use a step that divides the period"
+        assert any(hint in m for m in part.log)
     finally:
         part.close()
 
@@ -300,7 +309,8 @@ def test_a_delayed_input_is_the_value_of_that_many_steps_earlier():
     try:
         with pytest.raises(FMICallException):
             part.step(h, theta=0.0)
-        assert any("does not divide the delay theta_delay" in m for m in part.log)
+        hint = "does not divide the delay theta_delay = 0.155 s of DivergenceController: use a step"
+        assert any(hint in m for m in part.log)
     finally:
         part.close()
 

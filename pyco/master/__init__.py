@@ -27,7 +27,11 @@ exchange of libcosim and FMPy's ``simulate_ssp``, see :mod:`~pyco.master.schedul
   sees the source's value at ``t = 0``.
 * Plant outputs are read after each step, before the components fire, so the
   plant breaks every feedback loop; a loop among components with no delay on
-  it is rejected when the system is built.
+  it is rejected when the system is built.  A row at ``t_k > 0`` therefore
+  shows the plant's outputs at the end of the step to ``t_k`` (a direct
+  feedthrough such as the effective thrust: of the inputs held over that
+  step); the row of ``t = 0`` shows them for the inputs of the first step,
+  set before it is recorded, so every row is one consistent state.
 
 Stops: ``end_time``; the stop conditions passed to :meth:`Master.run` (for
 example :func:`touchdown`, the plant output ``z <= 0``, which a scenario

@@ -88,6 +88,18 @@ def _read_plant(values, y, n_plant, names, t) -> None:
         _not_finite(values, 0, n_plant, names, t, PLANT)
 
 
+def _start_inputs(plant, u, values, n_plant, names) -> None:
+    """t = 0: set the inputs of the plant's first step and read its outputs again.
+
+    The outputs read at start come from the FMU's initialization with its start
+    inputs; the row of t = 0 must show those of the inputs the plant steps
+    with from t = 0 (the effective thrust, the acceleration: a direct feedthrough),
+    from the same state.  Later rows show the outputs at the end of each step.
+    """
+    plant.set_inputs(u, 0.0)
+    _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
+
+
 def _stop_after_step(stepped, sampled, tick, values) -> str | None:
     """The first stop reason of the ``stepped`` hooks; its state is recorded as a last row."""
     for fn in stepped:
@@ -221,6 +233,7 @@ def run_table(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
     advance = _advance_of(plant)
     _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
     stop_reason = _first_event(ev_fires[0], values, names, schedule.lines)
+    _start_inputs(plant, plant_u(values), values, n_plant, names)
     tick = j = shift = 0
     t = 0.0
     while True:
@@ -307,6 +320,8 @@ def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
         t = tick / N
         _release_due(lines, values, tick)
         stop_reason = _fire_due(fires, values, tick, t, names)
+        if tick == 0:
+            _start_inputs(plant, plant_u(values), values, n_plant, names)
         for record in sampled:
             record(tick, values)
         if stop_reason is not None:
@@ -362,11 +377,13 @@ def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str
         for line in lines:
             line.queue.append(values[line.source])
             values[line.slot] = line.queue[0]
+        u = plant_u(values)
+        if tick == 0:
+            _start_inputs(plant, u, values, n_plant, names)
         for record in sampled:
             record(tick, values)
         if tick >= end_tick:
             return "end_time"
-        u = plant_u(values)
         due = [f for f in fires if f.next_tick == tick]
         if due and (stop := _fire_jacobi(due, values, t, names)) is not None:
             return stop

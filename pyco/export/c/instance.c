@@ -119,11 +119,15 @@ static VariableKind declared_kind(const Instance *inst, unsigned vr) {
    on the branch its indicator selects at the point asked for (an importer that handles
    events stops at the indicator's root; one that only evaluates the right-hand side, such
    as a linearization, gets the equations as written); Co-Simulation keeps the branches
-   its solver switched at the located roots. */
+   its solver switched at the located roots, until an input is set at the communication
+   point: then the branches are those the next doStep starts from (it updates them from the
+   indicators at its start), so an output read after the inputs (a direct feedthrough such as
+   the effective thrust) is computed from the same inputs and state as the step. */
 static void refresh(Instance *inst) {
     if (inst->state == ST_INITIALIZATION) model_start_states(&inst->m);
-    if (inst->type == INTERFACE_ME || inst->state == ST_INITIALIZATION) {
+    if (inst->type == INTERFACE_ME || inst->state == ST_INITIALIZATION || inst->inputs_set) {
         model_update_modes(&inst->m);
+        inst->inputs_set = 0;
     }
     model_update(&inst->m);
 }
@@ -217,7 +221,13 @@ static Status instance_set_real(Instance *inst, const char *function, const unsi
             return STATUS_ERROR;
         }
     }
-    for (i = 0; i < n; i++) inst->m.r[vr[i]] = value[i];
+    for (i = 0; i < n; i++) {
+        inst->m.r[vr[i]] = value[i];
+        if (inst->type == INTERFACE_CS && inst->state == ST_STEP
+            && declared_kind(inst, vr[i]) == KIND_INPUT) {
+            inst->inputs_set = 1;
+        }
+    }
     if (n > 0) {
         inst->m.dirty = 1;
         if (inst->state & (ST_INSTANTIATED | ST_INITIALIZATION)) model_start_states(&inst->m);
@@ -278,6 +288,7 @@ static Status instance_do_step(Instance *inst, const char *function, double curr
     }
     /* the inputs may have jumped at the communication point: branches from the indicators */
     model_update_modes(&inst->m);
+    inst->inputs_set = 0;
     if (solver_integrate(&inst->m, &inst->solver, current, t1, inst->tolerance, message,
                          sizeof(message))) {
         log_error(inst, "%s from t = %.17g to %.17g failed: %s", function, current, t1, message);
@@ -426,6 +437,7 @@ static void snapshot_fill(Snapshot *s, const Instance *inst) {
     s->start_time = inst->start_time;
     s->stop_time_defined = inst->stop_time_defined;
     s->stop_time = inst->stop_time;
+    s->inputs_set = inst->inputs_set;
 }
 
 static const char *interface_name(int type) {
@@ -496,6 +508,7 @@ static Status snapshot_set(Instance *inst, const char *function, const void *sta
     inst->start_time = s->start_time;
     inst->stop_time_defined = s->stop_time_defined;
     inst->stop_time = s->stop_time;
+    inst->inputs_set = s->inputs_set;
     return STATUS_OK;
 }
 

@@ -59,6 +59,7 @@ typedef struct Instance {
     unsigned log_categories;   /* enabled debug categories */
     int logging_on;
     int time_declared;         /* value reference 0 (time) is a declared variable (FMI 3) */
+    int inputs_set;            /* Co-Simulation: an input was set since the last doStep */
     ModelData m;
     Solver solver;
     double tolerance;          /* relative = absolute tolerance of the CS integrator */
@@ -83,6 +84,7 @@ typedef struct {
     double start_time;
     int stop_time_defined;
     double stop_time;
+    int inputs_set;
 } Snapshot;
 
 #define SNAPSHOT_MAGIC 0x70796331u /* "pyc1" */

@@ -14,7 +14,9 @@
 typedef struct {
     double state; /* the gain state K' */
 } AdaptiveState;
+#define PART_STATE AdaptiveState
 
+#define PART_CHECK
 static int part_check(const PartParams *p, char *why, size_t len) {
     if (B_HAS_GAIN_MAX && !(P_GAIN_MIN < P_GAIN_MAX)) {
         snprintf(why, len, "gain_min = %.17g >= gain_max = %.17g, expected gain_min < gain_max",
@@ -29,15 +31,12 @@ static int part_check(const PartParams *p, char *why, size_t len) {
     return 0;
 }
 
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(AdaptiveState);
-}
-
+#define PART_RESET
 static void part_reset(const PartParams *p, PartWork *work) {
     ((AdaptiveState *)work->w)->state = P_GAIN0;
 }
 
+#define PART_INITIAL_OUTPUTS
 static void part_initial_outputs(const PartParams *p, double *y) {
     y[Y_GAIN] = P_GAIN0;
     y[Y_GAIN_STATE] = P_GAIN0;

@@ -6,7 +6,9 @@
 typedef struct {
     double integral;
 } ControllerState;
+#define PART_STATE ControllerState
 
+#define PART_CHECK
 static int part_check(const PartParams *p, char *why, size_t len) {
     if (B_HAS_THRUST_MIN && B_HAS_THRUST_MAX && !(P_THRUST_MIN < P_THRUST_MAX)) {
         snprintf(why, len, "thrust_min = %.17g >= thrust_max = %.17g, expected thrust_min < "
@@ -16,18 +18,9 @@ static int part_check(const PartParams *p, char *why, size_t len) {
     return 0;
 }
 
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(ControllerState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    ((ControllerState *)work->w)->integral = 0.0;
-}
-
 static double gravity(const PartParams *p) { return I_AXIS == 0 ? P_G : 0.0; }
 
+#define PART_INITIAL_OUTPUTS
 static void part_initial_outputs(const PartParams *p, double *y) {
     y[Y_U] = 0.0;
     y[Y_THRUST] = P_MASS * gravity(p);

@@ -42,13 +42,6 @@ static void ring_pop_front(Ring *r) {
     r->count--;
 }
 
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
 static size_t layout(const PartParams *p, CovState *s) {
     const size_t window = (size_t)I_WINDOW, hist = (size_t)I_LAG + 1;
     size_t doubles = 2 * window + 2 * THRUST_HISTORY + 2 * PENDING_MAX + hist;
@@ -73,18 +66,14 @@ static size_t layout(const PartParams *p, CovState *s) {
     return sizeof(CovState) + doubles * sizeof(double);
 }
 
+#define PART_WORK_SIZE
 static size_t part_work_size(const PartParams *p) { return layout(p, NULL); }
 
+#define PART_RESET
 static void part_reset(const PartParams *p, PartWork *work) {
     CovState *s = (CovState *)work->w;
     memset(s, 0, sizeof(*s));
     layout(p, s);
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_COV] = 0.0;
-    y[Y_PAIRS] = 0.0;
 }
 
 static double sample_cov(const Ring *r) {

@@ -7,31 +7,7 @@ typedef struct {
     int detected;
     double height, gain, time;
 } DetectorState;
-
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(DetectorState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    memset(work->w, 0, sizeof(DetectorState));
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_DETECTED] = 0.0;
-    y[Y_DETECTION_HEIGHT] = 0.0;
-    y[Y_DETECTION_GAIN] = 0.0;
-    y[Y_DETECTION_TIME] = 0.0;
-}
+#define PART_STATE DetectorState
 
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
                      char *why, size_t len) {

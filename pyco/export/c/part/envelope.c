@@ -19,32 +19,7 @@ typedef struct {
     double z_start, limit, low_since;
     double cause, time;
 } EnvelopeState;
-
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(EnvelopeState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    memset(work->w, 0, sizeof(EnvelopeState));
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_RUNAWAY] = 0.0;
-    y[Y_CAUSE] = 0.0;
-    y[Y_RUNAWAY_TIME] = 0.0;
-    y[Y_Z_START] = 0.0;
-    y[Y_HEIGHT_LIMIT] = 0.0;
-}
+#define PART_STATE EnvelopeState
 
 static void envelope_stop(EnvelopeState *s, double t, double cause) {
     s->stopped = 1;

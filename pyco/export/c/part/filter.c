@@ -6,28 +6,7 @@ typedef struct {
     int started;
     double y;
 } FilterState;
-
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(FilterState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    memset(work->w, 0, sizeof(FilterState));
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_Y] = 0.0;
-}
+#define PART_STATE FilterState
 
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
                      char *why, size_t len) {

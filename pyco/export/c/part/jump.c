@@ -7,7 +7,9 @@ typedef struct {
     int started;
     double y;
 } JumpState;
+#define PART_STATE JumpState
 
+#define PART_CHECK
 static int part_check(const PartParams *p, char *why, size_t len) {
     if (!(P_JUMP_STEP < P_JUMP_MAX)) {
         snprintf(why, len, "jump_step = %.17g >= jump_max = %.17g, expected jump_step < jump_max",
@@ -15,22 +17,6 @@ static int part_check(const PartParams *p, char *why, size_t len) {
         return -1;
     }
     return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(JumpState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    memset(work->w, 0, sizeof(JumpState));
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_Y] = 0.0;
-    y[Y_REJECTED] = 0.0;
 }
 
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,

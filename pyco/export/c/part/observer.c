@@ -7,29 +7,12 @@
 typedef struct {
     Pcg64 rng;
 } ObserverState;
+#define PART_STATE ObserverState
 
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(ObserverState);
-}
-
+#define PART_RESET
 static void part_reset(const PartParams *p, PartWork *work) {
     ObserverState *s = (ObserverState *)work->w;
     pcg64_seed(&s->rng, (uint64_t)P_SEED);
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_THETA_Z] = 0.0;
-    y[Y_THETA_X] = 0.0;
-    y[Y_STAMP] = 0.0;
 }
 
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,

@@ -39,6 +39,11 @@ typedef struct {
     size_t bytes;
 } PartWork;
 
+/* The algorithm defines part_step and whichever of the other four it needs, announcing each
+ * with a macro before it: PART_CHECK, PART_WORK_SIZE, PART_RESET, PART_INITIAL_OUTPUTS.  The
+ * glue supplies the rest: no check, the state `PART_STATE` (a struct type the algorithm may
+ * #define: its size, zeroed by the reset) or none, and every output 0 before the first firing. */
+
 /* 0 if the parameters are consistent, else writes why into why (of size len) */
 static int part_check(const PartParams *p, char *why, size_t len);
 /* number of bytes of state memory the part needs with these parameters */

@@ -24,6 +24,42 @@
 #include "part.h"
 #include PART_SOURCE
 
+/* ------------------------------------------------ the defaults of an algorithm (part.h) */
+#ifndef PART_CHECK
+static int part_check(const PartParams *p, char *why, size_t len) {
+    (void)p;
+    (void)why;
+    (void)len;
+    return 0;
+}
+#endif
+
+#ifndef PART_WORK_SIZE
+static size_t part_work_size(const PartParams *p) {
+    (void)p;
+#ifdef PART_STATE
+    return sizeof(PART_STATE);
+#else
+    return 0;
+#endif
+}
+#endif
+
+#ifndef PART_RESET
+static void part_reset(const PartParams *p, PartWork *work) {
+    (void)p;
+    if (work->w) memset(work->w, 0, work->bytes);
+}
+#endif
+
+#ifndef PART_INITIAL_OUTPUTS
+static void part_initial_outputs(const PartParams *p, double *y) {
+    size_t i;
+    (void)p;
+    for (i = 0; i < (size_t)NY; i++) y[i] = 0.0;
+}
+#endif
+
 typedef enum {
     ST_INSTANTIATED = 1 << 0,
     ST_INITIALIZATION = 1 << 1,
@@ -515,23 +551,25 @@ static int make_schedule(Part *c, double h) {
     const double period = c->p.r[R_PERIOD], offset = c->p.r[R_OFFSET];
     c->period_steps = steps_of(period, h);
     if (c->period_steps < 1) {
-        log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the period "
-                  "%.17g s of %s: use the period divided by a whole number", h, period,
+        log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the period "
+                  "%.15g s of %s: use the period divided by a whole number", h, period,
                   PART_NAME);
         return -1;
     }
     c->offset_steps = steps_of(offset, h);
     if (c->offset_steps < 0) {
-        log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the offset "
-                  "%.17g s of %s", h, offset, PART_NAME);
+        log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the offset "
+                  "%.15g s of %s: use a step that divides the period, the offset and every "
+                  "delay", h, offset, PART_NAME);
         return -1;
     }
     for (k = 0; k < NU; k++) {
         const double d = c->p.r[R_DELAY0 + k];
         c->delay_steps[k] = steps_of(d, h);
         if (c->delay_steps[k] < 0) {
-            log_error(c, "fmi2DoStep: the communication step %.17g s does not divide the delay "
-                      "%s = %.17g s", h, r_names[R_DELAY0 + k], d);
+            log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the delay "
+                      "%s = %.15g s of %s: use a step that divides the period, the offset and "
+                      "every delay", h, r_names[R_DELAY0 + k], d, PART_NAME);
             return -1;
         }
         c->ring_offset[k] = total;
@@ -564,7 +602,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     if (c->n == 0) {
         if (make_schedule(c, h)) return fmi2Error;
     } else if (fabs(h - c->h) > 1e-9 * c->h) {
-        log_error(c, "fmi2DoStep: the communication step changed from %.17g s to %.17g s: a "
+        log_error(c, "fmi2DoStep: the communication step changed from %.15g s to %.15g s: a "
                   "self-timed part needs a fixed step", c->h, h);
         return fmi2Error;
     }

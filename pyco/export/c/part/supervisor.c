@@ -23,6 +23,7 @@ static size_t hold_samples(const PartParams *p) {
     return n > 1.0 ? (size_t)n : 1u;
 }
 
+#define PART_CHECK
 static int part_check(const PartParams *p, char *why, size_t len) {
     if (P_HOLD_TIME / P_PERIOD > 1e7) {
         snprintf(why, len, "hold_time = %.17g s is more than 1e7 periods", P_HOLD_TIME);
@@ -31,10 +32,12 @@ static int part_check(const PartParams *p, char *why, size_t len) {
     return 0;
 }
 
+#define PART_WORK_SIZE
 static size_t part_work_size(const PartParams *p) {
     return sizeof(SupervisorState) + 3 * hold_samples(p) * sizeof(double);
 }
 
+#define PART_RESET
 static void part_reset(const PartParams *p, PartWork *work) {
     SupervisorState *s = (SupervisorState *)work->w;
     memset(s, 0, sizeof(*s));
@@ -52,6 +55,7 @@ static void hover_outputs(const PartParams *p, double *y) {
     y[Y_ADAPT] = 1.0;
 }
 
+#define PART_INITIAL_OUTPUTS
 static void part_initial_outputs(const PartParams *p, double *y) {
     hover_outputs(p, y);
     y[Y_CONVERGED] = 0.0;

@@ -5,29 +5,7 @@
 typedef struct {
     double z;
 } ThrustEstimatorState;
-
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return sizeof(ThrustEstimatorState);
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    ((ThrustEstimatorState *)work->w)->z = 0.0;
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_Z_HAT] = 0.0;
-    y[Y_VALID] = 0.0;
-}
+#define PART_STATE ThrustEstimatorState
 
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
                      char *why, size_t len) {

@@ -1,30 +1,6 @@
 /* The velocity-command controller of the robot (pyco/components/velocity.py):
  *   e = theta_ref - theta,  vz_cmd = K e, bounded by |vz_cmd| <= vz_cmd_max (the plant's). */
 
-static int part_check(const PartParams *p, char *why, size_t len) {
-    (void)p;
-    (void)why;
-    (void)len;
-    return 0;
-}
-
-static size_t part_work_size(const PartParams *p) {
-    (void)p;
-    return 0;
-}
-
-static void part_reset(const PartParams *p, PartWork *work) {
-    (void)p;
-    (void)work;
-}
-
-static void part_initial_outputs(const PartParams *p, double *y) {
-    (void)p;
-    y[Y_VZ_CMD] = 0.0;
-    y[Y_ERROR] = 0.0;
-    y[Y_STAMP] = 0.0;
-}
-
 static int part_step(const PartParams *p, PartWork *work, double t, const double *u, double *y,
                      char *why, size_t len) {
     const double e = u[U_THETA_REF] - u[U_THETA];
