@@ -1,8 +1,12 @@
-"""Plots of co-simulation results (matplotlib, Agg backend; files written atomically).
+"""Plots of co-simulation results (matplotlib's object API; files written atomically).
 
 :func:`plot_result` draws the main signals that a result has, one panel per
-quantity, each axis with its quantity and unit; set points, thresholds and
-phase changes are labelled lines.  The height read from the gain is drawn only
+quantity (the :class:`pyco.panels.Panel` declarations of :data:`PANELS`), each
+axis with its quantity and unit; set points, thresholds and phase changes are
+labelled lines.  It draws into the caller's axes or into a new
+:class:`matplotlib.figure.Figure` with an Agg canvas (:func:`new_figure`) and
+returns the artists (:class:`ResultPlot`); neither matplotlib's backend nor
+pyplot's state is changed, here or anywhere in pyco.  The height read from the gain is drawn only
 with the calibration it was made for: the legend names the calibration file and
 its fit (the result's ``calibration`` setting, see :mod:`pyco.calibration`); a
 calibration made for another loop is not drawn (the run's summary warns), and
@@ -12,39 +16,49 @@ calibration made for another loop is not drawn (the run's summary warns), and
 from __future__ import annotations
 
 import io
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .atomic import write_atomic
 from .events import CONVERGED, DETECTION, PHASE
+from .panels import HLine, Line, Panel, Shown, resolve, select
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: at most this many characters of a scenario name in a title
 TITLE_CHARS = 80
 
 
-def _figure(nrows, height=2.0):
-    import matplotlib
+def new_figure(figsize) -> Figure:
+    """A matplotlib Figure with an Agg canvas, made through the object API.
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    Neither pyplot nor the global backend is touched: the figure belongs to no pyplot
+    window, is freed when no longer referenced, and draws the same everywhere (headless too).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    fig, axes = plt.subplots(nrows, 1, figsize=(8, height * nrows), sharex=True, squeeze=False)
-    return plt, fig, axes[:, 0]
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def figure_rows(nrows, height=2.0) -> tuple[Figure, np.ndarray]:
+    """A new figure (:func:`new_figure`) of ``nrows`` panels sharing x, and its axes."""
+    fig = new_figure((8, height * nrows))
+    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)
+    return fig, axes[:, 0]
 
 
 def save_figure(fig, path) -> None:
-    """Save a figure as PNG atomically and close it."""
-    import matplotlib.pyplot as plt
-
+    """Save a figure as PNG (110 dpi) atomically (:mod:`pyco.atomic`)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
     write_atomic(path, buf.getvalue())
-
-
-def _label(result, name, quantity):
-    unit = result.unit(name)
-    return f"{quantity} [{unit}]" if unit and unit != "1" else quantity
 
 
 def _gain_height_legend(p) -> str | None:
@@ -77,94 +91,135 @@ def gain_height_valid_from(result) -> float | None:
     return min(times) if times else None
 
 
-def _panels(result):
-    """(title of the y axis, [(signal, style, legend)]) for each panel the result can fill."""
-    r = result
-    panels = []
-    horizontal = horizontal_loop(r)
-    height = [("z", {"color": "k", "lw": 1.0}, "true height")]
-    legend = _gain_height_legend(r.settings) if "z_hat_gain" in r else None
-    if legend is not None:
-        since = gain_height_valid_from(r)
-        valid = r.time >= since if since is not None else np.zeros(len(r), bool)
-        when = f"drawn from t = {since:.2f} s, the convergence" if since is not None else "not valid: never converged"
-        height.append(
-            ("z_hat_gain", {"color": "tab:orange", "lw": 0.8, "ls": "--", "mask": valid}, f"{legend} ({when})")
-        )
-    if "z_hat_thrust" in r and "z_hat_thrust_valid" in r and np.any(r["z_hat_thrust_valid"] > 0.5):
-        valid = r["z_hat_thrust_valid"] > 0.5
-        height.append(
-            (
-                "z_hat_thrust",
-                {"color": "tab:blue", "lw": 0.8, "ls": ":", "mask": valid},
-                "from the thrust: u_z / c^4 (where valid)",
-            )
-        )
-    panels.append((_label(r, "z", "height z"), height))
-    theta = [
-        (n, st, lg)
-        for n, st, lg in (
-            ("theta_z", {"color": "k", "lw": 1.0}, "true v_z / z"),
-            ("theta_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
-            ("theta_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta_z*"),
-        )
-        if n in r
-    ]
-    if theta:
-        panels.append((_label(r, "theta_z", "theta_z"), theta))
-    theta_x = [
-        (n, st, lg)
-        for n, st, lg in (
-            ("theta_x", {"color": "k", "lw": 1.0}, "true v_x / z"),
-            ("theta_x_measured", {"color": "m", "lw": 0.8, "ls": "--"}, "measured (as the controller sees it)"),
-            ("theta_ref_x", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point theta_x*"),
-        )
-        if n in r
-    ]
-    if theta_x and "thrust_x" in r:
-        panels.append((_label(r, "theta_x", "theta_x"), theta_x))
-    if "vz_cmd" in r:
-        panels.append(
-            (_label(r, "vz_cmd", "velocity command v_z'"), [("vz_cmd", {"lw": 1.0}, "commanded (efference copy)")])
-        )
-        if "thrust" in r:
-            panels.append((_label(r, "thrust", "thrust"), [("thrust", {"lw": 1.0}, "of the onboard velocity loop")]))
-    elif "thrust" in r:
-        what = "commanded by the vertical loop (fixed gain)" if horizontal else "commanded (efference copy)"
-        panels.append((_label(r, "thrust", "thrust u_z'"), [("thrust", {"lw": 1.0}, what)]))
-    if "thrust_x" in r:
-        panels.append(
-            (_label(r, "thrust_x", "thrust u_x'"), [("thrust_x", {"lw": 1.0}, "commanded by the horizontal loop")])
-        )
-    if "cov" in r and not np.all(np.isnan(r["cov"])):
-        name = "cov(v_z', theta_z)" if "vz_cmd" in r else "cov(u_x', theta_x)" if horizontal else "cov(u_z', theta_z)"
-        cov: list[tuple[str, dict, str]] = [("cov", {"lw": 1.0}, name)]
-        if "cov_ref" in r:
-            cov.append(("cov_ref", {"color": "0.4", "lw": 0.8, "ls": ":"}, "set point cov*"))
-        panels.append((_label(r, "cov", "covariance"), cov))
-    if "gain" in r:
-        k = "K_x" if horizontal else "K"
-        gain: list[tuple[str, dict, str]] = [
-            ("gain", {"lw": 1.0}, f"gain {k} of the horizontal loop" if horizontal else "gain K")
-        ]
-        if "gain_state" in r:
-            gain.append(("gain_state", {"lw": 0.8, "ls": "--"}, f"gain state {k}'"))
-        panels.append((_label(r, "gain", f"gain {k}"), gain))
-    if "tracked" in r:
-        panels.append(("tracked corners", [("tracked", {"lw": 1.0}, "tracked")]))
-    if "x" in r:
-        panels.append((_label(r, "x", "x"), [("x", {"lw": 1.0}, "x")]))
-    return panels
+def _gain_height_valid(r) -> np.ndarray:
+    since = gain_height_valid_from(r)
+    return r.time >= since if since is not None else np.zeros(len(r), bool)
 
 
-def _height_limits(ax, z) -> None:
-    """Scale the height panel to the true height: an estimate that runs away (u_z / c^4 while
+def _gain_height_label(r) -> str:
+    since = gain_height_valid_from(r)
+    when = f"drawn from t = {since:.2f} s, the convergence" if since is not None else "not valid: never converged"
+    return f"{_gain_height_legend(r.settings)} ({when})"
+
+
+def _thrust_height_valid(r) -> np.ndarray:
+    return r["z_hat_thrust_valid"] > 0.5
+
+
+def _height_ylim(r) -> tuple[float, float] | None:
+    """The height panel scaled to the true height: an estimate that runs away (u_z / c^4 while
     c^2 ramps up from 0) leaves the panel instead of flattening the true height to a line."""
+    if not len(r.time) or "z" not in r:
+        return None
+    z = np.asarray(r["z"], dtype=float)
     z = z[np.isfinite(z)]
-    if len(z):
-        lo, hi = min(0.0, float(z.min())), float(z.max())
-        pad = 0.25 * (hi - lo) + 0.5
-        ax.set_ylim(lo - 0.2 * pad, hi + pad)
+    if not len(z):
+        return None
+    lo, hi = min(0.0, float(z.min())), float(z.max())
+    pad = 0.25 * (hi - lo) + 0.5
+    return lo - 0.2 * pad, hi + pad
+
+
+def _cov_label(r) -> str:
+    return (
+        "cov(v_z', theta_z)" if "vz_cmd" in r else "cov(u_x', theta_x)" if horizontal_loop(r) else "cov(u_z', theta_z)"
+    )
+
+
+def _thrust_label(r) -> str:
+    if "vz_cmd" in r:
+        return "of the onboard velocity loop"
+    return "commanded by the vertical loop (fixed gain)" if horizontal_loop(r) else "commanded (efference copy)"
+
+
+def _k(r) -> str:
+    return "K_x" if horizontal_loop(r) else "K"
+
+
+_THIN = {"lw": 1.0}
+_SET_POINT = {"color": "0.4", "lw": 0.8, "ls": ":"}
+_MEASURED = {"color": "m", "lw": 0.8, "ls": "--"}
+
+#: the panels of a run's plot, top to bottom (the parts' declarations, collected here for now)
+PANELS: tuple[Panel, ...] = (
+    Panel(
+        "height",
+        "height z",
+        (
+            Line("z", "true height", {"color": "k", "lw": 1.0}),
+            Line(
+                "z_hat_gain",
+                _gain_height_label,
+                {"color": "tab:orange", "lw": 0.8, "ls": "--"},
+                valid=_gain_height_valid,
+                when=lambda r: _gain_height_legend(r.settings) is not None,
+            ),
+            Line(
+                "z_hat_thrust",
+                "from the thrust: u_z / c^4 (where valid)",
+                {"color": "tab:blue", "lw": 0.8, "ls": ":"},
+                valid=_thrust_height_valid,
+                when=lambda r: "z_hat_thrust_valid" in r and bool(np.any(_thrust_height_valid(r))),
+            ),
+        ),
+        order=10,
+        ylim=_height_ylim,
+    ),
+    Panel(
+        "theta_z",
+        "theta_z",
+        (
+            Line("theta_z", "true v_z / z", {"color": "k", "lw": 1.0}),
+            Line("theta_measured", "measured (as the controller sees it)", _MEASURED),
+            Line("theta_ref", "set point theta_z*", _SET_POINT),
+        ),
+        order=20,
+    ),
+    Panel(
+        "theta_x",
+        "theta_x",
+        (
+            Line("theta_x", "true v_x / z", {"color": "k", "lw": 1.0}),
+            Line("theta_x_measured", "measured (as the controller sees it)", _MEASURED),
+            Line("theta_ref_x", "set point theta_x*", _SET_POINT),
+        ),
+        order=30,
+        when=lambda r: "thrust_x" in r,
+    ),
+    Panel("vz_cmd", "velocity command v_z'", (Line("vz_cmd", "commanded (efference copy)", _THIN),), order=40),
+    Panel(
+        "thrust",
+        lambda r: "thrust" if "vz_cmd" in r else "thrust u_z'",
+        (Line("thrust", _thrust_label, _THIN),),
+        order=50,
+    ),
+    Panel("thrust_x", "thrust u_x'", (Line("thrust_x", "commanded by the horizontal loop", _THIN),), order=60),
+    Panel(
+        "cov",
+        "covariance",
+        (Line("cov", _cov_label, _THIN), Line("cov_ref", "set point cov*", _SET_POINT)),
+        order=70,
+        when=lambda r: not np.all(np.isnan(r["cov"])) if "cov" in r else False,
+        hlines=(
+            HLine(
+                lambda r: r.settings.get("cov_threshold"),
+                lambda r: f"detector threshold {r.settings['cov_threshold']:g}",
+                {"color": "r", "lw": 0.7, "ls": "-."},
+            ),
+        ),
+    ),
+    Panel(
+        "gain",
+        lambda r: f"gain {_k(r)}",
+        (
+            Line("gain", lambda r: "gain K_x of the horizontal loop" if horizontal_loop(r) else "gain K", _THIN),
+            Line("gain_state", lambda r: f"gain state {_k(r)}'", {"lw": 0.8, "ls": "--"}),
+        ),
+        order=80,
+    ),
+    Panel("tracked", "tracked corners", (Line("tracked", "tracked", _THIN),), order=90, unit_of=""),
+    Panel("x", "x", (Line("x", "x", _THIN),), order=100),
+)
 
 
 def title_of(result, title=None) -> str:
@@ -262,84 +317,177 @@ def _zoom_limits(ax, t, ys, window) -> None:
         ax.set_ylim(a - pad, b + pad)
 
 
-def plot_result(result, path=None, title=None):
-    """The main signals of a result over time, one panel per quantity.
+@dataclass
+class ResultPlot:
+    """What :func:`plot_result` drew (as python-control's ``ControlPlot``).
 
-    Detections, convergence and phase changes are vertical lines named in the legend of the top
-    panel (legends sit beside the panels, so no label covers a legend or another label).  When
-    the event that matters (a detection) is short against the run, a second column zooms on it.
-    An estimate is drawn only where it is valid (the gain-based height from
-    the convergence on, the thrust-based one where it says so).  Returns the figure (or writes
-    ``path`` and returns None).
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure holding the axes (a new one, or the one of the axes given).
+    axes : numpy.ndarray of Axes, shape (panels, columns)
+        One row per panel, top to bottom; a second column is the zoom on a short event
+        (only in a new figure).
+    lines : numpy.ndarray of lists of Line2D, shape of ``axes``
+        The signals' curves of each axes, in the order of ``panels[row].lines``; reference
+        lines (events, thresholds) are not in them.
+    legends : list of matplotlib.legend.Legend
+        The legend of each row.
+    panels : list of pyco.panels.Shown
+        The panels drawn, by row: name, y label, and the lines (signal, label, style, values).
     """
-    import matplotlib
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    figure: Figure
+    axes: np.ndarray
+    lines: np.ndarray
+    legends: list
+    panels: list
 
-    panels = _panels(result)
-    window = zoom_window(result)
+    def panel(self, name: str) -> int:
+        """The row of the panel ``name``."""
+        for row, shown in enumerate(self.panels):
+            if shown.name == name:
+                return row
+        raise KeyError(f"no panel {name!r}; drawn: {', '.join(s.name for s in self.panels)}")
+
+
+def _chosen(result, panels) -> list[Shown]:
+    """The panels to draw: every one the result can fill (``None``), or those named or given."""
+    shown = resolve(PANELS, result)
+    if panels is None:
+        return shown
+    if isinstance(panels, (str, Panel)):
+        panels = [panels]
+    out = []
+    for p in panels:
+        if isinstance(p, Panel):
+            got = resolve([p], result)
+            if not got:
+                raise ValueError(f"panel {p.name!r}: the result has none of its signals ({p.lines[0].signal}, ...)")
+            out += got
+        else:
+            out += select(shown, [p])
+    return out
+
+
+def _axes_given(ax, shown) -> np.ndarray:
+    """The axes given as ``ax`` (one Axes, or a sequence or array of them), one per panel."""
+    from matplotlib.axes import Axes
+
+    if isinstance(ax, (str, bytes, os.PathLike)):
+        raise TypeError("plot: ax is a matplotlib Axes or a sequence of Axes; to write a file, pass path=")
+    axes = [ax] if isinstance(ax, Axes) else list(np.ravel(np.asarray(ax, dtype=object)))
+    bad = [a for a in axes if not isinstance(a, Axes)]
+    if bad:
+        raise TypeError(f"plot: ax holds {type(bad[0]).__name__}, expected matplotlib Axes")
+    if len(axes) != len(shown):
+        names = ", ".join(s.name for s in shown)
+        raise ValueError(
+            f"plot: {len(axes)} axes given for {len(shown)} panels ({names}); "
+            "give one Axes per panel, or choose the panels with panels=[...]"
+        )
+    return np.array(axes, dtype=object).reshape(len(axes), 1)
+
+
+def _new_grid(shown, window) -> np.ndarray:
     ncols = 2 if window else 1
-    fig, grid = plt.subplots(
-        len(panels),
+    fig = new_figure((11 if window else 9, 2.0 * len(shown)))
+    return fig.subplots(
+        len(shown),
         ncols,
-        figsize=(11 if window else 9, 2.0 * len(panels)),
         squeeze=False,
         sharex="col",
         gridspec_kw={"width_ratios": [3, 1.3]} if window else None,
     )
+
+
+def _draw_panel(result, shown: Shown, axes_row, window, events, first: bool) -> list:
+    """Draw one panel into each axes of its row; return the curves of each axes."""
     t = result.time
-    p = result.settings
+    curves = []
+    for col, ax in enumerate(axes_row):
+        drawn = [ax.plot(t, s.y, label=_wrap(s.label) if col == 0 else None, **s.style)[0] for s in shown.lines]
+        curves.append(drawn)
+        for value, label, style in shown.hlines:
+            ax.axhline(value, label=label if col == 0 else None, **style)
+        for te, color, style, label in events:
+            ax.axvline(te, color=color, ls=style, lw=0.8, alpha=0.7, label=label if first and col == 0 else None)
+        ax.grid(True, alpha=0.3)
+        if window and col == 0:  # where the zoom is
+            ax.axvspan(*window, color="0.85", alpha=0.5, lw=0)
+        if col == 0:
+            ax.set_ylabel(shown.ylabel, fontsize=8)
+            if shown.ylim is not None:
+                ax.set_ylim(*shown.ylim)
+        else:
+            _zoom_limits(ax, t, [s.y for s in shown.lines], window)
+    return curves
+
+
+def plot_result(result, ax=None, *, path=None, title=None, panels=None) -> ResultPlot:
+    """The main signals of a result over time, one panel per quantity (:data:`PANELS`).
+
+    Detections, convergence and phase changes are vertical lines named in the legend of the top
+    panel.  An estimate is drawn only where it is valid (the gain-based height from the
+    convergence on, the thrust-based one where it says so).
+
+    Everything goes through matplotlib's object API: the global backend and pyplot's state are
+    left as they were.
+
+    Parameters
+    ----------
+    result : pyco.results.Result
+    ax : matplotlib Axes, or a sequence or array of Axes, optional
+        Draw into these: one Axes per panel drawn, top to bottom (one Axes for one panel, e.g.
+        ``panels=["gain"]``); their figure's layout and title are left to the caller, legends
+        go inside the axes, there is no zoom column.  Without ``ax``, a new figure
+        (:func:`new_figure`): legends beside the panels, so no label covers a legend or
+        another label, a second column zooming on the event that matters (a detection) when
+        it is short against the run, and a title (:func:`title_of`).
+    path : str or Path, optional
+        Also write the figure there as PNG, atomically.
+    title : str, optional
+        The scenario's name in the title of a new figure (default: the result's).
+    panels : sequence of str or pyco.panels.Panel, optional
+        The panels to draw, in that order: names of :data:`PANELS` (a ValueError names one the
+        result cannot fill) or declarations of your own; default: every one the result fills.
+
+    Returns
+    -------
+    ResultPlot
+        The figure, the axes, the curves of every signal, the legends and the panels drawn.
+    """
+    shown = _chosen(result, panels)
+    new = ax is None
+    window = zoom_window(result) if new else None
+    grid = _new_grid(shown, window) if new else _axes_given(ax, shown)
+    fig = grid[0, 0].figure
     events = _event_lines(result)
-    for row, (ylabel, lines) in enumerate(panels):
-        drawn = []
-        for col in range(ncols):
-            ax = grid[row, col]
-            for name, style, legend in lines:
-                style = dict(style)
-                mask = style.pop("mask", None)
-                y = np.array(result[name], dtype=float)
-                if mask is not None:
-                    y = np.where(mask, y, np.nan)
-                ax.plot(t, y, label=_wrap(legend) if col == 0 else None, **style)
-                if col == 0:
-                    drawn.append(y)
-            if ylabel.startswith("covariance") and p.get("cov_threshold") is not None:
-                ax.axhline(
-                    p["cov_threshold"],
-                    color="r",
-                    lw=0.7,
-                    ls="-.",
-                    label=f"detector threshold {p['cov_threshold']:g}" if col == 0 else None,
-                )
-            for te, color, style, label in events:
-                ax.axvline(te, color=color, ls=style, lw=0.8, alpha=0.7, label=label if row == col == 0 else None)
-            ax.grid(True, alpha=0.3)
-            if window and col == 0:  # where the zoom is
-                ax.axvspan(*window, color="0.85", alpha=0.5, lw=0)
-            if col == 0:
-                ax.set_ylabel(ylabel, fontsize=8)
-                if ylabel.startswith("height") and len(t):
-                    _height_limits(ax, np.asarray(result["z"], dtype=float))
-            else:
-                _zoom_limits(ax, t, drawn, window)
-        # beside the last column, owned by the left panel: no label ever covers a curve, a legend or a label
-        leg = grid[row, 0].legend(
-            loc="upper left",
-            bbox_to_anchor=(1.02, 1.0),
-            bbox_transform=grid[row, -1].transAxes,
-            fontsize=6,
-            borderaxespad=0.0,
-        )
-        leg.set_in_layout(False)  # the layout keeps LEGEND_INCHES free on the right for it
-    for col in range(ncols):
+    lines = np.empty(grid.shape, dtype=object)
+    legends = []
+    for row, panel in enumerate(shown):
+        for col, drawn in enumerate(_draw_panel(result, panel, grid[row], window, events, row == 0)):
+            lines[row, col] = drawn
+        if new:  # beside the last column, owned by the left panel: no label covers a curve, a legend or a label
+            leg = grid[row, 0].legend(
+                loc="upper left",
+                bbox_to_anchor=(1.02, 1.0),
+                bbox_transform=grid[row, -1].transAxes,
+                fontsize=6,
+                borderaxespad=0.0,
+            )
+            leg.set_in_layout(False)  # the layout keeps LEGEND_INCHES free on the right for it
+        else:
+            leg = grid[row, 0].legend(fontsize=6)
+        legends.append(leg)
+    for col in range(grid.shape[1]):
         grid[-1, col].set_xlabel("time [s]")
-    if window:
-        grid[0, 1].set_title(f"zoom: {window[0]:.2f} to {window[1]:.2f} s", fontsize=8)
-    fig.suptitle(title_of(result, title), fontsize=8)
-    width = fig.get_size_inches()[0]
-    fig.tight_layout(rect=(0.0, 0.0, 1.0 - LEGEND_INCHES / width, 1.0))
-    if path is None:
-        return fig
-    save_figure(fig, path)
-    return None
+    if new:
+        if window:
+            grid[0, 1].set_title(f"zoom: {window[0]:.2f} to {window[1]:.2f} s", fontsize=8)
+        fig.suptitle(title_of(result, title), fontsize=8)
+        width = fig.get_size_inches()[0]
+        fig.tight_layout(rect=(0.0, 0.0, 1.0 - LEGEND_INCHES / width, 1.0))
+    if path is not None:
+        save_figure(fig, path)
+    return ResultPlot(fig, grid, lines, legends, shown)

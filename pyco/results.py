@@ -292,14 +292,21 @@ class Result:
         self.to_csv(out / "timeseries.csv")
         summary = self.write_summary(out / "summary.json")
         if plot:
-            self.plot(out / "plot.png")
+            self.plot(path=out / "plot.png")
         return summary
 
-    def plot(self, path=None, **kw):
-        """The main signals over time (see :func:`pyco.plots.plot_result`)."""
+    def plot(self, ax=None, *, path=None, title=None, panels=None):
+        """The main signals over time, one panel per quantity; returns the artists.
+
+        Draws into ``ax`` (one Axes per panel drawn, top to bottom) or into a new figure,
+        through matplotlib's object API (the backend and pyplot are left as they were);
+        ``path`` also writes it as PNG, atomically; ``panels`` picks the panels by name.
+        Returns a :class:`pyco.plots.ResultPlot` (``.figure``, ``.axes``, ``.lines``,
+        ``.legends``, ``.panels``).  See :func:`pyco.plots.plot_result`.
+        """
         from .plots import plot_result
 
-        return plot_result(self, path, **kw)
+        return plot_result(self, ax, path=path, title=title, panels=panels)
 
 
 class _Signals(Mapping):

@@ -94,7 +94,7 @@ def write_run(result, out, *, plot: bool = True) -> dict:
             result.to_csv(stage / "timeseries.csv")
             files.append("timeseries.csv")
             if plot:
-                result.plot(stage / "plot.png")
+                result.plot(path=stage / "plot.png")
                 files.append("plot.png")
         summary = result.summary()
         summary["files"] = files + ["summary.json"]

@@ -1,4 +1,4 @@
-"""Root-locus plots (matplotlib, Agg backend): drawing only.
+"""Root-locus plots (matplotlib's object API, no backend change): drawing only.
 
 The data come from :mod:`pyco.analysis.rootlocus`.  Loci of the same loop at
 different heights have the same shape (the paper's figures: only the gain along
@@ -52,14 +52,12 @@ def plot_root_locus(loci, title="", ax=None):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
     from matplotlib.lines import Line2D
 
     if ax is None:
-        matplotlib.use("Agg", force=False)
-        from matplotlib.figure import Figure
+        from ..plots import new_figure
 
-        fig = Figure(figsize=(7.5, 6.5))
+        fig = new_figure((7.5, 6.5))
         ax = fig.add_subplot(1, 1, 1)
     else:
         fig = ax.figure

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plots import _figure, save_figure
+from ..plots import figure_rows, save_figure
 
 
 def _line(ax, xs, fit, style, label):
@@ -15,7 +15,7 @@ def _line(ax, xs, fit, style, label):
 
 
 def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
-    plt, fig, axes = _figure(1, height=4.0)
+    fig, axes = figure_rows(1, height=4.0)
     ax = axes[0]
     rows = d["rows"]
     x = np.array([float(r.get(d["x"]) or np.nan) for r in rows])
@@ -46,7 +46,7 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
 
 
 def _perfect_landing(out, name, d, title):
-    plt, fig, axes = _figure(1, height=4.0)
+    fig, axes = figure_rows(1, height=4.0)
     ax = axes[0]
     for (label, th), st in zip(d["curves"].items(), ("r-", "k:", "b--", "g-."), strict=False):
         ax.plot(d["zs"], th, st, label=label)
@@ -71,7 +71,7 @@ def _root_locus(out, name, d, title):
 
 def _fixed_gain(out, name, d, title):
     r = d["result"]
-    fig = r.plot(None)
+    fig = r.plot().figure
     t, z = d["onset"]
     if t is not None:
         for ax in fig.axes:
@@ -92,7 +92,7 @@ def _fixed_gain(out, name, d, title):
 
 def _edge_landing(out, name, d, title):
     laws = d["laws"]
-    plt, fig, axes = _figure(len(laws), height=3.2)
+    fig, axes = figure_rows(len(laws), height=3.2)
     for ax, (law, L) in zip(axes, laws.items(), strict=True):
         K, Z = np.asarray(L["K"]), np.asarray(L["Z"])
         if len(K):
@@ -114,7 +114,7 @@ def _edge_landing(out, name, d, title):
 
 
 def _estimates(out, name, d, title):
-    plt, fig, axes = _figure(1, height=4.5)
+    fig, axes = figure_rows(1, height=4.5)
     ax = axes[0]
     for w, (z, zg, zh) in d["samples"].items():
         ax.plot(z, zg, "o", ms=2.5, label=f"gain-based, wind {w:+g}")
@@ -136,7 +136,7 @@ def _camera_hover(out, name, d, title):
     (the report's failed-run list then gives their final states)."""
     if not d.get("camera"):
         return []
-    plt, fig, axes = _figure(1, height=4.0)
+    fig, axes = figure_rows(1, height=4.0)
     ax = axes[0]
     top = 1.0
     for key, style, label in (("camera", "o", "camera"), ("ideal", "x", "ideal observer, camera noise")):
@@ -160,7 +160,7 @@ def _camera_hover(out, name, d, title):
 
 def _hypotheses(out, name, d, title):
     """Converged (K, z) and the fit of each hypothesis' sweep, beside the paper's line."""
-    plt, fig, axes = _figure(1, height=4.5)
+    fig, axes = figure_rows(1, height=4.5)
     ax = axes[0]
     top = max([max(f["_points"][0], default=0.0) for _, f in d["series"]] + [1.0]) * 1.1
     xs = np.linspace(0.0, top, 50)
@@ -193,7 +193,7 @@ def hover_mechanism(path: Path, edges, traces) -> list[str]:
     ok = [e for e in edges if e.get("stop_reason") == "converged"]
     if not ok and not traces:
         return []
-    plt, fig, _ = _figure(1)
+    fig, _ = figure_rows(1)
     fig.clf()
     fig.set_size_inches(10, 3.6)
     axes = fig.subplots(1, 2 if traces else 1, squeeze=False)[0]
