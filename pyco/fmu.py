@@ -100,17 +100,24 @@ class FmuSession:
     interface : {"CoSimulation", "ModelExchange"}
         Model Exchange is offered for FMI 2.0.
     parameters : mapping, optional
-        Values set by value reference before initialization (``{vr: value}``).
+        Real (FMI 3: Float64) values set by value reference before initialization (``{vr: value}``).
+    values : sequence of (type, vr, value), optional
+        Values of other types set before initialization, after ``parameters``, each with
+        ``set<type>`` (FMI 2: ``"Real"``, ``"Integer"``, ``"Boolean"``).
     instance_name : str
     start_time : float
     md : model description, optional
         The FMU's, if read already.
+    callbacks : optional
+        FMPy's callback structure for ``instantiate`` (a logger of one's own); default FMPy's.
 
     :meth:`start` (or entering the ``with``) makes the instance, once: a second
     start is a :class:`~pyco.errors.PycoError`.  :meth:`close` terminates (if
     initialized), frees and removes the unzipped folder, each even if an
     earlier one failed, then raises one :class:`~pyco.errors.SimulationError`
-    naming every failure.  A failure while starting leaves nothing behind.
+    naming every failure.  A failure while starting leaves nothing behind, and
+    :attr:`phase` says which step it was in (``"unzip"``, ``"load"`` the binary,
+    ``"instantiate"``, ``"initialize"``; ``"started"`` once started).
     """
 
     def __init__(
@@ -122,6 +129,8 @@ class FmuSession:
         instance_name: str = "pyco",
         start_time: float = 0.0,
         md=None,
+        values: Sequence[tuple[str, int, Any]] = (),
+        callbacks=None,
     ):
         self.path = Path(path)
         self.md = md if md is not None else read_description(self.path)
@@ -130,6 +139,9 @@ class FmuSession:
             raise PycoError(f"{self.path.name}: FMI {self.md.fmiVersion} {interface} is not supported here")
         self.interface = interface
         self.parameters = dict(parameters or {})
+        self.values = list(values)
+        self.callbacks = callbacks
+        self.phase: str | None = None
         self.instance_name = instance_name
         self.start_time = float(start_time)
         self.fmu: Any = None
@@ -153,12 +165,20 @@ class FmuSession:
         self._started = True
         ident = self.model_identifier
         try:
+            self.phase = "unzip"
             self._tmp = self.unzipped = unzip_fmu(self.path)
+            self.phase = "load"
             self.fmu = self._load(ident)
-            self.fmu.instantiate()
+            self.phase = "instantiate"
+            if self.callbacks is not None:
+                self.fmu.instantiate(callbacks=self.callbacks)
+            else:
+                self.fmu.instantiate()
             self._state = "instantiated"
+            self.phase = "initialize"
             self._initialize()
             self._state = "initialized"
+            self.phase = "started"
         except BaseException:
             self._cleanup()
             raise
@@ -184,12 +204,18 @@ class FmuSession:
             fmu.setupExperiment(startTime=self.start_time)
             if vrs:
                 fmu.setReal(vrs, vals)
+            self._set_values()
             fmu.enterInitializationMode()
         else:
             if vrs:
                 fmu.setFloat64(vrs, vals)
+            self._set_values()
             fmu.enterInitializationMode(startTime=self.start_time)
         fmu.exitInitializationMode()
+
+    def _set_values(self) -> None:
+        for kind, vr, value in self.values:
+            getattr(self.fmu, f"set{kind}")([vr], [value])
 
     def function(self, name: str):
         """The FMU's C function ``name`` (e.g. ``"fmi2DoStep"``) as FMPy typed it, for a hot loop."""

@@ -13,7 +13,7 @@ is declared by the system that produced it, so :meth:`Result.summary` and
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, MutableMapping
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +54,9 @@ class Result:
         Event times in integer ticks.
     signals : dict[str, numpy.ndarray]
         Value of every signal at every event, by full name (``"plant.z"``).
-    units : dict[str, str]
+    units : Mapping[str, str]
+        The unit of every signal: iterates over full names, looks up full, short (main) and
+        alias names alike (``units["z"] == units["plant.z"] == "m"``), and ``"time"`` (``"s"``).
     events : list of (time, component, kind, details)
     stop_reason : str
         ``end_time``, ``touchdown``, ``detector``, ``final_landing``, ``converged``, ``runaway``
@@ -89,13 +91,14 @@ class Result:
         self.ticks_per_second = int(ticks_per_second)
         self._time: np.ndarray | None = None
         self.signals = _Signals(self._store)
-        self.units: dict[str, str] = dict(units)
+        self.units = Units(units, self)
         self.events = list(events)
         self.stop_reason = stop_reason
         self.error = error
         self.metadata = {"package_version": __version__, **(metadata or {})}
         self.aliases = dict(aliases or {})
         self.settings = dict(settings or {})
+        self.main: dict[str, str] = {}
         main = dict(main) if main is not None else {}
         ordered: dict[str, str] = {}
         for alias, sig in main.items():
@@ -163,8 +166,8 @@ class Result:
         return list(self.main) + [n for n in self.signals if n not in shown]
 
     def unit(self, name: str) -> str:
-        full = self.main.get(name, name)
-        return self.units.get(self.aliases.get(full, full), self.units.get(full, ""))
+        """The unit of a signal by its short, full or alias name (``""``: unknown or none)."""
+        return self.units.get(name, "")
 
     def at_samples(self, name: str, period: float, offset: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Times and values of ``name`` at the instants ``offset + k period``."""
@@ -177,6 +180,25 @@ class Result:
         return self.time[mask][keep], self[name][mask][keep]
 
     # -- export ---------------------------------------------------------------------
+    def to_pandas(self):
+        """The time series as a :class:`pandas.DataFrame`: the columns of :meth:`to_csv`.
+
+        Column ``time`` (seconds), then one column per signal (:meth:`columns`: the main
+        signals by short name, every other by full name), one row per recorded event.
+        ``df.attrs["units"]`` maps every column to its unit, as ``summary()["units"]`` does;
+        pandas hands a frame's ``attrs`` to its columns, so ``df["z"].attrs["units"]["z"]``
+        is there too.  Needs pandas (``pip install pyco[pandas]``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Result.to_pandas needs pandas: pip install 'pyco[pandas]'") from None
+        cols = self.columns()
+        data = {"time": self.time, **{c: np.asarray(self[c], dtype=float) for c in cols}}
+        df = pd.DataFrame(data, columns=["time", *cols])
+        df.attrs["units"] = {c: self.unit(c) for c in df.columns}
+        return df
+
     def to_csv(self, path=None, *, chunk_rows: int = 4096) -> str | None:
         """The time series as CSV: one header row (``time`` and :meth:`columns`), then floats.
 
@@ -307,6 +329,53 @@ class Result:
         from .plots import plot_result
 
         return plot_result(self, ax, path=path, title=title, panels=panels)
+
+
+class Units(MutableMapping):
+    """The units of a result's signals: stored by full name, found by any name the result knows.
+
+    A name is looked up as given, then as the full name it stands for (a main signal's short
+    name, a zero-delay connection's target: its source's unit first), and ``"time"`` is in
+    seconds.  Iterating gives the stored (full) names.
+    """
+
+    def __init__(self, units, result):
+        self._units: dict[str, str] = dict(units)
+        self._result = result
+
+    def _key(self, name: str) -> str | None:
+        r = self._result
+        full = r.main.get(name, name)
+        for key in (r.aliases.get(full, full), full, name):
+            if key in self._units:
+                return key
+        return None
+
+    def __getitem__(self, name: str) -> str:
+        key = self._key(name)
+        if key is not None:
+            return self._units[key]
+        if name == "time":
+            return "s"
+        raise KeyError(name)
+
+    def __setitem__(self, name: str, unit: str) -> None:
+        self._units[self._key(name) or name] = unit
+
+    def __delitem__(self, name: str) -> None:
+        key = self._key(name)
+        if key is None:
+            raise KeyError(name)
+        del self._units[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._units)
+
+    def __len__(self) -> int:
+        return len(self._units)
+
+    def __repr__(self) -> str:
+        return f"Units({self._units!r})"
 
 
 class _Signals(Mapping):

@@ -67,6 +67,23 @@ SUMMARY_FIELDS = (
     "runaway",
 )
 _SPECIAL = ("seeds", "fit", "timeseries")
+#: the main signal whose unit a numeric summary field has (the field is that signal's value at an
+#: event or at the end; its unit is read from each run's ``summary.json`` ``units``)
+FIELD_SIGNALS = {
+    "end_time": "time",
+    "detection_time": "time",
+    "converged_time": "time",
+    "detection_height": "z",
+    "converged_height": "z",
+    "final_height": "z",
+    "final_vz": "vz",
+    "detection_gain": "gain",
+    "converged_gain": "gain",
+    "final_gain": "gain",
+    "final_cov": "cov",
+}
+#: a row's units while the sweep runs (taken out before the row is shown or returned)
+_UNITS = "_units"
 
 
 @dataclass(frozen=True)
@@ -327,7 +344,92 @@ def _row(row, summary):
         if f in MESSAGE_FIELDS and isinstance(v, dict):
             v = v.get("message")
         row[f] = v
+    row[_UNITS] = _field_units(summary)
     return row
+
+
+def _field_units(summary: dict) -> dict[str, str]:
+    """The units of the numeric summary fields, from the summary's ``units`` (none for a failed run)."""
+    units = summary.get("units")
+    if not isinstance(units, dict):
+        return {}
+    return {f: u for f, sig in FIELD_SIGNALS.items() if isinstance(u := units.get(sig), str)}
+
+
+def key_units(plan: SweepPlan) -> dict[str, str]:
+    """The unit of each swept key: its scenario table's (:mod:`pyco.scenario.schema`), a plant
+    parameter's the FMU's (read for the first grid point), ``""`` for none."""
+    from .scenario.schema import TABLES
+
+    out = {}
+    params = None
+    for k in plan.keys:
+        table, _, name = k.partition(".")
+        specs = TABLES[table].specs() if table in TABLES else {}
+        if name in specs:
+            out[k] = specs[name].unit
+        elif table == "plant" and name.startswith("parameters."):
+            params = _fmu_parameters(plan) if params is None else params
+            var = params.get(name.removeprefix("parameters."))
+            unit = var and (var.unit or (var.declaredType.unit if var.declaredType else None))
+            out[k] = unit or ""
+        else:
+            out[k] = ""
+    return out
+
+
+def _fmu_parameters(plan: SweepPlan) -> dict:
+    from . import scenario as sc
+    from .scenario.load import fmu_parameters, resolve_fmu
+
+    try:
+        return fmu_parameters(resolve_fmu(sc.from_dict(plan.raw, plan.runs[0].overrides, path=plan.path)))
+    except (PycoError, OSError):  # no FMU to read (every run then fails and says why): no unit
+        return {}
+
+
+def table_units(plan: SweepPlan, run_units) -> tuple[dict, dict]:
+    """The unit of every column of ``sweep.csv`` and, for a column the runs disagree on, how many
+    runs gave each unit (its unit is then None): ``(units, mixed)``."""
+    seen: dict[str, dict[str, int]] = {}
+    for given in run_units:
+        for f, u in given.items():
+            seen.setdefault(f, {}).setdefault(u, 0)
+            seen[f][u] += 1
+    units: dict[str, str | None] = {"run_id": "", **key_units(plan)}
+    mixed = {}
+    for f in SUMMARY_FIELDS:
+        got = seen.get(f, {})
+        units[f] = next(iter(got)) if len(got) == 1 else None if got else ""
+        if len(got) > 1:
+            mixed[f] = got
+    return units, mixed
+
+
+def ratio_unit(num: str, den: str) -> str:
+    """The unit of ``num / den`` for units written as ``a``, ``a/b``, ``1/b`` with powers as
+    digits (``m/s2``); common factors cancel (``ratio_unit("m", "m/s") == "s"``)."""
+
+    def powers(unit: str) -> dict[str, int]:
+        top, _, bottom = unit.partition("/")
+        out: dict[str, int] = {}
+        for part, sign in ((top, 1), (bottom, -1)):
+            for f in part.split("*") if part else ():
+                base = f.rstrip("0123456789")
+                if base and base != "1":
+                    out[base] = out.get(base, 0) + sign * int(f[len(base) :] or 1)
+        return out
+
+    p = powers(num)
+    for base, n in powers(den).items():
+        p[base] = p.get(base, 0) - n
+
+    def text(items) -> str:
+        return "*".join(b + (str(n) if n > 1 else "") for b, n in items)
+
+    top = text((b, n) for b, n in p.items() if n > 0)
+    bottom = text((b, -n) for b, n in p.items() if n < 0)
+    return (top or "1") + (f"/{bottom}" if bottom else "")
 
 
 #: a run's summary.json is at most this large (a few kB in practice)
@@ -670,7 +772,14 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
         raise
     try:
         _prepare_folder(out, plan, overwrite, _warn)
-        rows, todo = {}, []
+        rows: dict[str, dict] = {}
+        run_units: dict[str, dict] = {}
+        todo = []
+
+        def take(row):  # the row, its units apart
+            run_units[row["run_id"]] = row.pop(_UNITS, {})
+            rows[row["run_id"]] = row
+
         for spec in plan.runs:
             done, why = _load_done(out, spec)
             if why:
@@ -678,14 +787,14 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
                 run_dir = out / "runs" / spec.run_id
                 _set_aside(run_dir if kind_of(run_dir) != "folder" else run_dir / "summary.json")
             if done is not None and not (retry_failed and done["stop_reason"] == "error"):
-                rows[spec.run_id] = done
+                take(done)
             else:
                 todo.append(spec)
         skipped = len(rows)
         total = len(plan.runs)
 
         def report(row):
-            rows[row["run_id"]] = row
+            take(row)
             if callable(progress):
                 progress(len(rows), total)
 
@@ -694,9 +803,12 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
                 if spec.run_id not in rows:
                     done, _ = _load_done(out, spec)
                     if done is not None:
-                        rows[spec.run_id] = done
+                        take(done)
             if rows or (out / "sweep.csv").exists():  # nothing ran in a new folder: no empty table
                 write_table(out / "sweep.csv", plan.keys, rows.values())
+                units, mixed = table_units(plan, (run_units[i] for i in rows))
+                described = {**manifest(plan), "units": units, **({"units_mixed": mixed} if mixed else {})}
+                write_atomic(out / MANIFEST, json.dumps(described, indent=2) + "\n")
 
         args = (plan.path, plan.raw)
         keep = plan.options["timeseries"]
@@ -720,7 +832,8 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
         }
         result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
         if plan.options["fit"]:
-            result["fit"] = fit_rows(result["rows"], plan.options["fit"])
+            units, _ = table_units(plan, run_units.values())
+            result["fit"] = fit_rows(result["rows"], plan.options["fit"], units)
             write_atomic(out / "fit.json", json.dumps(result["fit"], indent=2) + "\n")
         return result
     finally:
@@ -1157,12 +1270,27 @@ def linear_fit(x, y) -> dict:
     }
 
 
-def fit_rows(rows, fit) -> dict:
+def fit_rows(rows, fit, units=None) -> dict:
+    """The fit ``y = a x + b`` of two columns of the rows (:func:`linear_fit`), with the columns'
+    names and, given the table's ``units``, the units of ``x``, ``y``, ``a``, ``b`` and the errors."""
+
     def col(name):
         return [r.get(name) if r.get(name) is not None else float("nan") for r in rows]
 
     out = linear_fit(col(fit["x"]), col(fit["y"]))
     out.update({"x": fit["x"], "y": fit["y"]})
+    if units is not None:
+        ux, uy = units.get(fit["x"]), units.get(fit["y"])
+        known = ux is not None and uy is not None
+        out["units"] = {
+            "x": ux,
+            "y": uy,
+            "a": ratio_unit(uy, ux) if known else None,
+            "b": uy,
+            "mae": uy,
+            "median_ae": uy,
+            "n": "1",
+        }
     return out
 
 

@@ -134,7 +134,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
     ok = sc.run(sc.load(path, ["run.end_time=3.0"]))
     assert ok.settings["calibration"]["applies"] is True
     assert not [w for w in ok.summary()["warnings"] if "calibration" in w]
-    fig = plot_result(ok)
+    fig = plot_result(ok).figure
     lines, legend = _height_legend(fig)
     plt.close(fig)
     gain = [t for t in legend if t.startswith("from the gain")]
@@ -149,7 +149,7 @@ def test_a_calibration_of_another_loop_warns_and_is_not_drawn():
     assert any("observer.delay = 0.1 s (calibrated with 0.15 s)" in m for m in used["mismatch"])
     assert any("covariance.window = 30" in m for m in used["mismatch"])
     assert [w for w in s["warnings"] if "does not apply to this loop" in w and "observer.delay" in w]
-    fig = plot_result(other)
+    fig = plot_result(other).figure
     lines, legend = _height_legend(fig)
     plt.close(fig)
     assert "z_hat_gain" in other.main  # recorded, but not drawn
@@ -172,7 +172,7 @@ def test_a_b_by_hand_are_drawn_as_uncalibrated():
     raw["run"]["end_time"] = 2.0
     r = sc.run(sc.from_dict(raw))
     assert "calibration" not in r.settings
-    fig = plot_result(r)
+    fig = plot_result(r).figure
     _, legend = _height_legend(fig)
     plt.close(fig)
     drawn = [t for t in legend if t.startswith("from the gain: z = 0.12 K - 0.3 m (uncalibrated: a, b given)")]

@@ -35,7 +35,7 @@ def test_the_horizontal_plot_shows_the_horizontal_loop():
     title = title_of(r)
     assert "vertical K_z = 2 (fixed)" in title and "horizontal K_x = 50 at the start (adapted)" in title
     assert "K = 2" not in title
-    fig = plot_result(r)
+    fig = plot_result(r).figure
     labels = _ylabels(fig)
     legends = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     plt.close(fig)
@@ -45,7 +45,7 @@ def test_the_horizontal_plot_shows_the_horizontal_loop():
 
 def test_a_short_event_gets_a_zoom_and_legends_are_never_covered(landing):
     t_det = next(e[0] for e in landing.events if e[2] == "detection")
-    fig = plot_result(landing)
+    fig = plot_result(landing).figure
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     left, zoom = fig.axes[0], fig.axes[1]
@@ -65,7 +65,7 @@ def test_a_short_event_gets_a_zoom_and_legends_are_never_covered(landing):
 
 
 def test_every_axis_has_its_unit(landing):
-    fig = plot_result(landing)
+    fig = plot_result(landing).figure
     labels = _ylabels(fig)
     plt.close(fig)
     assert labels and all(label.endswith("]") for label in labels), labels
@@ -75,7 +75,7 @@ def test_every_axis_has_its_unit(landing):
 def test_the_gain_based_height_is_drawn_only_from_the_convergence():
     r = _run("edge_landing", "run.end_time=30.0")
     since = min(e[0] for e in r.events if e[2] == "phase" and e[3]["phase"] == "landing")
-    fig = plot_result(r)
+    fig = plot_result(r).figure
     line = next(ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("from the gain"))
     plt.close(fig)
     t, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata(), float)

@@ -21,12 +21,17 @@ part stamps).  :func:`check_variables` finds every mismatch before a run and say
 one line.  ``parameters`` sets the FMU's own parameters (Real, Integer, Boolean).
 
 An FMU call that fails stops the run with ``stop_reason = "error"`` and the FMU's message.
+
+Lifetime.  Each :meth:`FmuPart.reset` (once before a run) makes a new instance through
+:class:`pyco.fmu.FmuSession` (unzipped into a temp folder of pyco's, loaded under the lock
+that keeps the working folder of threaded workers, instantiated with a logger of the part's,
+parameters set, initialized), closing the previous one first; :meth:`FmuPart.close` closes it
+and reports what failed; a part that is collected closes its instance quietly.
 """
 
 from __future__ import annotations
 
 import math
-import shutil
 import weakref
 from collections.abc import Sequence
 from pathlib import Path
@@ -147,16 +152,12 @@ def check_parameters(md, parameters) -> list[tuple[int, str, object]]:
     return out
 
 
-def _free(slave, folder):
+def _close_quietly(session) -> None:
+    """Close a session whose part is gone (garbage collection, interpreter exit): nothing to report to."""
     try:
-        slave.terminate()
-    except Exception:  # an instance in the error state cannot terminate
-        pass
-    try:
-        slave.freeInstance()
+        session.close()
     except Exception:
         pass
-    shutil.rmtree(folder, ignore_errors=True)
 
 
 class FmuPart(Component):
@@ -213,6 +214,7 @@ class FmuPart(Component):
         self._out = [(k, vr[names[o]]) for k, o in enumerate(self.outputs) if names[o] is not None]
         self._stamp = [k for k, o in enumerate(self.outputs) if names[o] is None and o == "stamp"]
         self._slave: Any = None
+        self._session: Any = None
         self._finalizer: weakref.finalize | None = None
         self._initial: list[float] = list(self._held)
 
@@ -224,20 +226,36 @@ class FmuPart(Component):
         )
 
     def reset(self) -> None:
+        """A new FMU instance (:class:`pyco.fmu.FmuSession`), the previous one closed first."""
         super().reset()
-        if self._finalizer is not None:
-            self._finalizer()
+        self.close()
         self._log: list[str] = []
-        slave, folder = self._instantiate(self._make_callbacks())
-        self._slave = slave
-        self._finalizer = weakref.finalize(self, _free, slave, folder)
-        self._initialize(slave)
+        session = self._session_of(self._make_callbacks(self._log))
+        self._start(session)
+        self._session = session
+        self._slave = session.fmu
+        self._finalizer = weakref.finalize(self, _close_quietly, session)
+        self._read_initial(session.fmu)
         self._vin = [r for _, r in self._in]
         self._kin = [k for k, _ in self._in]
         self._vout = [r for _, r in self._out]
 
-    def _make_callbacks(self):
-        """FMI 2 callbacks whose logger keeps the FMU's warnings and errors in ``self._log``."""
+    def close(self) -> None:
+        """Close the FMU instance, if any (terminate, free, remove its folder); failures raise
+        one :class:`~pyco.errors.SimulationError` after everything was attempted."""
+        session, self._session, self._slave = self._session, None, None
+        if self._finalizer is not None:
+            self._finalizer.detach()
+            self._finalizer = None
+        if session is not None:
+            try:
+                session.close()
+            except SimulationError as exc:
+                raise SimulationError(f"{self.name}: {exc}", component=self.name) from None
+
+    @staticmethod
+    def _make_callbacks(log: list[str]):
+        """FMI 2 callbacks whose logger keeps the FMU's warnings and errors in ``log``."""
         from fmpy import calloc, free
         from fmpy.fmi2 import (
             fmi2CallbackAllocateMemoryTYPE,
@@ -248,48 +266,45 @@ class FmuPart(Component):
 
         def logger(env, instance, status, category, message):
             if status > 1:  # warnings and errors
-                self._log.append(message.decode(errors="replace"))
+                log.append(message.decode(errors="replace"))
 
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = cb  # alive as long as the instance
-        return cb
+        return cb  # kept alive by the session as long as the instance
 
-    def _instantiate(self, cb):
-        """The instantiated slave and its unzip folder (removed again if either step fails)."""
-        import fmpy
-        from fmpy.fmi2 import FMU2Slave
+    def _session_of(self, callbacks):
+        from ..fmu import FmuSession
 
-        folder = fmpy.extract(str(self.path))
+        return FmuSession(
+            self.path,
+            interface="CoSimulation",
+            instance_name=self.name,
+            start_time=self.offset,
+            md=self.md,
+            values=[(kind, ref, value) for ref, kind, value in self._params],
+            callbacks=callbacks,
+        )
+
+    def _start(self, session) -> None:
+        """Start the session (it leaves nothing behind if it fails); a failure says which step."""
         try:
-            slave = FMU2Slave(
-                guid=self.md.guid,
-                unzipDirectory=folder,
-                modelIdentifier=self.md.coSimulation.modelIdentifier,
-                instanceName=self.name,
-            )
-        except Exception as exc:  # no binary for this platform, a library that does not load
-            shutil.rmtree(folder, ignore_errors=True)
-            raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({exc})") from None
-        try:
-            slave.instantiate(callbacks=cb)
+            session.start()
         except Exception as exc:
-            shutil.rmtree(folder, ignore_errors=True)
-            raise self._error("fmi2Instantiate", exc) from None
-        return slave, folder
+            if session.phase == "load":  # no binary for this platform, a library that does not load
+                raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({exc})") from None
+            if session.phase == "instantiate":
+                raise self._error("fmi2Instantiate", exc) from None
+            if session.phase == "initialize":
+                raise self._error("its initialization", exc) from None
+            raise
 
-    def _initialize(self, slave) -> None:
-        """Parameters set, initialization done, the initial outputs read into ``self._initial``."""
+    def _read_initial(self, slave) -> None:
+        """The initial outputs, read after the initialization into ``self._initial``."""
         from fmpy.fmi1 import FMICallException
 
         try:
-            slave.setupExperiment(startTime=self.offset)
-            for ref, kind, value in self._params:
-                getattr(slave, f"set{kind}")([ref], [value])
-            slave.enterInitializationMode()
-            slave.exitInitializationMode()
             y = slave.getReal([r for _, r in self._out]) if self._out else []
         except FMICallException as exc:
             raise self._error("its initialization", exc) from None
