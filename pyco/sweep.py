@@ -407,14 +407,15 @@ def table_units(plan: SweepPlan, run_units) -> tuple[dict, dict]:
 
 
 def ratio_unit(num: str, den: str) -> str:
-    """The unit of ``num / den`` for units written as ``a``, ``a/b``, ``1/b`` with powers as
-    digits (``m/s2``); common factors cancel (``ratio_unit("m", "m/s") == "s"``)."""
+    """The unit of ``num / den`` for units written as ``a``, ``a/b``, ``1/b``, factors joined by
+    ``*`` (a denominator of several in parentheses) and powers as digits (``m/s2``); common
+    factors cancel (``ratio_unit("m", "m/s") == "s"``)."""
 
     def powers(unit: str) -> dict[str, int]:
         top, _, bottom = unit.partition("/")
         out: dict[str, int] = {}
         for part, sign in ((top, 1), (bottom, -1)):
-            for f in part.split("*") if part else ():
+            for f in part.strip("()").split("*") if part else ():
                 base = f.rstrip("0123456789")
                 if base and base != "1":
                     out[base] = out.get(base, 0) + sign * int(f[len(base) :] or 1)
@@ -429,6 +430,8 @@ def ratio_unit(num: str, den: str) -> str:
 
     top = text((b, n) for b, n in p.items() if n > 0)
     bottom = text((b, -n) for b, n in p.items() if n < 0)
+    if "*" in bottom:
+        bottom = f"({bottom})"
     return (top or "1") + (f"/{bottom}" if bottom else "")
 
 

@@ -204,3 +204,33 @@ def test_an_fmu_that_fails_in_its_step_ends_the_run_as_error_with_its_message():
     assert result.error["component"] == "controller"
     assert "DivergenceController.fmu failed in its step at t = 0 s" in result.error["message"]
     assert "does not divide the period 0.07" in result.error["message"]
+
+
+def test_a_new_instance_closes_the_previous_one_and_close_reports_its_failures(monkeypatch):
+    """Each reset makes a new FMU session (its own unzipped folder) and closes the previous one;
+    close() removes the folder, and a failing fmi2Terminate is reported after the rest was done."""
+    import os
+
+    from pyco.errors import SimulationError
+
+    ov = _overrides("fixed_gain_landing", ["controller"])
+    system = scenario.build(scenario.load(scenario_path("fixed_gain_landing"), ov))
+    part = next(c for c in system.components if isinstance(c, FmuPart))
+    part.reset()
+    first = part._session.unzipped
+    part.reset()
+    second = part._session.unzipped
+    assert first != second and not os.path.exists(first) and os.path.isdir(second)
+    part.close()
+    assert not os.path.exists(second)
+    part.close()  # nothing open: nothing to do
+    part.reset()
+    third = part._session.unzipped
+
+    def refuse():
+        raise RuntimeError("terminate refused")
+
+    monkeypatch.setattr(part._session.fmu, "terminate", refuse)
+    with pytest.raises(SimulationError, match=r"controller: .*closing the FMU failed: terminate: terminate refused"):
+        part.close()
+    assert not os.path.exists(third)  # freed and removed all the same

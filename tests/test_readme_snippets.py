@@ -1,5 +1,9 @@
-"""The README's section "Run the loop in another tool": its three blocks, run exactly as written.
+"""The README's sections "Run the loop in another tool" and "Using the library": their blocks,
+run exactly as written.
 
+"Using the library": each python block runs in a fresh folder and writes the files it names.
+
+"Run the loop in another tool":
 The blocks are read from README.md (the ``sh`` block's ``pyco`` command, then the libcosim and
 the FMPy ``python`` blocks), run in a fresh folder, and what they print is checked against
 ``pyco run`` of the same scenario: both importers detect the oscillation at the height pyco
@@ -60,3 +64,22 @@ def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path):
     print(f"detection height: pyco run {pyco_height:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in outputs.items()))
     for height in outputs.values():
         assert height == pytest.approx(pyco_height, rel=0.10)
+
+
+LIBRARY = "## Using the library"
+
+
+def test_the_library_snippets_run_as_written(tmp_path):
+    """The python blocks of "Using the library", each run in a fresh folder beside the scenarios
+    (as from the repository's root): they run, and the files they name are written."""
+    text = README.read_text(encoding="utf-8")
+    start = text.index(LIBRARY)
+    section = text[start : text.index("\n## ", start + len(LIBRARY))]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 3 and "result.plot(axes" in blocks[1]
+    (tmp_path / "scenarios").symlink_to(README.parent / "scenarios")
+    for code in blocks:
+        proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+    for name in ("landing.csv", "landing.png", "height_and_gain.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
