@@ -6,11 +6,13 @@ axis with its quantity and unit; set points, thresholds and phase changes are
 labelled lines.  It draws into the caller's axes or into a new
 :class:`matplotlib.figure.Figure` with an Agg canvas (:func:`new_figure`) and
 returns the artists (:class:`ResultPlot`); neither matplotlib's backend nor
-pyplot's state is changed, here or anywhere in pyco.  The height read from the gain is drawn only
-with the calibration it was made for: the legend names the calibration file and
-its fit (the result's ``calibration`` setting, see :mod:`pyco.calibration`); a
-calibration made for another loop is not drawn (the run's summary warns), and
-``a, b`` typed in by hand are labelled "uncalibrated".
+pyplot's state is changed, here or anywhere in pyco.
+
+The height read from the gain is drawn only with the calibration it was made
+for: the legend names the calibration file and its fit (the result's
+``calibration`` setting, see :mod:`pyco.calibration`); a calibration made for
+another loop is not drawn (the run's summary warns), and ``a, b`` typed in by
+hand are labelled "uncalibrated".
 """
 
 from __future__ import annotations

@@ -56,7 +56,7 @@ def test_a_system_built_by_hand_summarises_and_plots(tmp_path):
     assert s["stop_reason"] == "end_time" and s["final_height"] == pytest.approx(5.0, abs=1e-6)
     assert s["units"]["z"] == "m" and "theta_z" in r  # derived from the plant's z and vz
     assert r["ctrl.gain"][0] == 2.0 and s["units"]["ctrl.gain"] == "m/s"  # unconnected input: a recorded constant
-    r.plot(tmp_path / "p.png")
+    r.plot(path=tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 5000
 
 
