@@ -234,3 +234,42 @@ def test_a_new_instance_closes_the_previous_one_and_close_reports_its_failures(m
     with pytest.raises(SimulationError, match=r"controller: .*closing the FMU failed: terminate: terminate refused"):
         part.close()
     assert not os.path.exists(third)  # freed and removed all the same
+
+
+def test_the_master_closes_the_part_fmu_after_the_run_and_reports_a_failing_close(monkeypatch):
+    """After a run (finished or failed) no FMU instance of a part stays open: its unzipped folder
+    is gone when Master.run returns; a close that fails is the run's error, in one message."""
+    import os
+
+    from pyco.master import Master
+
+    ov = _overrides("fixed_gain_landing", ["controller"], "run.end_time=0.5")
+    system = scenario.build(scenario.load(scenario_path("fixed_gain_landing"), ov))
+    part = next(c for c in system.components if isinstance(c, FmuPart))
+    folders = []
+    reset = part.reset
+
+    def reset_and_note():
+        reset()
+        folders.append(part._session.unzipped)
+
+    monkeypatch.setattr(part, "reset", reset_and_note)
+    result = Master(system).run(0.5)
+    assert result.stop_reason == "end_time" and len(folders) == 1
+    assert part._session is None and not os.path.exists(folders[0])
+
+    def refuse():
+        raise RuntimeError("terminate refused")
+
+    real_close = part.close
+
+    def close_after_refusal():
+        if part._session is not None:
+            monkeypatch.setattr(part._session.fmu, "terminate", refuse)
+        real_close()
+
+    monkeypatch.setattr(part, "close", close_after_refusal)
+    failed = Master(system).run(0.5)
+    assert failed.stop_reason == "error"
+    assert "terminate refused" in failed.error["message"] and "\n" not in failed.error["message"]
+    assert not os.path.exists(folders[1])

@@ -62,6 +62,11 @@ class Component(abc.ABC):
         self.stop_request = None
         self.events = []
 
+    def close(self) -> None:
+        """Release what :meth:`reset` acquired (an FMU instance, a file); the master calls it
+        after every run, also one that failed.  Nothing by default."""
+        return None
+
     @abc.abstractmethod
     def step(self, t: float, u: Sequence[float]) -> Sequence[float]:
         """Fire at time ``t`` (s) with input values ``u``; return the outputs."""

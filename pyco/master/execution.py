@@ -93,7 +93,9 @@ class Master:
         return self._result(schedule, recorder, stop_reason, error, metadata)
 
     def _loop(self, schedule: Schedule, sampled, stepped) -> tuple[str, dict | None]:
-        """Start the plant, run the loop, close the plant (always); a failure to close is the run's error."""
+        """Start the plant, run the loop, close the plant and the components (always).
+
+        A failure to close is the run's error."""
         plant = self.system.plant
         values = list(schedule.initial)
         stop_reason, error = "error", None
@@ -103,13 +105,14 @@ class Master:
         except SimulationError as exc:
             error = _error(exc)
         finally:
-            try:
-                plant.close()
-            except SimulationError as exc:
-                if error is None:
-                    stop_reason, error = "error", _error(exc)
-                else:
-                    error["message"] += f"; and then: {exc}"
+            for close in [plant.close, *(c.close for c in self.system.components if hasattr(c, "close"))]:
+                try:
+                    close()
+                except SimulationError as exc:
+                    if error is None:
+                        stop_reason, error = "error", _error(exc)
+                    else:
+                        error["message"] += f"; and then: {exc}"
         return stop_reason, error
 
     def _result(self, schedule: Schedule, recorder, stop_reason, error, metadata) -> Result:
