@@ -20,7 +20,6 @@ import numpy as np
 
 from ._version import __version__
 from .atomic import jsonable, write_atomic, write_chunks_atomic
-from .events import CONVERGED, DETECTION, PHASE, RUNAWAY
 from .recorder import ColumnStore
 
 #: derived main signals: name -> (numerator, denominator, unit); the paper's observables
@@ -36,6 +35,25 @@ FINAL = {
     "x": "final_x",
     "vx": "final_vx",
 }
+
+
+#: the rank of the final values among the contributions to a summary (:class:`pyco.parts.Summary`)
+FINAL_RANK = 30
+
+
+def _finals(result, s: dict) -> dict:
+    """The last value of each main signal of :data:`FINAL` that the result has."""
+    if not len(result):
+        return {}
+    return {name: result.last(key) for key, name in FINAL.items() if key in result.main}
+
+
+def summary_steps() -> list:
+    """``(rank, compute)`` of every contribution to a summary: the final values and the parts', by rank."""
+    from .parts import all_parts
+
+    steps = [(FINAL_RANK, _finals)] + [(h.rank, h.compute) for p in all_parts() for h in p.summary]
+    return sorted(steps, key=lambda step: step[0])
 
 
 class Result:
@@ -130,6 +148,10 @@ class Result:
 
     def _last(self, name: str) -> float:
         return float(self.signals.last(self._resolve(name)))
+
+    def last(self, name: str) -> float:
+        """The last recorded value of a signal (main, full or alias name)."""
+        return self._last(name)
 
     def _chunks(self, name: str, rows: int = 4096) -> Iterator[np.ndarray]:
         """The values of ``name`` in blocks of ``rows`` (memory flat for a streamed run)."""
@@ -235,39 +257,15 @@ class Result:
         return out
 
     def summary(self) -> dict:
-        """Stop reason, end time, detection, convergence, runaway, phases, final values, warnings, settings."""
+        """Stop reason, end time, error, the final values and each part's fields (detection, phases,
+        convergence, runaway, ...: :class:`pyco.parts.Summary`), warnings, settings, units, metadata."""
         n = len(self)
         end = self._store.last_tick() / self.ticks_per_second if n else 0.0
         s: dict = {"stop_reason": self.stop_reason, "end_time": end}
         if self.error:
             s["error"] = self.error
-        det = self.event_times(DETECTION)
-        if det:
-            t, _comp, _kind, d = det[0]
-            s["detection_time"] = t
-            s["detection_height"] = d.get("height")
-            s["detection_gain"] = d.get("gain")
-        if n:
-            for key, name in FINAL.items():
-                if key in self.main:
-                    s[name] = self._last(key)
-        phases = [{"time": e[0], **e[3]} for e in self.events if e[2] == PHASE]
-        if phases:
-            s["phases"] = phases
-        conv = self.event_times(CONVERGED)
-        if conv:
-            s["converged_time"] = conv[0][0]
-            s.update({f"converged_{k}": v for k, v in conv[0][3].items()})
-        away = self.event_times(RUNAWAY)
-        if away:
-            s["runaway"] = {"time": away[0][0], **away[0][3]}
-        if "phase" in self.main:  # a supervisor: the hover converged, or the run says it did not
-            s["converged"] = bool(conv) or any(p.get("phase") == "landing" for p in phases)
-            if not s["converged"] and "not_converged" not in s and n:
-                s["not_converged"] = {
-                    "time": s["end_time"],
-                    **{k: self._last(k) for k in ("cov_error", "gain", "z", "vz") if k in self.main},
-                }
+        for _rank, compute in summary_steps():  # pyco's final values and each part's fields, by rank
+            s.update(compute(self, s))
         s["warnings"] = self.warnings()
         s["events"] = len(self.events)
         s["samples"] = n

@@ -48,24 +48,41 @@ from .results import write_atomic
 from .safeio import UnreadableFile, kind_of, read_json
 from .scenario.schema import MAX_POINTS, MIN_FIT_POINTS
 
-#: summary fields written to sweep.csv (beside the swept values)
-SUMMARY_FIELDS = (
-    "stop_reason",
-    "end_time",
-    "detection_time",
-    "detection_height",
-    "detection_gain",
-    "converged",
-    "converged_time",
-    "converged_height",
-    "converged_gain",
-    "final_height",
-    "final_vz",
-    "final_gain",
-    "final_cov",
-    "error",
-    "runaway",
-)
+#: pyco's own summary fields in sweep.csv: the first columns ...
+_HEAD = ("stop_reason", "end_time")
+#: ... and the final values and the error, placed before the columns of the parts of order >= TAIL_ORDER
+#: (the envelope's runaway), where they have always been
+_TAIL = ("final_height", "final_vz", "final_gain", "final_cov", "error")
+TAIL_ORDER = 85
+_CORE_NUMERIC = ("end_time", "final_height", "final_vz", "final_gain", "final_cov")
+
+
+def _columns() -> tuple[tuple[str, str], ...]:
+    """``(name, kind)`` of every column of sweep.csv after the swept keys (:class:`pyco.parts.SummaryField`)."""
+    from .parts import all_parts
+
+    def own(names):
+        return [(n, "number" if n in _CORE_NUMERIC else "message" if n == "error" else "value") for n in names]
+
+    cols = own(_HEAD)
+    parts = all_parts()
+    for p in [p for p in parts if p.order < TAIL_ORDER]:
+        cols += [(f.name, f.kind) for f in p.fields if f.column]
+    cols += own(_TAIL)
+    for p in [p for p in parts if p.order >= TAIL_ORDER]:
+        cols += [(f.name, f.kind) for f in p.fields if f.column]
+    return tuple(cols)
+
+
+def _required_by_stop() -> tuple[tuple[str, str], ...]:
+    """``(stop reason, field)``: a summary with that stop reason has that field."""
+    from .parts import all_parts
+
+    return tuple((f.stop_reason, f.name) for p in all_parts() for f in p.fields if f.stop_reason)
+
+
+#: summary fields written to sweep.csv (beside the swept values): pyco's and the parts'
+SUMMARY_FIELDS = tuple(name for name, _ in _columns())
 _SPECIAL = ("seeds", "fit", "timeseries")
 
 
@@ -83,19 +100,9 @@ class RunSpec:
 
 
 #: numeric summary fields (a number or null in a summary; what a fit may use beside the swept keys)
-NUMERIC_FIELDS = (
-    "end_time",
-    "detection_time",
-    "detection_height",
-    "detection_gain",
-    "converged_time",
-    "converged_height",
-    "converged_gain",
-    "final_height",
-    "final_vz",
-    "final_gain",
-    "final_cov",
-)
+NUMERIC_FIELDS = tuple(name for name, kind in _columns() if kind == "number")
+#: true/false summary fields (or null)
+BOOL_FIELDS = tuple(name for name, kind in _columns() if kind == "bool")
 
 
 def _scalar_problem(value, depth=0) -> str | None:
@@ -318,7 +325,7 @@ def run_one(scenario_path: str, raw: dict, spec: RunSpec, out_dir: str, keep_tim
 
 
 #: summary fields that are objects with a ``message``: the table shows the message
-MESSAGE_FIELDS = ("error", "runaway")
+MESSAGE_FIELDS = tuple(name for name, kind in _columns() if kind == "message")
 
 
 def _row(row, summary):
@@ -354,16 +361,18 @@ def _field_problem(summary: dict) -> str | None:
         v = summary.get(f)
         if f not in NUMERIC_FIELDS and f not in MESSAGE_FIELDS and isinstance(v, (list, dict)):
             return f"has {f} {printable(repr(v))[:80]}, expected a plain value"
-    if summary.get("converged") is not None and not isinstance(summary.get("converged"), bool):
-        return f"has converged {printable(repr(summary.get('converged')))[:80]}, expected true, false or null"
+    for f in BOOL_FIELDS:
+        v = summary.get(f)
+        if v is not None and not isinstance(v, bool):
+            return f"has {f} {printable(repr(v))[:80]}, expected true, false or null"
+    for f in MESSAGE_FIELDS:
+        v = summary.get(f)
+        if v is not None and not (isinstance(v, dict) and isinstance(v.get("message"), str)):
+            return f"has {'an' if f[0] in 'aeiou' else 'a'} {f} that is not {{message = TEXT, ...}}"
+    for why, f in _required_by_stop():
+        if reason == why and summary.get(f) is None:
+            return f'has stop_reason "{why}" without its {f} entry'
     err = summary.get("error")
-    if err is not None and not (isinstance(err, dict) and isinstance(err.get("message"), str)):
-        return "has an error that is not {message = TEXT, ...}"
-    away = summary.get("runaway")
-    if away is not None and not (isinstance(away, dict) and isinstance(away.get("message"), str)):
-        return "has a runaway that is not {message = TEXT, ...}"
-    if reason == "runaway" and away is None:
-        return 'has stop_reason "runaway" without its runaway entry'
     if reason == "error" and err is None:
         return 'has stop_reason "error" without an error'
     return None

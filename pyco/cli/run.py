@@ -17,25 +17,15 @@ def write_run(result, out: Path, plot: bool = True) -> dict:
 
 
 def format_summary(s: dict) -> str:
+    """The printout of a run: its stop, error, each part's lines (:class:`pyco.parts.Summary`), final values."""
+    from ..parts import all_parts
+
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
         lines.append(f"error: {s['error']['message']}")
-    if "runaway" in s:
-        lines.append(f"runaway: {s['runaway']['message']}")
-    if "detection_time" in s:
-        lines.append(
-            f"oscillation detected at t = {s['detection_time']:.3f} s, "
-            f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}"
-        )
-    if "converged_time" in s:
-        lines.append(
-            f"converged at t = {s['converged_time']:.3f} s, z = {s['converged_height']:.3f} m, "
-            f"gain = {s['converged_gain']:.3f}"
-        )
-    for ph in s.get("phases", []):
-        lines.append(
-            f"phase {ph['phase']} at t = {ph['time']:.3f} s, z = {ph['height']:.3f} m, gain = {ph['gain']:.3f}"
-        )
+    hooks = sorted((h for p in all_parts() for h in p.summary if h.lines), key=lambda h: h.rank)
+    for h in hooks:
+        lines += h.lines(s)  # type: ignore[misc]
     fin = [
         f"{k[6:]} = {s[k]:.4g}"
         for k in ("final_height", "final_vz", "final_gain", "final_cov")

@@ -281,7 +281,7 @@ def _read_tables(raw: dict, path, problems: list, base_dir) -> dict:
 def _presence_problems(raw: dict, path) -> list[str]:
     """Required tables that are missing, and tables without the table they need."""
     out = [f"{_where(path, name)}: missing, expected a [{name}] table" for name in S.REQUIRED_TABLES if name not in raw]
-    for dependent, needs in S.NEEDS.items():
+    for dependent, needs in S.NEEDS:
         if dependent in raw and needs not in raw:
             out.append(f"{_where(path, dependent)}: needs a [{needs}] table")
     return out

@@ -1,7 +1,8 @@
 """The scenario schema: every table, key, type, default, unit, constraint and meaning, once.
 
 Each table of a scenario file is a dataclass -- ``[run]`` and ``[plant]`` below,
-the parts' tables in :mod:`pyco.components.options`, collected here -- and each
+the parts' tables declared by the parts (:mod:`pyco.parts`; the built-in ones in
+:mod:`pyco.components.options`), collected here -- and each
 key is a field whose metadata is a :class:`~pyco.spec.Spec` (type, unit,
 bounds, description; the machinery is :mod:`pyco.spec`).  The loader
 (:mod:`pyco.scenario.load`) checks a file against these classes and collects
@@ -33,6 +34,7 @@ from ..components.options import (
     Observer,
     Supervisor,
 )
+from ..parts import all_parts
 from ..spec import (
     MAX_END_TIME,
     MAX_INT,
@@ -90,29 +92,14 @@ MAX_POINTS = 10_000
 #: a fit of fewer points than this has no error estimate (a line through 2 points fits them exactly)
 MIN_FIT_POINTS = 3
 
-#: every table, in the order of a system's data flow
-TABLES: dict[str, type[Table]] = {
-    t.NAME: t
-    for t in (
-        Run,
-        Plant,
-        Observer,
-        Controller,
-        Horizontal,
-        Covariance,
-        Detector,
-        Adaptive,
-        Supervisor,
-        Estimators,
-        Envelope,
-    )
-}
+#: every table: ``[run]``, ``[plant]``, then each part's (:mod:`pyco.parts`), in the order of the data flow
+TABLES: dict[str, type[Table]] = {t.NAME: t for t in (Run, Plant)} | {p.name: p.table for p in all_parts()}
 #: tables a scenario must have
-REQUIRED_TABLES = ("run", "observer", "controller")
+REQUIRED_TABLES = ("run", *(p.name for p in all_parts() if p.required))
 #: tables that are always part of the system (their defaults when absent)
-ALWAYS_TABLES = ("plant", "envelope")
-#: table -> a table it needs
-NEEDS = {"adaptive": "covariance", "detector": "covariance", "supervisor": "adaptive"}
+ALWAYS_TABLES = ("plant", *(p.name for p in all_parts() if p.always))
+#: (table, a table it needs) pairs
+NEEDS = tuple((p.name, need) for p in all_parts() for need in p.needs)
 #: tables read by other parts of pyco (sweeps), not by the system
 EXTRA_TABLES = ("sweep",)
 
@@ -158,7 +145,7 @@ def markdown() -> str:
         "",
         "A scenario is a TOML file with one table per part of the system; a part whose table is absent",
         "is not in the system. Required tables: " + ", ".join(f"`[{t}]`" for t in REQUIRED_TABLES) + ".",
-        "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in NEEDS.items()) + ".",
+        "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in NEEDS) + ".",
         "Unknown tables and keys are errors. Every problem of a file is reported at once, one line each:",
         "`pyco: error: FILE: [table] key: what was wrong, expected what` (exit code 2, nothing written).",
         f"Numbers are finite and at most {MAX_MAGNITUDE:g} in magnitude unless a key says otherwise;",

@@ -1,8 +1,9 @@
-"""From a validated scenario to a :class:`~pyco.master.System`: one small module per table.
+"""From a validated scenario to a :class:`~pyco.master.System`: the parts wired on a board.
 
-:func:`build` creates the plant and a :class:`Board`, then lets each part that
-the scenario has add its components, its connections and the main signals it
-provides, in the order of the data flow:
+:func:`build` creates the plant and a :class:`~pyco.parts.board.Board`, then lets each part
+(:func:`pyco.parts.all_parts`, in the order of the data flow) that the scenario has add its
+components, its connections, the main signals it provides and its settings.  The built-in
+parts, each in its own module of :mod:`pyco.parts`:
 
 ==============  ==========================================================
 ``observer``    ideal observer or camera (and the low-pass filter)
@@ -26,48 +27,89 @@ controller's gain without ``[adaptive]``, its set point without
 
 from __future__ import annotations
 
-from ...errors import ScenarioError
-from . import (
-    adaptive,
-    controller,
-    covariance,
-    detector,
-    envelope,
-    estimators,
-    fmu_parts,
-    horizontal,
-    observer,
-    supervisor,
-)
-from .board import Board, build_board
-
-#: the parts, in the order they are wired
-PARTS = (
-    ("observer", observer.wire),
-    ("controller", controller.wire),
-    ("horizontal", horizontal.wire),
-    ("covariance", covariance.wire),
-    ("adaptive", adaptive.wire),
-    ("detector", detector.wire),
-    ("supervisor", supervisor.wire),
-    ("estimators", estimators.wire),
-    ("envelope", envelope.wire),
-)
+from ...errors import PycoError, ScenarioError, SystemBuildError
+from ...master import Connection, System
+from ...parts import Board, all_parts
+from . import fmu_parts
 
 
-def build(scn):
+def build(scn) -> System:
     """The :class:`~pyco.master.System` of a scenario (its main signals and settings declared)."""
     board = build_board(scn)
-    for table, wire in PARTS:
-        if scn.has(table):
+    for part in all_parts():
+        if scn.has(part.name):
             try:
-                wire(board)
+                part.wire(board)
             except ScenarioError:
                 raise
             except ValueError as exc:  # a component's own check (e.g. a plant mass beyond its bounds)
-                raise ScenarioError(f"{scn.where}: [{table}] {exc}") from None
+                raise ScenarioError(f"{scn.where}: [{part.name}] {exc}") from None
     fmu_parts.replace(board)  # a part taken from a user's FMU (``fmu = ...`` in its table)
-    return board.system()
+    return system_of(board)
 
 
-__all__ = ["Board", "build", "PARTS"]
+def system_of(b: Board) -> System:
+    """The system of a wired board."""
+    try:
+        return System(
+            b.plant,
+            b.components,
+            [Connection(*link) for link in b.connections],
+            ticks_per_second=b.scn.run.ticks_per_second,
+            main=b.main,
+            settings=b.settings,
+        )
+    except SystemBuildError as exc:
+        # the one way a valid scenario fails here: a period or delay that is not whole ticks
+        raise ScenarioError(f"{b.scn.where}: [run] ticks_per_second = {b.scn.run.ticks_per_second}: {exc}") from None
+
+
+def _check_plant(scn, plant, fmu, planar: bool) -> None:
+    if planar and "thrust_x" not in plant.inputs:
+        raise ScenarioError(
+            f"{scn.where}: [horizontal]: needs a planar plant (PlanarQuadrotor), {fmu.name} has no input thrust_x"
+        )
+    if planar and "thrust" not in plant.inputs:
+        raise ScenarioError(f"{scn.where}: [horizontal]: needs a thrust-controlled planar plant")
+    for needed in ("z", "vz"):
+        if needed not in plant.outputs:
+            raise ScenarioError(
+                f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "
+                "quadrotor plant with outputs z and vz"
+            )
+
+
+def build_board(scn) -> Board:
+    """Create the plant of a scenario and the board its parts are wired on."""
+    from ...fmu import FmuPlant
+    from ..load import effective_loop, resolve_fmu
+
+    fmu = resolve_fmu(scn)
+    try:
+        plant = FmuPlant(fmu, parameters=scn.plant.parameters)
+    except PycoError as exc:
+        raise ScenarioError(f"{scn.where}: [plant]: {exc}") from None
+    planar = scn.has("horizontal")
+    _check_plant(scn, plant, fmu, planar)
+    ob = scn.observer
+    loop = effective_loop(scn)
+    period, mass = loop["period"], loop["mass"]
+    board = Board(scn=scn, plant=plant, period=period, mass=mass, g=plant.parameter("g"), planar=planar)
+    board.main.update({"z": "plant.z", "vz": "plant.vz"})
+    if planar:
+        board.main.update({"x": "plant.x", "vx": "plant.vx"})
+    board.settings.update(
+        {
+            "plant": fmu.stem,
+            **{k: v for k, v in scn.plant.parameters.items()},
+            "observer": ob.kind,
+            "observer_period": ob.period,
+            "delay": ob.delay,
+            "period": period,
+            "mass": mass,
+        }
+    )
+    return board
+
+
+__all__ = ["Board", "build", "build_board", "system_of"]

@@ -5,21 +5,24 @@ After every table has wired its parts, each part whose table names an FMU is rep
 outputs; the connections and their delays stay, so pyco's master steps the FMU exactly where
 it stepped the Python part.  The FMU's variables are checked against the part's inputs and
 outputs here, before anything runs (one line, exit 2, for a missing or mistyped variable).
+Which component a table's ``fmu`` replaces is declared by its part (``PartSpec.fmu_component``).
 """
 
 from __future__ import annotations
 
 from ...components.fmu_part import FmuPart, FmuPartError
 from ...errors import ScenarioError
-from .board import Board
+from ...parts import Board, all_parts
 
-#: the tables whose part can come from an FMU, and the name of that part
-FMU_TABLES = {"controller": "controller", "covariance": "cov", "adaptive": "adaptive"}
+
+def fmu_tables() -> dict[str, str]:
+    """The tables whose part can come from an FMU, and the name of the component it replaces."""
+    return {p.name: p.fmu_component for p in all_parts() if p.fmu_component}
 
 
 def replace(b: Board) -> None:
     """Each part whose table names an ``fmu`` becomes an :class:`FmuPart` wrapping the Python part."""
-    for table, name in FMU_TABLES.items():
+    for table, name in fmu_tables().items():
         t = b.scn.tables.get(table)
         if t is None:
             continue

@@ -10,9 +10,11 @@ is a warning of the run, and the plot then leaves the estimate out.
 
 from __future__ import annotations
 
-from ...components.estimators import GainHeightEstimator, ThrustHeightEstimator
-from ...errors import ScenarioError
+from ..components.estimators import GainHeightEstimator, ThrustHeightEstimator
+from ..components.options import Estimators
+from ..errors import ScenarioError
 from .board import Board
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -33,7 +35,7 @@ def wire(b: Board) -> None:
 
 
 def _wire_gain(b: Board) -> None:
-    from ...calibration import loop_settings, read_calibration
+    from ..calibration import loop_settings, read_calibration
 
     es = b.scn.estimators
     if es.calibration is None and es.gain_a is None:
@@ -56,3 +58,6 @@ def _wire_gain(b: Board) -> None:
     b.connect("gain_estimator.gain", "adaptive.gain")
     b.main["z_hat_gain"] = "gain_estimator.z_hat"
     b.settings.update({"gain_a": a, "gain_b": c})
+
+
+PART = PartSpec(name="estimators", table=Estimators, order=80, wire=wire)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from ...components.covariance import CovarianceMonitor
+from ..components.covariance import CovarianceMonitor
+from ..components.options import Covariance
 from .board import Board
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -22,3 +24,6 @@ def wire(b: Board) -> None:
         b.connect("cov.theta_stamp", b.stamp, b.delay)
     b.main["cov"] = "cov.cov"
     b.settings.update({"window": cv.window, "cov_method": cv.method})
+
+
+PART = PartSpec(name="covariance", table=Covariance, order=40, wire=wire, fmu_component="cov")

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from ...components.filters import JumpLimiter, LowPassFilter
-from ...components.observer import IdealObserver
-from ...components.sources import Clock, Constant
-from ...errors import ScenarioError
+from ..components.filters import JumpLimiter, LowPassFilter
+from ..components.observer import IdealObserver
+from ..components.options import Observer
+from ..components.sources import Clock, Constant
+from ..errors import ScenarioError
 from .board import NOISE_STREAM, PIXEL_STREAM, TEXTURE_STREAM, Board, stream_seed
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -22,9 +24,9 @@ def wire(b: Board) -> None:
         b.connect("observer.vz", "plant.vz")
         if b.planar:
             b.connect("observer.vx", "plant.vx")
-        b.stamp = "observer.stamp"
+        b.provide("stamp", "observer.stamp")
     else:
-        from ...vision.component import CameraObserver
+        from ..vision.component import CameraObserver
 
         try:
             cam = CameraObserver(
@@ -55,7 +57,7 @@ def wire(b: Board) -> None:
             b.connect("observer.vx", "ground.vx")
         # the camera does not stamp its frames: a clock at the frame rate does
         b.add(Clock("frame_clock", ob.period))
-        b.stamp = "frame_clock.stamp"
+        b.provide("stamp", "frame_clock.stamp")
         b.main.update(
             {
                 "tracked": "observer.tracked",
@@ -70,14 +72,18 @@ def wire(b: Board) -> None:
 def _wire_measurement(b: Board) -> None:
     """The loops' measurements: the observer's theta, or the low-pass filter's output."""
     ob = b.scn.observer
-    b.measurement = "observer.theta_z"
-    b.measurement_x = "observer.theta_x"
+    measurement = "observer.theta_z"
     if ob.jump_max is not None:  # the safeguard acts on the raw measurement, before the low-pass
         b.add(JumpLimiter("jump", ob.period, jump_max=ob.jump_max, jump_step=ob.jump_step, unit="1/s"))
-        b.connect("jump.x", b.measurement)
-        b.measurement = "jump.y"
+        b.connect("jump.x", measurement)
+        measurement = "jump.y"
         b.main["theta_rejected"] = "jump.rejected"
     if ob.filter_tau > 0:
         b.add(LowPassFilter("filter", ob.period, tau=ob.filter_tau, unit="1/s"))
-        b.connect("filter.x", b.measurement)
-        b.measurement = "filter.y"
+        b.connect("filter.x", measurement)
+        measurement = "filter.y"
+    b.provide("measurement", measurement)
+    b.provide("measurement_x", "observer.theta_x")
+
+
+PART = PartSpec(name="observer", table=Observer, order=10, wire=wire, required=True)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from ...components.adaptive import AdaptiveGain
+from ..components.adaptive import AdaptiveGain
+from ..components.options import Adaptive
 from .board import Board
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -50,3 +52,6 @@ def wire(b: Board) -> None:
     for k in ("error_min", "used_gain_min"):
         if getattr(ad, k) is not None:
             b.settings[k] = getattr(ad, k)
+
+
+PART = PartSpec(name="adaptive", table=Adaptive, order=50, wire=wire, needs=("covariance",), fmu_component="adaptive")

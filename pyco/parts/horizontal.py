@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from ...components.controller import DivergenceController
+from ..components.controller import DivergenceController
+from ..components.options import Horizontal
 from .board import Board
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -29,3 +31,6 @@ def wire(b: Board) -> None:
     b.settings.update({"gain_x": hz.gain, "theta_x_ref": hz.theta_ref})
     if b.axis == "x":  # the monitored loop's gain and set point are the main ones
         b.main.update({"gain": "horizontal.gain", "theta_ref_x": "horizontal.theta_ref"})
+
+
+PART = PartSpec(name="horizontal", table=Horizontal, order=30, wire=wire)

@@ -8,10 +8,12 @@ command is bounded by the plant's own ``vz_cmd_max``.
 
 from __future__ import annotations
 
-from ...components.controller import DivergenceController
-from ...components.velocity import VelocityController
-from ...errors import ScenarioError
+from ..components.controller import DivergenceController
+from ..components.options import Controller
+from ..components.velocity import VelocityController
+from ..errors import ScenarioError
 from .board import Board
+from .declare import PartSpec
 
 
 def wire(b: Board) -> None:
@@ -31,7 +33,7 @@ def wire(b: Board) -> None:
                 thrust_max=ct.thrust_max,
             )
         )
-        b.command = "controller.thrust"
+        b.provide("command", "controller.thrust")
         b.connect("plant.thrust", b.command, ct.actuator_delay)
         b.main.update({"theta_measured": "controller.theta", "thrust": b.command})
         if "thrust_effective" in b.plant.outputs:
@@ -54,7 +56,7 @@ def wire(b: Board) -> None:
             )
         vmax = b.plant.parameter("vz_cmd_max") if "vz_cmd_max" in b.plant.variables else None
         b.add(VelocityController("controller", b.period, gain=ct.gain, theta_ref=ct.theta_ref, vz_cmd_max=vmax))
-        b.command = "controller.vz_cmd"
+        b.provide("command", "controller.vz_cmd")
         b.connect("plant.vz_cmd", b.command, ct.actuator_delay)
         b.main.update({"theta_measured": "controller.theta", "vz_cmd": b.command})
         if "thrust" in b.plant.outputs:
@@ -75,3 +77,6 @@ def wire(b: Board) -> None:
             "command": b.command.split(".")[1],
         }
     )
+
+
+PART = PartSpec(name="controller", table=Controller, order=20, wire=wire, required=True, fmu_component="controller")

@@ -1,0 +1,71 @@
+"""``[detector]``: the oscillation detector on the monitored loop."""
+
+from __future__ import annotations
+
+from ..components.detector import OscillationDetector
+from ..components.options import Detector
+from ..events import DETECTION
+from .board import Board
+from .declare import PartSpec, Summary, SummaryField
+
+
+def wire(b: Board) -> None:
+    de = b.scn.detector
+    gain = b.scn.controller.gain if b.axis == "z" else b.scn.horizontal.gain
+    b.add(
+        OscillationDetector(
+            "detector",
+            b.period,
+            cov_threshold=de.cov_threshold,
+            theta_threshold=de.theta_threshold,
+            stop=de.stop,
+            gain=gain,
+        )
+    )
+    b.connect("detector.cov", "cov.cov")
+    b.connect("detector.theta", b.loop_measurement, b.delay)
+    b.connect("detector.z", "plant.z")
+    if b.scn.has("adaptive"):
+        b.connect("detector.gain", "adaptive.gain")
+    b.main["detected"] = "detector.detected"
+    b.settings.update({"cov_threshold": de.cov_threshold, "theta_threshold": de.theta_threshold})
+
+
+def _summary(result, s: dict) -> dict:
+    """The first detection: its time, the true height and the gain there."""
+    det = result.event_times(DETECTION)
+    if not det:
+        return {}
+    t, _component, _kind, d = det[0]
+    return {"detection_time": t, "detection_height": d.get("height"), "detection_gain": d.get("gain")}
+
+
+def _lines(s: dict) -> list[str]:
+    if "detection_time" not in s:
+        return []
+    return [
+        f"oscillation detected at t = {s['detection_time']:.3f} s, "
+        f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}"
+    ]
+
+
+PART = PartSpec(
+    name="detector",
+    table=Detector,
+    order=60,
+    wire=wire,
+    needs=("covariance",),
+    events=(DETECTION,),
+    summary=(
+        Summary(
+            _summary,
+            (
+                SummaryField("detection_time", "time of the first detection", unit="s"),
+                SummaryField("detection_height", "true height z at the first detection", unit="m"),
+                SummaryField("detection_gain", "gain of the monitored loop at the first detection"),
+            ),
+            rank=20,
+            lines=_lines,
+        ),
+    ),
+)
