@@ -1,7 +1,7 @@
 """Plots of co-simulation results (matplotlib's object API; files written atomically).
 
 :func:`plot_result` draws the main signals that a result has, one panel per
-quantity (the :class:`pyco.panels.Panel` declarations of :data:`PANELS`), each
+quantity (the :class:`pyco.panels.Panel` declarations of :func:`declared_panels`), each
 axis with its quantity and unit; set points, thresholds and phase changes are
 labelled lines.  It draws into the caller's axes or into a new
 :class:`matplotlib.figure.Figure` with an Agg canvas (:func:`new_figure`) and
@@ -17,14 +17,15 @@ from __future__ import annotations
 
 import io
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .atomic import write_atomic
 from .events import CONVERGED, DETECTION, PHASE
-from .panels import HLine, Line, Panel, Shown, resolve, select
+from .panels import Line, Panel, Shown, resolve, select
+from .parts.horizontal import horizontal_loop
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -61,51 +62,6 @@ def save_figure(fig, path) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def _gain_height_legend(p) -> str | None:
-    """The legend of the gain-based height, or None when it must not be drawn.
-
-    With a calibration file: its name and fit, if it applies to the run's loop (else None).  With
-    ``a, b`` given by hand: the numbers, marked uncalibrated.  Otherwise (an unknown origin): None.
-    """
-    cal = p.get("calibration")
-    if isinstance(cal, dict):
-        if not cal.get("applies"):
-            return None
-        return f"from the gain, calibration {cal.get('label') or cal.get('name')}"
-    a, b = p.get("gain_a"), p.get("gain_b")
-    if a is None or b is None:
-        return None
-    return f"from the gain: z = {a:g} K {'+' if b >= 0 else '-'} {abs(b):g} m (uncalibrated: a, b given)"
-
-
-def horizontal_loop(result) -> bool:
-    """Whether the result's adapted loop is the horizontal one (the gain K_x on cov(u_x', theta_x))."""
-    return "thrust_x" in result and str(result.main.get("gain", "")).startswith("horizontal.")
-
-
-def gain_height_valid_from(result) -> float | None:
-    """When the gain-based height becomes valid: the hover's convergence (the gain on the edge of
-    oscillation), or the start of the landing; None if the run never got there."""
-    times = [e[0] for e in result.events if e[2] == "converged"]
-    times += [e[0] for e in result.events if e[2] == "phase" and e[3].get("phase") in ("landing", "final_landing")]
-    return min(times) if times else None
-
-
-def _gain_height_valid(r) -> np.ndarray:
-    since = gain_height_valid_from(r)
-    return r.time >= since if since is not None else np.zeros(len(r), bool)
-
-
-def _gain_height_label(r) -> str:
-    since = gain_height_valid_from(r)
-    when = f"drawn from t = {since:.2f} s, the convergence" if since is not None else "not valid: never converged"
-    return f"{_gain_height_legend(r.settings)} ({when})"
-
-
-def _thrust_height_valid(r) -> np.ndarray:
-    return r["z_hat_thrust_valid"] > 0.5
-
-
 def _height_ylim(r) -> tuple[float, float] | None:
     """The height panel scaled to the true height: an estimate that runs away (u_z / c^4 while
     c^2 ramps up from 0) leaves the panel instead of flattening the true height to a line."""
@@ -120,106 +76,31 @@ def _height_ylim(r) -> tuple[float, float] | None:
     return lo - 0.2 * pad, hi + pad
 
 
-def _cov_label(r) -> str:
-    return (
-        "cov(v_z', theta_z)" if "vz_cmd" in r else "cov(u_x', theta_x)" if horizontal_loop(r) else "cov(u_z', theta_z)"
-    )
-
-
-def _thrust_label(r) -> str:
-    if "vz_cmd" in r:
-        return "of the onboard velocity loop"
-    return "commanded by the vertical loop (fixed gain)" if horizontal_loop(r) else "commanded (efference copy)"
-
-
-def _k(r) -> str:
-    return "K_x" if horizontal_loop(r) else "K"
-
-
-_THIN = {"lw": 1.0}
-_SET_POINT = {"color": "0.4", "lw": 0.8, "ls": ":"}
-_MEASURED = {"color": "m", "lw": 0.8, "ls": "--"}
-
-#: the panels of a run's plot, top to bottom (the parts' declarations, collected here for now)
-PANELS: tuple[Panel, ...] = (
-    Panel(
-        "height",
-        "height z",
-        (
-            Line("z", "true height", {"color": "k", "lw": 1.0}),
-            Line(
-                "z_hat_gain",
-                _gain_height_label,
-                {"color": "tab:orange", "lw": 0.8, "ls": "--"},
-                valid=_gain_height_valid,
-                when=lambda r: _gain_height_legend(r.settings) is not None,
-            ),
-            Line(
-                "z_hat_thrust",
-                "from the thrust: u_z / c^4 (where valid)",
-                {"color": "tab:blue", "lw": 0.8, "ls": ":"},
-                valid=_thrust_height_valid,
-                when=lambda r: "z_hat_thrust_valid" in r and bool(np.any(_thrust_height_valid(r))),
-            ),
-        ),
-        order=10,
-        ylim=_height_ylim,
-    ),
-    Panel(
-        "theta_z",
-        "theta_z",
-        (
-            Line("theta_z", "true v_z / z", {"color": "k", "lw": 1.0}),
-            Line("theta_measured", "measured (as the controller sees it)", _MEASURED),
-            Line("theta_ref", "set point theta_z*", _SET_POINT),
-        ),
-        order=20,
-    ),
-    Panel(
-        "theta_x",
-        "theta_x",
-        (
-            Line("theta_x", "true v_x / z", {"color": "k", "lw": 1.0}),
-            Line("theta_x_measured", "measured (as the controller sees it)", _MEASURED),
-            Line("theta_ref_x", "set point theta_x*", _SET_POINT),
-        ),
-        order=30,
-        when=lambda r: "thrust_x" in r,
-    ),
-    Panel("vz_cmd", "velocity command v_z'", (Line("vz_cmd", "commanded (efference copy)", _THIN),), order=40),
-    Panel(
-        "thrust",
-        lambda r: "thrust" if "vz_cmd" in r else "thrust u_z'",
-        (Line("thrust", _thrust_label, _THIN),),
-        order=50,
-    ),
-    Panel("thrust_x", "thrust u_x'", (Line("thrust_x", "commanded by the horizontal loop", _THIN),), order=60),
-    Panel(
-        "cov",
-        "covariance",
-        (Line("cov", _cov_label, _THIN), Line("cov_ref", "set point cov*", _SET_POINT)),
-        order=70,
-        when=lambda r: not np.all(np.isnan(r["cov"])) if "cov" in r else False,
-        hlines=(
-            HLine(
-                lambda r: r.settings.get("cov_threshold"),
-                lambda r: f"detector threshold {r.settings['cov_threshold']:g}",
-                {"color": "r", "lw": 0.7, "ls": "-."},
-            ),
-        ),
-    ),
-    Panel(
-        "gain",
-        lambda r: f"gain {_k(r)}",
-        (
-            Line("gain", lambda r: "gain K_x of the horizontal loop" if horizontal_loop(r) else "gain K", _THIN),
-            Line("gain_state", lambda r: f"gain state {_k(r)}'", {"lw": 0.8, "ls": "--"}),
-        ),
-        order=80,
-    ),
-    Panel("tracked", "tracked corners", (Line("tracked", "tracked", _THIN),), order=90, unit_of=""),
-    Panel("x", "x", (Line("x", "x", _THIN),), order=100),
+#: the panels of the plant's own signals (the true height; x of a planar plant); the parts add theirs
+PLANT_PANELS: tuple[Panel, ...] = (
+    Panel("height", "height z", (Line("z", "true height", {"color": "k", "lw": 1.0}),), order=10, ylim=_height_ylim),
+    Panel("x", "x", (Line("x", "x", {"lw": 1.0}),), order=100),
 )
+
+
+def declared_panels() -> tuple[Panel, ...]:
+    """Every panel a run's plot can have: the plant's, then each part's (:attr:`pyco.parts.PartSpec.panels`).
+
+    The first declaration of a name (the plant's, then the parts' by their order) gives the panel
+    its quantity, order, condition, unit and limits; a later declaration of the same name adds its
+    lines and reference lines to it (the adaptive gain adds its set point to the covariance's panel).
+    """
+    from .parts import all_parts
+
+    merged: dict[str, Panel] = {}
+    for panel in (*PLANT_PANELS, *(p for part in all_parts() for p in part.panels)):
+        first = merged.get(panel.name)
+        if first is None:
+            merged[panel.name] = panel
+        else:
+            lines, hlines = (*first.lines, *panel.lines), (*first.hlines, *panel.hlines)
+            merged[panel.name] = replace(first, lines=lines, hlines=hlines)
+    return tuple(merged.values())
 
 
 def title_of(result, title=None) -> str:
@@ -353,7 +234,7 @@ class ResultPlot:
 
 def _chosen(result, panels) -> list[Shown]:
     """The panels to draw: every one the result can fill (``None``), or those named or given."""
-    shown = resolve(PANELS, result)
+    shown = resolve(declared_panels(), result)
     if panels is None:
         return shown
     if isinstance(panels, (str, Panel)):
@@ -425,7 +306,7 @@ def _draw_panel(result, shown: Shown, axes_row, window, events, first: bool) -> 
 
 
 def plot_result(result, ax=None, *, path=None, title=None, panels=None) -> ResultPlot:
-    """The main signals of a result over time, one panel per quantity (:data:`PANELS`).
+    """The main signals of a result over time, one panel per quantity (:func:`declared_panels`).
 
     Detections, convergence and phase changes are vertical lines named in the legend of the top
     panel.  An estimate is drawn only where it is valid (the gain-based height from the
@@ -449,7 +330,7 @@ def plot_result(result, ax=None, *, path=None, title=None, panels=None) -> Resul
     title : str, optional
         The scenario's name in the title of a new figure (default: the result's).
     panels : sequence of str or pyco.panels.Panel, optional
-        The panels to draw, in that order: names of :data:`PANELS` (a ValueError names one the
+        The panels to draw, in that order: names of :func:`declared_panels` (a ValueError names one the
         result cannot fill) or declarations of your own; default: every one the result fills.
 
     Returns

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from .errors import PycoError, ScenarioError, printable
+from .parts import all_parts
 from .results import write_atomic
 from .safeio import UnreadableFile, kind_of, read_json
 from .scenario.schema import MAX_POINTS, MIN_FIT_POINTS
@@ -59,7 +60,6 @@ _CORE_NUMERIC = ("end_time", "final_height", "final_vz", "final_gain", "final_co
 
 def _columns() -> tuple[tuple[str, str], ...]:
     """``(name, kind)`` of every column of sweep.csv after the swept keys (:class:`pyco.parts.SummaryField`)."""
-    from .parts import all_parts
 
     def own(names):
         return [(n, "number" if n in _CORE_NUMERIC else "message" if n == "error" else "value") for n in names]
@@ -76,8 +76,6 @@ def _columns() -> tuple[tuple[str, str], ...]:
 
 def _required_by_stop() -> tuple[tuple[str, str], ...]:
     """``(stop reason, field)``: a summary with that stop reason has that field."""
-    from .parts import all_parts
-
     return tuple((f.stop_reason, f.name) for p in all_parts() for f in p.fields if f.stop_reason)
 
 
@@ -88,16 +86,11 @@ _SPECIAL = ("seeds", "fit", "timeseries")
 #: event or at the end; its unit is read from each run's ``summary.json`` ``units``)
 FIELD_SIGNALS = {
     "end_time": "time",
-    "detection_time": "time",
-    "converged_time": "time",
-    "detection_height": "z",
-    "converged_height": "z",
     "final_height": "z",
     "final_vz": "vz",
-    "detection_gain": "gain",
-    "converged_gain": "gain",
     "final_gain": "gain",
     "final_cov": "cov",
+    **{f.name: f.unit_of for p in all_parts() for f in p.fields if f.unit_of and f.column},
 }
 #: a row's units while the sweep runs (taken out before the row is shown or returned)
 _UNITS = "_units"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..components.adaptive import AdaptiveGain
 from ..components.options import Adaptive
+from ..panels import Line, Panel
 from .board import Board
 from .declare import PartSpec
 
@@ -54,4 +55,25 @@ def wire(b: Board) -> None:
             b.settings[k] = getattr(ad, k)
 
 
-PART = PartSpec(name="adaptive", table=Adaptive, order=50, wire=wire, needs=("covariance",), fmu_component="adaptive")
+def _k(r) -> str:
+    from .horizontal import horizontal_loop
+
+    return "K_x" if horizontal_loop(r) else "K"
+
+
+#: added to the covariance's and the controller's panels: the set point cov*, the gain state K'
+PANELS = (
+    Panel("cov", "", (Line("cov_ref", "set point cov*", {"color": "0.4", "lw": 0.8, "ls": ":"}),)),
+    Panel("gain", "", (Line("gain_state", lambda r: f"gain state {_k(r)}'", {"lw": 0.8, "ls": "--"}),)),
+)
+
+
+PART = PartSpec(
+    name="adaptive",
+    table=Adaptive,
+    order=50,
+    wire=wire,
+    needs=("covariance",),
+    fmu_component="adaptive",
+    panels=PANELS,
+)

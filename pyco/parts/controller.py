@@ -12,6 +12,7 @@ from ..components.controller import DivergenceController
 from ..components.options import Controller
 from ..components.velocity import VelocityController
 from ..errors import ScenarioError
+from ..panels import Line, Panel
 from .board import Board
 from .declare import PartSpec
 
@@ -79,4 +80,58 @@ def wire(b: Board) -> None:
     )
 
 
-PART = PartSpec(name="controller", table=Controller, order=20, wire=wire, required=True, fmu_component="controller")
+_THIN = {"lw": 1.0}
+
+
+def _thrust_label(r) -> str:
+    from .horizontal import horizontal_loop
+
+    if "vz_cmd" in r:
+        return "of the onboard velocity loop"
+    return "commanded by the vertical loop (fixed gain)" if horizontal_loop(r) else "commanded (efference copy)"
+
+
+def _k(r) -> str:
+    from .horizontal import horizontal_loop
+
+    return "K_x" if horizontal_loop(r) else "K"
+
+
+def _gain_label(r) -> str:
+    from .horizontal import horizontal_loop
+
+    return "gain K_x of the horizontal loop" if horizontal_loop(r) else "gain K"
+
+
+#: theta_z as measured and its set point, the command, the gain (the adaptive gain adds its state)
+PANELS = (
+    Panel(
+        "theta_z",
+        "theta_z",
+        (
+            Line("theta_z", "true v_z / z", {"color": "k", "lw": 1.0}),
+            Line("theta_measured", "measured (as the controller sees it)", {"color": "m", "lw": 0.8, "ls": "--"}),
+            Line("theta_ref", "set point theta_z*", {"color": "0.4", "lw": 0.8, "ls": ":"}),
+        ),
+        order=20,
+    ),
+    Panel("vz_cmd", "velocity command v_z'", (Line("vz_cmd", "commanded (efference copy)", _THIN),), order=40),
+    Panel(
+        "thrust",
+        lambda r: "thrust" if "vz_cmd" in r else "thrust u_z'",
+        (Line("thrust", _thrust_label, _THIN),),
+        order=50,
+    ),
+    Panel("gain", lambda r: f"gain {_k(r)}", (Line("gain", _gain_label, _THIN),), order=80),
+)
+
+
+PART = PartSpec(
+    name="controller",
+    table=Controller,
+    order=20,
+    wire=wire,
+    required=True,
+    fmu_component="controller",
+    panels=PANELS,
+)

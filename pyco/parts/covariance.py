@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..components.covariance import CovarianceMonitor
 from ..components.options import Covariance
+from ..panels import Line, Panel
 from .board import Board
 from .declare import PartSpec
 
@@ -26,4 +29,31 @@ def wire(b: Board) -> None:
     b.settings.update({"window": cv.window, "cov_method": cv.method})
 
 
-PART = PartSpec(name="covariance", table=Covariance, order=40, wire=wire, fmu_component="cov")
+def _cov_label(r) -> str:
+    from .horizontal import horizontal_loop
+
+    if "vz_cmd" in r:
+        return "cov(v_z', theta_z)"
+    return "cov(u_x', theta_x)" if horizontal_loop(r) else "cov(u_z', theta_z)"
+
+
+#: the covariance (the adaptive gain adds its set point, the detector its threshold)
+PANELS = (
+    Panel(
+        "cov",
+        "covariance",
+        (Line("cov", _cov_label, {"lw": 1.0}),),
+        order=70,
+        when=lambda r: not np.all(np.isnan(r["cov"])) if "cov" in r else False,
+    ),
+)
+
+
+PART = PartSpec(
+    name="covariance",
+    table=Covariance,
+    order=40,
+    wire=wire,
+    fmu_component="cov",
+    panels=PANELS,
+)

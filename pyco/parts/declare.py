@@ -11,11 +11,12 @@ walks through a new one.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from ..events import Event
+from ..panels import Panel
 from ..spec import Table
 
 #: the kinds of a summary field: a number (or null), true/false (or null), an object with a
@@ -27,15 +28,17 @@ FIELD_KINDS = ("number", "bool", "message", "value")
 class SummaryField:
     """One field a part writes into ``summary.json``.
 
+    ``unit_of``: the signal whose unit a number has (``"time"``, a main signal such as ``"z"``
+    or ``"gain"``; read from the run's ``units``, so a gain in m/s or m is labelled as the run's).
     ``column``: it is also a column of ``sweep.csv`` (a ``number`` column can be a
-    ``[sweep] fit`` axis).  ``stop_reason``: a run that stops for this reason always has
-    this field (a sweep's resume checks it).
+    ``[sweep] fit`` axis; its unit goes beside ``sweep.csv``).  ``stop_reason``: a run that
+    stops for this reason always has this field (a sweep's resume checks it).
     """
 
     name: str
     doc: str
     kind: str = "number"
-    unit: str = ""
+    unit_of: str = ""
     column: bool = True
     stop_reason: str | None = None
 
@@ -97,8 +100,10 @@ class PartSpec:
         The kinds of event its components emit (:class:`pyco.events.Event`).
     summary : tuple of Summary
         What it adds to ``summary.json``, ``sweep.csv`` and the printout of ``pyco run``.
-    panels : callable or None
-        ``panels(result)`` gives the plot panels it draws for a result that has its signals.
+    panels : tuple of Panel
+        The plot panels it draws (:class:`pyco.panels.Panel`; a result draws those it has the
+        signals of).  A panel of the name of an earlier part's (or of the plant's ``height``)
+        adds its lines and reference lines to that panel (:func:`pyco.plots.declared_panels`).
     fmu_component : str or None
         The component that ``fmu = "my_part.fmu"`` in its table replaces by a user's FMU
         (the table then has the keys ``fmu``, ``fmu_variables``, ``fmu_parameters``).
@@ -115,7 +120,7 @@ class PartSpec:
     always: bool = False
     events: tuple[Event, ...] = ()
     summary: tuple[Summary, ...] = ()
-    panels: Callable[[Any], Sequence] | None = None
+    panels: tuple[Panel, ...] = ()
     fmu_component: str | None = None
     exports: tuple = ()
 

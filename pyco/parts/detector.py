@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..components.detector import OscillationDetector
 from ..components.options import Detector
 from ..events import DETECTION
+from ..panels import HLine, Panel
 from .board import Board
 from .declare import PartSpec, Summary, SummaryField
 
@@ -49,6 +50,23 @@ def _lines(s: dict) -> list[str]:
     ]
 
 
+#: added to the covariance's panel: the detector's threshold
+PANELS = (
+    Panel(
+        "cov",
+        "",
+        (),
+        hlines=(
+            HLine(
+                lambda r: r.settings.get("cov_threshold"),
+                lambda r: f"detector threshold {r.settings['cov_threshold']:g}",
+                {"color": "r", "lw": 0.7, "ls": "-."},
+            ),
+        ),
+    ),
+)
+
+
 PART = PartSpec(
     name="detector",
     table=Detector,
@@ -60,12 +78,13 @@ PART = PartSpec(
         Summary(
             _summary,
             (
-                SummaryField("detection_time", "time of the first detection", unit="s"),
-                SummaryField("detection_height", "true height z at the first detection", unit="m"),
-                SummaryField("detection_gain", "gain of the monitored loop at the first detection"),
+                SummaryField("detection_time", "time of the first detection", unit_of="time"),
+                SummaryField("detection_height", "true height z at the first detection", unit_of="z"),
+                SummaryField("detection_gain", "gain of the monitored loop at the first detection", unit_of="gain"),
             ),
             rank=20,
             lines=_lines,
         ),
     ),
+    panels=PANELS,
 )

@@ -10,9 +10,13 @@ is a warning of the run, and the plot then leaves the estimate out.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..components.estimators import GainHeightEstimator, ThrustHeightEstimator
 from ..components.options import Estimators
 from ..errors import ScenarioError
+from ..events import CONVERGED, PHASE
+from ..panels import Line, Panel
 from .board import Board
 from .declare import PartSpec
 
@@ -60,4 +64,75 @@ def _wire_gain(b: Board) -> None:
     b.settings.update({"gain_a": a, "gain_b": c})
 
 
-PART = PartSpec(name="estimators", table=Estimators, order=80, wire=wire)
+def gain_height_legend(p) -> str | None:
+    """The legend of the gain-based height, or None when it must not be drawn.
+
+    With a calibration file: its name and fit, if it applies to the run's loop (else None).  With
+    ``a, b`` given by hand: the numbers, marked uncalibrated.  Otherwise (an unknown origin): None.
+    """
+    cal = p.get("calibration")
+    if isinstance(cal, dict):
+        if not cal.get("applies"):
+            return None
+        return f"from the gain, calibration {cal.get('label') or cal.get('name')}"
+    a, b = p.get("gain_a"), p.get("gain_b")
+    if a is None or b is None:
+        return None
+    return f"from the gain: z = {a:g} K {'+' if b >= 0 else '-'} {abs(b):g} m (uncalibrated: a, b given)"
+
+
+def gain_height_valid_from(result) -> float | None:
+    """When the gain-based height becomes valid: the hover's convergence (the gain on the edge of
+    oscillation), or the start of the landing; None if the run never got there."""
+    times = [e[0] for e in result.events if e[2] == CONVERGED]
+    times += [e[0] for e in result.events if e[2] == PHASE and e[3].get("phase") in ("landing", "final_landing")]
+    return min(times) if times else None
+
+
+def _gain_height_valid(r) -> np.ndarray:
+    since = gain_height_valid_from(r)
+    return r.time >= since if since is not None else np.zeros(len(r), bool)
+
+
+def _gain_height_label(r) -> str:
+    since = gain_height_valid_from(r)
+    when = f"drawn from t = {since:.2f} s, the convergence" if since is not None else "not valid: never converged"
+    return f"{gain_height_legend(r.settings)} ({when})"
+
+
+def _thrust_height_valid(r) -> np.ndarray:
+    return r["z_hat_thrust_valid"] > 0.5
+
+
+#: added to the plant's height panel: the two estimates, where they are valid
+PANELS = (
+    Panel(
+        "height",
+        "",
+        (
+            Line(
+                "z_hat_gain",
+                _gain_height_label,
+                {"color": "tab:orange", "lw": 0.8, "ls": "--"},
+                valid=_gain_height_valid,
+                when=lambda r: gain_height_legend(r.settings) is not None,
+            ),
+            Line(
+                "z_hat_thrust",
+                "from the thrust: u_z / c^4 (where valid)",
+                {"color": "tab:blue", "lw": 0.8, "ls": ":"},
+                valid=_thrust_height_valid,
+                when=lambda r: "z_hat_thrust_valid" in r and bool(np.any(_thrust_height_valid(r))),
+            ),
+        ),
+    ),
+)
+
+
+PART = PartSpec(
+    name="estimators",
+    table=Estimators,
+    order=80,
+    wire=wire,
+    panels=PANELS,
+)

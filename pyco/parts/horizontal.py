@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..components.controller import DivergenceController
 from ..components.options import Horizontal
+from ..panels import Line, Panel
 from .board import Board
 from .declare import PartSpec
 
@@ -33,4 +34,32 @@ def wire(b: Board) -> None:
         b.main.update({"gain": "horizontal.gain", "theta_ref_x": "horizontal.theta_ref"})
 
 
-PART = PartSpec(name="horizontal", table=Horizontal, order=30, wire=wire)
+def horizontal_loop(result) -> bool:
+    """Whether the result's adapted loop is the horizontal one (the gain K_x on cov(u_x', theta_x))."""
+    return "thrust_x" in result and str(result.main.get("gain", "")).startswith("horizontal.")
+
+
+#: theta_x as measured and its set point, the horizontal thrust
+PANELS = (
+    Panel(
+        "theta_x",
+        "theta_x",
+        (
+            Line("theta_x", "true v_x / z", {"color": "k", "lw": 1.0}),
+            Line("theta_x_measured", "measured (as the controller sees it)", {"color": "m", "lw": 0.8, "ls": "--"}),
+            Line("theta_ref_x", "set point theta_x*", {"color": "0.4", "lw": 0.8, "ls": ":"}),
+        ),
+        order=30,
+        when=lambda r: "thrust_x" in r,
+    ),
+    Panel("thrust_x", "thrust u_x'", (Line("thrust_x", "commanded by the horizontal loop", {"lw": 1.0}),), order=60),
+)
+
+
+PART = PartSpec(
+    name="horizontal",
+    table=Horizontal,
+    order=30,
+    wire=wire,
+    panels=PANELS,
+)

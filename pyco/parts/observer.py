@@ -7,6 +7,7 @@ from ..components.observer import IdealObserver
 from ..components.options import Observer
 from ..components.sources import Clock, Constant
 from ..errors import ScenarioError
+from ..panels import Line, Panel
 from .board import NOISE_STREAM, PIXEL_STREAM, TEXTURE_STREAM, Board, stream_seed
 from .declare import PartSpec
 
@@ -86,4 +87,15 @@ def _wire_measurement(b: Board) -> None:
     b.provide("measurement_x", "observer.theta_x")
 
 
-PART = PartSpec(name="observer", table=Observer, order=10, wire=wire, required=True)
+#: the camera's tracked corners
+PANELS = (Panel("tracked", "tracked corners", (Line("tracked", "tracked", {"lw": 1.0}),), order=90, unit_of=""),)
+
+
+PART = PartSpec(
+    name="observer",
+    table=Observer,
+    order=10,
+    wire=wire,
+    required=True,
+    panels=PANELS,
+)
