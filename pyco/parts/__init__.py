@@ -2,7 +2,7 @@
 
 A part module defines ``PART = PartSpec(...)`` (:class:`~pyco.parts.declare.PartSpec`): its
 scenario table, its place in the data flow, its wiring, its events, its summary fields and
-``sweep.csv`` columns, its plot panels and, for the built-in parts, its FMU exports.  The
+``sweep.csv`` columns and its plot panels.  The
 registry (:func:`all_parts`) finds the modules in three places, and nothing else names them:
 
 * the modules of this package (the built-in parts: ``observer``, ``controller``,
@@ -39,7 +39,7 @@ ENV = "PYCO_PARTS"
 #: tables that are pyco's own (not parts)
 RESERVED = ("run", "plant", "sweep")
 #: modules of this package that are not parts
-_MACHINERY = ("board", "declare", "fmu")
+_MACHINERY = ("board", "declare")
 
 __all__ = [
     "ENTRY_POINTS",

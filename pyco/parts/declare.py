@@ -2,8 +2,7 @@
 
 A part is one module that defines ``PART = PartSpec(...)``: its scenario table, where it
 sits in the data flow, how it is wired, the events it emits, the summary fields and
-``sweep.csv`` columns it contributes, the plot panels it draws and, for the built-in
-parts, the FMUs it is exported as.  :mod:`pyco.parts` finds the modules (the package
+``sweep.csv`` columns it contributes and the plot panels it draws.  :mod:`pyco.parts` finds the modules (the package
 itself, the ``pyco.parts`` entry points, ``PYCO_PARTS``); the schema, the wiring, the
 results, the plots, the sweeps and the CLI read the declarations.  ``docs/adding-a-part.md``
 walks through a new one.
@@ -107,8 +106,6 @@ class PartSpec:
     fmu_component : str or None
         The component that ``fmu = "my_part.fmu"`` in its table replaces by a user's FMU
         (the table then has the keys ``fmu``, ``fmu_variables``, ``fmu_parameters``).
-    exports : tuple
-        The FMUs ``pyco build`` exports it as (:class:`pyco.parts.fmu.PartDef`, built-in parts).
     """
 
     name: str
@@ -122,7 +119,6 @@ class PartSpec:
     summary: tuple[Summary, ...] = ()
     panels: tuple[Panel, ...] = ()
     fmu_component: str | None = None
-    exports: tuple = ()
 
     def __post_init__(self):
         if not self.name.isidentifier():
