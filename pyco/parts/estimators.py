@@ -1,0 +1,138 @@
+"""``[estimators]``: the thrust-based and the gain-based height estimates.
+
+The gain-based height ``z = a K + b`` is wired only when the scenario says where
+``a, b`` come from: a calibration file of ``pyco calibrate`` (``calibration``),
+checked here against the scenario's own loop, or numbers typed in by hand
+(``gain_a``, ``gain_b``).  What was used is recorded in the run's settings
+(``calibration``, ``gain_a``, ``gain_b``); a calibration made for another loop
+is a warning of the run, and the plot then leaves the estimate out.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..components.estimators import GainHeightEstimator, ThrustHeightEstimator
+from ..components.options import Estimators
+from ..errors import ScenarioError
+from ..events import CONVERGED, PHASE
+from ..panels import Line, Panel
+from .board import Board
+from .declare import PartSpec
+
+
+def wire(b: Board) -> None:
+    es = b.scn.estimators
+    T = b.period
+    if es.thrust and b.command != "controller.thrust":
+        raise ScenarioError(
+            f"{b.where('estimators', 'thrust')}: got true, expected false: the thrust-based "
+            f"estimate needs a thrust-controlled plant ({b.plant.path.name} takes vz_cmd)"
+        )
+    if es.thrust:
+        b.add(ThrustHeightEstimator("thrust_estimator", T, mass=b.mass, g=b.g, theta_ref=b.scn.controller.theta_ref))
+        b.connect("thrust_estimator.thrust", "controller.thrust")
+        if b.scn.has("supervisor"):
+            b.connect("thrust_estimator.theta_ref", "supervisor.theta_ref")
+        b.main.update({"z_hat_thrust": "thrust_estimator.z_hat", "z_hat_thrust_valid": "thrust_estimator.valid"})
+    _wire_gain(b)
+
+
+def _wire_gain(b: Board) -> None:
+    from ..calibration import loop_settings, read_calibration
+
+    es = b.scn.estimators
+    if es.calibration is None and es.gain_a is None:
+        return
+    if not b.scn.has("adaptive"):
+        key = "calibration" if es.calibration is not None else "gain_a"
+        raise ScenarioError(
+            f"{b.where('estimators', key)}: the gain-based height reads the adaptive gain, expected an [adaptive] table"
+        )
+    if es.calibration is not None:
+        cal = read_calibration(es.calibration)  # checked when the scenario was read
+        sup = b.scn.supervisor
+        landing_cov_ref = sup.landing_cov_ref if sup is not None and sup.landing else None
+        settings = loop_settings(b.scn, plant=b.settings["plant"], period=b.period, mass=b.mass)
+        b.settings["calibration"] = cal.used(settings, landing_cov_ref=landing_cov_ref)
+        a, c = cal.a, cal.b
+    else:
+        a, c = es.gain_a, es.gain_b
+    b.add(GainHeightEstimator("gain_estimator", b.period, a=a, b=c))
+    b.connect("gain_estimator.gain", "adaptive.gain")
+    b.main["z_hat_gain"] = "gain_estimator.z_hat"
+    b.settings.update({"gain_a": a, "gain_b": c})
+
+
+def gain_height_legend(p) -> str | None:
+    """The legend of the gain-based height, or None when it must not be drawn.
+
+    With a calibration file: its name and fit, if it applies to the run's loop (else None).  With
+    ``a, b`` given by hand: the numbers, marked uncalibrated.  Otherwise (an unknown origin): None.
+    """
+    cal = p.get("calibration")
+    if isinstance(cal, dict):
+        if not cal.get("applies"):
+            return None
+        return f"from the gain, calibration {cal.get('label') or cal.get('name')}"
+    a, b = p.get("gain_a"), p.get("gain_b")
+    if a is None or b is None:
+        return None
+    return f"from the gain: z = {a:g} K {'+' if b >= 0 else '-'} {abs(b):g} m (uncalibrated: a, b given)"
+
+
+def gain_height_valid_from(result) -> float | None:
+    """When the gain-based height becomes valid: the hover's convergence (the gain on the edge of
+    oscillation), or the start of the landing; None if the run never got there."""
+    times = [e[0] for e in result.events if e[2] == CONVERGED]
+    times += [e[0] for e in result.events if e[2] == PHASE and e[3].get("phase") in ("landing", "final_landing")]
+    return min(times) if times else None
+
+
+def _gain_height_valid(r) -> np.ndarray:
+    since = gain_height_valid_from(r)
+    return r.time >= since if since is not None else np.zeros(len(r), bool)
+
+
+def _gain_height_label(r) -> str:
+    since = gain_height_valid_from(r)
+    when = f"drawn from t = {since:.2f} s, the convergence" if since is not None else "not valid: never converged"
+    return f"{gain_height_legend(r.settings)} ({when})"
+
+
+def _thrust_height_valid(r) -> np.ndarray:
+    return r["z_hat_thrust_valid"] > 0.5
+
+
+#: added to the plant's height panel: the two estimates, where they are valid
+PANELS = (
+    Panel(
+        "height",
+        "",
+        (
+            Line(
+                "z_hat_gain",
+                _gain_height_label,
+                {"color": "tab:orange", "lw": 0.8, "ls": "--"},
+                valid=_gain_height_valid,
+                when=lambda r: gain_height_legend(r.settings) is not None,
+            ),
+            Line(
+                "z_hat_thrust",
+                "from the thrust: u_z / c^4 (where valid)",
+                {"color": "tab:blue", "lw": 0.8, "ls": ":"},
+                valid=_thrust_height_valid,
+                when=lambda r: "z_hat_thrust_valid" in r and bool(np.any(_thrust_height_valid(r))),
+            ),
+        ),
+    ),
+)
+
+
+PART = PartSpec(
+    name="estimators",
+    table=Estimators,
+    order=80,
+    wire=wire,
+    panels=PANELS,
+)
