@@ -96,3 +96,70 @@ def test_the_default_exchange_against_the_jacobi_one():
     )
     assert hj > hp
     assert gj == pytest.approx(gp, rel=0.05)
+
+
+def _fmpy_with_an_integer_clock(ssp, ticks, per_second, parameter_set):
+    """FMPy's ``simulate_ssp`` loop, built from FMPy's own SSP functions, with one change: the
+    clock is ``t_k = k / N`` and each step ``t_{k+1} - t_k`` (libcosim's clock), where FMPy's
+    advances ``t += h`` with a constant ``h``. Plant z after each step."""
+    import shutil
+
+    from fmpy import extract
+    from fmpy.ssp.simulation import (
+        add_path,
+        do_step,
+        find_components,
+        find_connectors,
+        free_fmu,
+        get_connections,
+        instantiate_fmu,
+        read_ssd,
+    )
+
+    ssd = read_ssd(str(ssp))
+    add_path(ssd.system)
+    components = find_components(ssd.system)
+    connectors = find_connectors(ssd.system)
+    connections = get_connections(ssd.system)
+    unzipdir = extract(str(ssp))
+    for connector in connectors:
+        connector.value = 0.0  # FMPy's start
+    try:
+        for component in components:
+            instantiate_fmu(component, unzipdir, 0.0, ticks / per_second, parameter_set)
+        plant = next(c for c in connectors if c.parent.name == "plant" and c.name == "z")
+        zs = []
+        for k in range(ticks):
+            t, t1 = k / per_second, (k + 1) / per_second
+            for component in components:
+                do_step(component, t, t1 - t)
+            for start, end in connections:
+                end.value = start.value
+            zs.append(plant.value)
+    finally:
+        for component in components:
+            free_fmu(component)
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    return np.array(zs)
+
+
+def test_fmpy_with_libcosims_clock_equals_libcosim_over_the_whole_landing(tmp_path):
+    """The mechanism of the one difference above 1e-9 m (FMPy's simulate_ssp against libcosim,
+    fixed_gain_landing, the last 2 s before the detection): FMPy's clock. The same FMPy loop with
+    the clock k / N (libcosim's, pyco's) equals libcosim from the same start over the whole run."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    result = _pyco_jacobi("fixed_gain_landing")
+    ticks = int(round(result.time[-1] * 100))
+    ssp = _export_here(tmp_path, "fixed_gain_landing", timing="jacobi")
+    params = fmpy_parameters(ssp)
+    z_lc0 = _libcosim(ssp, ticks, ["plant.z"], zero_start=True)[:, 0]
+    z_int = _fmpy_with_an_integer_clock(ssp, ticks, 100, params)
+    z_fmpy = simulate_ssp(str(ssp), stop_time=ticks * 0.01, step_size=0.01, parameter_set=params)["plant.z"][:ticks]
+    d_int, d_fmpy = np.max(np.abs(z_int - z_lc0)), np.max(np.abs(z_fmpy - z_lc0))
+    print(
+        f"fixed_gain_landing over {ticks / 100:g} s: FMPy loop with the clock k/N vs libcosim {d_int:.2e} m, "
+        f"FMPy's simulate_ssp (t += h) vs libcosim {d_fmpy:.2e} m"
+    )
+    assert d_int < 1e-12
+    assert d_fmpy > 10 * d_int  # the clock is the difference
