@@ -27,6 +27,7 @@ whose reader left (``| head``) ends the command quietly with exit 1.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 
@@ -198,6 +199,13 @@ def make_parser() -> argparse.ArgumentParser:
         metavar="FMU",
         help="FMU files or shipped model names such as VerticalQuadrotor or fmi3/PlanarQuadrotor "
         "(default: the shipped FMUs)",
+    )
+    s.add_argument(
+        "--fmusim",
+        metavar="PATH",
+        default=os.environ.get("PYCO_FMUSIM") or None,
+        help="also run every interface of each FMU in fmusim, the FMI standard's importer (built from "
+        "modelica/Reference-FMUs), for 1 s at a step of 0.01 s (default: $PYCO_FMUSIM, else not run)",
     )
     s.set_defaults(func=_validate)
 

@@ -48,22 +48,49 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _fmusim_of(args) -> str | None:
+    """The fmusim executable asked for (``--fmusim`` or ``$PYCO_FMUSIM``), checked; None if none."""
+    import os
+
+    from ..errors import printable
+
+    given = getattr(args, "fmusim", None)
+    if not given:
+        return None
+    if not (os.path.isfile(given) and os.access(given, os.X_OK)):
+        raise PycoError(
+            f"--fmusim {printable(str(given))}: not an executable file (expected fmusim, the FMI standard's "
+            "importer built from modelica/Reference-FMUs; or unset $PYCO_FMUSIM)"
+        )
+    return given
+
+
 def cmd_validate(args) -> int:
-    """Validate FMUs with FMPy; prints every problem; exit code 1 if there is any, else 0."""
-    from ..export.inspect import validate_fmus
+    """Validate FMUs with FMPy (and run them in fmusim if asked); prints every problem; exit code
+    1 if there is any, else 0."""
+    from ..export.inspect import fmusim_runs, validate_fmus
     from ..paths import fmu_spec
 
+    fmusim = _fmusim_of(args)
     paths = [fmu_spec(p) for p in args.fmus] or shipped_fmus()
     if not paths:
         raise PycoError("no FMU to validate (none given and none shipped; run pyco build)")
+    found = validate_fmus(paths)
+    checked = dict.fromkeys(found, "FMPy")
+    if fmusim is not None:
+        for path, runs in fmusim_runs(fmusim, paths).items():
+            found[path] = found[path] + [text for ok, text in runs if not ok]
+            passed = [text for ok, text in runs if ok]
+            if passed:
+                checked[path] += "; fmusim " + ", ".join(passed)
     total = 0
-    for path, problems in validate_fmus(paths).items():
+    for path, problems in found.items():
         if problems:
             print(f"{path}: {len(problems)} problem{'s' if len(problems) != 1 else ''}")
             for p in problems:
                 print(f"  {p}")
         else:
-            print(f"{path}: OK")
+            print(f"{path}: OK ({checked[path]})")
         total += len(problems)
     print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU{'s' if len(paths) != 1 else ''}")
     return 1 if total else 0
