@@ -1,53 +1,45 @@
 """The legend of the coded columns of ``timeseries.csv``: what each number of a code means.
 
 Every value of ``timeseries.csv`` is a float, so a state (the supervisor's phase) or a flag
-(a detection, a valid estimate) is a number.  :func:`legend` gives, for the columns of a
-result that hold codes, the meaning of each code; :meth:`pyco.results.Result.summary` writes
-it as ``codes`` into ``summary.json`` and :func:`markdown_lines` into ``docs/scenarios.md``.
-The phase names come from the supervisor (:data:`pyco.components.supervisor.PHASE_NAMES`).
+(a detection, a valid estimate) is a number.  Each part declares the codes of its coded
+outputs (:attr:`pyco.parts.PartSpec.codes`, :class:`pyco.parts.Codes`); this module collects
+them.  :func:`legend` gives, for the columns of a result that hold codes, the meaning of each
+code; :meth:`pyco.results.Result.summary` writes it as ``codes`` into ``summary.json`` and
+:func:`markdown_lines` into ``docs/scenarios.md``.
 """
 
 from __future__ import annotations
 
-#: flags: the last part of a column's name -> (meaning of 0, meaning of 1)
-FLAGS = {
-    "detected": ("no oscillation detected", "oscillation detected (covariance and theta above their thresholds)"),
-    "valid": ("no valid estimate at this sample (the value is not to be used)", "a valid estimate"),
-    "adapt": ("gain frozen (the exponential descent)", "the covariance loop adapts the gain"),
-}
+from .parts import Codes, all_parts
 
 
-def _phases() -> dict[str, str]:
-    from .components.supervisor import PHASE_NAMES
-
-    return {str(code): name for code, name in sorted(PHASE_NAMES.items())}
-
-
-def _codes_of(column: str) -> dict[str, str] | None:
-    last = column.rsplit(".", 1)[-1]
-    if last == "phase":
-        return _phases()
-    for flag, (no, yes) in FLAGS.items():
-        if last == flag or last.endswith(f"_{flag}"):
-            return {"0": no, "1": yes}
-    return None
+def declared(parts=None) -> list[Codes]:
+    """The codes the parts declare (every part by default), in the order of the parts, each once."""
+    out: list[Codes] = []
+    for p in all_parts() if parts is None else parts:
+        out += [c for c in p.codes if c not in out]
+    return out
 
 
 def legend(columns) -> dict[str, dict[str, str]]:
     """``{column: {code: meaning}}`` for the columns of ``columns`` that hold codes."""
+    codes = declared()
     out = {}
-    for c in columns:
-        codes = _codes_of(c)
-        if codes is not None:
-            out[c] = codes
+    for column in columns:
+        first = next((c for c in codes if c.matches(column)), None)
+        if first is not None:
+            out[column] = first.legend()
     return out
 
 
-def markdown_lines() -> list[str]:
-    """The legend as Markdown bullet lines (for ``docs/scenarios.md``)."""
-    phases = ", ".join(f"{k} {v}" for k, v in _phases().items())
-    lines = [f"  * `phase` (and `supervisor.phase`): the supervisor's phase, {phases};"]
-    for flag, (no, yes) in FLAGS.items():
-        lines.append(f"  * `{flag}` and every column ending in `_{flag}` or `.{flag}`: 0 {no}, 1 {yes};")
-    lines[-1] = lines[-1][:-1] + "."
+def markdown_lines(parts=None) -> list[str]:
+    """The legend of the codes of ``parts`` (default: every part) as Markdown bullet lines."""
+    lines = []
+    for c in declared(parts):
+        ends = f"`_{c.name}` or `.{c.name}`" if c.suffix else f"`.{c.name}`"
+        where = f"`{c.name}` and every column ending in {ends}"
+        meanings = ", ".join(f"{code} {meaning}" for code, meaning in c.legend().items())
+        lines.append(f"  * {where}: {c.doc + ', ' if c.doc else ''}{meanings};")
+    if lines:
+        lines[-1] = lines[-1][:-1] + "."
     return lines

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .atomic import write_atomic
-from .events import CONVERGED, DETECTION, PHASE
+from .events import Event
 from .panels import Line, Panel, Shown, resolve, select
 from .parts.horizontal import horizontal_loop
 
@@ -130,11 +130,27 @@ def title_of(result, title=None) -> str:
     ):
         if p.get(key) is not None:
             settings.append(fmt.format(p[key]))
-    extra = f"stop: {s['stop_reason']} at {s['end_time']:.2f} s"
-    if s.get("detection_height") is not None:
-        k = "K_x" if horizontal_loop(result) else "K"
-        extra += f"; detection at z = {s['detection_height']:.2f} m, {k} = {s['detection_gain']:.1f}"
+    extra = "; ".join([f"stop: {s['stop_reason']} at {s['end_time']:.2f} s", *_title_texts(result, s)])
     return "\n".join(x for x in (head, ", ".join(settings), extra) if x)
+
+
+def _title_texts(result, s: dict) -> list[str]:
+    """What the parts add to the last line of the title (:attr:`pyco.parts.Summary.title`), by rank."""
+    from .parts import all_parts
+
+    hooks = sorted((h for p in all_parts() for h in p.summary if h.title), key=lambda h: h.rank)
+    return [text for h in hooks if (text := h.title(result, s))]  # type: ignore[misc]
+
+
+def _declared_events() -> dict[str, Event]:
+    """Every event kind the parts declare, by name (a kind recorded as a plain string is found here)."""
+    from .parts import all_parts
+
+    return {str(e): e for p in all_parts() for e in p.events}
+
+
+def _kind(kind, declared: dict[str, Event]):
+    return declared.get(str(kind), kind)
 
 
 #: the width kept on the right of the panels for their legends, in inches
@@ -146,13 +162,15 @@ ZOOM_PERIODS = 40
 
 
 def zoom_window(result) -> tuple[float, float] | None:
-    """The time window before the event that matters -- the detection of the self-induced
-    oscillation, which grows within a few periods -- when it is short against the run; else None."""
+    """The time window before the event that matters -- the first of a kind declared with
+    ``zoom`` (:class:`pyco.events.Event`; the detection of the self-induced oscillation, which
+    grows within a few periods) -- when it is short against the run; else None."""
     t = result.time
     if len(t) < 2:
         return None
     duration = float(t[-1] - t[0])
-    events = [e for e in result.events if e[2] == "detection"]
+    declared = _declared_events()
+    events = [e for e in result.events if getattr(_kind(e[2], declared), "zoom", False)]
     if not events or duration <= 0:
         return None
     te = float(events[0][0])
@@ -164,14 +182,18 @@ def zoom_window(result) -> tuple[float, float] | None:
 
 
 def _event_lines(result):
-    """The events drawn as vertical lines: [(time, colour, style, label)], one label per kind."""
+    """The events drawn as vertical lines: [(time, colour, style, label)], one label per kind and text.
+
+    An event is drawn as its kind declares (:class:`pyco.events.EventLine`); a kind without a
+    line (the envelope's runaway) is not drawn."""
     out, labelled = [], set()
+    declared = _declared_events()
     for te, _comp, kind, d in result.events:
-        if kind not in (DETECTION, PHASE, CONVERGED):
+        line = getattr(_kind(kind, declared), "line", None)
+        if line is None:
             continue
-        text = f"phase {d.get('phase')}" if kind == PHASE else kind
-        color = {DETECTION: "r", CONVERGED: "b"}.get(kind, "g")
-        style = {"phase landing": "--", "phase final_landing": ":"}.get(text, "-")
+        text = line.label(kind, d)
+        color, style = line.color, line.style(text)
         label = f"{text} at t = {te:.2f} s" if (kind, text) not in labelled else None
         labelled.add((kind, text))
         out.append((te, color, style, label))

@@ -20,32 +20,39 @@ import numpy as np
 
 from ._version import __version__
 from .atomic import jsonable, write_atomic, write_chunks_atomic
+from .parts.declare import FinalValue
 from .recorder import ColumnStore
 
 #: derived main signals: name -> (numerator, denominator, unit); the paper's observables
 DERIVED = {"theta_z": ("vz", "z", "1/s"), "theta_x": ("vx", "z", "1/s")}
-#: main signals whose final value the summary reports, and the key it uses
-FINAL = {
-    "z": "final_height",
-    "vz": "final_vz",
-    "gain": "final_gain",
-    "cov": "final_cov",
-    "thrust": "final_thrust",
-    "theta_z": "final_theta_z",
-    "x": "final_x",
-    "vx": "final_vx",
-}
+#: the final values of the plant's own main signals (and of the derived theta_z); a part declares
+#: those of the main signals it provides (:attr:`pyco.parts.PartSpec.finals`)
+PLANT_FINALS = (
+    FinalValue("z", "final_height", "true height z at the end", rank=10, column=True, printed=True),
+    FinalValue("vz", "final_vz", "vertical velocity at the end", rank=20, column=True, printed=True),
+    FinalValue("theta_z", "final_theta_z", "theta_z = v_z / z at the end", rank=60),
+    FinalValue("x", "final_x", "horizontal position at the end (planar plant)", rank=70),
+    FinalValue("vx", "final_vx", "horizontal velocity at the end (planar plant)", rank=80),
+)
 
 
 #: the rank of the final values among the contributions to a summary (:class:`pyco.parts.Summary`)
 FINAL_RANK = 30
 
 
+def final_values() -> tuple[FinalValue, ...]:
+    """Every final value a summary can have: the plant's and the parts', by their rank."""
+    from .parts import all_parts
+
+    declared = (*PLANT_FINALS, *(f for p in all_parts() for f in p.finals))
+    return tuple(sorted(declared, key=lambda f: f.rank))
+
+
 def _finals(result, s: dict) -> dict:
-    """The last value of each main signal of :data:`FINAL` that the result has."""
+    """The last value of each main signal with a declared final value that the result has."""
     if not len(result):
         return {}
-    return {name: result.last(key) for key, name in FINAL.items() if key in result.main}
+    return {f.name: result.last(f.signal) for f in final_values() if f.signal in result.main}
 
 
 def summary_steps() -> list:
@@ -156,8 +163,8 @@ class Result:
         """The last recorded value of a signal (main, full or alias name)."""
         return self._last(name)
 
-    def _chunks(self, name: str, rows: int = 4096) -> Iterator[np.ndarray]:
-        """The values of ``name`` in blocks of ``rows`` (memory flat for a streamed run)."""
+    def chunks(self, name: str, rows: int = 4096) -> Iterator[np.ndarray]:
+        """The values of ``name`` (main, full or alias name) in blocks of ``rows`` (memory flat for a streamed run)."""
         for _, (col,) in self.signals.blocks([self._resolve(name)], rows):
             yield col
 
@@ -248,35 +255,13 @@ class Result:
         return [e for e in self.events if e[2] == kind]
 
     def warnings(self) -> list[str]:
-        """Conditions that make the result meaningless or suspect, in words."""
-        out = []
-        n = len(self)
-        if n == 0:
+        """Conditions that make the result meaningless or suspect, in words: each part's
+        (:attr:`pyco.parts.PartSpec.warnings`), in the order of the parts."""
+        from .parts import all_parts
+
+        if len(self) == 0:
             return ["the run recorded no sample"]
-        for name in self.main:
-            if name.endswith("valid") and not any(np.any(c > 0.5) for c in self._chunks(name)):
-                what = {
-                    "flow_valid": "no camera frame gave a valid flow estimate: the controller never "
-                    "received a measurement",
-                    "z_hat_thrust_valid": "the thrust-based height estimate never became valid",
-                }.get(name, f"{name} was never valid")
-                out.append(what)
-        if "gain" in self.main:
-            lo = self.settings.get("gain_min")
-            hi = self.settings.get("gain_max")
-            parts = [(int((c <= 0).sum()), float(c.min()), float(c.max())) for c in self._chunks("gain")]
-            bad = sum(p[0] for p in parts)
-            gmin, gmax = min(p[1] for p in parts), max(p[2] for p in parts)
-            if bad:
-                out.append(f"the gain was <= 0 at {bad} of {n} samples (min {gmin:.4g})")
-            if hi is not None and gmax > hi * (1 + 1e-12):
-                out.append(f"the gain exceeded gain_max = {hi:g} (max {gmax:.4g})")
-            if lo is not None and lo > 0 and gmin < lo * (1 - 1e-12):
-                out.append(f"the gain fell below gain_min = {lo:g} (min {gmin:.4g})")
-        cal = self.settings.get("calibration")  # a calibration made for another loop (pyco.calibration)
-        if isinstance(cal, dict) and cal.get("warning"):
-            out.append(cal["warning"])
-        return out
+        return [w for p in all_parts() for warn in p.warnings for w in warn(self)]
 
     def summary(self) -> dict:
         """Stop reason, end time, error, the final values and each part's fields (detection, phases,

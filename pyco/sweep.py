@@ -45,17 +45,18 @@ import numpy as np
 
 from .errors import PycoError, ScenarioError, printable
 from .parts import all_parts
-from .results import write_atomic
+from .results import final_values, write_atomic
 from .safeio import UnreadableFile, kind_of, read_json
 from .scenario.schema import MAX_POINTS, MIN_FIT_POINTS
 
 #: pyco's own summary fields in sweep.csv: the first columns ...
 _HEAD = ("stop_reason", "end_time")
-#: ... and the final values and the error, placed before the columns of the parts of order >= TAIL_ORDER
-#: (the envelope's runaway), where they have always been
-_TAIL = ("final_height", "final_vz", "final_gain", "final_cov", "error")
+#: ... and the final values declared as columns (:class:`pyco.parts.FinalValue`) and the error, placed
+#: before the columns of the parts of order >= TAIL_ORDER (the envelope's runaway), where they have always been
 TAIL_ORDER = 85
-_CORE_NUMERIC = ("end_time", "final_height", "final_vz", "final_gain", "final_cov")
+_FINAL_COLUMNS = tuple(f for f in final_values() if f.column)
+_TAIL = (*(f.name for f in _FINAL_COLUMNS), "error")
+_CORE_NUMERIC = ("end_time", *(f.name for f in _FINAL_COLUMNS))
 
 
 def _columns() -> tuple[tuple[str, str], ...]:
@@ -86,10 +87,7 @@ _SPECIAL = ("seeds", "fit", "timeseries")
 #: event or at the end; its unit is read from each run's ``summary.json`` ``units``)
 FIELD_SIGNALS = {
     "end_time": "time",
-    "final_height": "z",
-    "final_vz": "vz",
-    "final_gain": "gain",
-    "final_cov": "cov",
+    **{f.name: f.signal for f in _FINAL_COLUMNS},
     **{f.name: f.unit_of for p in all_parts() for f in p.fields if f.unit_of and f.column},
 }
 #: a row's units while the sweep runs (taken out before the row is shown or returned)

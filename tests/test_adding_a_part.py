@@ -80,8 +80,35 @@ def test_a_part_from_a_temporary_module_runs_reports_and_plots_and_touches_no_fi
     assert {b for t, _, b in rows if t < t_below} == {0.0} and {b for t, _, b in rows if t > t_below} == {1.0}
     assert f"altitude alarm at t = {s['alarm_time']:.3f} s" in r.stdout
     assert s["units"]["alarm_below"] == "1"
+    # its flag's codes are explained (every value written is one of them), and nothing warns
+    assert set(s["codes"]["alarm_below"]) == {"0", "1"} >= {str(int(b)) for _, _, b in rows}
+    assert s["warnings"] == [] and "pyco: warning" not in r.stderr
     assert (folder / "out" / "plot.png").stat().st_size > 0
     assert _git_status() == before
+
+
+def test_the_parts_warning_is_reported_when_its_condition_holds(folder):
+    r = _pyco(
+        folder,
+        "run",
+        "landing_alarm.toml",
+        "--set",
+        "alarm.floor=20",
+        "--set",
+        "run.end_time=0.5",
+        "--out",
+        "high",
+        "--no-plot",
+        PYCO_PARTS="altitude_alarm",
+    )
+    assert r.returncode == 0, r.stderr
+    s = json.loads((folder / "high" / "summary.json").read_text())
+    with open(folder / "high" / "timeseries.csv", newline="") as f:
+        first = next(csv.DictReader(f))
+    assert float(first["z"]) < 20.0  # the floor is above the start height (z0 = 10 m) ...
+    (warning,) = s["warnings"]  # ... so the alarm was on from the first sample: the part says so
+    assert "altitude alarm was on from the first sample" in warning
+    assert f"pyco: warning: {warning}" in r.stderr
 
 
 def test_the_part_found_through_an_entry_point_has_its_event_panel_schema_and_sweep_columns(folder):
@@ -93,28 +120,48 @@ def test_the_part_found_through_an_entry_point_has_its_event_panel_schema_and_sw
     script = """
 import json, sys
 from pyco import scenario
-from pyco.parts import part
+from pyco.parts import all_parts, part
 from pyco.plots import plot_result
 from pyco.scenario import schema
 from pyco.sweep import NUMERIC_FIELDS, SUMMARY_FIELDS
 result = scenario.run(scenario.load("landing_alarm.toml"))
 drawn = plot_result(result)
+alarm = [e[0] for e in result.events if e[2] == "altitude_alarm"]
+top = drawn.axes[0, 0]
 print(json.dumps({
+    "alarm": alarm,
+    "legend": [t.get_text() for t in drawn.legends[0].get_texts()],
+    "vlines": [(ln.get_xdata()[0], ln.get_color()) for ln in top.get_lines() if ln not in drawn.lines[0, 0]],
+    "codes": result.summary()["codes"].get("alarm_below"),
     "events": sorted({e[2] for e in result.events}),
     "declared": [str(k) for k in part("alarm").events],
     "panels": [p.name for p in drawn.panels],
     "columns": list(SUMMARY_FIELDS), "numeric": list(NUMERIC_FIELDS),
-    "documented": "## `[alarm]`" in schema.markdown(),
+    "documented": "## `[alarm]`" in schema.markdown(all_parts()),
+    "codes_documented": "`below` and every column ending in `_below`" in schema.markdown(all_parts()),
+    "repository_doc": schema.markdown() == open(sys.argv[1], encoding="utf-8").read(),
 }))
 """
-    r = subprocess.run([sys.executable, "-c", script], cwd=folder, env=_env(folder), capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-c", script, str(ROOT / "docs" / "scenarios.md")],
+        cwd=folder,
+        env=_env(folder),
+        capture_output=True,
+        text=True,
+    )
     dist.joinpath("entry_points.txt").unlink()
     assert r.returncode == 0, r.stderr
     got = json.loads(r.stdout.splitlines()[-1])
     assert "altitude_alarm" in got["events"] and got["declared"] == ["altitude_alarm"]
     assert got["panels"][-1] == "alarm" and "height" in got["panels"]
     assert got["columns"][-2:] == ["alarm_time", "alarm_height"] and "alarm_time" in got["numeric"]
-    assert got["documented"]
+    # its event is a line in the plot where it happened, named once in the legend of the top panel
+    (t_alarm,) = got["alarm"]
+    assert [t for t, color in got["vlines"] if color == "tab:purple"] == [t_alarm]
+    assert f"altitude alarm at t = {t_alarm:.2f} s" in got["legend"]
+    assert set(got["codes"]) == {"0", "1"}
+    # documented with every part found; the repository's docs/scenarios.md (built-in parts) unchanged by it
+    assert got["documented"] and got["codes_documented"] and got["repository_doc"]
     assert _git_status() == before
 
 

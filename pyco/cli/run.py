@@ -17,8 +17,10 @@ def write_run(result, out: Path, plot: bool = True) -> dict:
 
 
 def format_summary(s: dict) -> str:
-    """The printout of a run: its stop, error, each part's lines (:class:`pyco.parts.Summary`), final values."""
+    """The printout of a run: its stop, error, each part's lines (:class:`pyco.parts.Summary`), and the
+    final values declared ``printed`` (:class:`pyco.parts.FinalValue`)."""
     from ..parts import all_parts
+    from ..results import final_values
 
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
@@ -27,9 +29,9 @@ def format_summary(s: dict) -> str:
     for h in hooks:
         lines += h.lines(s)  # type: ignore[misc]
     fin = [
-        f"{k[6:]} = {s[k]:.4g}"
-        for k in ("final_height", "final_vz", "final_gain", "final_cov")
-        if k in s and s[k] is not None
+        f"{f.name.removeprefix('final_')} = {s[f.name]:.4g}"
+        for f in final_values()
+        if f.printed and s.get(f.name) is not None
     ]
     if fin:
         lines.append("final: " + ", ".join(fin))

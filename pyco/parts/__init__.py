@@ -1,8 +1,9 @@
 """The parts of a system, one module each, and the registry that finds them.
 
 A part module defines ``PART = PartSpec(...)`` (:class:`~pyco.parts.declare.PartSpec`): its
-scenario table, its place in the data flow, its wiring, its events, its summary fields and
-``sweep.csv`` columns and its plot panels.  The
+scenario table, its place in the data flow, its wiring, its events (and how a plot draws
+them), its summary fields, final values and ``sweep.csv`` columns, its warnings, the codes
+of its coded outputs and its plot panels.  The
 registry (:func:`all_parts`) finds the modules in three places, and nothing else names them:
 
 * the modules of this package (the built-in parts: ``observer``, ``controller``,
@@ -30,7 +31,7 @@ from importlib import metadata
 
 from ..errors import PycoError, printable
 from .board import Board, Link, stream_seed
-from .declare import FIELD_KINDS, PartSpec, Summary, SummaryField
+from .declare import FIELD_KINDS, VALID, Codes, FinalValue, PartSpec, Summary, SummaryField, never_valid
 
 #: the entry-point group of the parts of other distributions
 ENTRY_POINTS = "pyco.parts"
@@ -45,12 +46,17 @@ __all__ = [
     "ENTRY_POINTS",
     "ENV",
     "FIELD_KINDS",
+    "VALID",
     "Board",
+    "Codes",
+    "FinalValue",
     "Link",
     "PartSpec",
     "Summary",
     "SummaryField",
     "all_parts",
+    "builtin_parts",
+    "never_valid",
     "part",
     "stream_seed",
 ]
@@ -132,6 +138,15 @@ def all_parts() -> tuple[PartSpec, ...]:
     unique = list({id(spec): (spec, where) for spec, where in found}.values())  # a module named twice
     _check(unique)
     return tuple(sorted((spec for spec, _ in unique), key=lambda s: s.order))
+
+
+@functools.cache
+def builtin_parts() -> tuple[PartSpec, ...]:
+    """The parts of this package only, by ``order``: what ``docs/scenarios.md`` documents (an
+    installed plugin or ``PYCO_PARTS`` does not change the repository's documentation)."""
+    found = _builtin()
+    _check(found)
+    return tuple(sorted((spec for spec, _ in found), key=lambda s: s.order))
 
 
 def part(name: str) -> PartSpec:

@@ -68,6 +68,21 @@ PANELS = (
 )
 
 
+def _gain_bounds(result) -> list[str]:
+    """The gain beyond the adaptive gain's bounds gain_max, gain_min (the run's settings)."""
+    lo, hi = result.settings.get("gain_min"), result.settings.get("gain_max")
+    if "gain" not in result.main or (hi is None and lo is None):
+        return []
+    blocks = [(float(c.min()), float(c.max())) for c in result.chunks("gain")]
+    gmin, gmax = min(b[0] for b in blocks), max(b[1] for b in blocks)
+    out = []
+    if hi is not None and gmax > hi * (1 + 1e-12):
+        out.append(f"the gain exceeded gain_max = {hi:g} (max {gmax:.4g})")
+    if lo is not None and lo > 0 and gmin < lo * (1 - 1e-12):
+        out.append(f"the gain fell below gain_min = {lo:g} (min {gmin:.4g})")
+    return out
+
+
 PART = PartSpec(
     name="adaptive",
     table=Adaptive,
@@ -75,5 +90,6 @@ PART = PartSpec(
     wire=wire,
     needs=("covariance",),
     fmu_component="adaptive",
+    warnings=(_gain_bounds,),
     panels=PANELS,
 )

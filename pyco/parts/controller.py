@@ -14,7 +14,7 @@ from ..components.velocity import VelocityController
 from ..errors import ScenarioError
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec
+from .declare import FinalValue, PartSpec
 
 
 def wire(b: Board) -> None:
@@ -126,6 +126,17 @@ PANELS = (
 )
 
 
+def _gain_not_positive(result) -> list[str]:
+    """The loop's gain at or below 0 (the loop then pushes away from its set point)."""
+    if "gain" not in result.main:
+        return []
+    blocks = [(int((c <= 0).sum()), float(c.min())) for c in result.chunks("gain")]
+    bad = sum(b[0] for b in blocks)
+    if not bad:
+        return []
+    return [f"the gain was <= 0 at {bad} of {len(result)} samples (min {min(b[1] for b in blocks):.4g})"]
+
+
 PART = PartSpec(
     name="controller",
     table=Controller,
@@ -133,5 +144,10 @@ PART = PartSpec(
     wire=wire,
     required=True,
     fmu_component="controller",
+    finals=(
+        FinalValue("gain", "final_gain", "gain of the monitored loop at the end", rank=30, column=True, printed=True),
+        FinalValue("thrust", "final_thrust", "thrust (efference copy, or the plant's thrust) at the end", rank=50),
+    ),
+    warnings=(_gain_not_positive,),
     panels=PANELS,
 )

@@ -8,7 +8,7 @@ from ..components.covariance import CovarianceMonitor
 from ..components.options import Covariance
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec
+from .declare import FinalValue, PartSpec
 
 
 def wire(b: Board) -> None:
@@ -55,5 +55,6 @@ PART = PartSpec(
     order=40,
     wire=wire,
     fmu_component="cov",
+    finals=(FinalValue("cov", "final_cov", "covariance at the end", rank=40, column=True, printed=True),),
     panels=PANELS,
 )

@@ -2,7 +2,9 @@
 
 A part is one module that defines ``PART = PartSpec(...)``: its scenario table, where it
 sits in the data flow, how it is wired, the events it emits, the summary fields and
-``sweep.csv`` columns it contributes and the plot panels it draws.  :mod:`pyco.parts` finds the modules (the package
+``sweep.csv`` columns it contributes (:class:`Summary`, the final values of its main
+signals: :class:`FinalValue`), the warnings of a run it can tell, the meaning of its coded
+outputs (:class:`Codes`) and the plot panels it draws.  :mod:`pyco.parts` finds the modules (the package
 itself, the ``pyco.parts`` entry points, ``PYCO_PARTS``); the schema, the wiring, the
 results, the plots, the sweeps and the CLI read the declarations.  ``docs/adding-a-part.md``
 walks through a new one.
@@ -10,9 +12,11 @@ walks through a new one.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..events import Event
 from ..panels import Panel
@@ -58,13 +62,88 @@ class Summary:
     added in the order of ``rank`` (pyco's own fields: ``stop_reason``, ``end_time``,
     ``error`` at 0, the final values at 30, ``warnings`` and what follows at 100); the
     built-in parts use 20 to 70, a new part's default of 80 puts its fields after
-    theirs.  ``lines(summary)`` gives the lines ``pyco run`` prints for it.
+    theirs.  ``lines(summary)`` gives the lines ``pyco run`` prints for it;
+    ``title(result, summary)`` the text it adds to the last line of a plot's title (``""``:
+    none; the detector's height and gain there).
     """
 
     compute: Callable[[Any, dict], dict]
     fields: tuple[SummaryField, ...] = ()
     rank: float = 80.0
     lines: Callable[[dict], list[str]] | None = None
+    title: Callable[[Any, dict], str] | None = None
+
+
+@dataclass(frozen=True)
+class FinalValue:
+    """The last value of a main signal, a field of ``summary.json`` (``final_gain``).
+
+    Declared by whoever provides the main signal ``signal`` (the controller its ``gain`` and
+    ``thrust``, the covariance its ``cov``; the plant's own in :data:`pyco.results.PLANT_FINALS`);
+    written when the result has that signal.  ``rank`` orders the final values among
+    themselves (the plant's height 10, vz 20, the gain 30, the covariance 40, the thrust 50,
+    theta_z 60, x 70, vx 80); ``column``: also a column of ``sweep.csv`` (a number, with the
+    signal's unit beside it); ``printed``: in the ``final:`` line of ``pyco run``, as
+    ``name without final_ = value``.
+    """
+
+    signal: str
+    name: str
+    doc: str
+    rank: float = 100.0
+    column: bool = False
+    printed: bool = False
+
+    def field(self) -> SummaryField:
+        """The summary field it is (a number in the unit of its signal)."""
+        return SummaryField(self.name, self.doc, unit_of=self.signal, column=self.column)
+
+
+@dataclass(frozen=True)
+class Codes:
+    """What each number of a coded column of ``timeseries.csv`` means (a state, a flag).
+
+    A column holds these codes when the last part of its name is ``name`` (``phase``,
+    ``supervisor.phase``) or, with ``suffix``, ends in ``_<name>`` (``flow_valid``,
+    ``z_hat_thrust_valid`` for ``valid``).  ``meanings``: code -> what it means; ``doc``: what
+    the column holds, for ``docs/scenarios.md``.  :mod:`pyco.codes` collects the parts'
+    declarations into ``summary.json`` (``codes``) and the documentation; the first part
+    (by order) whose declaration matches a column explains it.
+    """
+
+    name: str
+    meanings: Mapping[int, str]
+    doc: str = ""
+    suffix: bool = True
+
+    def matches(self, column: str) -> bool:
+        last = column.rsplit(".", 1)[-1]
+        return last == self.name or (self.suffix and last.endswith(f"_{self.name}"))
+
+    def legend(self) -> dict[str, str]:
+        """``{code: meaning}`` with the codes as strings (as ``summary.json`` has them)."""
+        return {str(code): meaning for code, meaning in sorted(self.meanings.items())}
+
+
+#: a flag of a valid estimate (the camera's flow, the thrust-based height): the built-in parts' legend
+VALID = Codes(
+    "valid",
+    {0: "no valid estimate at this sample (the value is not to be used)", 1: "a valid estimate"},
+)
+
+
+def never_valid(signal: str, message: str) -> Callable[[Any], list[str]]:
+    """A warning (:attr:`PartSpec.warnings`): ``message`` when the result's main ``signal`` never exceeds 0.5."""
+
+    def warn(result) -> list[str]:
+        if signal not in result.main:
+            return []
+        if any(np.any(chunk > 0.5) for chunk in result.chunks(signal)):
+            return []
+        return [message]
+
+    warn.__doc__ = f"{message} (from {signal})"
+    return warn
 
 
 @dataclass(frozen=True)
@@ -96,9 +175,19 @@ class PartSpec:
         The table must be in every scenario / the part is wired with its defaults when the
         table is absent.
     events : tuple of Event
-        The kinds of event its components emit (:class:`pyco.events.Event`).
+        The kinds of event its components emit (:class:`pyco.events.Event`; how a plot draws
+        them is theirs: :class:`pyco.events.EventLine`).
     summary : tuple of Summary
-        What it adds to ``summary.json``, ``sweep.csv`` and the printout of ``pyco run``.
+        What it adds to ``summary.json``, ``sweep.csv``, the printout of ``pyco run`` and the
+        title of a plot.
+    finals : tuple of FinalValue
+        The final values of the main signals it provides (``final_gain``).
+    warnings : tuple of callables
+        ``warning(result)`` returns the conditions, in words, that make a run meaningless or
+        suspect as far as the part can tell (``[]``: none, also when the part is absent);
+        :meth:`pyco.results.Result.warnings` collects them in the order of the parts.
+    codes : tuple of Codes
+        The meaning of the numbers of its coded outputs (a phase, a flag).
     panels : tuple of Panel
         The plot panels it draws (:class:`pyco.panels.Panel`; a result draws those it has the
         signals of).  A panel of the name of an earlier part's (or of the plant's ``height``)
@@ -117,6 +206,9 @@ class PartSpec:
     always: bool = False
     events: tuple[Event, ...] = ()
     summary: tuple[Summary, ...] = ()
+    finals: tuple[FinalValue, ...] = ()
+    warnings: tuple[Callable[[Any], list[str]], ...] = ()
+    codes: tuple[Codes, ...] = ()
     panels: tuple[Panel, ...] = ()
     fmu_component: str | None = None
 
@@ -129,7 +221,11 @@ class PartSpec:
             if not isinstance(kind, Event):
                 raise ValueError(f"part {self.name}: event {kind!r} is not a pyco.events.Event")
 
+        for code in self.codes:
+            if not isinstance(code, Codes):
+                raise ValueError(f"part {self.name}: codes {code!r} is not a pyco.parts.Codes")
+
     @property
     def fields(self) -> tuple[SummaryField, ...]:
-        """Every summary field of the part, in the order of its declarations."""
+        """Every summary field of the part (its final values' are :attr:`finals`), in the order of its declarations."""
         return tuple(f for s in self.summary for f in s.fields)

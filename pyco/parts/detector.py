@@ -7,7 +7,7 @@ from ..components.options import Detector
 from ..events import DETECTION
 from ..panels import HLine, Panel
 from .board import Board
-from .declare import PartSpec, Summary, SummaryField
+from .declare import Codes, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -50,6 +50,21 @@ def _lines(s: dict) -> list[str]:
     ]
 
 
+def _title(result, s: dict) -> str:
+    if s.get("detection_height") is None:
+        return ""
+    from .horizontal import horizontal_loop
+
+    k = "K_x" if horizontal_loop(result) else "K"
+    return f"detection at z = {s['detection_height']:.2f} m, {k} = {s['detection_gain']:.1f}"
+
+
+#: the detector's flag (also read by a supervisor: ``supervisor.detected``)
+DETECTED = Codes(
+    "detected",
+    {0: "no oscillation detected", 1: "oscillation detected (covariance and theta above their thresholds)"},
+)
+
 #: added to the covariance's panel: the detector's threshold
 PANELS = (
     Panel(
@@ -84,7 +99,9 @@ PART = PartSpec(
             ),
             rank=20,
             lines=_lines,
+            title=_title,
         ),
     ),
+    codes=(DETECTED,),
     panels=PANELS,
 )

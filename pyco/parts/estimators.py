@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..events import CONVERGED, PHASE
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec
+from .declare import VALID, PartSpec, never_valid
 
 
 def wire(b: Board) -> None:
@@ -129,10 +129,21 @@ PANELS = (
 )
 
 
+def _calibration_warning(result) -> list[str]:
+    """A calibration made for another loop (:meth:`pyco.calibration.Calibration.used`)."""
+    cal = result.settings.get("calibration")
+    return [cal["warning"]] if isinstance(cal, dict) and cal.get("warning") else []
+
+
 PART = PartSpec(
     name="estimators",
     table=Estimators,
     order=80,
     wire=wire,
+    warnings=(
+        never_valid("z_hat_thrust_valid", "the thrust-based height estimate never became valid"),
+        _calibration_warning,
+    ),
+    codes=(VALID,),
     panels=PANELS,
 )

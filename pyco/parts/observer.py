@@ -9,7 +9,7 @@ from ..components.sources import Clock, Constant
 from ..errors import ScenarioError
 from ..panels import Line, Panel
 from .board import NOISE_STREAM, PIXEL_STREAM, TEXTURE_STREAM, Board, stream_seed
-from .declare import PartSpec
+from .declare import VALID, PartSpec, never_valid
 
 
 def wire(b: Board) -> None:
@@ -97,5 +97,12 @@ PART = PartSpec(
     order=10,
     wire=wire,
     required=True,
+    warnings=(
+        never_valid(
+            "flow_valid",
+            "no camera frame gave a valid flow estimate: the controller never received a measurement",
+        ),
+    ),
+    codes=(VALID,),
     panels=PANELS,
 )

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from ..components.options import Supervisor as SupervisorTable
-from ..components.supervisor import Supervisor
+from ..components.supervisor import PHASE_NAMES, Supervisor
 from ..events import CONVERGED, PHASE
 from .board import Board
-from .declare import PartSpec, Summary, SummaryField
+from .declare import Codes, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -95,6 +95,13 @@ def _lines(s: dict) -> list[str]:
     return lines
 
 
+#: its phase (``phase``, ``supervisor.phase``) and whether the covariance loop adapts (``supervisor.adapt``)
+CODES = (
+    Codes("phase", PHASE_NAMES, "the supervisor's phase", suffix=False),
+    Codes("adapt", {0: "gain frozen (the exponential descent)", 1: "the covariance loop adapts the gain"}),
+)
+
+
 PART = PartSpec(
     name="supervisor",
     table=SupervisorTable,
@@ -129,4 +136,5 @@ PART = PartSpec(
             rank=70,
         ),
     ),
+    codes=CODES,
 )

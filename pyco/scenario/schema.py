@@ -34,7 +34,7 @@ from ..components.options import (
     Observer,
     Supervisor,
 )
-from ..parts import all_parts
+from ..parts import all_parts, builtin_parts
 from ..spec import (
     MAX_END_TIME,
     MAX_INT,
@@ -137,15 +137,24 @@ __all__ = [
 ]
 
 
-def markdown() -> str:
-    """The schema as Markdown (``docs/scenarios.md`` is this text; a test keeps it in sync)."""
+def markdown(parts=None) -> str:
+    """The schema as Markdown: ``[run]``, ``[plant]`` and the tables of ``parts``.
+
+    By default the built-in parts only (:func:`pyco.parts.builtin_parts`): ``docs/scenarios.md``
+    is this text (a test keeps it in sync), whatever plugin is installed or named in
+    ``PYCO_PARTS``; ``markdown(pyco.parts.all_parts())`` documents those too.
+    """
+    parts = builtin_parts() if parts is None else tuple(parts)
+    required = ("run", *(p.name for p in parts if p.required))
+    needs = [(p.name, need) for p in parts for need in p.needs]
+    tables = {t.NAME: t for t in (Run, Plant)} | {p.name: p.table for p in parts}
     lines = [
         "<!-- generated from pyco/scenario/schema.py by `python -m pyco.scenario.schema`; do not edit -->",
         "# Scenario files",
         "",
         "A scenario is a TOML file with one table per part of the system; a part whose table is absent",
-        "is not in the system. Required tables: " + ", ".join(f"`[{t}]`" for t in REQUIRED_TABLES) + ".",
-        "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in NEEDS) + ".",
+        "is not in the system. Required tables: " + ", ".join(f"`[{t}]`" for t in required) + ".",
+        "Dependencies: " + ", ".join(f"`[{a}]` needs `[{b}]`" for a, b in needs) + ".",
         "Unknown tables and keys are errors. Every problem of a file is reported at once, one line each:",
         "`pyco: error: FILE: [table] key: what was wrong, expected what` (exit code 2, nothing written).",
         f"Numbers are finite and at most {MAX_MAGNITUDE:g} in magnitude unless a key says otherwise;",
@@ -153,9 +162,9 @@ def markdown() -> str:
         "(see `pyco/sweep.py`); `pyco run` runs the base point only and says so.",
         "",
     ]
-    for name, table in TABLES.items():
+    for name, table in tables.items():
         lines += _markdown_table(name, table)
-    return "\n".join(lines + _markdown_outputs() + _markdown_sweep())
+    return "\n".join(lines + _markdown_outputs(parts) + _markdown_sweep())
 
 
 def _markdown_table(name: str, table: type[Table]) -> list[str]:
@@ -181,7 +190,7 @@ def _markdown_table(name: str, table: type[Table]) -> list[str]:
     return lines + [""]
 
 
-def _markdown_outputs() -> list[str]:
+def _markdown_outputs(parts) -> list[str]:
     """The section on what ``pyco run`` writes."""
     from ..codes import markdown_lines
 
@@ -199,7 +208,7 @@ def _markdown_outputs() -> list[str]:
         "  the overrides given with `--set`, the effective values of the main settings, units, the legend",
         "  of the coded columns (`codes`), metadata and the files written (`files`). It is written last:",
         "  a folder without it holds no complete run. The coded columns of `timeseries.csv`:",
-        *markdown_lines(),
+        *markdown_lines(parts),
         "* `plot.png`: the main signals over time.",
         "",
         "A run that recorded no sample (an FMU that cannot be loaded) writes only `summary.json`",
@@ -247,5 +256,7 @@ def _toml(v) -> str:
     return repr(v)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    print(markdown(), end="")
+if __name__ == "__main__":  # pragma: no cover (the built-in parts; --all: every part found)
+    import sys
+
+    print(markdown(all_parts() if "--all" in sys.argv[1:] else None), end="")
