@@ -58,6 +58,18 @@ class AdaptiveGain(Component):
     ``cov_ref`` and ``i`` hold the constructor's values, ``theta_ref`` the
     constructor's ``theta_ref`` (0) and ``adapt`` 1); outputs ``gain, gain_state, cov_error``."""
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "cov": "covariance (thrust loop; a velocity loop: m/s2)",
+        "cov_ref": "covariance set point (unconnected: [adaptive] cov_ref)",
+        "i": "I of the outer loop (unconnected: [adaptive] i)",
+        "theta_ref": "the loop's set point, for the feed-forward (unconnected: [controller] theta_ref)",
+        "adapt": "covariance loop on (>= 0.5) or off (the exponential descent)",
+        "gain": "gain K used by the loop",
+        "gain_state": "gain state K'",
+        "cov_error": "covariance error after the safeguards",
+    }
+
     inputs = ("cov", "cov_ref", "i", "theta_ref", "adapt")
     input_units = {"cov": "N/s", "cov_ref": "N/s", "i": "s/N", "theta_ref": "1/s", "adapt": "1"}
     outputs = ("gain", "gain_state", "cov_error")

@@ -39,6 +39,8 @@ class Component(abc.ABC):
     input_defaults: dict[str, float] = {}
     #: unit of each input (for the recorded constant of an unconnected one)
     input_units: dict[str, str] = {}
+    #: what each input and output means, by name (the part FMU's model description says the same)
+    docs: dict[str, str] = {}
 
     def __init__(self, name: str, period: float, offset: float = 0.0):
         if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):

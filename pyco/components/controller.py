@@ -48,6 +48,17 @@ class DivergenceController(Component):
         Saturation of the thrust in N.
     """
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "theta": "measured theta",
+        "theta_ref": "set point (from a supervisor; unconnected: [controller] theta_ref)",
+        "gain": "gain K (from the adaptive gain; unconnected: [controller] gain)",
+        "u": "acceleration command u_z",
+        "thrust": "thrust m (g + u_z), the efference copy",
+        "error": "theta_ref - theta",
+        "stamp": "time the thrust was computed",
+    }
+
     inputs = ("theta", "theta_ref", "gain")
     input_units = {"theta": "1/s", "theta_ref": "1/s", "gain": "m/s"}
 

@@ -68,6 +68,16 @@ class CovarianceMonitor(Component):
     scenario table ``[covariance]`` (:class:`pyco.components.options.Covariance`).
     """
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "thrust": "efference copy: thrust in N (a velocity loop: vz_cmd in m/s)",
+        "thrust_stamp": "time the thrust was computed",
+        "theta": "measured theta",
+        "theta_stamp": "time theta was captured",
+        "cov": "sample covariance of the window: N/s (a velocity loop: m/s2; theta_past: 1/s2)",
+        "pairs": "pairs in the window",
+    }
+
     inputs = ("thrust", "thrust_stamp", "theta", "theta_stamp")
 
     outputs = ("cov", "pairs")

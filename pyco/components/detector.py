@@ -21,6 +21,15 @@ class OscillationDetector(Component):
     """Inputs ``cov, theta, z, gain`` (z and gain are recorded in the detection event,
     not used; unconnected, ``gain`` holds the constructor's value); output ``detected``."""
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "cov": "covariance",
+        "theta": "measured theta",
+        "z": "true height (recorded at the detection)",
+        "gain": "gain (recorded at the detection; unconnected: [controller] gain)",
+        "detected": "1 from the detection on",
+    }
+
     inputs = ("cov", "theta", "z", "gain")
     input_units = {"cov": "N/s", "theta": "1/s", "z": "m", "gain": "m/s"}
 

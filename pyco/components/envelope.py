@@ -47,6 +47,15 @@ __all__ = ["RUNAWAY", "Envelope"]
 class Envelope(Component):
     """Inputs ``z, vz`` and (``watch_gain``) ``gain``; no outputs; stops a run as ``runaway``."""
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "z": "height",
+        "vz": "vertical velocity",
+        "gain": "gain the loop uses (read with watch_gain)",
+    }
+
+    #: every input it can have (an instance without ``watch_gain`` has no ``gain``)
+    inputs: tuple[str, ...] = ("z", "vz", "gain")
     outputs = ()
     units: dict[str, str] = {}
 

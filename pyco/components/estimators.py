@@ -28,6 +28,14 @@ class ThrustHeightEstimator(Component):
     """Inputs ``thrust, theta_ref`` (unconnected, ``theta_ref`` holds the constructor's value);
     outputs ``z_hat, valid``."""
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "thrust": "thrust",
+        "theta_ref": "set point -c^2",
+        "z_hat": "height estimate",
+        "valid": "1 while c^2 > min_c2",
+    }
+
     inputs = ("thrust", "theta_ref")
     input_units = {"thrust": "N", "theta_ref": "1/s"}
     outputs = ("z_hat", "valid")
@@ -58,6 +66,12 @@ class ThrustHeightEstimator(Component):
 
 class GainHeightEstimator(Component):
     """Input ``gain``; output ``z_hat = a gain + b`` (``a`` in s, ``b`` in m, both required)."""
+
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "gain": "gain of the loop",
+        "z_hat": "height estimate",
+    }
 
     inputs = ("gain",)
     outputs = ("z_hat",)

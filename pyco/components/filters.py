@@ -22,6 +22,12 @@ class LowPassFilter(Component):
     Inputs ``x``; outputs ``y``.
     """
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "x": "input",
+        "y": "filtered output",
+    }
+
     inputs = ("x",)
     outputs = ("y",)
 
@@ -62,6 +68,13 @@ class JumpLimiter(Component):
 
     Inputs ``x``; outputs ``y, rejected``.
     """
+
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "x": "measurement",
+        "y": "accepted (or stepped) measurement",
+        "rejected": "1 for a rejected sample, else 0",
+    }
 
     inputs = ("x",)
     outputs = ("y", "rejected")

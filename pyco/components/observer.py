@@ -36,6 +36,19 @@ class IdealObserver(Component):
         Also observe ``theta_x = vx / z`` (inputs ``z, vz, vx``).
     """
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "z": "height",
+        "vz": "vertical velocity",
+        "vx": "horizontal velocity",
+        "theta_z": "relative vertical velocity vz / z plus noise",
+        "theta_x": "ventral flow vx / z plus noise (planar; else 0)",
+        "stamp": "time the observation was taken",
+    }
+
+    #: every input and output it can have (an instance that is not ``planar`` has no ``vx``, ``theta_x``)
+    inputs: tuple[str, ...] = ("z", "vz", "vx")
+    outputs: tuple[str, ...] = ("theta_z", "theta_x", "stamp")
     units = {"theta_z": "1/s", "theta_x": "1/s", "stamp": "s"}
 
     def __init__(self, name, period, *, noise_std=_Table.default("noise_std"), seed=0, planar=False, offset=0.0):

@@ -73,6 +73,20 @@ PHASE_NAMES = {HOVER: "hover", LANDING: "landing", FINAL: "final_landing"}
 
 class Supervisor(Component):
     inputs = ("cov", "gain", "theta", "z", "detected")
+
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "cov": "covariance",
+        "gain": "gain of the loop",
+        "theta": "measured theta",
+        "z": "true height (recorded in pyco's events)",
+        "detected": "oscillation detected (> 0.5)",
+        "theta_ref": "set point of the loop",
+        "cov_ref": "covariance set point",
+        "phase": "0 hover, 1 landing, 2 final landing",
+        "i": "I of the outer loop",
+        "adapt": "1: covariance loop on, 0: exponential descent",
+    }
     input_defaults = {"theta": 0.0, "detected": 0.0}
     outputs = ("theta_ref", "cov_ref", "phase", "i", "adapt")
     units = {"theta_ref": "1/s", "cov_ref": "N/s", "phase": "1", "i": "s/N", "adapt": "1"}

@@ -46,6 +46,16 @@ class VelocityController(Component):
     ``error`` (1/s), ``stamp`` (s).
     """
 
+    #: what each input and output means (the part FMU's model description says the same)
+    docs = {
+        "theta": "measured theta",
+        "theta_ref": "set point (unconnected: [controller] theta_ref)",
+        "gain": "gain K (unconnected: [controller] gain)",
+        "vz_cmd": "vertical velocity command, the efference copy",
+        "error": "theta_ref - theta",
+        "stamp": "time the command was computed",
+    }
+
     inputs = ("theta", "theta_ref", "gain")
     input_units = {"theta": "1/s", "theta_ref": "1/s", "gain": "m"}
     outputs = ("vz_cmd", "error", "stamp")

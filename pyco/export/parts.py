@@ -9,7 +9,10 @@ of the plant FMUs, and the schedule of a self-timed part (it fires at
 outputs in between, and delays each input by its own ``<input>_delay`` exactly
 on the grid of communication points).
 
-The FMU parameters are defined here once per part (:data:`PARTS`); where a
+The inputs and outputs of a part FMU are those of its Python component (names, order,
+meanings, units: :class:`PartDef`), with what only the FMU has kept here (the outputs
+through which it reports what the Python part reports as events, the units an instance
+sets, the values of unconnected inputs).  The FMU parameters are defined here once per part (:data:`PARTS`); where a
 parameter is a scenario key, its unit, bounds and description are read from the
 scenario schema (:mod:`pyco.scenario.schema`), the one definition.  A key that
 a scenario may leave unset (``error_clip``, ``gain_max``, ``thrust_min`` ...)
@@ -25,15 +28,18 @@ Windows x86_64, like the plant FMUs.
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
 
+from ..components.base import Component
 from ..constants import G
 from ..errors import BuildError
 from ..scenario import schema as S
@@ -84,17 +90,56 @@ class Signal:
 
 @dataclass(frozen=True)
 class PartDef:
-    """A part FMU: its model name, algorithm file, parameters, inputs and outputs."""
+    """A part FMU: its model name, algorithm file, parameters, and the Python component it twins.
+
+    Its inputs and outputs are the component's (:attr:`inputs`, :attr:`outputs`): their names
+    and order, meanings (``docs``) and units (``input_units``, ``units``; a dimensionless ``"1"``
+    is a Real without unit in the model description) are read from the class, the one
+    declaration.  What is the FMU's own is here: ``fmu_outputs``, the outputs the FMU has beyond
+    the component's (what the Python part reports as events or a stop request, an FMU reports
+    as outputs); ``units``, the unit the FMU declares for a port whose Python unit is set by the
+    instance or follows the loop (``""``: none); ``starts``, the value an unconnected input
+    holds in the FMU (0 otherwise).
+    """
 
     model: str
     source: str
     doc: str
     params: tuple[Param, ...]
-    inputs: tuple[Signal, ...]
-    outputs: tuple[Signal, ...]
     #: the Python component class it twins (module path, class name)
-    component: tuple[str, str] = ("", "")
+    component: tuple[str, str]
     extra_sources: tuple[str, ...] = field(default=())
+    fmu_outputs: tuple[Signal, ...] = ()
+    units: Mapping[str, str] = field(default_factory=dict)
+    starts: Mapping[str, float] = field(default_factory=dict)
+
+    def component_class(self) -> type[Component]:
+        """The Python component class it twins."""
+        module, name = self.component
+        return getattr(importlib.import_module(module), name)
+
+    def _signals(self, names, units: Mapping[str, str]) -> tuple[Signal, ...]:
+        cls = self.component_class()
+        missing = [n for n in names if n not in cls.docs]
+        if missing:
+            raise BuildError(f"{self.model}: {cls.__name__}.docs has no meaning of {', '.join(missing)}")
+        out = []
+        for n in names:
+            unit = self.units[n] if n in self.units else units.get(n, "")
+            out.append(Signal(n, cls.docs[n], "" if unit == "1" else unit, float(self.starts.get(n, 0.0))))
+        return tuple(out)
+
+    @property
+    def inputs(self) -> tuple[Signal, ...]:
+        """The FMU's inputs: the component's (every one it can have), in its order."""
+        cls = self.component_class()
+        return self._signals(cls.inputs, cls.input_units)
+
+    @property
+    def outputs(self) -> tuple[Signal, ...]:
+        """The FMU's outputs: the component's, then :attr:`fmu_outputs`."""
+        cls = self.component_class()
+        return self._signals(cls.outputs, cls.units) + self.fmu_outputs
 
     def real_params(self) -> list[Param]:
         common = [
@@ -185,18 +230,10 @@ OBSERVER = PartDef(
         ),
         Param("planar", "Boolean", False, "also observe theta_x = vx / z (planar plant)"),
     ),
-    (
-        Signal("z", "height", "m", 1.0),
-        Signal("vz", "vertical velocity", "m/s"),
-        Signal("vx", "horizontal velocity", "m/s"),
-    ),
-    (
-        Signal("theta_z", "relative vertical velocity vz / z plus noise", "1/s"),
-        Signal("theta_x", "ventral flow vx / z plus noise (planar; else 0)", "1/s"),
-        Signal("stamp", "time the observation was taken", "s"),
-    ),
-    ("pyco.components.observer", "IdealObserver"),
-    ("rng.h", "ziggurat.h"),
+    component=("pyco.components.observer", "IdealObserver"),
+    extra_sources=("rng.h", "ziggurat.h"),
+    units={"z": "m", "vz": "m/s", "vx": "m/s"},
+    starts={"z": 1.0},
 )
 
 CONTROLLER = PartDef(
@@ -220,18 +257,8 @@ CONTROLLER = PartDef(
         schema_param(_C, "thrust_min", start=-1e5),
         schema_param(_C, "thrust_max", start=1e5),
     ),
-    (
-        Signal("theta", "measured theta", "1/s"),
-        Signal("theta_ref", "set point (from a supervisor; unconnected: [controller] theta_ref)", "1/s"),
-        Signal("gain", "gain K (from the adaptive gain; unconnected: [controller] gain)", "m/s", 1.0),
-    ),
-    (
-        Signal("u", "acceleration command u_z", "m/s2"),
-        Signal("thrust", "thrust m (g + u_z), the efference copy", "N"),
-        Signal("error", "theta_ref - theta", "1/s"),
-        Signal("stamp", "time the thrust was computed", "s"),
-    ),
-    ("pyco.components.controller", "DivergenceController"),
+    component=("pyco.components.controller", "DivergenceController"),
+    starts={"gain": 1.0},
 )
 
 VELOCITY = PartDef(
@@ -244,17 +271,8 @@ VELOCITY = PartDef(
         ),
         Param("has_vz_cmd_max", "Boolean", False, "vz_cmd_max is set (false: the command is not bounded)"),
     ),
-    (
-        Signal("theta", "measured theta", "1/s"),
-        Signal("theta_ref", "set point (unconnected: [controller] theta_ref)", "1/s"),
-        Signal("gain", "gain K (unconnected: [controller] gain)", "m", 1.0),
-    ),
-    (
-        Signal("vz_cmd", "vertical velocity command, the efference copy", "m/s"),
-        Signal("error", "theta_ref - theta", "1/s"),
-        Signal("stamp", "time the command was computed", "s"),
-    ),
-    ("pyco.components.velocity", "VelocityController"),
+    component=("pyco.components.velocity", "VelocityController"),
+    starts={"gain": 1.0},
 )
 
 COVARIANCE = PartDef(
@@ -267,17 +285,8 @@ COVARIANCE = PartDef(
         schema_param(S.Covariance, "lag"),
         schema_param(S.Covariance, "pairing_offset"),
     ),
-    (
-        Signal("thrust", "efference copy: thrust in N (a velocity loop: vz_cmd in m/s)"),
-        Signal("thrust_stamp", "time the thrust was computed", "s"),
-        Signal("theta", "measured theta", "1/s"),
-        Signal("theta_stamp", "time theta was captured", "s"),
-    ),
-    (
-        Signal("cov", "sample covariance of the window: N/s (a velocity loop: m/s2; theta_past: 1/s2)"),
-        Signal("pairs", "pairs in the window"),
-    ),
-    ("pyco.components.covariance", "CovarianceMonitor"),
+    component=("pyco.components.covariance", "CovarianceMonitor"),
+    units={"thrust_stamp": "s", "theta": "1/s", "theta_stamp": "s", "cov": ""},
 )
 
 ADAPTIVE = PartDef(
@@ -295,19 +304,8 @@ ADAPTIVE = PartDef(
         schema_param(_A, "gain_max", start=1e4),
         schema_param(_A, "feedforward"),
     ),
-    (
-        Signal("cov", "covariance " + _LOOP, "N/s"),
-        Signal("cov_ref", "covariance set point (unconnected: [adaptive] cov_ref)", "N/s", 0.05),
-        Signal("i", "I of the outer loop (unconnected: [adaptive] i)", "s/N"),
-        Signal("theta_ref", "the loop's set point, for the feed-forward (unconnected: [controller] theta_ref)", "1/s"),
-        Signal("adapt", "covariance loop on (>= 0.5) or off (the exponential descent)", "", 1.0),
-    ),
-    (
-        Signal("gain", "gain K used by the loop", "m/s"),
-        Signal("gain_state", "gain state K'", "m/s"),
-        Signal("cov_error", "covariance error after the safeguards", "N/s"),
-    ),
-    ("pyco.components.adaptive", "AdaptiveGain"),
+    component=("pyco.components.adaptive", "AdaptiveGain"),
+    starts={"cov_ref": 0.05, "adapt": 1.0},
 )
 
 DETECTOR = PartDef(
@@ -315,19 +313,12 @@ DETECTOR = PartDef(
     "detector.c",
     "Oscillation detector: cov > cov_threshold and theta > theta_threshold",
     _params(schema_param(S.Detector, "cov_threshold"), schema_param(S.Detector, "theta_threshold")),
-    (
-        Signal("cov", "covariance", "N/s"),
-        Signal("theta", "measured theta", "1/s"),
-        Signal("z", "true height (recorded at the detection)", "m"),
-        Signal("gain", "gain (recorded at the detection; unconnected: [controller] gain)", "m/s"),
-    ),
-    (
-        Signal("detected", "1 from the detection on"),
+    component=("pyco.components.detector", "OscillationDetector"),
+    fmu_outputs=(
         Signal("detection_height", "z at the detection (0 before)", "m"),
         Signal("detection_gain", "gain at the detection (0 before)", "m/s"),
         Signal("detection_time", "time of the detection (0 before)", "s"),
     ),
-    ("pyco.components.detector", "OscillationDetector"),
 )
 
 SUPERVISOR = PartDef(
@@ -351,22 +342,9 @@ SUPERVISOR = PartDef(
         schema_param(_SU, "gain_tolerance"),
         schema_param(_SU, "theta_tolerance"),
     ),
-    (
-        Signal("cov", "covariance", "N/s"),
-        Signal("gain", "gain of the loop", "m/s"),
-        Signal("theta", "measured theta", "1/s"),
-        Signal("z", "true height (recorded in pyco's events)", "m"),
-        Signal("detected", "oscillation detected (> 0.5)"),
-    ),
-    (
-        Signal("theta_ref", "set point of the loop", "1/s"),
-        Signal("cov_ref", "covariance set point", "N/s"),
-        Signal("phase", "0 hover, 1 landing, 2 final landing"),
-        Signal("i", "I of the outer loop", "s/N"),
-        Signal("adapt", "1: covariance loop on, 0: exponential descent"),
-        Signal("converged", "1 once the hover converged without a landing (pyco stops the run there)"),
-    ),
-    ("pyco.components.supervisor", "Supervisor"),
+    component=("pyco.components.supervisor", "Supervisor"),
+    fmu_outputs=(Signal("converged", "1 once the hover converged without a landing (pyco stops the run there)"),),
+    units={"cov": "N/s", "gain": "m/s", "theta": "1/s", "z": "m"},
 )
 
 THRUST_ESTIMATOR = PartDef(
@@ -378,9 +356,7 @@ THRUST_ESTIMATOR = PartDef(
         Param("g", "Real", G, "gravity in the efference copy", "m/s2", 0.0, 100.0),
         Param("min_c2", "Real", 1e-6, "c^2 = -theta_ref at or below which the estimate is held", "1/s", 0.0, 100.0),
     ),
-    (Signal("thrust", "thrust", "N"), Signal("theta_ref", "set point -c^2", "1/s")),
-    (Signal("z_hat", "height estimate", "m"), Signal("valid", "1 while c^2 > min_c2")),
-    ("pyco.components.estimators", "ThrustHeightEstimator"),
+    component=("pyco.components.estimators", "ThrustHeightEstimator"),
 )
 
 GAIN_ESTIMATOR = PartDef(
@@ -391,9 +367,8 @@ GAIN_ESTIMATOR = PartDef(
         schema_param(S.Estimators, "gain_a", name="a", start=1.0, flag=False),
         schema_param(S.Estimators, "gain_b", name="b", start=0.0, flag=False),
     ),
-    (Signal("gain", "gain of the loop", "m/s"),),
-    (Signal("z_hat", "height estimate", "m"),),
-    ("pyco.components.estimators", "GainHeightEstimator"),
+    component=("pyco.components.estimators", "GainHeightEstimator"),
+    units={"gain": "m/s"},
 )
 
 FILTER = PartDef(
@@ -401,9 +376,8 @@ FILTER = PartDef(
     "filter.c",
     "First-order low-pass filter y += (1 - exp(-T / tau)) (x - y)",
     tuple(schema_param(S.Observer, "filter_tau", name="tau")),
-    (Signal("x", "input", "1/s"),),
-    (Signal("y", "filtered output", "1/s"),),
-    ("pyco.components.filters", "LowPassFilter"),
+    component=("pyco.components.filters", "LowPassFilter"),
+    units={"x": "1/s", "y": "1/s"},
 )
 
 JUMP = PartDef(
@@ -411,12 +385,8 @@ JUMP = PartDef(
     "jump.c",
     "Rejection of measurement jumps: a sample beyond jump_max of the last accepted value moves it by jump_step",
     _params(schema_param(S.Observer, "jump_max", start=1.0, flag=False), schema_param(S.Observer, "jump_step")),
-    (Signal("x", "measurement", "1/s"),),
-    (
-        Signal("y", "accepted (or stepped) measurement", "1/s"),
-        Signal("rejected", "1 for a rejected sample, else 0"),
-    ),
-    ("pyco.components.filters", "JumpLimiter"),
+    component=("pyco.components.filters", "JumpLimiter"),
+    units={"x": "1/s", "y": "1/s"},
 )
 
 #: the codes of the envelope's output ``cause`` (0: inside the envelope)
@@ -436,12 +406,8 @@ ENVELOPE = PartDef(
         schema_param(S.Envelope, "negative_gain"),
         Param("watch_gain", "Boolean", True, "check the gain input (pyco: with [adaptive])"),
     ),
-    (
-        Signal("z", "height", "m", 1.0),
-        Signal("vz", "vertical velocity", "m/s"),
-        Signal("gain", "gain the loop uses (read with watch_gain)", "m/s", 1.0),
-    ),
-    (
+    component=("pyco.components.envelope", "Envelope"),
+    fmu_outputs=(
         Signal("runaway", "1 from the sample that left the envelope on (pyco's stop reason runaway), else 0"),
         Signal(
             "cause",
@@ -451,7 +417,8 @@ ENVELOPE = PartDef(
         Signal("z_start", "height at the first sample", "m"),
         Signal("height_limit", "height_factor max(z_start, 0) + height_margin", "m"),
     ),
-    ("pyco.components.envelope", "Envelope"),
+    units={"z": "m", "vz": "m/s", "gain": "m/s"},
+    starts={"z": 1.0, "gain": 1.0},
 )
 
 #: every part FMU, by model name
