@@ -27,7 +27,7 @@ import numpy as np
 from .atomic import write_atomic
 from .events import Event
 from .panels import Line, Panel, Shown, resolve, select
-from .parts.horizontal import horizontal_loop
+from .parts.declare import TitleSetting
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -85,6 +85,16 @@ PLANT_PANELS: tuple[Panel, ...] = (
 )
 
 
+#: the settings of the system itself in a title (its sample period and delay, the plant's start
+#: height and wind); the parts add theirs (:attr:`pyco.parts.PartSpec.title`)
+SYSTEM_TITLE: tuple[TitleSetting, ...] = (
+    TitleSetting("period", "T = {:g} s", rank=40),
+    TitleSetting("delay", "delay = {:g} s", rank=50),
+    TitleSetting("z0", "z0 = {:g} m", rank=60),
+    TitleSetting("wind_mean", "wind = {:g} m/s", rank=70),
+)
+
+
 def declared_panels() -> tuple[Panel, ...]:
     """Every panel a run's plot can have: the plant's, then each part's (:attr:`pyco.parts.PartSpec.panels`).
 
@@ -113,25 +123,16 @@ def title_of(result, title=None) -> str:
     head = printable(title or str(result.metadata.get("scenario", "")))
     if len(head) > TITLE_CHARS:
         head = head[: TITLE_CHARS - 3] + "..."
-    p = result.settings
-    gains = (
-        (("gain", "vertical K_z = {:g} (fixed)"), ("gain_x", "horizontal K_x = {:g} at the start (adapted)"))
-        if horizontal_loop(result)
-        else (("gain", "K = {:g}"),)
-    )
-    settings = []
-    for key, fmt in (
-        *gains,
-        ("theta_ref", "theta* = {:g} 1/s"),
-        ("period", "T = {:g} s"),
-        ("delay", "delay = {:g} s"),
-        ("z0", "z0 = {:g} m"),
-        ("wind_mean", "wind = {:g} m/s"),
-    ):
-        if p.get(key) is not None:
-            settings.append(fmt.format(p[key]))
+    settings = [text for t in _title_settings() if (text := t.format(result)) is not None]
     extra = "; ".join([f"stop: {s['stop_reason']} at {s['end_time']:.2f} s", *_title_texts(result, s)])
     return "\n".join(x for x in (head, ", ".join(settings), extra) if x)
+
+
+def _title_settings() -> list:
+    """The settings a title shows: the system's (:data:`SYSTEM_TITLE`) and the parts', by rank."""
+    from .parts import all_parts
+
+    return sorted((*SYSTEM_TITLE, *(t for p in all_parts() for t in p.title)), key=lambda t: t.rank)
 
 
 def _title_texts(result, s: dict) -> list[str]:

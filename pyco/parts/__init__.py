@@ -31,7 +31,7 @@ from importlib import metadata
 
 from ..errors import PycoError, printable
 from .board import Board, Link, stream_seed
-from .declare import FIELD_KINDS, VALID, Codes, FinalValue, PartSpec, Summary, SummaryField, never_valid
+from .declare import FIELD_KINDS, VALID, Codes, FinalValue, PartSpec, Summary, SummaryField, TitleSetting, never_valid
 
 #: the entry-point group of the parts of other distributions
 ENTRY_POINTS = "pyco.parts"
@@ -54,6 +54,7 @@ __all__ = [
     "PartSpec",
     "Summary",
     "SummaryField",
+    "TitleSetting",
     "all_parts",
     "builtin_parts",
     "never_valid",

@@ -14,7 +14,7 @@ from ..components.velocity import VelocityController
 from ..errors import ScenarioError
 from ..panels import Line, Panel
 from .board import Board
-from .declare import FinalValue, PartSpec
+from .declare import FinalValue, PartSpec, TitleSetting
 
 
 def wire(b: Board) -> None:
@@ -126,6 +126,12 @@ PANELS = (
 )
 
 
+def _gain_title(r) -> str:
+    from .horizontal import horizontal_loop
+
+    return "vertical K_z = {:g} (fixed)" if horizontal_loop(r) else "K = {:g}"
+
+
 def _gain_not_positive(result) -> list[str]:
     """The loop's gain at or below 0 (the loop then pushes away from its set point)."""
     if "gain" not in result.main:
@@ -150,4 +156,5 @@ PART = PartSpec(
     ),
     warnings=(_gain_not_positive,),
     panels=PANELS,
+    title=(TitleSetting("gain", _gain_title, rank=10), TitleSetting("theta_ref", "theta* = {:g} 1/s", rank=30)),
 )

@@ -147,6 +147,24 @@ def never_valid(signal: str, message: str) -> Callable[[Any], list[str]]:
 
 
 @dataclass(frozen=True)
+class TitleSetting:
+    """A setting a plot's title shows: ``result.settings[key]`` (when the run has it) formatted
+    by ``text``, a format string (``"K = {:g}"``) or a function of the result giving one; the
+    title lists them by ``rank``."""
+
+    key: str
+    text: str | Callable[[Any], str]
+    rank: float = 50.0
+
+    def format(self, result) -> str | None:
+        value = result.settings.get(self.key)
+        if value is None:
+            return None
+        text = self.text(result) if callable(self.text) else self.text
+        return text.format(value)
+
+
+@dataclass(frozen=True)
 class PartSpec:
     """A part of a system, declared in its own module as ``PART = PartSpec(...)``.
 
@@ -192,6 +210,8 @@ class PartSpec:
         The plot panels it draws (:class:`pyco.panels.Panel`; a result draws those it has the
         signals of).  A panel of the name of an earlier part's (or of the plant's ``height``)
         adds its lines and reference lines to that panel (:func:`pyco.plots.declared_panels`).
+    title : tuple of TitleSetting
+        The settings it puts into a plot's title (the controller's gain and set point).
     fmu_component : str or None
         The component that ``fmu = "my_part.fmu"`` in its table replaces by a user's FMU
         (the table then has the keys ``fmu``, ``fmu_variables``, ``fmu_parameters``).
@@ -211,6 +231,7 @@ class PartSpec:
     codes: tuple[Codes, ...] = ()
     panels: tuple[Panel, ...] = ()
     fmu_component: str | None = None
+    title: tuple[TitleSetting, ...] = ()
 
     def __post_init__(self):
         if not self.name.isidentifier():
