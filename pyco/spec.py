@@ -69,7 +69,8 @@ class Spec:
         if self.kind == "path":
             return "the path of an existing file"
         if self.kind == "numbers":
-            return "a table of numbers, e.g. {z0 = 10.0}"
+            bound = "" if self.hi is None else f" of magnitude at most {_fmt(self.hi)}"
+            return f"a table of numbers{bound}, e.g. {{z0 = 10.0}}"
         if self.kind == "names":
             return 'a table of names, e.g. {theta = "e"}'
         if self.kind == "resolution":
@@ -106,7 +107,7 @@ class Spec:
                 return None, _got(value)
             out = {}
             for k, v in value.items():
-                number = Spec("float", "")
+                number = Spec("float", "", lo=self.lo, hi=self.hi)  # each number within the key's bounds
                 conv, problem = number.check(v)
                 if problem:
                     return None, f"{k}: {problem}"

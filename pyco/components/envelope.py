@@ -41,7 +41,11 @@ from .base import Component
 from .options import Envelope as _Table
 
 # RUNAWAY (pyco.events): the stop reason of a run that left its envelope, and its event kind
-__all__ = ["RUNAWAY", "Envelope"]
+__all__ = ["CAUSES", "RUNAWAY", "Envelope", "runaway_details"]
+
+#: the causes of a runaway, in the order they are checked; an envelope FMU's output ``cause``
+#: is the position in this tuple plus one (0: inside the envelope)
+CAUSES = ("height", "gain_sign", "gain")
 
 
 class Envelope(Component):
@@ -91,19 +95,10 @@ class Envelope(Component):
         self._limit = 0.0
         self._low_since: float | None = None
 
-    def _stop(self, t, cause, message, z, vz, gain):
-        details = {
-            "cause": cause,
-            "message": message,
-            "height": z,
-            "vz": vz,
-            "gain": gain,
-            "z_start": self._z_start,
-            "height_limit": self._limit,
-        }
-        if cause == "gain":
-            details["gain_low_since"] = self._low_since
-        self.events.append((t, RUNAWAY, details))
+    def _stop(self, t, cause, z, vz, gain):
+        self.events.append(
+            (t, RUNAWAY, runaway_details(self, cause, t, z, vz, gain, self._z_start, self._limit, self._low_since))
+        )
         self.stop_request = RUNAWAY
 
     def step(self, t, u):
@@ -114,27 +109,10 @@ class Envelope(Component):
         if self._z_start is None:
             self._z_start = z
             self._limit = self.height_factor * max(z, 0.0) + self.height_margin
-        state = f"t = {t:.2f} s, v_z = {vz:.3g} m/s" + ("" if gain is None else f", gain {gain:.4g}")
         if z > self._limit:
-            self._stop(
-                t,
-                "height",
-                f"the height z = {z:.4g} m left its envelope {self.height_factor:g} z0 + "
-                f"{self.height_margin:g} m = {self._limit:.4g} m (z0 = {self._z_start:.4g} m; {state})",
-                z,
-                vz,
-                gain,
-            )
+            self._stop(t, "height", z, vz, gain)
         elif gain is not None and self.negative_gain and gain < 0.0:
-            self._stop(
-                t,
-                "gain_sign",
-                f"the gain the loop uses turned negative ({gain:.4g}): the feedback changed sign "
-                f"(z = {z:.4g} m, {state})",
-                z,
-                vz,
-                gain,
-            )
+            self._stop(t, "gain_sign", z, vz, gain)
         elif gain is not None:
             if gain > self.gain_floor:
                 self._low_since = None
@@ -143,13 +121,43 @@ class Envelope(Component):
                     self._low_since = t
                 held = t - self._low_since
                 if held >= self.gain_time - 1e-9 and abs(vz) >= self.drift_speed:
-                    self._stop(
-                        t,
-                        "gain",
-                        f"the gain has been at or below {self.gain_floor:g} for {held:.3g} s while the "
-                        f"vehicle drifts (|v_z| >= {self.drift_speed:g} m/s; z = {z:.4g} m, {state})",
-                        z,
-                        vz,
-                        gain,
-                    )
+                    self._stop(t, "gain", z, vz, gain)
         return ()
+
+
+def runaway_details(envelope, cause, t, z, vz, gain, z_start, limit, low_since=None) -> dict:
+    """The details of the ``runaway`` event of ``cause`` (one of :data:`CAUSES`) at the sample
+    ``t`` (``gain``: None without ``watch_gain``; ``low_since``: the first sample of the low
+    gain, for the cause ``gain``), with its one-line message; ``envelope`` gives the limits
+    (an :class:`Envelope`: the Python part or the one a user's envelope FMU replaces)."""
+    e = envelope
+    state = f"t = {t:.2f} s, v_z = {vz:.3g} m/s" + ("" if gain is None else f", gain {gain:.4g}")
+    if cause == "height":
+        message = (
+            f"the height z = {z:.4g} m left its envelope {e.height_factor:g} z0 + "
+            f"{e.height_margin:g} m = {limit:.4g} m (z0 = {z_start:.4g} m; {state})"
+        )
+    elif cause == "gain_sign":
+        message = (
+            f"the gain the loop uses turned negative ({gain:.4g}): the feedback changed sign (z = {z:.4g} m, {state})"
+        )
+    elif cause == "gain":
+        held = t - low_since if low_since is not None else float("nan")
+        message = (
+            f"the gain has been at or below {e.gain_floor:g} for {held:.3g} s while the "
+            f"vehicle drifts (|v_z| >= {e.drift_speed:g} m/s; z = {z:.4g} m, {state})"
+        )
+    else:  # an envelope FMU without a cause pyco knows
+        message = f"the run left its envelope (cause {cause}; z = {z:.4g} m, {state})"
+    details = {
+        "cause": cause,
+        "message": message,
+        "height": z,
+        "vz": vz,
+        "gain": gain,
+        "z_start": z_start,
+        "height_limit": limit,
+    }
+    if cause == "gain":
+        details["gain_low_since"] = low_since
+    return details

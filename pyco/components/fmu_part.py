@@ -20,6 +20,12 @@ replaced part's initial value, except ``stamp``, which is the sample time (what 
 part stamps).  :func:`check_variables` finds every mismatch before a run and says it in
 one line.  ``parameters`` sets the FMU's own parameters (Real, Integer, Boolean).
 
+Events and stops.  An FMU cannot stop pyco's run nor report pyco's events: a part that does
+(the detector, the supervisor, the envelope) declares an :class:`FmuAdapter` for its FMU
+(``PartSpec.fmu_slots``), which reads the FMU's outputs after each step (the part's own and
+the extra ones it names, e.g. the envelope's ``runaway``) and turns them into the events and
+the stop request the Python part gives at that sample.
+
 An FMU call that fails stops the run with ``stop_reason = "error"`` and the FMU's message.
 
 Lifetime.  Each :meth:`FmuPart.reset` (once before a run) makes a new instance through
@@ -40,7 +46,7 @@ from typing import Any
 from ..errors import PycoError, SimulationError
 from .base import Component
 
-__all__ = ["FmuPartError", "FmuPart", "read_part_fmu", "check_variables"]
+__all__ = ["FmuAdapter", "FmuPartError", "FmuPart", "read_part_fmu", "check_variables"]
 
 
 class FmuPartError(PycoError):
@@ -78,12 +84,13 @@ def _describe(v) -> str:
 
 
 def check_variables(
-    md, part: str, inputs, outputs, variables, optional_inputs=(), optional_outputs=(), label="the FMU"
+    md, part: str, inputs, outputs, variables, optional_inputs=(), optional_outputs=(), label="the FMU", needed=None
 ):
     """The FMU variable of each input and output of ``part`` (``None``: mapped to ``""``).
 
     ``variables`` maps a part input or output to an FMU variable name; ``optional_*`` are
-    the ones that may be mapped to ``""``.  Raises :class:`FmuPartError` (one line) for an
+    the ones that may be mapped to ``""``; ``needed`` says why another one may not (by name;
+    default: it is connected / read by another part).  Raises :class:`FmuPartError` (one line) for an
     unknown key, a missing variable, a variable of another type or causality, or two part
     signals on one FMU variable.
     """
@@ -104,7 +111,9 @@ def check_variables(
         var = variables.get(name, name)
         if var == "":
             if name not in optional:
-                why = "is connected" if causality == "input" else "is read by another part"
+                why = (needed or {}).get(name) or (
+                    "is connected" if causality == "input" else "is read by another part"
+                )
                 raise FmuPartError(f'{name} = "": the {part}\'s {causality} {name} {why}', "fmu_variables")
             found[name] = None
             continue
@@ -152,6 +161,32 @@ def check_parameters(md, parameters) -> list[tuple[int, str, object]]:
     return out
 
 
+class FmuAdapter:
+    """What the FMU of a part that reports events or stops a run gives to pyco's run.
+
+    Declared by the part (``PartSpec.fmu_slots``) and made for the Python part it replaces
+    (``adapter(replaced)``: the table's values, e.g. the detector's ``stop``).  After each step
+    :meth:`after_step` sees the sample time, the inputs, the part's outputs and the
+    :attr:`extra_outputs` (by name; ``None`` for one mapped to ``""``) and appends to
+    ``part.events`` / sets ``part.stop_request`` as the Python part does at that sample.
+    """
+
+    #: FMU outputs read beside the part's outputs (mapped by ``fmu_variables`` as they are)
+    extra_outputs: tuple[str, ...] = ()
+    #: the extra outputs that may be mapped to ``""`` (the FMU does not have them)
+    optional_extras: tuple[str, ...] = ()
+
+    def __init__(self, replaced: Component):
+        #: the Python part replaced (its table's values), typed loosely: each adapter knows its part
+        self.replaced: Any = replaced
+
+    def reset(self) -> None:
+        """Forget the previous run (called with the part's reset)."""
+
+    def after_step(self, part: Component, t: float, u: dict, y: dict, extra: dict) -> None:
+        """Events and stop request of the sample at ``t`` (``u``, ``y``, ``extra``: by name)."""
+
+
 def _close_quietly(session) -> None:
     """Close a session whose part is gone (garbage collection, interpreter exit): nothing to report to."""
     try:
@@ -176,6 +211,8 @@ class FmuPart(Component):
         FMU parameter -> value.
     optional_inputs, optional_outputs : sequence of str
         The part's inputs and outputs that may be mapped to ``""``.
+    adapter : FmuAdapter, optional
+        Turns the FMU's outputs into the replaced part's events and stop requests.
     """
 
     def __init__(
@@ -187,8 +224,10 @@ class FmuPart(Component):
         parameters=None,
         optional_inputs=(),
         optional_outputs=(),
+        adapter: FmuAdapter | None = None,
     ):
         super().__init__(replaced.name, replaced.period, replaced.offset)
+        self.adapter = adapter
         self.path = Path(fmu)
         self.inputs = tuple(replaced.inputs)
         self.outputs = tuple(replaced.outputs)
@@ -198,21 +237,24 @@ class FmuPart(Component):
         self.replaced = type(replaced).__name__
         self._held = list(replaced.initial_outputs())
         self.md = read_part_fmu(self.path)
+        self.extras = tuple(adapter.extra_outputs) if adapter is not None else ()
         names = check_variables(
             self.md,
             self.name,
             self.inputs,
-            self.outputs,
+            self.outputs + self.extras,
             dict(variables or {}),
             optional_inputs,
-            optional_outputs,
+            tuple(optional_outputs) + (tuple(adapter.optional_extras) if adapter is not None else ()),
             label=self.path.name,
+            needed=dict.fromkeys(self.extras, f"gives the {self.name}'s events and stop to pyco's run"),
         )
         self._params = check_parameters(self.md, dict(parameters or {}))
         vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self._in = [(k, vr[names[i]]) for k, i in enumerate(self.inputs) if names[i] is not None]
         self._out = [(k, vr[names[o]]) for k, o in enumerate(self.outputs) if names[o] is not None]
         self._stamp = [k for k, o in enumerate(self.outputs) if names[o] is None and o == "stamp"]
+        self._extra = [(e, vr[names[e]]) for e in self.extras if names[e] is not None]
         self._slave: Any = None
         self._session: Any = None
         self._finalizer: weakref.finalize | None = None
@@ -238,7 +280,9 @@ class FmuPart(Component):
         self._read_initial(session.fmu)
         self._vin = [r for _, r in self._in]
         self._kin = [k for k, _ in self._in]
-        self._vout = [r for _, r in self._out]
+        self._vout = [r for _, r in self._out] + [r for _, r in self._extra]
+        if self.adapter is not None:
+            self.adapter.reset()
 
     def close(self) -> None:
         """Close the FMU instance, if any (terminate, free, remove its folder); failures raise
@@ -334,7 +378,8 @@ class FmuPart(Component):
         except FMICallException as exc:
             raise self._error(f"its step at t = {t:.6g} s", exc, t) from None
         out = list(self._held)
-        for (k, _), v in zip(self._out, y, strict=True):
+        n = len(self._out)
+        for (k, _), v in zip(self._out, y[:n], strict=True):
             if not math.isfinite(v):
                 raise SimulationError(
                     f"{self.name}: the FMU {self.path.name} output {self.outputs[k]} is not finite ({v})",
@@ -344,7 +389,18 @@ class FmuPart(Component):
             out[k] = v
         for k in self._stamp:
             out[k] = t
+        if self.adapter is not None:
+            self._adapt(t, u, out, y[n:])
         return out
+
+    def _adapt(self, t, u, out, extra_values) -> None:
+        """The adapter's events and stop request of the sample at ``t``."""
+        extra: dict[str, float | None] = dict.fromkeys(self.extras)
+        extra.update({e: v for (e, _), v in zip(self._extra, extra_values, strict=True)})
+        assert self.adapter is not None
+        self.adapter.after_step(
+            self, t, dict(zip(self.inputs, u, strict=True)), dict(zip(self.outputs, out, strict=True)), extra
+        )
 
     def __repr__(self) -> str:
         return f"FmuPart(name={self.name!r}, fmu={str(self.path)!r}, period={self.period!r})"

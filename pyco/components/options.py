@@ -15,25 +15,34 @@ from dataclasses import dataclass
 from ..spec import MAX_END_TIME, REQUIRED, Table, key
 
 
-def _fmu_keys():
-    """The three keys of a table whose part can be a user's FMU (pyco/components/fmu_part.py)."""
+def _fmu_keys(prefix: str = "", what: str = "the part"):
+    """The three keys of a table whose part can be a user's FMU (pyco/components/fmu_part.py):
+    ``<prefix>fmu``, ``<prefix>fmu_variables``, ``<prefix>fmu_parameters``; ``what`` is the
+    component they replace (a table of several components names it)."""
     return (
         key(
             None,
             "path",
-            "take the part from this FMI 2.0 Co-Simulation FMU (path relative to the scenario file): pyco "
-            "steps it at the part's period, offset and input delays, its variables named as the part's "
-            "inputs and outputs unless fmu_variables maps them; the table's other keys still give the "
-            "values of the part's unconnected inputs",
+            f"take {what} from this FMI 2.0 Co-Simulation FMU (path relative to the scenario file): pyco "
+            f"steps it at {what}'s period, offset and input delays, its variables named as {what}'s "
+            f"inputs and outputs unless {prefix}fmu_variables maps them; the table's other keys still give the "
+            "values of its unconnected inputs and of the events and stops pyco reads from its outputs "
+            "(docs/parts.md)",
         ),
         key(
             {},
             "names",
-            'with fmu: the FMU variable of a part input or output, e.g. {theta = "e"} (default: the same '
+            f'with {prefix}fmu: the FMU variable of an input or output, e.g. {{theta = "e"}} (default: the same '
             'name); "" for a variable the FMU does not have: an unconnected input, an output no part reads, or '
             "stamp (pyco then stamps the sample time)",
         ),
-        key({}, "numbers", "with fmu: values of the FMU's own parameters, e.g. {K = 4.0} (Boolean: 0 or 1)"),
+        key(
+            {},
+            "numbers",
+            f"with {prefix}fmu: values of the FMU's own parameters, e.g. {{K = 4.0}} (Boolean: 0 or 1; the FMU "
+            "checks its own bounds; a seed or an integer up to 2^53 is exact)",
+            hi=2.0**53,
+        ),
     )
 
 
@@ -82,6 +91,20 @@ class Observer(Table):
         lo=0.0,
         hi=100.0,
     )
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys(what='the ideal observer (kind = "ideal")')
+    filter_fmu: str | None
+    filter_fmu_variables: dict
+    filter_fmu_parameters: dict
+    filter_fmu, filter_fmu_variables, filter_fmu_parameters = _fmu_keys(
+        "filter_", "the low-pass filter (filter_tau > 0)"
+    )
+    jump_fmu: str | None
+    jump_fmu_variables: dict
+    jump_fmu_parameters: dict
+    jump_fmu, jump_fmu_variables, jump_fmu_parameters = _fmu_keys("jump_", "the jump rejection (jump_max set)")
 
     def problems(self):
         if self.jump_max is not None and self.jump_step >= self.jump_max:
@@ -146,6 +169,10 @@ class Horizontal(Table):
     gain: float = key(REQUIRED, "float", "proportional gain K_x", "m/s", lo=0.0, lo_open=True, hi=_GAIN_MAX)
     integral_gain: float = key(0.0, "float", "I of the PI controller", "m", lo=0.0, hi=_GAIN_MAX)
     theta_ref: float = key(0.0, "float", "set point of theta_x", "1/s", lo=-100.0, hi=100.0)
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
 
 @dataclass(kw_only=True)
@@ -185,6 +212,10 @@ class Detector(Table):
     cov_threshold: float = key(0.01, "float", "covariance threshold", "N/s", lo=-1e4, hi=1e4)
     theta_threshold: float = key(0.01, "float", "theta threshold", "1/s", lo=-100.0, hi=100.0)
     stop: bool = key(True, "bool", "stop the run at the detection")
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
 
 @dataclass(kw_only=True)
@@ -300,6 +331,10 @@ class Supervisor(Table):
     theta_tolerance: float = key(
         1e6, "float", "converged only if the mean measured theta over the hold time is within this of 0", "1/s", lo=0.0
     )
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
 
 @dataclass(kw_only=True)
@@ -326,6 +361,18 @@ class Estimators(Table):
         hi=1e3,
     )
     gain_b: float | None = key(None, "float", "gain-based height z = a K + b typed in by hand: b", "m", lo=-1e4, hi=1e4)
+    thrust_fmu: str | None
+    thrust_fmu_variables: dict
+    thrust_fmu_parameters: dict
+    thrust_fmu, thrust_fmu_variables, thrust_fmu_parameters = _fmu_keys(
+        "thrust_", "the thrust-based estimator (thrust = true)"
+    )
+    gain_fmu: str | None
+    gain_fmu_variables: dict
+    gain_fmu_parameters: dict
+    gain_fmu, gain_fmu_variables, gain_fmu_parameters = _fmu_keys(
+        "gain_", "the gain-based estimator (a calibration or gain_a, gain_b)"
+    )
 
     def problems(self):
         by_hand = [k for k in ("gain_a", "gain_b") if getattr(self, k) is not None]
@@ -390,3 +437,7 @@ class Envelope(Table):
         "with [adaptive])",
     )
     drift_speed: float = key(0.5, "float", "see gain_floor", "m/s", lo=0.0, hi=1e4)
+    fmu: str | None
+    fmu_variables: dict
+    fmu_parameters: dict
+    fmu, fmu_variables, fmu_parameters = _fmu_keys()

@@ -30,7 +30,7 @@ from importlib import metadata
 
 from ..errors import PycoError, printable
 from .board import Board, Link, stream_seed
-from .declare import FIELD_KINDS, PartSpec, Summary, SummaryField
+from .declare import FIELD_KINDS, FmuSlot, PartSpec, Summary, SummaryField
 
 #: the entry-point group of the parts of other distributions
 ENTRY_POINTS = "pyco.parts"
@@ -46,6 +46,7 @@ __all__ = [
     "ENV",
     "FIELD_KINDS",
     "Board",
+    "FmuSlot",
     "Link",
     "PartSpec",
     "Summary",

@@ -68,6 +68,29 @@ class Summary:
 
 
 @dataclass(frozen=True)
+class FmuSlot:
+    """A component of a part that a user's FMU can replace (``PartSpec.fmu_slots``).
+
+    ``prefix``: the table's keys are ``<prefix>fmu``, ``<prefix>fmu_variables``,
+    ``<prefix>fmu_parameters`` (a table of several components: ``[estimators] thrust_fmu``).
+    ``adapter``: ``adapter(replaced)`` gives the
+    :class:`~pyco.components.fmu_part.FmuAdapter` that turns the FMU's outputs into the events
+    and stop requests of the Python part (a part that reports none needs none).  ``check``:
+    ``check(board)`` raises a one-line :class:`~pyco.errors.ScenarioError` for a scenario whose
+    component cannot be replaced (e.g. the camera observer).
+    """
+
+    component: str
+    prefix: str = ""
+    adapter: Callable[[Any], Any] | None = None
+    check: Callable[[Any], None] | None = None
+
+    def key(self, name: str = "fmu") -> str:
+        """The table key ``name`` of this slot (``fmu``, ``fmu_variables``, ``fmu_parameters``)."""
+        return f"{self.prefix}{name}"
+
+
+@dataclass(frozen=True)
 class PartSpec:
     """A part of a system, declared in its own module as ``PART = PartSpec(...)``.
 
@@ -106,6 +129,9 @@ class PartSpec:
     fmu_component : str or None
         The component that ``fmu = "my_part.fmu"`` in its table replaces by a user's FMU
         (the table then has the keys ``fmu``, ``fmu_variables``, ``fmu_parameters``).
+    fmu_slots : tuple of FmuSlot
+        The components a user's FMU can replace, with the adapter of their events and stops
+        (:class:`FmuSlot`; ``fmu_component`` is the slot of one component without adapter).
     """
 
     name: str
@@ -119,6 +145,7 @@ class PartSpec:
     summary: tuple[Summary, ...] = ()
     panels: tuple[Panel, ...] = ()
     fmu_component: str | None = None
+    fmu_slots: tuple[FmuSlot, ...] = ()
 
     def __post_init__(self):
         if not self.name.isidentifier():
@@ -128,6 +155,11 @@ class PartSpec:
         for kind in self.events:
             if not isinstance(kind, Event):
                 raise ValueError(f"part {self.name}: event {kind!r} is not a pyco.events.Event")
+
+    @property
+    def all_fmu_slots(self) -> tuple[FmuSlot, ...]:
+        """Every component of the part a user's FMU can replace (``fmu_component`` first)."""
+        return ((FmuSlot(self.fmu_component),) if self.fmu_component else ()) + self.fmu_slots
 
     @property
     def fields(self) -> tuple[SummaryField, ...]:

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from ..components.detector import OscillationDetector
+from ..components.fmu_part import FmuAdapter
 from ..components.options import Detector
 from ..events import DETECTION
 from ..panels import HLine, Panel
 from .board import Board
-from .declare import PartSpec, Summary, SummaryField
+from .declare import FmuSlot, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -50,6 +51,23 @@ def _lines(s: dict) -> list[str]:
     ]
 
 
+class DetectorFmu(FmuAdapter):
+    """A user's detector FMU: its output ``detected`` rising above 0.5 is the detection event
+    (height, gain, cov, theta: the inputs at that sample) and, with ``stop``, the stop ``detector``."""
+
+    def reset(self) -> None:
+        self.detected = False
+
+    def after_step(self, part, t, u, y, extra) -> None:
+        if not self.detected and y["detected"] > 0.5:
+            self.detected = True
+            part.events.append(
+                (t, DETECTION, {"height": u["z"], "gain": u["gain"], "cov": u["cov"], "theta": u["theta"]})
+            )
+            if self.replaced.stop:
+                part.stop_request = "detector"
+
+
 #: added to the covariance's panel: the detector's threshold
 PANELS = (
     Panel(
@@ -87,4 +105,5 @@ PART = PartSpec(
         ),
     ),
     panels=PANELS,
+    fmu_slots=(FmuSlot("detector", adapter=DetectorFmu),),
 )

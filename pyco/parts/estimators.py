@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..events import CONVERGED, PHASE
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec
+from .declare import FmuSlot, PartSpec
 
 
 def wire(b: Board) -> None:
@@ -135,4 +135,5 @@ PART = PartSpec(
     order=80,
     wire=wire,
     panels=PANELS,
+    fmu_slots=(FmuSlot("thrust_estimator", prefix="thrust_"), FmuSlot("gain_estimator", prefix="gain_")),
 )

@@ -6,7 +6,7 @@ from ..components.controller import DivergenceController
 from ..components.options import Horizontal
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec
+from .declare import FmuSlot, PartSpec
 
 
 def wire(b: Board) -> None:
@@ -62,4 +62,5 @@ PART = PartSpec(
     order=30,
     wire=wire,
     panels=PANELS,
+    fmu_slots=(FmuSlot("horizontal"),),
 )

@@ -9,7 +9,7 @@ from ..components.sources import Clock, Constant
 from ..errors import ScenarioError
 from ..panels import Line, Panel
 from .board import NOISE_STREAM, PIXEL_STREAM, TEXTURE_STREAM, Board, stream_seed
-from .declare import PartSpec
+from .declare import FmuSlot, PartSpec
 
 
 def wire(b: Board) -> None:
@@ -87,6 +87,15 @@ def _wire_measurement(b: Board) -> None:
     b.provide("measurement_x", "observer.theta_x")
 
 
+def _ideal_only(b: Board) -> None:
+    """``[observer] fmu`` replaces the ideal observer (the camera's images and flow are no FMU)."""
+    if b.scn.observer.kind != "ideal":
+        raise ScenarioError(
+            f'{b.where("observer", "fmu")}: replaces the ideal observer, expected kind = "ideal" '
+            f'(got "{b.scn.observer.kind}"; the camera observer is pyco\'s own)'
+        )
+
+
 #: the camera's tracked corners
 PANELS = (Panel("tracked", "tracked corners", (Line("tracked", "tracked", {"lw": 1.0}),), order=90, unit_of=""),)
 
@@ -98,4 +107,9 @@ PART = PartSpec(
     wire=wire,
     required=True,
     panels=PANELS,
+    fmu_slots=(
+        FmuSlot("observer", check=_ideal_only),
+        FmuSlot("jump", prefix="jump_"),
+        FmuSlot("filter", prefix="filter_"),
+    ),
 )

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from ..components.fmu_part import FmuAdapter
 from ..components.options import Supervisor as SupervisorTable
-from ..components.supervisor import Supervisor
+from ..components.supervisor import FINAL, PHASE_NAMES, Supervisor
 from ..events import CONVERGED, PHASE
 from .board import Board
-from .declare import PartSpec, Summary, SummaryField
+from .declare import FmuSlot, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -54,6 +55,35 @@ def wire(b: Board) -> None:
             "landing_method": su.landing_method,
         }
     )
+
+
+class SupervisorFmu(FmuAdapter):
+    """A user's supervisor FMU: a change of its output ``phase`` is the event ``phase`` (height
+    and gain: the inputs z and gain at that sample), the final landing (2) the stop
+    ``final_landing``; its extra output ``converged`` rising above 0.5 is the event
+    ``converged`` and the stop ``converged`` (needed only without a landing: ``landing = false``)."""
+
+    extra_outputs = ("converged",)
+
+    def __init__(self, replaced):
+        super().__init__(replaced)
+        self.optional_extras = ("converged",) if replaced.landing else ()
+
+    def reset(self) -> None:
+        self.phase, self.converged = 0, False
+
+    def after_step(self, part, t, u, y, extra) -> None:
+        phase = int(round(y["phase"]))
+        if phase != self.phase:
+            self.phase = phase
+            name = PHASE_NAMES.get(phase, f"{phase}")
+            part.events.append((t, PHASE, {"phase": name, "height": u["z"], "gain": u["gain"]}))
+            if phase == FINAL:
+                part.stop_request = "final_landing"
+        if not self.converged and (extra["converged"] or 0.0) > 0.5:
+            self.converged = True
+            part.events.append((t, CONVERGED, {"height": u["z"], "gain": u["gain"], "cov": u["cov"]}))
+            part.stop_request = "converged"
 
 
 def _phases_and_convergence(result, s: dict) -> dict:
@@ -129,4 +159,5 @@ PART = PartSpec(
             rank=70,
         ),
     ),
+    fmu_slots=(FmuSlot("supervisor", adapter=SupervisorFmu),),
 )
