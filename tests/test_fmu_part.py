@@ -12,7 +12,15 @@ with (``pyco.export.parts.part_values``, read from the Python part the scenario 
   output mapped to ``""`` (``stamp``: the sample time; ``error``: the part's initial value);
 - an FMU that fails in its step ends the run as `error` with its message;
 - a missing, mistyped or doubly mapped variable, an unknown mapping key or parameter, a file
-  that is no FMI 2 Co-Simulation FMU: one line naming the file, key and variable, exit 2.
+  that is no FMI 2 Co-Simulation FMU: one line naming the file, key and variable, exit 2;
+- every other part a scenario can take from an FMU (the detector, the supervisor, the envelope,
+  the estimators, the horizontal loop, the ideal observer, the jump rejection and the low-pass
+  filter): the run equals the Python part's, its summary.json (events, stop reason, detection,
+  phases, convergence, runaway message) too -- the events and stops of the detector, supervisor
+  and envelope come from their FMUs' outputs through the part's adapter;
+- ``pyco export`` embeds a user's self-timed FMU (a pyco part FMU, its outputs renamed and
+  mapped), and libcosim runs the archive as the export without ``fmu =``; an FMU that an SSP
+  importer would not step as pyco does is refused in one line.
 """
 
 from __future__ import annotations
@@ -28,39 +36,49 @@ from conftest import run_pyco
 from pyco import scenario
 from pyco.components.fmu_part import FmuPart
 from pyco.errors import ScenarioError
-from pyco.export.parts import part_fmu_path, part_values
+from pyco.export.parts import part_for, part_fmu_path, part_values
 from pyco.paths import fmu_path, scenario_path
 
-#: the tables under test, the part they replace and its FMU
+#: the tables (or ``table.prefix`` of a table of several parts) under test, and the part they replace
 PART_OF = {
-    "controller": ("controller", None),
-    "covariance": ("cov", "CovarianceMonitor"),
-    "adaptive": ("adaptive", "AdaptiveGain"),
+    "controller": "controller",
+    "covariance": "cov",
+    "adaptive": "adaptive",
+    "detector": "detector",
+    "supervisor": "supervisor",
+    "envelope": "envelope",
+    "horizontal": "horizontal",
+    "observer": "observer",
+    "observer.filter_": "filter",
+    "observer.jump_": "jump",
+    "estimators.thrust_": "thrust_estimator",
+    "estimators.gain_": "gain_estimator",
 }
 
 
 def _overrides(name, tables, *extra, fmus=None):
-    """``--set`` overrides that take each table's part from its part FMU, with the values the
-    Python part of the scenario runs with."""
+    """``--set`` overrides that take each table's part from its part FMU (the shipped one of the
+    Python part's class), with the values the Python part of the scenario runs with."""
     scn = scenario.load(scenario_path(name), list(extra))
     parts = {c.name: c for c in scenario.build(scn).components}
     out = list(extra)
     for table in tables:
-        comp = parts[PART_OF[table][0]]
-        fmu = (fmus or {}).get(table) or part_fmu_path(PART_OF[table][1] or type(comp).__name__)
-        out.append(f'{table}.fmu="{fmu}"')
-        for key, value in part_values(comp).items():
-            if not key.endswith("_delay") and key not in comp.inputs:
-                out.append(f"{table}.fmu_parameters.{key}={float(value)!r}")
+        comp = parts[PART_OF[table]]
+        fmu = (fmus or {}).get(table) or part_fmu_path(part_for(comp).model)
+        key = table if "." in table else f"{table}."
+        out.append(f'{key}fmu="{fmu}"')
+        for param, value in part_values(comp).items():
+            if not param.endswith("_delay") and param not in comp.inputs:
+                out.append(f"{key}fmu_parameters.{param}={float(value)!r}")
     return out
 
 
-def _assert_same_run(a, b):
+def _assert_same_run(a, b, tol=1e-12):
     assert a.stop_reason == b.stop_reason
     np.testing.assert_array_equal(a.time, b.time)
     assert set(a.signals) == set(b.signals)
     for name in a.signals:
-        np.testing.assert_allclose(b.signals[name], a.signals[name], rtol=1e-12, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(b.signals[name], a.signals[name], rtol=tol, atol=tol, err_msg=name)
 
 
 @pytest.mark.parametrize(
@@ -76,7 +94,7 @@ def test_the_run_with_the_part_fmu_equals_the_run_with_the_python_part(name, tab
     ov = _overrides(name, tables, *extra)
     system = scenario.build(scenario.load(scenario_path(name), ov))
     replaced = {c.name for c in system.components if isinstance(c, FmuPart)}
-    assert replaced == {PART_OF[t][0] for t in tables}
+    assert replaced == {PART_OF[t] for t in tables}
     fmu = scenario.run(scenario.load(scenario_path(name), ov))
     _assert_same_run(python, fmu)
     assert len(fmu.time) > 500  # samples compared
@@ -273,3 +291,187 @@ def test_the_master_closes_the_part_fmu_after_the_run_and_reports_a_failing_clos
     assert failed.stop_reason == "error"
     assert "terminate refused" in failed.error["message"] and "\n" not in failed.error["message"]
     assert not os.path.exists(folders[1])
+
+
+# ------------------------------------------------------------- every part a user's FMU can replace
+def _assert_close(a, b, where="summary", tol=1e-12):
+    """Two JSON-like values equal, their floats to ``tol`` (relative beyond 1)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), (where, set(a) ^ set(b))
+        for k in a:
+            _assert_close(a[k], b[k], f"{where}.{k}", tol)
+    elif isinstance(a, (list, tuple)):
+        assert isinstance(b, (list, tuple)) and len(a) == len(b), where
+        for k, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_close(x, y, f"{where}[{k}]", tol)
+    elif isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= tol * max(1.0, abs(a)) or (np.isnan(a) and np.isnan(b)), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
+def _summary(result):
+    s = result.summary()
+    s.pop("metadata")  # the overrides that name the FMUs
+    return s
+
+
+#: the landing's ramp of theta_ref reads the sample time, which the FMU computes as offset + k period
+#: and the master as ticks / N: theta_ref differs by a few 1e-17 1/s during the ramp, which the loop
+#: carries to 1.6e-12 (relative) by the final landing; without the ramp the runs are identical
+RAMP = 1e-11
+
+
+@pytest.mark.parametrize(
+    "name, tables, extra, stop, kinds, tol",
+    [
+        ("fixed_gain_landing", ["detector"], [], "detector", ["detection"], 1e-12),
+        (
+            "edge_landing",
+            ["supervisor"],
+            ["run.end_time=140", "supervisor.ramp_time=0"],
+            "final_landing",
+            ["phase", "phase"],
+            0.0,
+        ),
+        ("edge_landing", ["supervisor"], ["run.end_time=140"], "final_landing", ["phase", "phase"], RAMP),
+        ("hover_adaptive", ["supervisor", "estimators.gain_"], [], "converged", ["converged"], 1e-12),
+        ("fixed_gain_landing", ["estimators.thrust_"], ["estimators.thrust=true"], "detector", ["detection"], 1e-12),
+        # the paper's hover from 45 m: the adaptive gain turns negative (cause gain_sign)
+        (
+            "paper/hover_adaptive",
+            ["envelope"],
+            ["plant.parameters.z0=45.0", "plant.parameters.wind_mean=0.0"],
+            "runaway",
+            ["runaway"],
+            1e-12,
+        ),
+        # a gain floor above the gain: cause gain after gain_time (the first low sample: 0 s)
+        (
+            "hover_adaptive",
+            ["envelope"],
+            ["envelope.gain_floor=1000", "envelope.gain_time=0.5", "envelope.drift_speed=0.0"],
+            "runaway",
+            ["runaway"],
+            1e-12,
+        ),
+        # a climb from the start height with no margin: cause height
+        (
+            "fixed_gain_landing",
+            ["envelope"],
+            ["envelope.height_factor=1.0", "envelope.height_margin=0.0", "plant.parameters.vz0=2.0"],
+            "runaway",
+            ["runaway"],
+            1e-12,
+        ),
+        ("hover_adaptive", ["observer"], ["run.end_time=30"], "end_time", [], 1e-12),  # the seeded noise
+        ("paper/horizontal_hover", ["horizontal"], ["run.end_time=30"], "converged", ["converged"], 1e-12),
+        (
+            "fixed_gain_landing",
+            ["observer.jump_", "observer.filter_"],
+            ["observer.filter_tau=0.05", "observer.jump_max=0.5", "observer.noise_std=0.05"],
+            "detector",
+            ["detection"],
+            1e-12,
+        ),
+    ],
+)
+def test_every_part_from_its_fmu_gives_the_python_parts_run_and_summary(name, tables, extra, stop, kinds, tol):
+    python = scenario.run(scenario.load(scenario_path(name), extra))
+    assert python.stop_reason == stop and [e[2] for e in python.events] == kinds  # the case is what it says
+    ov = _overrides(name, tables, *extra)
+    system = scenario.build(scenario.load(scenario_path(name), ov))
+    assert {c.name for c in system.components if isinstance(c, FmuPart)} == {PART_OF[t] for t in tables}
+    fmu = scenario.run(scenario.load(scenario_path(name), ov))
+    _assert_same_run(python, fmu, tol)
+    _assert_close(python.events, fmu.events, "events", tol)
+    _assert_close(_summary(python), _summary(fmu), tol=tol)
+
+
+def test_the_envelope_fmu_without_its_cause_outputs_is_still_a_runaway_pyco_describes():
+    """``cause``, ``z_start``, ``height_limit`` mapped to "": the stop at the same sample, the start
+    height and limit as pyco computes them (the Python envelope's), the cause ``unknown``."""
+    extra = ["envelope.height_factor=1.0", "envelope.height_margin=0.0", "plant.parameters.vz0=2.0"]
+    python = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), extra)).summary()["runaway"]
+    ov = _overrides("fixed_gain_landing", ["envelope"], *extra)
+    ov.append('envelope.fmu_variables={cause = "", z_start = "", height_limit = ""}')
+    run = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), ov))
+    got = run.summary()["runaway"]
+    assert run.stop_reason == "runaway" and got["time"] == python["time"]
+    assert got["cause"] == "unknown" and python["cause"] == "height"
+    assert (got["z_start"], got["height_limit"]) == (python["z_start"], python["height_limit"])
+    assert got["message"].startswith("the run left its envelope (cause unknown; z = ")
+
+
+@pytest.mark.parametrize(
+    "name, extra, message",
+    [
+        (
+            "hover_adaptive",
+            ['supervisor.fmu_variables={converged = ""}'],
+            r'\[supervisor\] fmu_variables: converged = "": the supervisor\'s output converged gives the '
+            r"supervisor's events and stop to pyco's run",
+        ),
+        (
+            "fixed_gain_landing",
+            ['envelope.fmu_variables={runaway = ""}'],
+            r'\[envelope\] fmu_variables: runaway = "": the envelope\'s output runaway gives the envelope\'s',
+        ),
+        (
+            "fixed_gain_landing",
+            ['detector.fmu_variables={detected = "detection_gain", detection_gain = ""}'],
+            r"\[detector\] fmu_variables: 'detection_gain' is not an input or output of the detector",
+        ),
+        (
+            "hover_adaptive",
+            ["estimators.gain_fmu_parameters.K=1.0"],
+            r"\[estimators\] gain_fmu_parameters: K: the FMU has no variable",
+        ),
+    ],
+)
+def test_the_new_parts_refuse_a_variable_that_does_not_fit_in_one_line(name, extra, message):
+    table = extra[0].split(".")[0]
+    tables = ["estimators.gain_"] if table == "estimators" else [table]
+    with pytest.raises(ScenarioError) as err:
+        scenario.build(scenario.load(scenario_path(name), _overrides(name, tables) + extra))
+    assert len(str(err.value).splitlines()) == 1
+    assert re.search(message, str(err.value)), str(err.value)
+
+
+def test_a_supervisor_fmu_without_converged_is_fine_for_a_landing():
+    """``converged`` is needed only to stop a hover without landing: edge_landing runs without it
+    (without the ramp, whose sample time differs by rounding: see RAMP)."""
+    extra = ["run.end_time=30", "supervisor.ramp_time=0"]
+    ov = _overrides("edge_landing", ["supervisor"], *extra) + ['supervisor.fmu_variables={converged = ""}']
+    python = scenario.run(scenario.load(scenario_path("edge_landing"), extra))
+    _assert_same_run(python, scenario.run(scenario.load(scenario_path("edge_landing"), ov)))
+
+
+def test_a_part_the_scenario_does_not_wire_or_cannot_replace_is_one_line(tmp_path):
+    fmu = part_fmu_path("ThrustHeightEstimator")
+    cases = [
+        (
+            "hover_adaptive",
+            [f'estimators.thrust_fmu="{fmu}"'],
+            r"\[estimators\] thrust_fmu: replaces the thrust_estimator, which this scenario does not wire",
+        ),
+        (
+            "camera_fixed_gain_landing",
+            [f'observer.fmu="{part_fmu_path("IdealObserver")}"'],
+            r'\[observer\] fmu: replaces the ideal observer, expected kind = "ideal" \(got "camera"',
+        ),
+        (
+            "fixed_gain_landing",
+            ['observer.filter_fmu_variables={x = "u"}'],
+            r"\[observer\] filter_fmu_variables: needs \[observer\] filter_fmu",
+        ),
+    ]
+    for name, ov, message in cases:
+        with pytest.raises(ScenarioError, match=message) as err:
+            scenario.build(scenario.load(scenario_path(name), ov))
+        assert len(str(err.value).splitlines()) == 1
+    out = tmp_path / "run"
+    proc = run_pyco("run", "hover_adaptive", "--out", out, "--set", cases[0][1][0])
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert re.fullmatch(r"pyco: error: .*" + cases[0][2], proc.stderr.strip()), proc.stderr
+    assert not Path(out).exists()

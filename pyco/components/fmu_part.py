@@ -249,7 +249,11 @@ class FmuPart(Component):
             label=self.path.name,
             needed=dict.fromkeys(self.extras, f"gives the {self.name}'s events and stop to pyco's run"),
         )
-        self._params = check_parameters(self.md, dict(parameters or {}))
+        #: the FMU variable of each input, output and extra output (None: mapped to "")
+        self.variables: dict[str, str | None] = names
+        #: the FMU parameters set (name -> value), as the scenario gave them
+        self.parameters = dict(parameters or {})
+        self._params = check_parameters(self.md, self.parameters)
         vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self._in = [(k, vr[names[i]]) for k, i in enumerate(self.inputs) if names[i] is not None]
         self._out = [(k, vr[names[o]]) for k, o in enumerate(self.outputs) if names[o] is not None]

@@ -15,19 +15,19 @@ from dataclasses import dataclass
 from ..spec import MAX_END_TIME, REQUIRED, Table, key
 
 
-def _fmu_keys(prefix: str = "", what: str = "the part"):
+def _fmu_keys(prefix: str = "", what: str = "the part", when: str = ""):
     """The three keys of a table whose part can be a user's FMU (pyco/components/fmu_part.py):
     ``<prefix>fmu``, ``<prefix>fmu_variables``, ``<prefix>fmu_parameters``; ``what`` is the
-    component they replace (a table of several components names it)."""
+    component they replace (a table of several components names it), ``when`` when the table has it."""
     return (
         key(
             None,
             "path",
-            f"take {what} from this FMI 2.0 Co-Simulation FMU (path relative to the scenario file): pyco "
-            f"steps it at {what}'s period, offset and input delays, its variables named as {what}'s "
-            f"inputs and outputs unless {prefix}fmu_variables maps them; the table's other keys still give the "
-            "values of its unconnected inputs and of the events and stops pyco reads from its outputs "
-            "(docs/parts.md)",
+            f"take {what}{f' ({when})' if when else ''} from this FMI 2.0 Co-Simulation FMU (path relative "
+            "to the scenario file): pyco steps it at the part's period, offset and input delays, its variables "
+            f"named as the part's inputs and outputs unless {prefix}fmu_variables maps them; the table's other "
+            "keys still give the values of its unconnected inputs and of the events and stops pyco reads from "
+            "its outputs (docs/parts.md)",
         ),
         key(
             {},
@@ -94,17 +94,17 @@ class Observer(Table):
     fmu: str | None
     fmu_variables: dict
     fmu_parameters: dict
-    fmu, fmu_variables, fmu_parameters = _fmu_keys(what='the ideal observer (kind = "ideal")')
+    fmu, fmu_variables, fmu_parameters = _fmu_keys(what="the ideal observer", when='kind = "ideal"')
     filter_fmu: str | None
     filter_fmu_variables: dict
     filter_fmu_parameters: dict
     filter_fmu, filter_fmu_variables, filter_fmu_parameters = _fmu_keys(
-        "filter_", "the low-pass filter (filter_tau > 0)"
+        "filter_", "the low-pass filter", "filter_tau > 0"
     )
     jump_fmu: str | None
     jump_fmu_variables: dict
     jump_fmu_parameters: dict
-    jump_fmu, jump_fmu_variables, jump_fmu_parameters = _fmu_keys("jump_", "the jump rejection (jump_max set)")
+    jump_fmu, jump_fmu_variables, jump_fmu_parameters = _fmu_keys("jump_", "the jump rejection", "jump_max set")
 
     def problems(self):
         if self.jump_max is not None and self.jump_step >= self.jump_max:
@@ -365,13 +365,13 @@ class Estimators(Table):
     thrust_fmu_variables: dict
     thrust_fmu_parameters: dict
     thrust_fmu, thrust_fmu_variables, thrust_fmu_parameters = _fmu_keys(
-        "thrust_", "the thrust-based estimator (thrust = true)"
+        "thrust_", "the thrust-based estimator", "thrust = true"
     )
     gain_fmu: str | None
     gain_fmu_variables: dict
     gain_fmu_parameters: dict
     gain_fmu, gain_fmu_variables, gain_fmu_parameters = _fmu_keys(
-        "gain_", "the gain-based estimator (a calibration or gain_a, gain_b)"
+        "gain_", "the gain-based estimator", "a calibration, or gain_a and gain_b"
     )
 
     def problems(self):

@@ -44,7 +44,16 @@ from pathlib import Path
 
 from ..errors import PycoError
 
-__all__ = ["NS", "TIMINGS", "ExportError", "ExportedSSP", "system_description", "export_ssp", "fmpy_parameters"]
+__all__ = [
+    "NS",
+    "TIMINGS",
+    "ExportError",
+    "ExportedSSP",
+    "system_description",
+    "export_ssp",
+    "fmpy_parameters",
+    "self_timed",
+]
 
 #: the namespaces of SSP 1.0 and of the OSP annotation libcosim reads
 NS = {
@@ -113,10 +122,85 @@ def _scenario_name(scn) -> str:
 TIMINGS = ("pyco", "jacobi")
 
 
+@dataclass
+class _Embedded:
+    """One component of the SSD: its FMU, connectors and parameter values.
+
+    ``inputs`` / ``outputs``: pyco's name of each input / output -> the FMU's connector (None:
+    the FMU does not have it); ``delays``: input -> the FMU parameter that delays it;
+    ``kinds``: FMU parameter (or input given a value) -> ``Real``, ``Integer``, ``Boolean``.
+    """
+
+    path: Path
+    inputs: dict
+    outputs: dict
+    delays: dict
+    kinds: dict
+    values: dict
+
+
+def _pyco_part(comp, where: str) -> _Embedded:
+    """A pyco part as the part FMU of ``fmus/parts``."""
+    from .parts import part_fmu_path, part_for, part_values
+
+    try:
+        part = part_for(comp)
+    except KeyError:
+        raise ExportError(f"{where}: {comp.name}: {type(comp).__name__} has no part FMU") from None
+    path = part_fmu_path(part.model)
+    if not path.is_file():
+        raise ExportError(f"{where}: {comp.name}: the part FMU {path} is missing (run pyco build)")
+    kinds = {p.name: p.kind for p in part.real_params() + part.int_params() + part.bool_params()}
+    kinds.update({s.name: "Real" for s in part.inputs})
+    return _Embedded(
+        path,
+        {s.name: s.name for s in part.inputs},
+        {s.name: s.name for s in part.outputs},
+        {s.name: f"{s.name}_delay" for s in part.inputs},
+        kinds,
+        part_values(comp),
+    )
+
+
+def self_timed(md) -> bool:
+    """Whether an FMU's model description is a pyco part FMU's (``generationTool`` pyco, Real
+    parameters ``period`` and ``offset``): it fires at ``offset + k period`` whatever base step
+    an importer uses, and delays an input ``v`` by its parameter ``v_delay``."""
+    params = {v.name for v in md.modelVariables if v.causality == "parameter" and v.type == "Real"}
+    return (md.generationTool or "").startswith("pyco ") and {"period", "offset"} <= params
+
+
+def _user_part(comp, where: str, base: float) -> _Embedded:
+    """A part taken from a user's FMU (``fmu =``), embedded as it is: its variables are the
+    connectors (``fmu_variables``), its parameters ``fmu_parameters``; refused (one line) when an
+    SSP importer would not step it as pyco does."""
+    md, label = comp.md, f"{where}: {comp.name}: the FMU {comp.path.name}"
+    by_name = {v.name: v for v in md.modelVariables}
+    kinds = {n: {"Enumeration": "Integer"}.get(v.type, v.type) for n, v in by_name.items()}
+    values = dict(comp.parameters)
+    if self_timed(md):
+        for key, own in (("period", comp.period), ("offset", comp.offset)):
+            if key in values and float(values[key]) != own:
+                raise ExportError(
+                    f"{label}: fmu_parameters {key} = {values[key]!r}, but pyco steps the part at its {key} "
+                    f"{own!r} s; an SSP importer would let it fire at its own {key} (expected {own!r} or unset)"
+                )
+        values.update(period=comp.period, offset=comp.offset)
+    elif abs(comp.period - base) > 1e-12 * base or comp.offset != 0.0:
+        raise ExportError(
+            f"{label} is not self-timed (not a pyco part FMU): an SSP importer would step it at every base "
+            f"step of {base:g} s, pyco steps it every {comp.period:g} s from {comp.offset:g} s; export the "
+            "scenario with pyco's part, or give the part an FMU that keeps its own period"
+        )
+    names = comp.variables
+    delays = {i: f"{names[i]}_delay" for i in comp.inputs if names[i] and f"{names[i]}_delay" in by_name}
+    outputs = {o: names[o] for o in (*comp.outputs, *comp.extras)}
+    return _Embedded(comp.path, {i: names[i] for i in comp.inputs}, outputs, delays, kinds, values)
+
+
 def _plan(scn, timing="pyco"):
     """The system of a scenario as SSP pieces; every refusal happens here, before writing."""
     from ..scenario import build
-    from .parts import part_fmu_path, part_for, part_values
 
     if timing not in TIMINGS:
         raise ExportError(f"timing: got {timing!r}, expected one of {', '.join(TIMINGS)}")
@@ -132,37 +216,57 @@ def _plan(scn, timing="pyco"):
     plant_fmu = Path(plant.path)
     if scn.plant.fmi_version == "3" and plant_fmu.parent.name == "fmi3":
         plant_fmu = plant_fmu.parent.parent / "fmi2" / plant_fmu.name  # SSP importers take FMI 2
+    base = 1.0 / system.ticks_per_second
     parts = {}
     for comp in system.components:
-        if type(comp).__name__ == "FmuPart":
-            raise ExportError(
-                f"{where}: {comp.name}: a part taken from an FMU ({comp.path.name}) is not exported; "
-                "export the scenario with pyco's part"
-            )
-        try:
-            part = part_for(comp)
-        except KeyError:
-            raise ExportError(f"{where}: {comp.name}: {type(comp).__name__} has no part FMU") from None
-        path = part_fmu_path(part.model)
-        if not path.is_file():
-            raise ExportError(f"{where}: {comp.name}: the part FMU {path} is missing (run pyco build)")
-        parts[comp.name] = (comp, part, part_values(comp), path)
+        user = type(comp).__name__ == "FmuPart"
+        parts[comp.name] = _user_part(comp, where, base) if user else _pyco_part(comp, where)
     for con in system.connections:
-        if con.delay > 0 and con.target.split(".")[0] == "plant":
-            raise ExportError(
-                f"{where}: [controller] actuator_delay: got {con.delay!r} s, expected 0 for pyco export "
-                "(a delay into the plant FMU is not exported)"
-            )
-        target, inp = con.target.split(".")
-        if con.delay > 0:
-            # pyco timing: the Jacobi lag of one base step is taken off the delay, so the receiver
-            # reads the source's sample of t - delay, visible one base step after it was taken
-            lag = 1.0 / system.ticks_per_second if timing == "pyco" else 0.0
-            parts[target][2][f"{inp}_delay"] = con.delay - lag
+        _plan_connection(con, parts, where, base if timing == "pyco" else 0.0)
     for tgt, value in system.input_constants.items():
         comp, inp = tgt.split(".")
-        parts[comp][2][inp] = value
+        connector = parts[comp].inputs.get(inp)
+        if connector is not None:  # (a user's FMU without that input: mapped to "")
+            parts[comp].values[connector] = value
+            parts[comp].kinds[connector] = "Real"
     return system, plant_fmu, parts
+
+
+def _plan_connection(con, parts, where: str, lag: float) -> None:
+    """A connection's delay as the receiver's parameter; a link the receiver or source cannot carry is refused."""
+    (target, inp), (source, out) = con.target.split("."), con.source.split(".")
+    if con.delay > 0 and target == "plant":
+        raise ExportError(
+            f"{where}: [controller] actuator_delay: got {con.delay!r} s, expected 0 for pyco export "
+            "(a delay into the plant FMU is not exported)"
+        )
+    if source in parts and parts[source].outputs.get(out) is None:
+        raise ExportError(
+            f'{where}: {source}: the FMU {parts[source].path.name} has no {out} (fmu_variables {out} = ""), '
+            f"which {con.target} reads: pyco fills it in its run, an SSP importer cannot"
+        )
+    if con.delay > 0:
+        # pyco timing: the Jacobi lag of one base step is taken off the delay, so the receiver
+        # reads the source's sample of t - delay, visible one base step after it was taken
+        receiver = parts[target]
+        if inp not in receiver.delays:
+            raise ExportError(
+                f"{where}: {target}: the FMU {receiver.path.name} has no parameter "
+                f"{receiver.inputs[inp]}_delay for the {con.delay:g} s delay of its input {inp} (a pyco part "
+                "FMU delays its inputs itself); export the scenario with pyco's part"
+            )
+        receiver.values[receiver.delays[inp]] = con.delay - lag
+        receiver.kinds[receiver.delays[inp]] = "Real"
+
+
+def _resource(resources: dict, path: Path, cname: str) -> str:
+    """The archive name of an FMU: ``resources/<file>``, or ``resources/<component>_<file>``
+    when another FMU of that file name is already there."""
+    arc = f"resources/{path.name}"
+    if arc in resources and Path(resources[arc]).read_bytes() != path.read_bytes():
+        arc = f"resources/{cname}_{path.name}"
+    resources[arc] = path
+    return arc
 
 
 def system_description(scn, timing: str = "pyco") -> tuple[bytes, dict[str, Path], float, tuple[str, ...]]:
@@ -212,20 +316,19 @@ def system_description(scn, timing: str = "pyco") -> tuple[bytes, dict[str, Path
     )
     plant_values = dict(scn.plant.parameters)
     _parameters(el, "plant", plant_values, dict.fromkeys(plant_values, "Real"))
-    for cname, (_comp, part, values, path) in parts.items():
-        resources[f"resources/{path.name}"] = path
+    for cname, part in parts.items():
         el = component(
             cname,
-            f"resources/{path.name}",
-            [s.name for s in part.outputs],
-            [s.name for s in part.inputs if f"{cname}.{s.name}" in connected_inputs],
+            _resource(resources, part.path, cname),
+            [c for c in part.outputs.values() if c is not None],
+            [c for i, c in part.inputs.items() if c is not None and f"{cname}.{i}" in connected_inputs],
         )
-        kinds = {p.name: p.kind for p in part.real_params() + part.int_params() + part.bool_params()}
-        kinds.update({s.name: "Real" for s in part.inputs})
-        _parameters(el, cname, values, kinds)
+        _parameters(el, cname, part.values, part.kinds)
     conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
     for con in system.connections:
         (tc, ti), (sc, so) = con.target.split("."), con.source.split(".")
+        ti = parts[tc].inputs[ti] if tc in parts else ti
+        so = parts[sc].outputs[so] if sc in parts else so
         ET.SubElement(
             conns,
             _q("ssd", "Connection"),
