@@ -36,7 +36,7 @@ from conftest import run_pyco
 from pyco import scenario
 from pyco.components.fmu_part import FmuPart
 from pyco.errors import ScenarioError
-from pyco.export.parts import part_for, part_fmu_path, part_values
+from pyco.export.parts import part_fmu_path, part_for, part_values
 from pyco.paths import fmu_path, scenario_path
 
 #: the tables (or ``table.prefix`` of a table of several parts) under test, and the part they replace

@@ -237,18 +237,7 @@ class FmuPart(Component):
         self.replaced = type(replaced).__name__
         self._held = list(replaced.initial_outputs())
         self.md = read_part_fmu(self.path)
-        self.extras = tuple(adapter.extra_outputs) if adapter is not None else ()
-        names = check_variables(
-            self.md,
-            self.name,
-            self.inputs,
-            self.outputs + self.extras,
-            dict(variables or {}),
-            optional_inputs,
-            tuple(optional_outputs) + (tuple(adapter.optional_extras) if adapter is not None else ()),
-            label=self.path.name,
-            needed=dict.fromkeys(self.extras, f"gives the {self.name}'s events and stop to pyco's run"),
-        )
+        names = self._variables(dict(variables or {}), optional_inputs, optional_outputs)
         #: the FMU variable of each input, output and extra output (None: mapped to "")
         self.variables: dict[str, str | None] = names
         #: the FMU parameters set (name -> value), as the scenario gave them
@@ -263,6 +252,23 @@ class FmuPart(Component):
         self._session: Any = None
         self._finalizer: weakref.finalize | None = None
         self._initial: list[float] = list(self._held)
+
+    def _variables(self, variables, optional_inputs, optional_outputs) -> dict[str, str | None]:
+        """The FMU variable of each input, output and extra output of the adapter (:func:`check_variables`)."""
+        ad = self.adapter
+        #: the adapter's extra outputs, read after each step beside the part's
+        self.extras = tuple(ad.extra_outputs) if ad is not None else ()
+        return check_variables(
+            self.md,
+            self.name,
+            self.inputs,
+            self.outputs + self.extras,
+            variables,
+            optional_inputs,
+            tuple(optional_outputs) + (tuple(ad.optional_extras) if ad is not None else ()),
+            label=self.path.name,
+            needed=dict.fromkeys(self.extras, f"gives the {self.name}'s events and stop to pyco's run"),
+        )
 
     def _error(self, what, exc, t=None):
         messages = getattr(self, "_log", [])
