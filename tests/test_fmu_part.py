@@ -318,7 +318,7 @@ def _summary(result):
 
 #: the landing's ramp of theta_ref reads the sample time, which the FMU computes as offset + k period
 #: and the master as ticks / N: theta_ref differs by a few 1e-17 1/s during the ramp, which the loop
-#: carries to 1.6e-12 (relative) by the final landing; without the ramp the runs are identical
+#: carries to the order of 1e-12 by the final landing; without the ramp the runs are identical
 RAMP = 1e-11
 
 
@@ -475,3 +475,121 @@ def test_a_part_the_scenario_does_not_wire_or_cannot_replace_is_one_line(tmp_pat
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert re.fullmatch(r"pyco: error: .*" + cases[0][2], proc.stderr.strip()), proc.stderr
     assert not Path(out).exists()
+
+
+# ------------------------------------------------------------------- pyco export of such a scenario
+def _edited(tmp_path, model, subs, name):
+    """A copy of a part FMU whose modelDescription.xml has each ``old`` replaced by ``new`` once."""
+    dst = tmp_path / name
+    with zipfile.ZipFile(part_fmu_path(model)) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                for old, new in subs.items():
+                    assert text.count(old) == 1, old
+                    text = text.replace(old, new)
+                data = text.encode()
+            zout.writestr(item, data)
+    return dst
+
+
+def _export_lib(out, name, overrides):
+    from pyco.export.ssp import export_ssp
+
+    out.mkdir(parents=True, exist_ok=True)
+    return export_ssp(scenario.load(scenario_path(name), overrides), out).path
+
+
+def test_pyco_export_embeds_a_self_timed_user_fmu_and_libcosim_runs_it_as_the_export_without(tmp_path):
+    """The controller from a copy of its part FMU whose outputs are renamed (thrust -> F, stamp ->
+    t_cmd, mapped by fmu_variables) and the detector from the shipped FMU: the SSD takes them from
+    the user's files, connects the mapped connectors and sets the part's period, offset, input
+    delays and fmu_parameters; libcosim's run equals the run of the export without fmu=."""
+    from test_ssp_export import _bindings, _components, _libcosim, _ssd
+
+    fmu = _edited(
+        tmp_path, "DivergenceController", {'name="thrust"': 'name="F"', 'name="stamp"': 'name="t_cmd"'}, "my.fmu"
+    )
+    ov = _overrides("fixed_gain_landing", ["controller", "detector"], fmus={"controller": fmu})
+    ov.append('controller.fmu_variables={thrust = "F", stamp = "t_cmd"}')
+    user = _export_lib(tmp_path / "user", "fixed_gain_landing", ov)
+    plain = _export_lib(tmp_path / "plain", "fixed_gain_landing", [])
+    comps = _components(_ssd(user))
+    assert (
+        comps["controller"].get("source") == "resources/my.fmu"
+        and "resources/my.fmu" in zipfile.ZipFile(user).namelist()
+    )
+    connectors = {
+        c.get("name")
+        for c in comps["controller"].iter("{http://ssp-standard.org/SSP1/SystemStructureDescription}Connector")
+    }
+    assert {"F", "t_cmd", "theta"} <= connectors and "thrust" not in connectors
+    assert _bindings(comps["controller"]) == _bindings(_components(_ssd(plain))["controller"])
+    signals = ["plant.z", "detector.detected", "cov.cov"]
+    a, b = _libcosim(plain, 1800, signals), _libcosim(user, 1800, signals)
+    assert a[:, 1].max() == 1.0  # the detection happens within the steps compared
+    np.testing.assert_array_equal(a, b)
+
+
+def test_pyco_export_embeds_an_fmu_stepped_at_its_period_when_the_period_is_the_base_step(tmp_path):
+    """An FMU that is not a pyco part FMU (its generationTool another tool's) is stepped by an SSP
+    importer at every base step: exported when the part's period is the base step (the gain-based
+    estimator of a 50 Hz loop at 50 ticks per second), and libcosim's run equals the export without."""
+    from test_ssp_export import _libcosim
+
+    fmu = _edited(tmp_path, "GainHeightEstimator", {'generationTool="pyco ': 'generationTool="Simulink '}, "est.fmu")
+    extra = ["observer.period=0.02", "observer.delay=0.16", "run.ticks_per_second=50"]
+    ov = _overrides("hover_adaptive", ["estimators.gain_"], *extra, fmus={"estimators.gain_": fmu})
+    user = _export_lib(tmp_path / "user", "hover_adaptive", ov)
+    plain = _export_lib(tmp_path / "plain", "hover_adaptive", extra)
+    signals = ["plant.z", "gain_estimator.z_hat"]
+    a, b = _libcosim(plain, 500, signals), _libcosim(user, 500, signals)
+    assert np.ptp(a[:, 1]) > 0
+    np.testing.assert_array_equal(a, b)
+
+
+def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_one_line(tmp_path):
+    from pyco.export.ssp import ExportError
+
+    renamed = _edited(tmp_path, "DivergenceController", {'name="theta"': 'name="divergence"'}, "renamed.fmu")
+    other = _edited(
+        tmp_path, "DivergenceController", {'generationTool="pyco ': 'generationTool="Simulink '}, "other.fmu"
+    )
+    base = _overrides("fixed_gain_landing", ["controller"])
+    cases = [
+        (
+            _overrides("fixed_gain_landing", ["controller"], fmus={"controller": renamed})
+            + ['controller.fmu_variables={theta = "divergence"}'],
+            r"controller: the FMU renamed.fmu cannot take the 0.15 s delay of its input theta: an SSP connection "
+            r"has no delay, .* this FMU has no parameter divergence_delay",
+        ),
+        (
+            _overrides("fixed_gain_landing", ["controller"], fmus={"controller": other}),
+            r"controller: the FMU other.fmu is not self-timed \(not a pyco part FMU\): an SSP importer would "
+            r"step it at every base step of 0.01 s, pyco steps it every 0.03 s from 0 s",
+        ),
+        (
+            base + ['controller.fmu_variables={stamp = ""}'],
+            r'controller: the FMU DivergenceController.fmu has no stamp \(fmu_variables stamp = ""\), which '
+            r"cov.thrust_stamp reads",
+        ),
+        (
+            [o for o in base if ".period=" not in o] + ["controller.fmu_parameters.period=0.06"],
+            r"controller: the FMU DivergenceController.fmu: fmu_parameters period = 0.06, but pyco steps the "
+            r"part at its period 0.03 s",
+        ),
+    ]
+    for ov, message in cases:
+        with pytest.raises(ExportError) as err:
+            _export_lib(tmp_path / "out", "fixed_gain_landing", ov)
+        assert len(str(err.value).splitlines()) == 1 and re.search(message, str(err.value)), str(err.value)
+    out = tmp_path / "cli"
+    out.mkdir()
+    args = ["export", "fixed_gain_landing", "--out", out]
+    for o in cases[1][0]:
+        args += ["--set", o]
+    proc = run_pyco(*args)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert re.fullmatch(r"pyco: error: .*" + cases[1][1] + r".*", proc.stderr.strip()), proc.stderr
+    assert list(out.iterdir()) == []

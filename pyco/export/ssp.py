@@ -25,10 +25,17 @@
 ``resources/<Model>.fmu``
     the plant's FMI 2.0 FMU and the part FMUs (``fmus/parts``).
 
+A part taken from a user's FMU (``fmu =`` in its table) is embedded from the user's file, its
+connectors its variables as ``fmu_variables`` maps them, its parameters ``fmu_parameters``,
+when an SSP importer steps it as pyco does: a self-timed FMU (:func:`self_timed`: a pyco part
+FMU, given the part's period, offset and input delays), or another FMU whose part's period is
+the base step and offset 0 and that has no delayed input; otherwise it is refused in one line
+naming the part, the FMU and the reason.
+
 The XML is written with :mod:`xml.etree.ElementTree` under the prefixes the standard uses
 (``ssd``, ``ssc``, ``ssv``; libcosim reads the prefixed names).  The archive is written
-atomically; every check (camera, a part without an FMU, a delay into the plant) runs
-before anything is written.
+atomically; every check (camera, a part without an FMU, a delay into the plant, a user's FMU
+that would be stepped otherwise) runs before anything is written.
 
 ``docs/ssp.md`` describes the layout, the semantics and their measured difference to pyco.
 """
@@ -178,7 +185,7 @@ def _user_part(comp, where: str, base: float) -> _Embedded:
     by_name = {v.name: v for v in md.modelVariables}
     kinds = {n: {"Enumeration": "Integer"}.get(v.type, v.type) for n, v in by_name.items()}
     values = dict(comp.parameters)
-    if self_timed(md):
+    if self_timed(md):  # it fires at its own period and offset: those pyco steps it at
         for key, own in (("period", comp.period), ("offset", comp.offset)):
             if key in values and float(values[key]) != own:
                 raise ExportError(
@@ -193,7 +200,8 @@ def _user_part(comp, where: str, base: float) -> _Embedded:
             "scenario with pyco's part, or give the part an FMU that keeps its own period"
         )
     names = comp.variables
-    delays = {i: f"{names[i]}_delay" for i in comp.inputs if names[i] and f"{names[i]}_delay" in by_name}
+    timed = self_timed(md)  # only a pyco part FMU's ``<input>_delay`` is known to be a delay
+    delays = {i: f"{names[i]}_delay" for i in comp.inputs if timed and names[i] and f"{names[i]}_delay" in by_name}
     outputs = {o: names[o] for o in (*comp.outputs, *comp.extras)}
     return _Embedded(comp.path, {i: names[i] for i in comp.inputs}, outputs, delays, kinds, values)
 
@@ -251,9 +259,9 @@ def _plan_connection(con, parts, where: str, lag: float) -> None:
         receiver = parts[target]
         if inp not in receiver.delays:
             raise ExportError(
-                f"{where}: {target}: the FMU {receiver.path.name} has no parameter "
-                f"{receiver.inputs[inp]}_delay for the {con.delay:g} s delay of its input {inp} (a pyco part "
-                "FMU delays its inputs itself); export the scenario with pyco's part"
+                f"{where}: {target}: the FMU {receiver.path.name} cannot take the {con.delay:g} s delay of its "
+                f"input {inp}: an SSP connection has no delay, a pyco part FMU delays an input v by its parameter "
+                f"v_delay, this FMU has no parameter {receiver.inputs[inp]}_delay; export the scenario with pyco's part"
             )
         receiver.values[receiver.delays[inp]] = con.delay - lag
         receiver.kinds[receiver.delays[inp]] = "Real"
