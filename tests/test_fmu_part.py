@@ -593,3 +593,27 @@ def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert re.fullmatch(r"pyco: error: .*" + cases[1][1] + r".*", proc.stderr.strip()), proc.stderr
     assert list(out.iterdir()) == []
+
+
+def test_the_envelope_causes_are_the_codes_of_the_envelope_fmu():
+    """The adapter names the FMU's ``cause`` by pyco.components.envelope.CAUSES; the part FMU's
+    definition (pyco/export/parts.py) numbers them: the two agree."""
+    from pyco.components.envelope import CAUSES
+    from pyco.export.parts import ENVELOPE_CAUSES
+
+    assert {cause: k + 1 for k, cause in enumerate(CAUSES)} == ENVELOPE_CAUSES
+
+
+def test_a_scenario_file_names_the_part_fmu_relative_to_itself(tmp_path):
+    """``[detector] fmu = "parts/detector.fmu"`` in a scenario file of its own: the FMU is found
+    beside the file, and the run stops at the detection as the Python detector's does."""
+    import shutil
+
+    (tmp_path / "parts").mkdir()
+    shutil.copy(part_fmu_path("OscillationDetector"), tmp_path / "parts" / "detector.fmu")
+    text = scenario_path("fixed_gain_landing").read_text()
+    text = text.replace("[detector]\n", '[detector]\nfmu = "parts/detector.fmu"\nfmu_parameters = { period = 0.03 }\n')
+    (tmp_path / "mine.toml").write_text(text)
+    python = scenario.run(scenario.load(scenario_path("fixed_gain_landing")))
+    run = scenario.run(scenario.load(tmp_path / "mine.toml"))
+    assert run.stop_reason == "detector" and run.summary()["detection_height"] == python.summary()["detection_height"]
