@@ -7,7 +7,7 @@ from ..components.options import Supervisor as SupervisorTable
 from ..components.supervisor import FINAL, PHASE_NAMES, Supervisor
 from ..events import CONVERGED, PHASE
 from .board import Board
-from .declare import FmuSlot, PartSpec, Summary, SummaryField
+from .declare import Codes, FmuSlot, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -125,6 +125,13 @@ def _lines(s: dict) -> list[str]:
     return lines
 
 
+#: its phase (``phase``, ``supervisor.phase``) and whether the covariance loop adapts (``supervisor.adapt``)
+CODES = (
+    Codes("phase", PHASE_NAMES, "the supervisor's phase", suffix=False),
+    Codes("adapt", {0: "gain frozen (the exponential descent)", 1: "the covariance loop adapts the gain"}),
+)
+
+
 PART = PartSpec(
     name="supervisor",
     table=SupervisorTable,
@@ -160,4 +167,5 @@ PART = PartSpec(
         ),
     ),
     fmu_slots=(FmuSlot("supervisor", adapter=SupervisorFmu),),
+    codes=CODES,
 )
