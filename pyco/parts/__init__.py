@@ -31,7 +31,18 @@ from importlib import metadata
 
 from ..errors import PycoError, printable
 from .board import Board, Link, stream_seed
-from .declare import FIELD_KINDS, VALID, Codes, FinalValue, PartSpec, Summary, SummaryField, TitleSetting, never_valid
+from .declare import (
+    FIELD_KINDS,
+    VALID,
+    Codes,
+    FinalValue,
+    FmuSlot,
+    PartSpec,
+    Summary,
+    SummaryField,
+    TitleSetting,
+    never_valid,
+)
 
 #: the entry-point group of the parts of other distributions
 ENTRY_POINTS = "pyco.parts"
@@ -48,6 +59,7 @@ __all__ = [
     "FIELD_KINDS",
     "VALID",
     "Board",
+    "FmuSlot",
     "Codes",
     "FinalValue",
     "Link",

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from ..components.detector import OscillationDetector
+from ..components.fmu_part import FmuAdapter
 from ..components.options import Detector
 from ..events import DETECTION
 from ..panels import HLine, Panel
 from .board import Board
-from .declare import Codes, PartSpec, Summary, SummaryField
+from .declare import Codes, FmuSlot, PartSpec, Summary, SummaryField
 
 
 def wire(b: Board) -> None:
@@ -48,6 +49,23 @@ def _lines(s: dict) -> list[str]:
         f"oscillation detected at t = {s['detection_time']:.3f} s, "
         f"z = {s['detection_height']:.3f} m, gain = {s['detection_gain']:.3f}"
     ]
+
+
+class DetectorFmu(FmuAdapter):
+    """A user's detector FMU: its output ``detected`` rising above 0.5 is the detection event
+    (height, gain, cov, theta: the inputs at that sample) and, with ``stop``, the stop ``detector``."""
+
+    def reset(self) -> None:
+        self.detected = False
+
+    def after_step(self, part, t, u, y, extra) -> None:
+        if not self.detected and y["detected"] > 0.5:
+            self.detected = True
+            part.events.append(
+                (t, DETECTION, {"height": u["z"], "gain": u["gain"], "cov": u["cov"], "theta": u["theta"]})
+            )
+            if self.replaced.stop:
+                part.stop_request = "detector"
 
 
 def _title(result, s: dict) -> str:
@@ -104,4 +122,5 @@ PART = PartSpec(
     ),
     codes=(DETECTED,),
     panels=PANELS,
+    fmu_slots=(FmuSlot("detector", adapter=DetectorFmu),),
 )

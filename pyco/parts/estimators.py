@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..events import CONVERGED, PHASE
 from ..panels import Line, Panel
 from .board import Board
-from .declare import VALID, PartSpec, never_valid
+from .declare import VALID, FmuSlot, PartSpec, never_valid
 
 
 def wire(b: Board) -> None:
@@ -146,4 +146,5 @@ PART = PartSpec(
     ),
     codes=(VALID,),
     panels=PANELS,
+    fmu_slots=(FmuSlot("thrust_estimator", prefix="thrust_"), FmuSlot("gain_estimator", prefix="gain_")),
 )

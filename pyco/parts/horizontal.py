@@ -6,7 +6,7 @@ from ..components.controller import DivergenceController
 from ..components.options import Horizontal
 from ..panels import Line, Panel
 from .board import Board
-from .declare import PartSpec, TitleSetting
+from .declare import FmuSlot, PartSpec, TitleSetting
 
 
 def wire(b: Board) -> None:
@@ -63,4 +63,5 @@ PART = PartSpec(
     wire=wire,
     panels=PANELS,
     title=(TitleSetting("gain_x", "horizontal K_x = {:g} at the start (adapted)", rank=20),),
+    fmu_slots=(FmuSlot("horizontal"),),
 )
