@@ -595,15 +595,6 @@ def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_
     assert list(out.iterdir()) == []
 
 
-def test_the_envelope_causes_are_the_codes_of_the_envelope_fmu():
-    """The adapter names the FMU's ``cause`` by pyco.components.envelope.CAUSES; the part FMU's
-    definition (pyco/export/parts.py) numbers them: the two agree."""
-    from pyco.components.envelope import CAUSES
-    from pyco.export.parts import ENVELOPE_CAUSES
-
-    assert {cause: k + 1 for k, cause in enumerate(CAUSES)} == ENVELOPE_CAUSES
-
-
 def test_a_scenario_file_names_the_part_fmu_relative_to_itself(tmp_path):
     """``[detector] fmu = "parts/detector.fmu"`` in a scenario file of its own: the FMU is found
     beside the file, and the run stops at the detection as the Python detector's does."""

@@ -40,6 +40,7 @@ from typing import Any
 from xml.sax.saxutils import quoteattr
 
 from ..components.base import Component
+from ..components.envelope import CAUSES
 from ..constants import G
 from ..errors import BuildError
 from ..scenario import schema as S
@@ -390,7 +391,9 @@ JUMP = PartDef(
 )
 
 #: the codes of the envelope's output ``cause`` (0: inside the envelope)
-ENVELOPE_CAUSES = {"height": 1, "gain_sign": 2, "gain": 3}
+#: the code of each runaway cause in the FMU output ``cause``: 1, 2, ... in the order of
+#: :data:`pyco.components.envelope.CAUSES` (0: inside the envelope)
+ENVELOPE_CAUSES = {cause: k + 1 for k, cause in enumerate(CAUSES)}
 
 ENVELOPE = PartDef(
     "Envelope",
