@@ -366,3 +366,22 @@ def test_an_importer_reads_the_runaway_stop_from_the_envelope_outputs(tmp_path):
     assert (k + 1) * 0.01 == pytest.approx(t_stop + 0.01, abs=1e-9)  # visible one base step later
     assert rows[k, 1] == 1.0 and details["cause"] == "height"  # cause code 1: height
     print(f"runaway: Jacobi definition at {t_stop:.2f} s, libcosim's envelope.runaway_time {rows[k, 2]:.2f} s")
+
+
+def test_a_finer_base_step_from_the_command_keeps_the_scenario_and_detects_within_2_percent(tmp_path):
+    """``pyco export --base-step 0.001`` of the shipped scenario (its tick is 10 ms): the SSD's base
+    step is 1 ms and libcosim, run at it, detects within 2 % of ``pyco run`` of the scenario as
+    shipped; a base step that does not divide the tick is one line, exit 2, nothing written."""
+    proc = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "fine", "--base-step", "0.001")
+    assert proc.returncode == 0, proc.stderr
+    ssp = tmp_path / "fine" / "fixed_gain_landing.ssp"
+    algo = _ssd(ssp).find(
+        "ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS
+    )
+    assert float(algo.get("baseStepSize")) == 0.001
+    summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()
+    height = _libcosim_detection_height(ssp, 0.001, summary["detection_time"] + 1.0)
+    assert height == pytest.approx(summary["detection_height"], rel=0.02)
+    bad = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "bad", "--base-step", "0.007")
+    _assert_one_line(bad, r"--base-step: got 0.007 s, expected the scenario's tick 1/100 s divided by a whole number")
+    assert not (tmp_path / "bad").exists()

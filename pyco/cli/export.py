@@ -27,7 +27,29 @@ def add_parser(sub, scenario_help: str, set_help: str) -> None:
         "loop keeps pyco's timing; jacobi: the scenario's delays as they are (pyco's [run] exchange = "
         '"jacobi" semantics). See docs/ssp.md',
     )
+    s.add_argument(
+        "--base-step",
+        type=_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="the SSD's base step: the scenario's tick divided by a whole number (default: the tick); a "
+        "finer step shortens the one base step a Jacobi importer adds to each link without delay "
+        "(docs/ssp.md)",
+    )
     s.set_defaults(func=_export)
+
+
+def _seconds(text: str) -> float:
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
 
 
 def _export(args) -> int:
@@ -36,14 +58,20 @@ def _export(args) -> int:
 
 def cmd_export(args) -> int:
     from .. import scenario as sc
-    from ..export.ssp import export_ssp, system_description
+    from ..errors import PycoError
+    from ..export.ssp import ExportError, export_ssp, system_description
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
-    system_description(scn, args.timing)  # every refusal before the output folder is touched
+    try:  # every refusal before the output folder is touched
+        system_description(scn, args.timing, args.base_step)
+    except ExportError as exc:
+        if str(exc).startswith("base step:"):
+            raise PycoError(f"--base-step: {str(exc)[len('base step: ') :]}") from None
+        raise
     out = check_out_dir(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    done = export_ssp(scn, out, args.timing)
+    done = export_ssp(scn, out, args.timing, args.base_step)
     print(
         f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
         f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"

@@ -19,7 +19,8 @@
     (zero-delay links cannot be shortened: they arrive one base step late, and a sampled
     receiver sees them one period late); ``timing="jacobi"`` keeps the delays as they are:
     the scenario under pyco's ``[run] exchange = "jacobi"`` semantics.  The base step is
-    the system's tick, in the form libcosim reads
+    the system's tick, or ``base_step`` (the tick divided by a whole number, :func:`export_ticks`),
+    in the form libcosim reads
     (``ssd:DefaultExperiment`` / ``ssc:Annotation type="com.opensimulationplatform"`` /
     ``osp:Algorithm`` / ``osp:FixedStepAlgorithm baseStepSize``).
 ``resources/<Model>.fmu``
@@ -42,6 +43,7 @@ that would be stepped otherwise) runs before anything is written.
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -58,6 +60,7 @@ __all__ = [
     "ExportedSSP",
     "system_description",
     "export_ssp",
+    "export_ticks",
     "fmpy_parameters",
     "self_timed",
 ]
@@ -206,8 +209,33 @@ def _user_part(comp, where: str, base: float) -> _Embedded:
     return _Embedded(comp.path, {i: names[i] for i in comp.inputs}, outputs, delays, kinds, values)
 
 
-def _plan(scn, timing="pyco"):
-    """The system of a scenario as SSP pieces; every refusal happens here, before writing."""
+def export_ticks(ticks_per_second: int, base_step: float | None = None) -> int:
+    """Communication points per second of an export: the system's ``ticks_per_second`` (the
+    default), or that times the whole number that makes the tick ``base_step`` (s).  A finer base
+    step shortens the one base step a Jacobi importer adds to each link without delay (docs/ssp.md
+    measures its effect); every period, offset and delay stays a whole number of base steps.
+
+    >>> export_ticks(100), export_ticks(100, 0.001), export_ticks(100, 0.005)
+    (100, 1000, 200)
+    """
+    n = int(ticks_per_second)
+    if base_step is None:
+        return n
+    if not (isinstance(base_step, (int, float)) and math.isfinite(base_step) and base_step > 0):
+        raise ExportError(f"base step: got {base_step!r}, expected a positive number of seconds")
+    k = round(1.0 / (n * base_step))
+    if k < 1 or abs(1.0 / (n * k) - base_step) > 1e-9 * base_step:
+        raise ExportError(
+            f"base step: got {base_step:g} s, expected the scenario's tick 1/{n} s divided by a whole number "
+            f"(e.g. {1.0 / n:g} s or {1.0 / (10 * n):g} s): every period, offset and delay must stay a whole "
+            "number of base steps"
+        )
+    return n * k
+
+
+def _plan(scn, timing="pyco", base_step=None):
+    """The system of a scenario as SSP pieces and the export's ticks per second; every refusal
+    happens here, before writing."""
     from ..scenario import build
 
     if timing not in TIMINGS:
@@ -224,7 +252,8 @@ def _plan(scn, timing="pyco"):
     plant_fmu = Path(plant.path)
     if scn.plant.fmi_version == "3" and plant_fmu.parent.name == "fmi3":
         plant_fmu = plant_fmu.parent.parent / "fmi2" / plant_fmu.name  # SSP importers take FMI 2
-    base = 1.0 / system.ticks_per_second
+    ticks = export_ticks(system.ticks_per_second, base_step)
+    base = 1.0 / ticks
     parts = {}
     for comp in system.components:
         user = type(comp).__name__ == "FmuPart"
@@ -237,7 +266,7 @@ def _plan(scn, timing="pyco"):
         if connector is not None:  # (a user's FMU without that input: mapped to "")
             parts[comp].values[connector] = value
             parts[comp].kinds[connector] = "Real"
-    return system, plant_fmu, parts
+    return system, plant_fmu, parts, ticks
 
 
 def _plan_connection(con, parts, where: str, lag: float) -> None:
@@ -277,16 +306,18 @@ def _resource(resources: dict, path: Path, cname: str) -> str:
     return arc
 
 
-def system_description(scn, timing: str = "pyco") -> tuple[bytes, dict[str, Path], float, tuple[str, ...]]:
+def system_description(
+    scn, timing: str = "pyco", base_step: float | None = None
+) -> tuple[bytes, dict[str, Path], float, tuple[str, ...]]:
     """``SystemStructure.ssd`` of a scenario, the FMUs it names (resource -> file), its base step
-    and its component names."""
+    (:func:`export_ticks`) and its component names."""
     from fractions import Fraction
 
     from .. import __version__
 
-    system, plant_fmu, parts = _plan(scn, timing)
+    system, plant_fmu, parts, ticks = _plan(scn, timing, base_step)
     name = _scenario_name(scn)
-    base = Fraction(1, system.ticks_per_second)
+    base = Fraction(1, ticks)
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"name": name, "version": "1.0"})
     sys_el = ET.SubElement(
         root,
@@ -352,7 +383,7 @@ def system_description(scn, timing: str = "pyco") -> tuple[bytes, dict[str, Path
     return xml, resources, float(base), ("plant", *parts)
 
 
-def export_ssp(scn, out_dir, timing: str = "pyco") -> ExportedSSP:
+def export_ssp(scn, out_dir, timing: str = "pyco", base_step: float | None = None) -> ExportedSSP:
     """Write ``out_dir/<scenario>.ssp`` (atomically) and return what was written.
 
     Raises
@@ -360,7 +391,7 @@ def export_ssp(scn, out_dir, timing: str = "pyco") -> ExportedSSP:
     ExportError
         A camera scenario, a part without an FMU, a delay into the plant (nothing written).
     """
-    xml, resources, base, components = system_description(scn, timing)
+    xml, resources, base, components = system_description(scn, timing, base_step)
     out_dir = Path(out_dir)
     target = out_dir / f"{_scenario_name(scn)}.ssp"
     fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{target.name}.", suffix=".partial")
