@@ -495,10 +495,12 @@ def _edited(tmp_path, model, subs, name):
 
 
 def _export_lib(out, name, overrides):
+    """The export at the scenario's tick as its base step (the steps counted below are ticks)."""
     from pyco.export.ssp import export_ssp
 
     out.mkdir(parents=True, exist_ok=True)
-    return export_ssp(scenario.load(scenario_path(name), overrides), out).path
+    scn = scenario.load(scenario_path(name), overrides)
+    return export_ssp(scn, out, base_step=1.0 / scenario.build(scn).ticks_per_second).path
 
 
 def test_pyco_export_embeds_a_self_timed_user_fmu_and_libcosim_runs_it_as_the_export_without(tmp_path):
@@ -586,7 +588,7 @@ def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_
         assert len(str(err.value).splitlines()) == 1 and re.search(message, str(err.value)), str(err.value)
     out = tmp_path / "cli"
     out.mkdir()
-    args = ["export", "fixed_gain_landing", "--out", out]
+    args = ["export", "fixed_gain_landing", "--out", out, "--base-step", "0.01"]  # the base step of _export_lib
     for o in cases[1][0]:
         args += ["--set", o]
     proc = run_pyco(*args)

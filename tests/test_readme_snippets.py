@@ -6,10 +6,12 @@ run exactly as written.
 "Run the loop in another tool":
 The blocks are read from README.md (the ``sh`` block's ``pyco`` command, then the libcosim and
 the FMPy ``python`` blocks), run in a fresh folder, and what they print is checked against
-``pyco run`` of the same scenario: both importers detect the oscillation at the height pyco
-detects it within 10 % (a Jacobi master applies each thrust one base step later, which moves
-the detection height of ``fixed_gain_landing`` by a few per cent at the 10 ms base step;
-``tests/test_ssp_export.py`` measures the difference and the 2 % at 1 ms).
+``pyco run`` of the same scenario: libcosim detects the oscillation within 2 % of the height
+pyco detects it at (a Jacobi master applies each thrust one base step later; the export's base
+step is 1 ms, ``tests/test_ssp_export.py`` measures the difference at 1 and 10 ms). FMPy starts
+every input at 0 (docs/ssp.md), so it is compared with libcosim given that start: it detects at
+the same sample; its height differs by what FMPy's clock (``t += h``) adds in the growing
+oscillation (printed; docs/ssp.md).
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import run_pyco
+from test_ssp_export import _libcosim
 
 from pyco import scenario
 from pyco.paths import scenario_path
@@ -42,8 +46,8 @@ def test_the_section_has_the_export_command_and_a_libcosim_and_an_fmpy_snippet()
     assert kinds == [("sh", False, False), ("python", True, False), ("python", False, True)]
 
 
-def _height(out, tool):
-    m = re.search(rf"^{tool}: detection height (\S+) m$", out, flags=re.M)
+def _height(out, tool, what="height", unit="m"):
+    m = re.search(rf"^{tool}: detection {what} (\S+) {unit}$", out, flags=re.M)
     assert m, out
     return float(m.group(1))
 
@@ -60,10 +64,19 @@ def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path):
         proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
         outputs[tool] = _height(proc.stdout, tool)
+        if tool == "FMPy":
+            fmpy_time = _height(proc.stdout, tool, "time", "s")
     pyco_height = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()["detection_height"]
-    print(f"detection height: pyco run {pyco_height:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in outputs.items()))
-    for height in outputs.values():
-        assert height == pytest.approx(pyco_height, rel=0.10)
+    ssp = tmp_path / "exported" / "fixed_gain_landing.ssp"
+    rows = _libcosim(ssp, 30000, ["detector.detected", "detector.detection_height", "detector.detection_time"], True)
+    k = int(np.argmax(rows[:, 0] > 0.5))
+    print(
+        f"detection height: pyco run {pyco_height:.4f} m, "
+        + ", ".join(f"{t} {v:.4f} m" for t, v in outputs.items())
+        + f"; libcosim from FMPy's zero start {rows[k, 1]:.4f} m at {rows[k, 2]:.3f} s, FMPy at {fmpy_time:.3f} s"
+    )
+    assert outputs["libcosim"] == pytest.approx(pyco_height, rel=0.02)  # issue 15's bound
+    assert rows[k, 0] == 1.0 and fmpy_time == pytest.approx(rows[k, 2], abs=1e-9)  # the same sample
 
 
 LIBRARY = "## Using the library"

@@ -35,11 +35,18 @@ from pyco.paths import scenario_path
 XSD = Path(__file__).with_name("data") / "ssp-1.0.1"
 
 
-def _export_here(tmp, name, *overrides, timing="pyco"):
+def _export_here(tmp, name, *overrides, timing="pyco", base_step=None):
     """The export by the library call (in-process: cheaper than the command)."""
     from pyco.export.ssp import export_ssp
 
-    return export_ssp(scenario.load(scenario_path(name), list(overrides)), tmp, timing).path
+    return export_ssp(scenario.load(scenario_path(name), list(overrides)), tmp, timing, base_step).path
+
+
+def _base_step(ssp) -> float:
+    algo = _ssd(ssp).find(
+        "ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS
+    )
+    return float(algo.get("baseStepSize"))
 
 
 def _export(tmp, name, *overrides, timing="pyco"):
@@ -119,14 +126,15 @@ def test_the_archive_names_components_connectors_and_values_as_pyco_does(exporte
     cov = _bindings(comps["cov"])
     assert int(cov["window"]) == scn.covariance.window and cov["method"] == "0"  # aligned
     ctrl = _bindings(comps["controller"])
-    # pyco timing: the delay less the one base step of a Jacobi importer
-    assert float(ctrl["theta_delay"]) == pytest.approx(scn.observer.delay - 0.01, abs=1e-15)
+    # pyco timing: the delay less the one base step of a Jacobi importer; by default the base
+    # step is the tick (10 ms) divided until it is at most 1 ms
+    assert float(ctrl["theta_delay"]) == pytest.approx(scn.observer.delay - 0.001, abs=1e-15)
     if "adaptive" not in parts:
         assert float(ctrl["gain"]) == scn.controller.gain  # the unconnected input's value
     else:
         assert float(_bindings(comps["adaptive"])["gain0"]) == scn.controller.gain
     algo = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    assert float(algo.get("baseStepSize")) == 1.0 / system.ticks_per_second == 0.01
+    assert system.ticks_per_second == 100 and float(algo.get("baseStepSize")) == 0.001
 
 
 def test_jacobi_timing_keeps_the_scenario_delays(tmp_path):
@@ -192,18 +200,16 @@ def _libcosim(ssp, steps, signals, zero_start=False):
     return np.array(rows)
 
 
-def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(tmp_path):
-    """At a base step of 1 ms: a Jacobi master applies each thrust one base step after pyco
-    does; at 10 ms that lengthens the loop enough to move the detection height by 5 %."""
-    ov = "run.ticks_per_second=1000"
-    ssp = _export_here(tmp_path, "fixed_gain_landing", ov)
-    summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"), [ov])).summary()
-    rows = _libcosim(
-        ssp, int(round((summary["detection_time"] + 1.0) / 1e-3)), ["detector.detected", "detector.detection_height"]
-    )
-    k = int(np.argmax(rows[:, 0] > 0.5))
-    assert rows[k, 0] == 1.0
-    height = rows[k, 1]
+def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(exported):
+    """The default export (the command, as a user runs it): libcosim at the SSD's base step (the
+    10 ms tick divided to 1 ms) detects within 2 % of pyco run. A Jacobi master applies each
+    thrust one base step after pyco does; at 10 ms that moves the detection height by 5 %
+    (the next test)."""
+    ssp = exported["fixed_gain_landing"]
+    summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()
+    base = _base_step(ssp)
+    assert base == 0.001
+    height = _libcosim_detection_height(ssp, base, summary["detection_time"] + 1.0)
     print(f"detection height: pyco {summary['detection_height']:.4f} m, libcosim {height:.4f} m")
     assert height == pytest.approx(summary["detection_height"], rel=0.02)
 
@@ -228,7 +234,7 @@ def test_the_detection_height_difference_by_base_step_and_timing(tmp_path):
         for timing in ("pyco", "jacobi"):
             out = tmp_path / f"{tps}-{timing}"
             out.mkdir()
-            ssp = _export_here(out, "fixed_gain_landing", ov, timing=timing)
+            ssp = _export_here(out, "fixed_gain_landing", ov, timing=timing, base_step=1.0 / tps)
             height = _libcosim_detection_height(ssp, 1.0 / tps, summary["detection_time"] * 1.6 + 1.0)
             diff[tps, timing] = height / summary["detection_height"] - 1.0
             print(
@@ -243,16 +249,18 @@ def test_libcosim_hover_gain_after_60_s_within_5_percent_of_pyco(exported):
     result = scenario.run(scenario.load(scenario_path("hover_adaptive")))
     assert result.time[-1] > 60.0  # the hover converges later: the gain at 60 s is pyco's
     pyco_gain = result["gain"][np.searchsorted(result.time, 60.0)]
-    rows = _libcosim(exported["hover_adaptive"], 6000, ["adaptive.gain"])
+    ssp = exported["hover_adaptive"]
+    rows = _libcosim(ssp, int(round(60.0 / _base_step(ssp))), ["adaptive.gain"])
     print(f"gain after 60 s: pyco {pyco_gain:.3f}, libcosim {rows[-1, 0]:.3f}")
     assert rows[-1, 0] == pytest.approx(pyco_gain, rel=0.05)
 
 
 @pytest.mark.parametrize("name", ["fixed_gain_landing", "hover_adaptive", "edge_landing"])
-def test_fmpy_simulate_ssp_equals_libcosim_from_the_same_start(exported, name):
+def test_fmpy_simulate_ssp_equals_libcosim_from_the_same_start(tmp_path, name):
     from fmpy.ssp.simulation import simulate_ssp
 
-    ssp, steps = exported[name], 1000
+    # the two importers on the same archive, at the scenario's tick (10 ms: FMPy's loop is slow)
+    ssp, steps = _export_here(tmp_path, name, base_step=0.01), 1000
     res = simulate_ssp(str(ssp), stop_time=steps * 0.01, step_size=0.01, parameter_set=fmpy_parameters(ssp))
     z_fmpy = res["plant.z"][:steps]  # each row: the values after the step from its time
     z_zero = _libcosim(ssp, steps, ["plant.z"], zero_start=True)[:, 0]
@@ -368,20 +376,15 @@ def test_an_importer_reads_the_runaway_stop_from_the_envelope_outputs(tmp_path):
     print(f"runaway: Jacobi definition at {t_stop:.2f} s, libcosim's envelope.runaway_time {rows[k, 2]:.2f} s")
 
 
-def test_a_finer_base_step_from_the_command_keeps_the_scenario_and_detects_within_2_percent(tmp_path):
-    """``pyco export --base-step 0.001`` of the shipped scenario (its tick is 10 ms): the SSD's base
-    step is 1 ms and libcosim, run at it, detects within 2 % of ``pyco run`` of the scenario as
-    shipped; a base step that does not divide the tick is one line, exit 2, nothing written."""
-    proc = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "fine", "--base-step", "0.001")
+def test_the_base_step_from_the_command_and_a_refused_one(tmp_path):
+    """``pyco export --base-step 0.005`` writes that base step (the delays shortened by it, the
+    pyco timing); one that does not divide the 10 ms tick is one line, exit 2, nothing written."""
+    proc = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "ok", "--base-step", "0.005")
     assert proc.returncode == 0, proc.stderr
-    ssp = tmp_path / "fine" / "fixed_gain_landing.ssp"
-    algo = _ssd(ssp).find(
-        "ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS
-    )
-    assert float(algo.get("baseStepSize")) == 0.001
-    summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()
-    height = _libcosim_detection_height(ssp, 0.001, summary["detection_time"] + 1.0)
-    assert height == pytest.approx(summary["detection_height"], rel=0.02)
+    ssp = tmp_path / "ok" / "fixed_gain_landing.ssp"
+    assert _base_step(ssp) == 0.005
+    ctrl = _bindings(_components(_ssd(ssp))["controller"])
+    assert float(ctrl["theta_delay"]) == pytest.approx(0.15 - 0.005, abs=1e-15)
     bad = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "bad", "--base-step", "0.007")
     _assert_one_line(bad, r"--base-step: got 0.007 s, expected the scenario's tick 1/100 s divided by a whole number")
     assert not (tmp_path / "bad").exists()

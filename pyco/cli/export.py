@@ -10,6 +10,8 @@ __all__ = ["add_parser", "cmd_export"]
 
 def add_parser(sub, scenario_help: str, set_help: str) -> None:
     """Register ``pyco export`` on the sub-command parser ``sub``."""
+    from ..export.ssp import PYCO_TIMING_MAX_STEP
+
     s = sub.add_parser(
         "export",
         help="write a scenario's closed loop as an SSP 1.0 archive (plant and part FMUs) for libcosim, FMPy, ...",
@@ -32,9 +34,9 @@ def add_parser(sub, scenario_help: str, set_help: str) -> None:
         type=_seconds,
         default=None,
         metavar="SECONDS",
-        help="the SSD's base step: the scenario's tick divided by a whole number (default: the tick); a "
-        "finer step shortens the one base step a Jacobi importer adds to each link without delay "
-        "(docs/ssp.md)",
+        help="the SSD's base step: the scenario's tick divided by a whole number (default: with --timing "
+        f"jacobi the tick; with --timing pyco the tick divided until it is at most {PYCO_TIMING_MAX_STEP:g} s, so "
+        "the one base step a Jacobi importer adds to each link without delay stays small; docs/ssp.md)",
     )
     s.set_defaults(func=_export)
 

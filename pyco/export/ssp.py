@@ -18,9 +18,11 @@
     shortened by that base step, so a receiver gets the sample of ``t - delay`` as in pyco
     (zero-delay links cannot be shortened: they arrive one base step late, and a sampled
     receiver sees them one period late); ``timing="jacobi"`` keeps the delays as they are:
-    the scenario under pyco's ``[run] exchange = "jacobi"`` semantics.  The base step is
-    the system's tick, or ``base_step`` (the tick divided by a whole number, :func:`export_ticks`),
-    in the form libcosim reads
+    the scenario under pyco's ``[run] exchange = "jacobi"`` semantics.  The base step
+    (:func:`export_ticks`): with the jacobi timing the system's tick; with the pyco timing the
+    tick divided until it is at most :data:`PYCO_TIMING_MAX_STEP` (the lag of one base step on
+    each link without delay is then small against the loop's delay); or ``base_step``.  It is
+    written in the form libcosim reads
     (``ssd:DefaultExperiment`` / ``ssc:Annotation type="com.opensimulationplatform"`` /
     ``osp:Algorithm`` / ``osp:FixedStepAlgorithm baseStepSize``).
 ``resources/<Model>.fmu``
@@ -55,6 +57,7 @@ from ..errors import PycoError
 
 __all__ = [
     "NS",
+    "PYCO_TIMING_MAX_STEP",
     "TIMINGS",
     "ExportError",
     "ExportedSSP",
@@ -209,18 +212,26 @@ def _user_part(comp, where: str, base: float) -> _Embedded:
     return _Embedded(comp.path, {i: names[i] for i in comp.inputs}, outputs, delays, kinds, values)
 
 
-def export_ticks(ticks_per_second: int, base_step: float | None = None) -> int:
-    """Communication points per second of an export: the system's ``ticks_per_second`` (the
-    default), or that times the whole number that makes the tick ``base_step`` (s).  A finer base
-    step shortens the one base step a Jacobi importer adds to each link without delay (docs/ssp.md
-    measures its effect); every period, offset and delay stays a whole number of base steps.
+#: the longest default base step of an export with the pyco timing (s): a Jacobi importer delivers
+#: each link without delay (controller -> plant, ...) one base step late, which lengthens the loop's
+#: delay by that step (docs/ssp.md measures its effect on the detection height)
+PYCO_TIMING_MAX_STEP = 0.001
 
-    >>> export_ticks(100), export_ticks(100, 0.001), export_ticks(100, 0.005)
-    (100, 1000, 200)
+
+def export_ticks(ticks_per_second: int, timing: str = "pyco", base_step: float | None = None) -> int:
+    """Communication points per second of an export: the system's ``ticks_per_second`` times a
+    whole number k, so every period, offset and delay stays a whole number of base steps.
+
+    ``base_step`` (s), if given, must be the tick divided by a whole number.  By default the jacobi
+    timing keeps the tick (pyco's Jacobi exchange steps at it) and the pyco timing divides it by the
+    smallest k that makes it at most :data:`PYCO_TIMING_MAX_STEP`.
+
+    >>> export_ticks(100), export_ticks(100, "jacobi"), export_ticks(100, base_step=0.005), export_ticks(3000)
+    (1000, 100, 200, 3000)
     """
     n = int(ticks_per_second)
     if base_step is None:
-        return n
+        return n if timing == "jacobi" else n * max(1, math.ceil(1.0 / (n * PYCO_TIMING_MAX_STEP) - 1e-9))
     if not (isinstance(base_step, (int, float)) and math.isfinite(base_step) and base_step > 0):
         raise ExportError(f"base step: got {base_step!r}, expected a positive number of seconds")
     k = round(1.0 / (n * base_step))
@@ -252,7 +263,7 @@ def _plan(scn, timing="pyco", base_step=None):
     plant_fmu = Path(plant.path)
     if scn.plant.fmi_version == "3" and plant_fmu.parent.name == "fmi3":
         plant_fmu = plant_fmu.parent.parent / "fmi2" / plant_fmu.name  # SSP importers take FMI 2
-    ticks = export_ticks(system.ticks_per_second, base_step)
+    ticks = export_ticks(system.ticks_per_second, timing, base_step)
     base = 1.0 / ticks
     parts = {}
     for comp in system.components:
