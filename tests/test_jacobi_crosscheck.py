@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_ssp_export import _export_here, _libcosim
+from test_ssp_export import _base_step, _export_here, _libcosim
 
 from pyco import scenario
 from pyco.export.ssp import fmpy_parameters
@@ -143,23 +143,30 @@ def _fmpy_with_an_integer_clock(ssp, ticks, per_second, parameter_set):
     return np.array(zs)
 
 
-def test_fmpy_with_libcosims_clock_equals_libcosim_over_the_whole_landing(tmp_path):
-    """The mechanism of the one difference above 1e-9 m (FMPy's simulate_ssp against libcosim,
-    fixed_gain_landing, the last 2 s before the detection): FMPy's clock. The same FMPy loop with
-    the clock k / N (libcosim's, pyco's) equals libcosim from the same start over the whole run."""
+@pytest.mark.parametrize("timing", ["jacobi", "pyco"])
+def test_fmpy_with_libcosims_clock_equals_libcosim_over_the_whole_landing(tmp_path, timing):
+    """The mechanism of the differences above 1e-9 m between FMPy's simulate_ssp and libcosim given
+    FMPy's start, fixed_gain_landing: FMPy's clock. The same FMPy loop with the clock k / N
+    (libcosim's, pyco's) equals libcosim over the whole landing: the jacobi export at the 10 ms
+    tick up to pyco's Jacobi detection, and the default export (the pyco timing, base step 1 ms:
+    ten times the steps, so ten times the additions t += h) up to past FMPy's detection."""
     from fmpy.ssp.simulation import simulate_ssp
 
-    result = _pyco_jacobi("fixed_gain_landing")
-    ticks = int(round(result.time[-1] * 100))
-    ssp = _export_here(tmp_path, "fixed_gain_landing", timing="jacobi")
+    ssp = _export_here(tmp_path, "fixed_gain_landing", timing=timing)
+    per_second = round(1.0 / _base_step(ssp))
+    if timing == "jacobi":
+        steps = int(round(_pyco_jacobi("fixed_gain_landing").time[-1] * per_second))
+    else:  # past the detection from FMPy's start (16.59 s, tests/test_readme_snippets.py)
+        steps = 17 * per_second
     params = fmpy_parameters(ssp)
-    z_lc0 = _libcosim(ssp, ticks, ["plant.z"], zero_start=True)[:, 0]
-    z_int = _fmpy_with_an_integer_clock(ssp, ticks, 100, params)
-    z_fmpy = simulate_ssp(str(ssp), stop_time=ticks * 0.01, step_size=0.01, parameter_set=params)["plant.z"][:ticks]
+    z_lc0 = _libcosim(ssp, steps, ["plant.z"], zero_start=True)[:, 0]
+    z_int = _fmpy_with_an_integer_clock(ssp, steps, per_second, params)
+    h = 1.0 / per_second
+    z_fmpy = simulate_ssp(str(ssp), stop_time=steps * h, step_size=h, parameter_set=params)["plant.z"][:steps]
     d_int, d_fmpy = np.max(np.abs(z_int - z_lc0)), np.max(np.abs(z_fmpy - z_lc0))
     print(
-        f"fixed_gain_landing over {ticks / 100:g} s: FMPy loop with the clock k/N vs libcosim {d_int:.2e} m, "
-        f"FMPy's simulate_ssp (t += h) vs libcosim {d_fmpy:.2e} m"
+        f"fixed_gain_landing, --timing {timing}, base step {h:g} s, over {steps * h:g} s: FMPy loop with the "
+        f"clock k/N vs libcosim {d_int:.2e} m, FMPy's simulate_ssp (t += h) vs libcosim {d_fmpy:.2e} m"
     )
     assert d_int < 1e-12
     assert d_fmpy > 10 * d_int  # the clock is the difference
