@@ -315,13 +315,11 @@ def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
     plant_u = _prepare(schedule)
     advance = _advance_of(plant)
     _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
+    _release_due(lines, values, 0)
+    stop_reason = _fire_due(fires, values, 0, 0.0, names)
+    _start_inputs(plant, plant_u(values), values, n_plant, names)
     tick = 0
     while True:
-        t = tick / N
-        _release_due(lines, values, tick)
-        stop_reason = _fire_due(fires, values, tick, t, names)
-        if tick == 0:
-            _start_inputs(plant, plant_u(values), values, n_plant, names)
         for record in sampled:
             record(tick, values)
         if stop_reason is not None:
@@ -329,11 +327,14 @@ def run_pyco(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
         if tick >= end_tick:
             return "end_time"
         nxt = _next_event(fires, lines, end_tick)
-        y = advance(plant_u(values), t, (nxt - tick) / N)
+        y = advance(plant_u(values), tick / N, (nxt - tick) / N)
         tick = nxt
-        _read_plant(values, y, n_plant, names, tick / N)
+        t = tick / N
+        _read_plant(values, y, n_plant, names, t)
         if stepped and (reason := _stop_after_step(stepped, sampled, tick, values)) is not None:
             return reason
+        _release_due(lines, values, tick)
+        stop_reason = _fire_due(fires, values, tick, t, names)
 
 
 # --------------------------------------------------------------------------- Jacobi
@@ -355,6 +356,14 @@ def _fire_jacobi(due: list[Fire], values: list, t: float, names) -> str | None:
     return stop
 
 
+def _shift_lines(lines, values) -> None:
+    """A communication point of the Jacobi exchange: each delay line takes its source's value and
+    its slot shows the value of ``ticks`` points before (the oldest in its window)."""
+    for line in lines:
+        line.queue.append(values[line.source])
+        values[line.slot] = line.queue[0]
+
+
 def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str:
     """Fixed-step Jacobi exchange (``"jacobi"``): every part steps from the same communication point.
 
@@ -371,15 +380,12 @@ def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str
     for line in lines:  # the source's communication-point values t_k - d .. t_k
         line.queue = deque(maxlen=line.ticks + 1)
     _read_plant(values, plant.get_outputs(0.0), n_plant, names, 0.0)
+    _shift_lines(lines, values)
+    u = plant_u(values)
+    _start_inputs(plant, u, values, n_plant, names)
     tick = 0
     while True:
         t = tick / N
-        for line in lines:
-            line.queue.append(values[line.source])
-            values[line.slot] = line.queue[0]
-        u = plant_u(values)
-        if tick == 0:
-            _start_inputs(plant, u, values, n_plant, names)
         for record in sampled:
             record(tick, values)
         if tick >= end_tick:
@@ -395,9 +401,9 @@ def run_jacobi(schedule: Schedule, plant, values: list, sampled, stepped) -> str
         for fn in stepped:
             reason = fn(tick, values)
             if reason is not None:
-                for line in lines:
-                    line.queue.append(values[line.source])
-                    values[line.slot] = line.queue[0]
+                _shift_lines(lines, values)
                 for record in sampled:
                     record(tick, values)
                 return reason
+        _shift_lines(lines, values)
+        u = plant_u(values)
