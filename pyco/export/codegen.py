@@ -51,7 +51,7 @@ TOKEN_PLACEHOLDER = "@INSTANTIATION_TOKEN@"
 
 _COMMON = ["model.h", "model.c", "solver.h", "solver.c", "instance.h", "instance.c"]
 _HEADERS = {
-    2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
+    2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmi2_log.h"],
     3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"],
 }
 

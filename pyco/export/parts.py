@@ -61,7 +61,8 @@ __all__ = [
 
 #: the part glue and algorithms
 PART_DIR = Path(__file__).resolve().parent / "c" / "part"
-_STANDARD_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: the files of the plant glue a part FMU takes too: the standard's headers and the shared logger
+_GLUE_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmi2_log.h")
 _DBL_MAX = 1.7976931348623157e308
 
 
@@ -638,7 +639,7 @@ def config_header(part: PartDef, token: str) -> str:
 
 def source_files(part: PartDef) -> list[str]:
     """The files under ``sources/`` of a part FMU (the compiled one first)."""
-    return ["part_fmi2.c", "part.h", "config.h", part.source, *part.extra_sources, *_STANDARD_HEADERS]
+    return ["part_fmi2.c", "part.h", "config.h", part.source, *part.extra_sources, *_GLUE_HEADERS]
 
 
 # ------------------------------------------------------------------------------ description
@@ -762,7 +763,7 @@ def _stage(part: PartDef, root: Path) -> str:
     for name in source_files(part):
         if name == "config.h":
             continue
-        origin = GLUE_DIR / name if name in _STANDARD_HEADERS else PART_DIR / name
+        origin = GLUE_DIR / name if name in _GLUE_HEADERS else PART_DIR / name
         shutil.copyfile(origin, sources / name)
     (sources / "config.h").write_text(config_header(part, TOKEN_PLACEHOLDER))
     template = model_description(part, TOKEN_PLACEHOLDER)

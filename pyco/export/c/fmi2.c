@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "fmi2Functions.h"
+#include "fmi2_log.h"
 #include "model.c"
 #include "solver.c"
 #include "instance.c"
@@ -18,31 +19,8 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
 } Fmi2Instance;
 
-/* The FMI 2 logger is printf-like, but many environments (FMPy among them)
-   print the format without expanding it: pass the message itself as the
-   format, with every '%' doubled. */
-static void log_message(const fmi2CallbackFunctions *cb, fmi2String name, fmi2Status status,
-                        const char *category, const char *message) {
-    char escaped[2048];
-    size_t i = 0;
-    if (!cb || !cb->logger) return;
-    for (; *message && i + 2 < sizeof(escaped); message++) {
-        if (*message == '%') escaped[i++] = '%';
-        escaped[i++] = *message;
-    }
-    escaped[i] = '\0';
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wformat-security"
-#endif
-    cb->logger(cb->componentEnvironment, name, status, category, escaped);
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
-}
-
 static void log_fmi2(Instance *inst, Status status, const char *category, const char *message) {
-    log_message(&((Fmi2Instance *)inst)->callbacks, inst->name, (fmi2Status)status, category,
+    fmi2_log_message(&((Fmi2Instance *)inst)->callbacks, inst->name, (fmi2Status)status, category,
                 message);
 }
 
@@ -60,7 +38,7 @@ static void log_instantiate_error(const fmi2CallbackFunctions *cb, fmi2String na
     va_start(ap, fmt);
     vsnprintf(message, sizeof(message), fmt, ap);
     va_end(ap);
-    log_message(cb, name ? name : "?", fmi2Error, "logStatusError", message);
+    fmi2_log_message(cb, name ? name : "?", fmi2Error, "logStatusError", message);
 }
 
 #define INSTANCE(c) ((Instance *)(c))

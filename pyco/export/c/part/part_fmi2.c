@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "fmi2Functions.h"
+#include "fmi2_log.h"
 #include "part.h"
 #include PART_SOURCE
 
@@ -117,24 +118,8 @@ typedef struct {
 
 /* ---------------------------------------------------------------- logging */
 static void log_message(Part *c, fmi2Status status, const char *category, const char *message) {
-    char escaped[2048];
-    size_t i = 0;
-    if (!c->cb.logger) return;
     if (status == fmi2OK && !c->logging_on) return;
-    /* many importers print the format without expanding it: double every '%' */
-    for (; *message && i + 2 < sizeof(escaped); message++) {
-        if (*message == '%') escaped[i++] = '%';
-        escaped[i++] = *message;
-    }
-    escaped[i] = '\0';
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wformat-security"
-#endif
-    c->cb.logger(c->cb.componentEnvironment, c->name, status, category, escaped);
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+    fmi2_log_message(&c->cb, c->name, status, category, message);
 }
 
 static void logf_status(Part *c, fmi2Status status, const char *category, const char *fmt, ...)
@@ -250,7 +235,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t
 }
 
 static void instantiate_error(const fmi2CallbackFunctions *cb, fmi2String name, const char *msg) {
-    cb->logger(cb->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError", msg);
+    fmi2_log_message(cb, name ? name : "?", fmi2Error, "logStatusError", msg);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
