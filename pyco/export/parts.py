@@ -685,8 +685,6 @@ def model_description(part: PartDef, token: str) -> str:
     out += [f"    <Category name={quoteattr(n)} description={quoteattr(d)}/>" for n, d in LOG_CATEGORIES]
     out.append("  </LogCategories>")
     out.append("  <ModelVariables>")
-    index = 0
-    outputs = []
 
     def real_attrs(unit, lo=None, hi=None, start=None):
         a = f" unit={quoteattr(unit)}" if unit else ""
@@ -698,47 +696,30 @@ def model_description(part: PartDef, token: str) -> str:
             a += f' start="{_fmt(start)}"'
         return a
 
+    def variable(name, vr, kind, doc, element):
+        """One ScalarVariable; ``kind``: its causality, variability and initial attributes."""
+        out.append(
+            f'    <ScalarVariable name={quoteattr(name)} valueReference="{vr}" {kind} description={quoteattr(doc)}>'
+        )
+        out.append(f"      {element}")
+        out.append("    </ScalarVariable>")
+
+    parameter = 'causality="parameter" variability="fixed" initial="exact"'
+    n_in = len(reals) + len(part.inputs)  # the Real value references before the first output
     for vr, p in enumerate(reals):
-        index += 1
-        out.append(
-            f'    <ScalarVariable name={quoteattr(p.name)} valueReference="{vr}" causality="parameter" '
-            f'variability="fixed" initial="exact" description={quoteattr(p.doc)}>'
-        )
-        out.append(f"      <Real{real_attrs(p.unit, p.lo, p.hi, p.start)}/>")
-        out.append("    </ScalarVariable>")
+        variable(p.name, vr, parameter, p.doc, f"<Real{real_attrs(p.unit, p.lo, p.hi, p.start)}/>")
     for k, s in enumerate(part.inputs):
-        index += 1
-        out.append(
-            f'    <ScalarVariable name={quoteattr(s.name)} valueReference="{len(reals) + k}" causality="input" '
-            f'variability="continuous" description={quoteattr(s.doc)}>'
-        )
-        out.append(f"      <Real{real_attrs(s.unit, start=s.start)}/>")
-        out.append("    </ScalarVariable>")
+        kind = 'causality="input" variability="continuous"'
+        variable(s.name, len(reals) + k, kind, s.doc, f"<Real{real_attrs(s.unit, start=s.start)}/>")
     for k, s in enumerate(part.outputs):
-        index += 1
-        outputs.append(index)
-        out.append(
-            f'    <ScalarVariable name={quoteattr(s.name)} valueReference="{len(reals) + len(part.inputs) + k}" '
-            f'causality="output" variability="discrete" initial="calculated" description={quoteattr(s.doc)}>'
-        )
-        out.append(f"      <Real{real_attrs(s.unit)}/>")
-        out.append("    </ScalarVariable>")
+        kind = 'causality="output" variability="discrete" initial="calculated"'
+        variable(s.name, n_in + k, kind, s.doc, f"<Real{real_attrs(s.unit)}/>")
     for vr, p in enumerate(ints):
-        index += 1
-        out.append(
-            f'    <ScalarVariable name={quoteattr(p.name)} valueReference="{vr}" causality="parameter" '
-            f'variability="fixed" initial="exact" description={quoteattr(p.doc)}>'
-        )
-        out.append(f'      <Integer min="{int(p.lo or 0)}" max="{int(p.hi or 0)}" start="{int(p.start)}"/>')
-        out.append("    </ScalarVariable>")
+        element = f'<Integer min="{int(p.lo or 0)}" max="{int(p.hi or 0)}" start="{int(p.start)}"/>'
+        variable(p.name, vr, parameter, p.doc, element)
     for vr, p in enumerate(bools):
-        index += 1
-        out.append(
-            f'    <ScalarVariable name={quoteattr(p.name)} valueReference="{vr}" causality="parameter" '
-            f'variability="fixed" initial="exact" description={quoteattr(p.doc)}>'
-        )
-        out.append(f'      <Boolean start="{_fmt(bool(p.start))}"/>')
-        out.append("    </ScalarVariable>")
+        variable(p.name, vr, parameter, p.doc, f'<Boolean start="{_fmt(bool(p.start))}"/>')
+    outputs = range(n_in + 1, n_in + len(part.outputs) + 1)  # their indices (1-based, in file order)
     out.append("  </ModelVariables>")
     out.append("  <ModelStructure>")
     out.append("    <Outputs>")
