@@ -46,6 +46,16 @@ def _fmu_keys(prefix: str = "", what: str = "the part", when: str = ""):
     )
 
 
+def _ordered(table, low: str, high: str, strict: bool = True) -> list[tuple[str, str]]:
+    """The problem of two keys out of order (``low < high``, or ``<=`` unless ``strict``), none
+    while either is unset."""
+    a, b = getattr(table, low), getattr(table, high)
+    if a is None or b is None or (a < b if strict else a <= b):
+        return []
+    got, want = (">=", "<") if strict else (">", "<=")
+    return [(low, f"got {a} {got} {high} = {b}, expected {low} {want} {high}")]
+
+
 @dataclass(kw_only=True)
 class Observer(Table):
     NAME = "observer"
@@ -107,16 +117,7 @@ class Observer(Table):
     jump_fmu, jump_fmu_variables, jump_fmu_parameters = _fmu_keys("jump_", "the jump rejection", "jump_max set")
 
     def problems(self):
-        if self.jump_max is not None and self.jump_step >= self.jump_max:
-            return [("jump_step", f"got {self.jump_step} >= jump_max = {self.jump_max}, expected jump_step < jump_max")]
-        if self.min_corners > self.max_corners:
-            return [
-                (
-                    "min_corners",
-                    f"got {self.min_corners} > max_corners = {self.max_corners}, expected min_corners <= max_corners",
-                )
-            ]
-        return []
+        return _ordered(self, "jump_step", "jump_max") or _ordered(self, "min_corners", "max_corners", strict=False)
 
 
 _GAIN_MAX = 1e4
@@ -151,14 +152,7 @@ class Controller(Table):
     fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
     def problems(self):
-        if self.thrust_min is not None and self.thrust_max is not None and self.thrust_min >= self.thrust_max:
-            return [
-                (
-                    "thrust_min",
-                    f"got {self.thrust_min} >= thrust_max = {self.thrust_max}, expected thrust_min < thrust_max",
-                )
-            ]
-        return []
+        return _ordered(self, "thrust_min", "thrust_max")
 
 
 @dataclass(kw_only=True)
@@ -268,16 +262,7 @@ class Adaptive(Table):
     fmu, fmu_variables, fmu_parameters = _fmu_keys()
 
     def problems(self):
-        if self.gain_max is not None and self.gain_min >= self.gain_max:
-            return [("gain_min", f"got {self.gain_min} >= gain_max = {self.gain_max}, expected gain_min < gain_max")]
-        if self.error_min is not None and self.error_max is not None and self.error_min > self.error_max:
-            return [
-                (
-                    "error_min",
-                    f"got {self.error_min} > error_max = {self.error_max}, expected error_min <= error_max",
-                )
-            ]
-        return []
+        return _ordered(self, "gain_min", "gain_max") or _ordered(self, "error_min", "error_max", strict=False)
 
 
 @dataclass(kw_only=True)
