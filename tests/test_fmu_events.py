@@ -122,14 +122,14 @@ def reference_loop():
     return np.array(zs), transitions, signs
 
 
-def fmu_loop(version, tolerance=None):
+def _open(version, tolerance=None):
+    """A Co-Simulation instance initialized with P and the thrust input left at its start value:
+    ``(slave, value references, get, set, close)``."""
     path = str(default_fmu_path("VerticalQuadrotor", version))
     md = read_model_description(path)
     unzipdir = fmpy.extract(path)
     cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
-    s = cls(
-        guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant"
-    )
+    s = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
     s.instantiate()
     vr = {v.name: v.valueReference for v in md.modelVariables}
     get = s.getReal if version == 2 else s.getFloat64
@@ -142,15 +142,26 @@ def fmu_loop(version, tolerance=None):
     else:
         s.enterInitializationMode(tolerance=tolerance, startTime=0.0)
     s.exitInitializationMode()
+
+    def close():
+        s.terminate()
+        s.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+    return s, vr, get, set_, close
+
+
+def fmu_loop(version, tolerance=None):
+    s, vr, get, set_, close = _open(version, tolerance)
     zs, vz = [P["z0"]], P["vz0"]
-    for k in range(int(round(STOP / DT))):
-        set_([vr["thrust"]], [control(vz)])
-        s.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
-        z, vz = get([vr["z"], vr["vz"]])
-        zs.append(z)
-    s.terminate()
-    s.freeInstance()
-    shutil.rmtree(unzipdir, ignore_errors=True)
+    try:
+        for k in range(int(round(STOP / DT))):
+            set_([vr["thrust"]], [control(vz)])
+            s.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
+            z, vz = get([vr["z"], vr["vz"]])
+            zs.append(z)
+    finally:
+        close()
     return np.array(zs)
 
 
@@ -207,31 +218,6 @@ def test_model_exchange_handles_the_clip_as_events(version):
     # the indicator the FMU reports is the clip's argument
     avail = [thrust_available(t, (0.0, vz), u) for t, vz in zip(res["time"], res["vz"], strict=True)]
     np.testing.assert_allclose(res["propeller.thrust_available"], avail, atol=1e-9)
-
-
-def _open(version):
-    """A Co-Simulation instance initialized with P and the thrust input left at its start value."""
-    path = str(default_fmu_path("VerticalQuadrotor", version))
-    md = read_model_description(path)
-    unzipdir = fmpy.extract(path)
-    cls = fmpy.fmi2.FMU2Slave if version == 2 else fmpy.fmi3.FMU3Slave
-    s = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
-    s.instantiate()
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    get = s.getReal if version == 2 else s.getFloat64
-    set_ = s.setReal if version == 2 else s.setFloat64
-    if version == 2:
-        s.setupExperiment(startTime=0.0)
-    set_([vr[k] for k in P], list(P.values()))
-    s.enterInitializationMode() if version == 2 else s.enterInitializationMode(startTime=0.0)
-    s.exitInitializationMode()
-
-    def close():
-        s.terminate()
-        s.freeInstance()
-        shutil.rmtree(unzipdir, ignore_errors=True)
-
-    return s, vr, get, set_, close
 
 
 @pytest.mark.parametrize("version", [2, 3])

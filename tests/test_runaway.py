@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from test_master import VacuumPlant
 
 from pyco import scenario as sc
 from pyco.components.base import Component
@@ -21,37 +22,19 @@ from pyco.paths import scenario_dir
 PAPER = scenario_dir() / "paper"
 
 
-class ThrustPlant:
+class ThrustPlant(VacuumPlant):
     """A point mass in vacuum under a constant thrust (no input is connected), stepped exactly."""
 
-    inputs = ("thrust",)
-    outputs = ("z", "vz")
-    units = {"z": "m", "vz": "m/s", "thrust": "N"}
-
     def __init__(self, z0=10.0, vz0=0.0, excess=1.0, m=1.0, g=9.81):
-        self.z0, self.vz0, self.m, self.g, self.excess = z0, vz0, m, g, excess
-        self.steps = []
+        super().__init__(z0, vz0, m, g)
+        self.excess = excess
 
     def start_value(self, name):
         return self.m * self.g + self.excess
 
     def start(self, t0):
-        self.z, self.vz, self.u = self.z0, self.vz0, self.start_value("thrust")
-
-    def set_inputs(self, u, t):
-        self.u = u[0]
-
-    def do_step(self, t, h):
-        self.steps.append((t, h))
-        a = self.u / self.m - self.g
-        self.z += self.vz * h + 0.5 * a * h * h
-        self.vz += a * h
-
-    def get_outputs(self, t):
-        return [self.z, self.vz]
-
-    def close(self):
-        pass
+        super().start(t0)
+        self.u = self.start_value("thrust")
 
 
 class GainSource(Component):
