@@ -14,6 +14,13 @@ def _line(ax, xs, fit, style, label):
         ax.plot(xs, fit["a"] * xs + fit["b"], style, lw=1.1, label=f"{label}: z = {fit['a']:.3f} K {fit['b']:+.2f}")
 
 
+def _save(fig, out: Path, name: str) -> list[str]:
+    """Lay the figure out, write ``out/<name>.png`` (atomically) and name it."""
+    fig.tight_layout()
+    save_figure(fig, out / f"{name}.png")
+    return [f"{name}.png"]
+
+
 def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     fig, axes = figure_rows(1, height=4.0)
     ax = axes[0]
@@ -40,9 +47,7 @@ def _scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:  # no fit and colour-coded points: nothing to name
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def _perfect_landing(out, name, d, title):
@@ -58,9 +63,7 @@ def _perfect_landing(out, name, d, title):
     ax.set_title(f"{title}, c^2 = {d['c2']:g} 1/s", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def _root_locus(out, name, d, title):
@@ -108,9 +111,7 @@ def _edge_landing(out, name, d, title):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6)
     axes[-1].set_xlabel("gain K [m/s] (landing phase, |e_cov| < epsilon)")
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def _estimates(out, name, d, title):
@@ -126,9 +127,7 @@ def _estimates(out, name, d, title):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def _camera_hover(out, name, d, title):
@@ -153,9 +152,7 @@ def _camera_hover(out, name, d, title):
     ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def _hypotheses(out, name, d, title):
@@ -183,9 +180,7 @@ def _hypotheses(out, name, d, title):
     ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=6)
-    fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
-    return [f"{name}.png"]
+    return _save(fig, out, name)
 
 
 def hover_mechanism(path: Path, edges, traces) -> list[str]:
