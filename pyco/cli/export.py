@@ -61,16 +61,14 @@ def _export(args) -> int:
 def cmd_export(args) -> int:
     from .. import scenario as sc
     from ..errors import PycoError
-    from ..export.ssp import ExportError, export_ssp, system_description
+    from ..export.ssp import BaseStepError, export_ssp, system_description
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
     try:  # every refusal before the output folder is touched
         system_description(scn, args.timing, args.base_step)
-    except ExportError as exc:
-        if str(exc).startswith("base step:"):
-            raise PycoError(f"--base-step: {str(exc)[len('base step: ') :]}") from None
-        raise
+    except BaseStepError as exc:
+        raise PycoError(f"--base-step: {exc.detail}") from None
     out = check_out_dir(args.out)
     out.mkdir(parents=True, exist_ok=True)
     done = export_ssp(scn, out, args.timing, args.base_step)

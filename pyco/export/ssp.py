@@ -59,6 +59,7 @@ __all__ = [
     "NS",
     "PYCO_TIMING_MAX_STEP",
     "TIMINGS",
+    "BaseStepError",
     "ExportError",
     "ExportedSSP",
     "system_description",
@@ -83,6 +84,15 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 class ExportError(PycoError):
     """A scenario that cannot be exported (exit 2, one line, nothing written)."""
+
+
+class BaseStepError(ExportError):
+    """A base step that is not the scenario's tick divided by a whole number: ``base step:`` and
+    :attr:`detail`, what was got and expected (the command names its option instead)."""
+
+    def __init__(self, detail: str):
+        super().__init__(f"base step: {detail}")
+        self.detail = detail
 
 
 @dataclass(frozen=True)
@@ -233,11 +243,11 @@ def export_ticks(ticks_per_second: int, timing: str = "pyco", base_step: float |
     if base_step is None:
         return n if timing == "jacobi" else n * max(1, math.ceil(1.0 / (n * PYCO_TIMING_MAX_STEP) - 1e-9))
     if not (isinstance(base_step, (int, float)) and math.isfinite(base_step) and base_step > 0):
-        raise ExportError(f"base step: got {base_step!r}, expected a positive number of seconds")
+        raise BaseStepError(f"got {base_step!r}, expected a positive number of seconds")
     k = round(1.0 / (n * base_step))
     if k < 1 or abs(1.0 / (n * k) - base_step) > 1e-9 * base_step:
-        raise ExportError(
-            f"base step: got {base_step:g} s, expected the scenario's tick 1/{n} s divided by a whole number "
+        raise BaseStepError(
+            f"got {base_step:g} s, expected the scenario's tick 1/{n} s divided by a whole number "
             f"(e.g. {1.0 / n:g} s or {1.0 / (10 * n):g} s): every period, offset and delay must stay a whole "
             "number of base steps"
         )
