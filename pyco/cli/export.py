@@ -61,17 +61,17 @@ def _export(args) -> int:
 def cmd_export(args) -> int:
     from .. import scenario as sc
     from ..errors import PycoError
-    from ..export.ssp import BaseStepError, export_ssp, system_description
+    from ..export.ssp import BaseStepError, system_description, write_ssp
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
     try:  # every refusal before the output folder is touched
-        system_description(scn, args.timing, args.base_step)
+        description = system_description(scn, args.timing, args.base_step)
     except BaseStepError as exc:
         raise PycoError(f"--base-step: {exc.detail}") from None
     out = check_out_dir(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    done = export_ssp(scn, out, args.timing, args.base_step)
+    done = write_ssp(scn, out, description)
     print(
         f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
         f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"

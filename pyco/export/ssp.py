@@ -64,6 +64,7 @@ __all__ = [
     "ExportedSSP",
     "system_description",
     "export_ssp",
+    "write_ssp",
     "export_ticks",
     "fmpy_parameters",
     "self_timed",
@@ -412,7 +413,13 @@ def export_ssp(scn, out_dir, timing: str = "pyco", base_step: float | None = Non
     ExportError
         A camera scenario, a part without an FMU, a delay into the plant (nothing written).
     """
-    xml, resources, base, components = system_description(scn, timing, base_step)
+    return write_ssp(scn, out_dir, system_description(scn, timing, base_step))
+
+
+def write_ssp(scn, out_dir, description) -> ExportedSSP:
+    """Write ``out_dir/<scenario>.ssp`` (atomically) from the scenario's :func:`system_description`
+    (made first, so that every refusal comes before the output folder is touched)."""
+    xml, resources, base, components = description
     out_dir = Path(out_dir)
     target = out_dir / f"{_scenario_name(scn)}.ssp"
     fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{target.name}.", suffix=".partial")
