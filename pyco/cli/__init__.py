@@ -161,6 +161,7 @@ class _Parser(argparse.ArgumentParser):
 
 def make_parser() -> argparse.ArgumentParser:
     from .._version import __version__
+    from ..export.inspect import FMUSIM_STEP, FMUSIM_STOP_TIME
 
     p = _Parser(
         prog="pyco",
@@ -205,7 +206,8 @@ def make_parser() -> argparse.ArgumentParser:
         metavar="PATH",
         default=os.environ.get("PYCO_FMUSIM") or None,
         help="also run every interface of each FMU in fmusim, the FMI standard's importer (built from "
-        "modelica/Reference-FMUs), for 1 s at a step of 0.01 s (default: $PYCO_FMUSIM, else not run)",
+        f"modelica/Reference-FMUs), for {FMUSIM_STOP_TIME:g} s at a step of {FMUSIM_STEP:g} s "
+        "(default: $PYCO_FMUSIM, else not run)",
     )
     s.set_defaults(func=_validate)
 
