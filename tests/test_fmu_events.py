@@ -192,7 +192,7 @@ def test_event_indicator_is_declared(version):
     assert md.numberOfEventIndicators == 2
     if version == 3:
         names = [e.variable.name for e in md.eventIndicators]
-        assert names == ["propeller.thrust_available", "drag.v_air"]
+        assert names == ["propeller.thrust_margin", "drag.v_air"]
         assert all(e.variable.causality == "local" for e in md.eventIndicators)
 
 
@@ -208,16 +208,16 @@ def test_model_exchange_handles_the_clip_as_events(version):
         output_interval=DT,
         start_values=P,
         input=np.array([(0.0, u), (6.0, u)], dtype=[("time", float), ("thrust", float)]),
-        output=["z", "vz", "propeller.thrust_available"],
+        output=["z", "vz", "propeller.thrust_margin"],
     )
     _, transitions, _, samples = integrate_with_events(np.array([P["z0"], P["vz0"]]), 0.0, 6.0, u, t_eval=grid)
     samples = np.array(samples)
     assert transitions >= 3
     z = np.interp(samples[:, 0], res["time"], res["z"])
     assert np.max(np.abs(z - samples[:, 1])) < 1e-6
-    # the indicator the FMU reports is the clip's argument
+    # the indicator the FMU reports is the clip's argument above the floor (thrust_min = 0 here)
     avail = [thrust_available(t, (0.0, vz), u) for t, vz in zip(res["time"], res["vz"], strict=True)]
-    np.testing.assert_allclose(res["propeller.thrust_available"], avail, atol=1e-9)
+    np.testing.assert_allclose(res["propeller.thrust_margin"], avail, atol=1e-9)
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -10,6 +10,7 @@ model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag,
   parameter Real gust_frequency(unit="rad/s") = 1 "Angular frequency a of the vertical gust";
   parameter Real efficiency_slope(unit="s/m") = 0 "Propeller efficiency slope b";
   parameter Real efficiency_offset(unit="N.s/m") = 0 "Propeller efficiency offset c";
+  parameter Real thrust_min(unit="N") = 0 "Smallest thrust produced: 0 is the paper's max{..., 0} (the rotors do not reverse); -1e9 removes the clip";
   parameter Real z0(unit="m", min=1e-3) = 10 "Initial height (above the ground: there is no ground model, and theta = v/z needs z > 0)";
   parameter Real vz0(unit="m/s") = 0 "Initial vertical velocity";
   input Real thrust(unit="N") "Commanded upward thrust u_z' (the efference copy)";
@@ -21,7 +22,7 @@ model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag,
   Blocks.PointMassAxis axis(mass=m, gravity=g, s_start=z0, v_start=vz0) "Vertical point-mass dynamics";
   Blocks.Wind wind(mean=wind_mean, amplitude=gust_amplitude, frequency=gust_frequency) "Vertical wind with gust";
   Blocks.Drag drag(density=rho, drag_coefficient=C_D, area=A) "Vertical aerodynamic drag";
-  Blocks.PropellerEfficiency propeller(slope=efficiency_slope, offset=efficiency_offset) "Propeller efficiency loss";
+  Blocks.PropellerEfficiency propeller(slope=efficiency_slope, offset=efficiency_offset, floor=thrust_min) "Propeller efficiency loss";
 equation
   drag.v = axis.v;
   drag.v_wind = wind.v_wind;
@@ -39,9 +40,9 @@ equation
 <p><code>m der(vz) = thrust_effective + f_D - m g</code>, <code>der(z) = vz</code>, with
 <code>v_air = wind - vz</code>, <code>wind = wind_mean + gust_amplitude sin(gust_frequency time)</code>,
 <code>f_D = 1/2 rho C_D A v_air |v_air|</code> and
-<code>thrust_effective = max(thrust - efficiency_slope v_air thrust - efficiency_offset v_air, 0)</code>.
+<code>thrust_effective = max(thrust - efficiency_slope v_air thrust - efficiency_offset v_air, thrust_min)</code>.
 The mass must be positive (the exported FMUs refuse <code>m = 0</code>, where the equations are
-singular); density, drag coefficient and area are not negative. The clip of the thrust at zero
+singular); density, drag coefficient and area are not negative. The clip of the thrust at <code>thrust_min</code> (default 0)
 is an event: the FMUs declare its argument <code>propeller.thrust_available</code> as event
 indicator.
 There is no ground model: a master stops the simulation at <code>z &lt;= 0</code>.</p>
