@@ -10,7 +10,7 @@ from ..recorder import Recorder
 from ..results import Result
 from ..timebase import to_ticks
 from .loop import run_jacobi, run_pyco, run_table
-from .observers import Progress, StopConditions, hooks
+from .observers import Observer, Progress, StopConditions, hooks
 from .schedule import Schedule, compile_schedule
 from .system import StopBelow, System
 
@@ -79,7 +79,7 @@ class Master:
         recorder = Recorder() if recorder is None else recorder
         before = [Progress(progress)] if progress is not None else []
         stop = [StopConditions(schedule.stops)] if schedule.stops else []
-        everyone = [*before, *stop, recorder, *observers]
+        everyone: list[Observer | Recorder] = [*before, *stop, recorder, *observers]
         for o in everyone:
             o.start(schedule.names, schedule.ticks_per_second)
         try:

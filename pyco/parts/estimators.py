@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..events import CONVERGED, PHASE
 from ..panels import Line, Panel
 from .board import Board
-from .declare import VALID, FmuSlot, PartSpec, never_valid
+from .declare import VALID, FmuSlot, PartSpec, Summary, SummaryField, never_valid
 
 
 def wire(b: Board) -> None:
@@ -100,6 +100,42 @@ def _gain_height_label(r) -> str:
     return f"{gain_height_legend(r.settings)} ({when})"
 
 
+def _gain_height_adapting(r) -> np.ndarray:
+    """Before the gain-based height is valid (and the last valid sample, so the two lines join)."""
+    valid = _gain_height_valid(r)
+    first = np.argmax(valid) if valid.any() else len(valid)
+    return np.arange(len(valid)) <= first
+
+
+def _gain_estimate(result, s: dict) -> dict:
+    """The height read from the gain where it becomes valid and at the end, beside the true height."""
+    if "z_hat_gain" not in result.main or gain_height_legend(result.settings) is None or not len(result):
+        return {}
+    out: dict = {}
+    since = gain_height_valid_from(result)
+    if since is not None:
+        k = min(int(np.searchsorted(result.time, since - 1e-12)), len(result) - 1)
+        z_hat, z = float(result["z_hat_gain"][k]), float(result["z"][k])
+        out.update({"height_estimate": z_hat, "height_estimate_true": z, "height_estimate_error": z_hat - z})
+    out.update({"final_height_estimate": result.last("z_hat_gain"), "final_height_estimate_true": result.last("z")})
+    return out
+
+
+def _estimate_lines(s: dict) -> list[str]:
+    lines = []
+    if "height_estimate" in s:
+        lines.append(
+            f"height from the gain where it became valid: {s['height_estimate']:.3f} m "
+            f"(true {s['height_estimate_true']:.3f} m, error {s['height_estimate_error']:+.3f} m)"
+        )
+    if "final_height_estimate" in s:
+        lines.append(
+            f"height from the gain at the end: {s['final_height_estimate']:.3f} m "
+            f"(true {s['final_height_estimate_true']:.3f} m)"
+        )
+    return lines
+
+
 def _thrust_height_valid(r) -> np.ndarray:
     return r["z_hat_thrust_valid"] > 0.5
 
@@ -113,8 +149,15 @@ PANELS = (
             Line(
                 "z_hat_gain",
                 _gain_height_label,
-                {"color": "tab:orange", "lw": 0.8, "ls": "--"},
+                {"color": "tab:orange", "lw": 0.8, "ls": "--", "marker": "o", "ms": 3, "markevery": [-1]},
                 valid=_gain_height_valid,
+                when=lambda r: gain_height_legend(r.settings) is not None,
+            ),
+            Line(
+                "z_hat_gain",
+                "while the gain adapts, the same a K + b (not yet on the edge of oscillation)",
+                {"color": "tab:orange", "lw": 0.6, "ls": "--", "alpha": 0.45},
+                valid=_gain_height_adapting,
                 when=lambda r: gain_height_legend(r.settings) is not None,
             ),
             Line(
@@ -143,6 +186,20 @@ PART = PartSpec(
     warnings=(
         never_valid("z_hat_thrust_valid", "the thrust-based height estimate never became valid"),
         _calibration_warning,
+    ),
+    summary=(
+        Summary(
+            _gain_estimate,
+            (
+                SummaryField("height_estimate", "height read from the gain where it became valid", unit_of="z"),
+                SummaryField("height_estimate_true", "true height at that instant", unit_of="z", column=False),
+                SummaryField("height_estimate_error", "height from the gain minus the true height", unit_of="z"),
+                SummaryField("final_height_estimate", "height from the gain at the end", unit_of="z", column=False),
+                SummaryField("final_height_estimate_true", "true height at the end", unit_of="z", column=False),
+            ),
+            rank=75,
+            lines=_estimate_lines,
+        ),
     ),
     codes=(VALID,),
     panels=PANELS,
