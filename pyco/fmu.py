@@ -51,6 +51,40 @@ def read_description(path: str | os.PathLike):
         raise PycoError(f"{path}: not a readable FMU ({exc})") from None
 
 
+def sha256_of(path: str | os.PathLike) -> str:
+    """The SHA-256 of a file's bytes, in hex."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def identity(path: str | os.PathLike, md=None) -> dict:
+    """What names an FMU in a run's record: ``file`` (its absolute path), ``model`` (its model
+    name), ``guid`` (FMI 2 GUID or FMI 3 instantiation token), ``fmi_version`` and ``sha256``
+    (of the file: two FMUs of one GUID but other contents differ here)."""
+    md = md if md is not None else read_description(path)
+    token = md.guid if md.fmiVersion.startswith("2") else md.instantiationToken
+    return {
+        "file": str(Path(path).resolve()),
+        "model": md.modelName,
+        "guid": token,
+        "fmi_version": md.fmiVersion,
+        "sha256": sha256_of(path),
+    }
+
+
+def identity_text(name: str, record: dict) -> str:
+    """One line naming a component's FMU: ``controller: PController.fmu (model PController, GUID ..., sha256 ...)``."""
+    return (
+        f"{name}: {Path(record['file']).name} (model {record['model']}, GUID {record['guid']}, "
+        f"sha256 {record['sha256'][:12]})"
+    )
+
+
 def unzip_fmu(path: str | os.PathLike) -> str:
     """Unzip an FMU into a new temporary folder (``pyco-fmu-<pid>-*``) and return the folder.
 
@@ -278,8 +312,17 @@ class FmuPlant:
     outputs : sequence of str
         Names of the real variables read after every step (default: every output).
     parameters : mapping, optional
-        Parameter values set before initialization (FMU names).
+        Parameter values set before initialization (by the plant's names, see ``names``).
     instance_name : str, optional
+    names : mapping, optional
+        The plant's name -> the FMU's variable, for an FMU that names its variables otherwise
+        (``{"z": "altitude", "m": "mass"}``; :mod:`pyco.scenario.plant` checks them).  The
+        plant's inputs, outputs, :attr:`variables` and parameters are by the plant's names; a
+        mapped FMU variable is read by the plant's name only, and one whose name a mapping took
+        is not read.
+    constants : mapping, optional
+        Parameters the FMU does not expose, by the plant's name -> value (:meth:`parameter`
+        gives them).
 
     Notes
     -----
@@ -296,6 +339,9 @@ class FmuPlant:
         outputs=None,
         parameters: Mapping[str, float] | None = None,
         instance_name: str = "plant",
+        *,
+        names: Mapping[str, str] | None = None,
+        constants: Mapping[str, float] | None = None,
     ):
         self.path = Path(path)
         self.md = read_description(self.path)
@@ -303,12 +349,16 @@ class FmuPlant:
             raise PycoError(f"{self.path}: the FMU has no Co-Simulation interface")
         self.fmi_version = self.md.fmiVersion
         self.token = self.md.guid if self.fmi_version.startswith("2") else self.md.instantiationToken
-        self.variables = {v.name: v for v in self.md.modelVariables}
+        #: the plant's name -> the FMU's variable name, where they differ
+        self.names = dict(names or {})
+        self.constants = {k: float(v) for k, v in (constants or {}).items()}
+        #: the FMU's variables by the plant's names
+        self.variables = self._variables_by_name()
         real_types = ("Real", "Float64")
         if inputs is None:
-            inputs = [v.name for v in self.md.modelVariables if v.causality == "input" and v.type in real_types]
+            inputs = [n for n, v in self.variables.items() if v.causality == "input" and v.type in real_types]
         if outputs is None:
-            outputs = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type in real_types]
+            outputs = [n for n, v in self.variables.items() if v.causality == "output" and v.type in real_types]
         self.inputs = tuple(inputs)
         self.outputs = tuple(outputs)
         for name in self.inputs:
@@ -324,6 +374,23 @@ class FmuPlant:
         self._session: FmuSession | None = None
 
     # -- description ---------------------------------------------------------------
+    def _variables_by_name(self) -> dict:
+        """The FMU's variables by the plant's names: mapped ones by their mapped name, the others by
+        their own unless a mapping took that name or that variable."""
+        by_fmu = {v.name: v for v in self.md.modelVariables}
+        taken = set(self.names) | set(self.names.values())
+        view = {n: v for n, v in by_fmu.items() if n not in taken}
+        for name, var in self.names.items():
+            if var not in by_fmu:
+                raise PycoError(f"{self.path.name}: no variable {var!r} (mapped from {name})")
+            view[name] = by_fmu[var]
+        return view
+
+    def has_parameter(self, name: str) -> bool:
+        """The plant has the parameter ``name`` (the FMU's, or a constant given for it)."""
+        v = self.variables.get(name)
+        return name in self.constants or (v is not None and v.causality == "parameter")
+
     def _var(self, name, causality=None):
         v = self.variables.get(name)
         if v is None:
@@ -339,7 +406,10 @@ class FmuPlant:
         return float(v.start) if v.start is not None else float("nan")
 
     def parameter(self, name: str) -> float:
-        """The value a parameter will have: the override given, else its start value."""
+        """The value a parameter will have: the override given, else its start value (a constant given
+        for a parameter the FMU does not expose: that value)."""
+        if name in self.constants:
+            return self.constants[name]
         return float(self.parameters[name]) if name in self.parameters else self.start_value(name)
 
     # -- life cycle ----------------------------------------------------------------

@@ -116,7 +116,7 @@ def declared_panels() -> tuple[Panel, ...]:
 
 
 def title_of(result, title=None) -> str:
-    """The plot title: the scenario (shortened) and the effective main settings."""
+    """The plot title: the scenario (shortened), the effective main settings and the FMUs of the components."""
     from .errors import printable
 
     s = result.summary()
@@ -125,7 +125,19 @@ def title_of(result, title=None) -> str:
         head = head[: TITLE_CHARS - 3] + "..."
     settings = [text for t in _title_settings() if (text := t.format(result)) is not None]
     extra = "; ".join([f"stop: {s['stop_reason']} at {s['end_time']:.2f} s", *_title_texts(result, s)])
-    return "\n".join(x for x in (head, ", ".join(settings), extra) if x)
+    return "\n".join(x for x in (head, ", ".join(settings), _fmu_title(result), extra) if x)
+
+
+def _fmu_title(result) -> str:
+    """The FMUs the run's components come from (``summary["settings"]["fmus"]``), by file name and hash."""
+    from pathlib import Path
+
+    from .errors import printable
+
+    fmus = result.settings.get("fmus") or {}
+    return ", ".join(
+        f"{name} from {printable(Path(r['file']).name)} (sha256 {r['sha256'][:8]})" for name, r in fmus.items()
+    )
 
 
 def _title_settings() -> list:

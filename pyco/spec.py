@@ -42,8 +42,8 @@ class Spec:
     """Type and constraint of one key.
 
     ``kind``: ``float``, ``int``, ``bool``, ``choice``, ``str``, ``path``,
-    ``numbers`` (a table name -> number), ``names`` (a table name -> string) or
-    ``resolution`` ([width, height]).
+    ``numbers`` (a table name -> number), ``names`` (a table name -> string), ``mapping``
+    (a table name -> string or number) or ``resolution`` ([width, height]).
     Bounds: ``lo``/``hi`` (inclusive unless ``lo_open``/``hi_open``).
     ``optional``: the key may be absent (default ``None``: "not set").
     """
@@ -73,6 +73,8 @@ class Spec:
             return f"a table of numbers{bound}, e.g. {{z0 = 10.0}}"
         if self.kind == "names":
             return 'a table of names, e.g. {theta = "e"}'
+        if self.kind == "mapping":
+            return 'a table of names or numbers, e.g. {m = "mass", A = 0.04}'
         if self.kind == "resolution":
             return "[width, height] in pixels, each 16 to 4096"
         what = "an integer" if self.kind == "int" else "a number"
@@ -123,6 +125,8 @@ class Spec:
                     return None, f"{k}: {problem}"
                 names[str(k)] = conv
             return names, None
+        if self.kind == "mapping":
+            return _mapping(value, self.hi)
         if self.kind == "resolution":
             ok = (
                 isinstance(value, list)
@@ -148,6 +152,20 @@ class Spec:
         if conv < lo or (self.lo_open and conv == lo) or conv > hi or (self.hi_open and conv == hi):
             return None, f"got {_short(value)}"
         return conv, None
+
+
+def _mapping(value, hi) -> tuple[Any, str | None]:
+    """A table of names (strings) or numbers (within ``hi``): ``(converted, None)`` or ``(None, problem)``."""
+    if not isinstance(value, dict):
+        return None, _got(value)
+    out: dict[str, str | float] = {}
+    for k, v in value.items():
+        spec = Spec("str", "") if isinstance(v, str) else Spec("float", "", hi=hi)
+        conv, problem = spec.check(v)
+        if problem:
+            return None, f"{k}: {problem}"
+        out[str(k)] = conv
+    return out, None
 
 
 def _fmt(x) -> str:

@@ -313,6 +313,7 @@ def _assert_close(a, b, where="summary", tol=1e-12):
 def _summary(result):
     s = result.summary()
     s.pop("metadata")  # the overrides that name the FMUs
+    s["settings"].pop("fmus", None)  # the FMUs the run's parts come from (tests/test_fmu_record.py)
     return s
 
 

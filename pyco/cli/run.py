@@ -17,14 +17,17 @@ def write_run(result, out: Path, plot: bool = True) -> dict:
 
 
 def format_summary(s: dict) -> str:
-    """The printout of a run: its stop, error, each part's lines (:class:`pyco.parts.Summary`), and the
-    final values declared ``printed`` (:class:`pyco.parts.FinalValue`)."""
+    """The printout of a run: its stop, error, the FMUs its components come from, each part's lines
+    (:class:`pyco.parts.Summary`), and the final values declared ``printed`` (:class:`pyco.parts.FinalValue`)."""
+    from ..fmu import identity_text
     from ..parts import all_parts
     from ..results import final_values
 
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
         lines.append(f"error: {s['error']['message']}")
+    for name, record in (s.get("settings", {}).get("fmus") or {}).items():
+        lines.append(f"fmu: {identity_text(name, record)}")
     hooks = sorted((h for p in all_parts() for h in p.summary if h.lines), key=lambda h: h.rank)
     for h in hooks:
         lines += h.lines(s)  # type: ignore[misc]

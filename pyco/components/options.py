@@ -24,7 +24,8 @@ def _fmu_keys(prefix: str = "", what: str = "the part", when: str = ""):
             None,
             "path",
             f"take {what}{f' ({when})' if when else ''} from this FMI 2.0 Co-Simulation FMU (path relative "
-            "to the scenario file): pyco steps it at the part's period, offset and input delays, its variables "
+            "to the scenario file; of a --set, to the current folder): pyco steps it at the part's period, "
+            "offset and input delays, its variables "
             f"named as the part's inputs and outputs unless {prefix}fmu_variables maps them; the table's other "
             "keys still give the values of its unconnected inputs and of the events and stops pyco reads from "
             "its outputs (docs/parts.md)",
@@ -78,7 +79,12 @@ class Observer(Table):
     min_corners: int = key(6, "int", "camera: fewer tracked corners give no estimate", lo=3, hi=10000)
     pixel_noise_std: float = key(0.0, "float", "camera: std of the pixel noise in grey levels", "1", lo=0.0, hi=255.0)
     exposure: float = key(0.0, "float", "camera: motion-blur window", "s", lo=0.0, hi=1.0)
-    texture: str | None = key(None, "path", "camera: ground texture image (default: procedural, seeded)")
+    texture: str | None = key(
+        None,
+        "path",
+        "camera: ground texture image (relative to the scenario file; of a --set, to the current folder; "
+        "default: procedural, seeded)",
+    )
     texture_extent: float = key(
         10.0, "float", "camera: ground width covered by the texture image", "m", lo=0.0, lo_open=True, hi=1e5
     )
@@ -334,7 +340,7 @@ class Estimators(Table):
         None,
         "path",
         "gain-based height from a calibration file of `pyco calibrate` "
-        "(relative to the scenario file); a run on another loop than "
+        "(relative to the scenario file; of a --set, to the current folder); a run on another loop than "
         "the calibration's warns and draws no gain-based height",
     )
     gain_a: float | None = key(

@@ -55,7 +55,7 @@ def wire(b: Board) -> None:
                 f"{b.where('controller', bad[0])}: not used by a velocity-commanded plant "
                 f'({b.plant.path.name} has the input vz_cmd), expected it unset (kind = "P")'
             )
-        vmax = b.plant.parameter("vz_cmd_max") if "vz_cmd_max" in b.plant.variables else None
+        vmax = b.plant.parameter("vz_cmd_max") if b.plant.has_parameter("vz_cmd_max") else None
         b.add(VelocityController("controller", b.period, gain=ct.gain, theta_ref=ct.theta_ref, vz_cmd_max=vmax))
         b.provide("command", "controller.vz_cmd")
         b.connect("plant.vz_cmd", b.command, ct.actuator_delay)

@@ -198,11 +198,37 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     return [p.strip() for p in parts], parsed
 
 
+def _from_here(keys: list[str], value):
+    """The value of a ``--set`` with a relative file path made absolute against the current folder.
+
+    A path in a scenario file is relative to that file; one typed on the command line
+    (``--set controller.fmu=PController.fmu``) is relative to where it was typed.  The keys of
+    a path: those of kind ``path`` in the schema, and ``[plant] fmu`` when it names a file.
+    """
+    if len(keys) != 2 or not isinstance(value, str) or not value or Path(value).is_absolute():
+        return value
+    table = S.TABLES.get(keys[0])
+    spec = table.specs().get(keys[1]) if table is not None else None
+    plant_file = keys == ["plant", "fmu"] and (value.endswith(".fmu") or "/" in value or "\\" in value)
+    if plant_file or (spec is not None and spec.kind == "path"):
+        return str(Path.cwd() / value)
+    return value
+
+
 def apply_overrides(raw: dict, overrides) -> dict:
-    """A deep copy of ``raw`` with each ``(keys, value)`` (or ``"a.b=v"`` string) set."""
+    """A deep copy of ``raw`` with each ``(keys, value)`` (or ``"a.b=v"`` string) set.
+
+    A string is a ``--set`` of the command line: a relative file path in it is relative to the
+    current folder (:func:`_from_here`); in a ``(keys, value)`` pair (a sweep's grid point, read
+    from the scenario file) it stays relative to the scenario file.
+    """
     raw = copy.deepcopy(raw)
     for ov in overrides:
-        keys, value = parse_override(ov) if isinstance(ov, str) else ov
+        if isinstance(ov, str):
+            keys, value = parse_override(ov)
+            value = _from_here(keys, value)
+        else:
+            keys, value = ov
         if keys[0] == "sweep" and len(keys) > 2 and keys[1] not in ("fit",):
             keys = ["sweep", ".".join(keys[1:])]  # sweep axes are dotted scenario keys
         node = raw
@@ -335,17 +361,21 @@ def resolve_fmu(scn: Scenario) -> Path:
 
 
 @functools.lru_cache(maxsize=64)
-def _parameters(fmu: str, mtime_ns: int, size: int) -> dict:
+def _description(fmu: str, mtime_ns: int, size: int):
     from ..fmu import read_description
 
-    md = read_description(fmu)
-    return {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+    return read_description(fmu)
+
+
+def _version(fmu: Path) -> tuple[int, int]:
+    st = fmu.stat()
+    return st.st_mtime_ns, st.st_size
 
 
 def fmu_parameters(fmu: Path) -> dict:
     """The parameters of an FMU by name (its description read once per file version: path, mtime, size)."""
-    st = fmu.stat()
-    return _parameters(str(fmu), st.st_mtime_ns, st.st_size)
+    md = _description(str(fmu), *_version(fmu))
+    return {v.name: v for v in md.modelVariables if v.causality == "parameter"}
 
 
 def effective_loop(scn: Scenario) -> dict:
@@ -357,16 +387,20 @@ def effective_loop(scn: Scenario) -> dict:
     """
     fmu = resolve_fmu(scn)
     ct, ob = scn.controller, scn.observer
+    names = scn.plant.fmu_parameters
     if ct.mass is not None:
         mass = ct.mass
     elif "m" in scn.plant.parameters:
         mass = float(scn.plant.parameters["m"])
+    elif isinstance(names.get("m"), float):
+        mass = names["m"]
     else:
-        var = fmu_parameters(fmu).get("m")
+        var = fmu_parameters(fmu).get(names.get("m", "m"))
         mass = _start(var) if var is not None else None
         if mass is None:
             raise ScenarioError(
-                f"{_where(scn.path, 'controller', 'mass')}: {fmu.name} has no parameter m, expected the mass given here"
+                f"{_where(scn.path, 'controller', 'mass')}: {fmu.name} has no parameter m, expected the mass given "
+                'here (or the FMU\'s mass mapped: [plant] fmu_parameters = {m = "<parameter>"})'
             )
     return {"plant": fmu.stem, "period": ct.period if ct.period is not None else ob.period, "mass": mass}
 
@@ -378,20 +412,50 @@ def check_plant(scn: Scenario, fmu: Path) -> None:
     above the ground, a density, drag coefficient and area >= 0, ...) are the
     ``min``/``max`` of the Modelica model (modelica/), read from the FMU.
     """
-    try:
-        params = fmu_parameters(fmu)
-    except PycoError as exc:
-        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
+    mapping = plant_mapping(scn, fmu)
+    params = fmu_parameters(fmu)
     problems = []
     for name, value in scn.plant.parameters.items():
         where = _where(scn.path, "plant", f"parameters.{name}")
-        var = params.get(name)
-        if var is None:
-            problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {', '.join(params)}")
+        var = params.get(mapping.fmu_name(name))
+        if name in mapping.constants:
+            problems.append(
+                f"{where}: {fmu.name} does not expose {name} ([plant] fmu_parameters gives it as "
+                f"{mapping.constants[name]:g}), expected a parameter of the FMU"
+            )
+        elif var is None or (name not in mapping.names and name in _taken(mapping)):
+            shown = ", ".join(_own_names(mapping, params))
+            problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {shown}")
         elif (expected := _out_of_bounds(value, var)) is not None:
             problems.append(f"{where}: got {value:g}, expected {expected}")
     if problems:
         raise ScenarioError("\n".join(problems))
+
+
+def plant_mapping(scn: Scenario, fmu: Path):
+    """The checked names of the scenario's plant FMU (:func:`pyco.scenario.plant.mapping_of`); a
+    problem is one :class:`ScenarioError` naming the ``[plant]`` key, the FMU and the variable."""
+    from .plant import PlantMapError, mapping_of
+
+    try:
+        md = _description(str(fmu), *_version(fmu))
+    except PycoError as exc:
+        raise ScenarioError(f"{_where(scn.path, 'plant', 'fmu')}: {exc}") from None
+    try:
+        return mapping_of(scn, md, fmu.name)
+    except PlantMapError as exc:
+        raise ScenarioError(f"{_where(scn.path, 'plant', exc.key)}: {exc}") from None
+
+
+def _taken(mapping) -> set[str]:
+    """The names a mapping took: pyco's names it maps and the FMU variables it maps them to."""
+    return set(mapping.names) | set(mapping.names.values())
+
+
+def _own_names(mapping, params: dict) -> list[str]:
+    """The parameter names ``[plant] parameters`` accepts: pyco's mapped ones, then the FMU's others."""
+    mapped = [k for k, v in mapping.names.items() if v in params]
+    return mapped + [n for n in params if n not in _taken(mapping)]
 
 
 def _out_of_bounds(value: float, var) -> str | None:

@@ -73,15 +73,40 @@ class Run(Table):
 @dataclass(kw_only=True)
 class Plant(Table):
     NAME = "plant"
-    DOC = "The plant FMU and its parameter values."
+    DOC = (
+        "The plant FMU and its parameter values. pyco reads a plant by the names of the shipped models "
+        "(modelica/QuadrotorOF): the inputs thrust (or vz_cmd; thrust_x of the planar plant), the outputs z and "
+        "vz (and az, v_air, thrust_effective, x, vx, ...), the parameters m, g, z0, vz0, ...; a plant FMU of "
+        "another tool (FMI 2.0 or 3.0 Co-Simulation) whose names differ is mapped with fmu_variables and "
+        "fmu_parameters (pyco/scenario/plant.py)."
+    )
     fmu: str = key(
-        "VerticalQuadrotor", "str", "a shipped model (VerticalQuadrotor, PlanarQuadrotor) or the path of an .fmu"
+        "VerticalQuadrotor",
+        "str",
+        "a shipped model (VerticalQuadrotor, PlanarQuadrotor, VelocityQuadrotor) or the path of an .fmu "
+        "(relative to the scenario file; of a --set, to the current folder)",
     )
     fmi_version: str = key("2", "choice", "FMI version of a shipped model", choices=("2", "3"))
     parameters: dict = key(
         {},
         "numbers",
-        "FMU parameter values, e.g. {z0 = 10, vz0 = -2}; checked against the FMU's parameters and their min/max",
+        "FMU parameter values, e.g. {z0 = 10, vz0 = -2}, by pyco's name where fmu_parameters maps it, else "
+        "by the FMU's own; checked against the FMU's parameters and their min/max",
+    )
+    fmu_variables: dict = key(
+        {},
+        "names",
+        "the FMU variable of each of pyco's plant signals that the FMU names otherwise, e.g. {thrust = "
+        '"F_thrust", z = "altitude", vz = "climb_rate"} (default: the same name); each a Real (Float64) of '
+        "the signal's causality (thrust an input, z an output); the plant must give z and vz and take thrust "
+        "or vz_cmd",
+    )
+    fmu_parameters: dict = key(
+        {},
+        "mapping",
+        "the values pyco's parts read from the plant (the mass m, gravity g, z0, ...) where the FMU names them "
+        'otherwise: an FMU parameter, e.g. {m = "mass", z0 = "h0"}, or the value of one the FMU does not '
+        "expose, e.g. {A = 0.04} (default: the FMU's parameter of the same name)",
     )
 
 

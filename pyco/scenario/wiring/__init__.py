@@ -71,22 +71,17 @@ def _check_plant(scn, plant, fmu, planar: bool) -> None:
         )
     if planar and "thrust" not in plant.inputs:
         raise ScenarioError(f"{scn.where}: [horizontal]: needs a thrust-controlled planar plant")
-    for needed in ("z", "vz"):
-        if needed not in plant.outputs:
-            raise ScenarioError(
-                f"{scn.where}: [plant] fmu: {fmu.name} has no output {needed!r}, expected a "
-                "quadrotor plant with outputs z and vz"
-            )
 
 
 def build_board(scn) -> Board:
     """Create the plant of a scenario and the board its parts are wired on."""
     from ...fmu import FmuPlant
-    from ..load import effective_loop, resolve_fmu
+    from ..load import effective_loop, plant_mapping, resolve_fmu
 
     fmu = resolve_fmu(scn)
+    names = plant_mapping(scn, fmu)  # pyco's names of the FMU's variables (z, thrust, m, ...)
     try:
-        plant = FmuPlant(fmu, parameters=scn.plant.parameters)
+        plant = FmuPlant(fmu, parameters=scn.plant.parameters, names=names.names, constants=names.constants)
     except PycoError as exc:
         raise ScenarioError(f"{scn.where}: [plant]: {exc}") from None
     planar = scn.has("horizontal")
@@ -109,7 +104,16 @@ def build_board(scn) -> Board:
             "mass": mass,
         }
     )
+    if fmu.suffix == ".fmu" and not _shipped(fmu):
+        fmu_parts.record_fmu(board, "plant", fmu, plant.md)
     return board
+
+
+def _shipped(fmu) -> bool:
+    """The FMU is one of pyco's shipped plants."""
+    from ...paths import fmu_dir
+
+    return fmu.resolve().parent.parent == fmu_dir().resolve()
 
 
 __all__ = ["Board", "build", "build_board", "system_of"]

@@ -8,7 +8,8 @@ outputs here, before anything runs (one line, exit 2, for a missing or mistyped 
 Which components a table's keys replace is declared by its part (``PartSpec.fmu_slots``,
 ``PartSpec.fmu_component``): ``fmu`` for its main component, ``<prefix>fmu`` for the others
 of a table of several (``[estimators] thrust_fmu``, ``[observer] filter_fmu``); a slot's
-adapter turns the FMU's outputs into the part's events and stop requests.
+adapter turns the FMU's outputs into the part's events and stop requests.  The run's record
+names each FMU (:func:`record_fmu`).
 """
 
 from __future__ import annotations
@@ -73,3 +74,12 @@ def _replace_one(b: Board, table: str, slot: FmuSlot, t) -> None:
         )
     except FmuPartError as exc:
         raise ScenarioError(f"{b.where(table, slot.key(exc.key))}: {exc}") from None
+    record_fmu(b, name, b.components[index].path, b.components[index].md)
+
+
+def record_fmu(b: Board, component: str, path, md) -> None:
+    """Name the FMU a component comes from in the run's settings (``summary["settings"]["fmus"]``:
+    file, model, GUID, SHA-256; :func:`pyco.fmu.identity`), which the printout and the plot's title show."""
+    from ...fmu import identity
+
+    b.settings.setdefault("fmus", {})[component] = identity(path, md)
