@@ -219,7 +219,14 @@ def make_parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(func=_info)
 
-    s = sub.add_parser("scenarios", help="list the shipped scenarios")
+    s = sub.add_parser("scenarios", help="list the shipped scenarios (--copy: one of them into a folder, to edit)")
+    s.add_argument(
+        "--copy",
+        nargs=2,
+        metavar=("NAME", "DIR"),
+        help="write the shipped scenario NAME into the folder DIR with every file it references (calibration, "
+        "texture, FMUs), rewritten so the copy runs from DIR; a file there with other contents is not overwritten",
+    )
     s.set_defaults(func=_scenarios)
 
     s = sub.add_parser("run", help="run a co-simulation scenario")

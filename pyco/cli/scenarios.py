@@ -1,4 +1,4 @@
-"""``pyco scenarios``: the shipped scenarios, by the name ``pyco run NAME`` accepts."""
+"""``pyco scenarios``: the shipped scenarios, by the name ``pyco run NAME`` accepts; ``--copy`` one into a folder."""
 
 from __future__ import annotations
 
@@ -23,10 +23,25 @@ def describe(path) -> str:
 def cmd_scenarios(args) -> int:
     from ..paths import scenario_dir, shipped_scenarios
 
+    if getattr(args, "copy", None):
+        return copy(*args.copy)
+
     base = scenario_dir()
     names = shipped_scenarios()
     width = max(map(len, names), default=0)
     for name in names:
         print(f"{name.ljust(width)}  {describe(base / (name + '.toml'))}")
     print(f"({len(names)} scenarios in {base}; pyco run NAME or pyco sweep NAME)")
+    return 0
+
+
+def copy(name: str, dest: str) -> int:
+    """``pyco scenarios --copy NAME DIR``: the scenario and its files into ``DIR`` (:mod:`pyco.scenario.copying`)."""
+    from ..errors import printable
+    from ..scenario.copying import copy_scenario
+
+    files = copy_scenario(name, dest)
+    scenario, others = files[0], files[1:]
+    also = f" with {', '.join(printable(str(p.relative_to(dest))) for p in others)}" if others else ""
+    print(f"wrote {printable(str(scenario))}{also}; run it with: pyco run {printable(str(scenario))}")
     return 0
