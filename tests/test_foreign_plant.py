@@ -237,3 +237,12 @@ def test_a_model_exchange_only_plant_is_refused_in_one_line(tmp_path, capsys):
     )
     assert rc == 2 and one_error_line(err), err
     assert "plant.fmu: MeOnly.fmu: Model Exchange only, expected a Co-Simulation FMU" in err
+
+
+def test_the_export_refuses_a_mapped_plant_in_one_line(tmp_path, foreign_fmu, capsys):
+    """The SSD would name the plant's connectors by pyco's names, which the FMU does not have."""
+    out = tmp_path / "ssp"
+    rc, _, err = pyco_main("export", _mapped(tmp_path, foreign_fmu), "--out", out, capsys=capsys)
+    assert rc == 2 and one_error_line(err), err
+    assert "[plant] fmu_variables: pyco export does not map a plant FMU's names yet" in err
+    assert not out.exists()

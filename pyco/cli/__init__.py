@@ -225,7 +225,8 @@ def make_parser() -> argparse.ArgumentParser:
         nargs=2,
         metavar=("NAME", "DIR"),
         help="write the shipped scenario NAME into the folder DIR with every file it references (calibration, "
-        "texture, FMUs), rewritten so the copy runs from DIR; a file there with other contents is not overwritten",
+        "texture, FMUs), rewritten so the copy runs from DIR; a file there with other contents is not overwritten "
+        "(default: list the scenarios)",
     )
     s.set_defaults(func=_scenarios)
 

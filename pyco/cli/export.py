@@ -65,6 +65,12 @@ def cmd_export(args) -> int:
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
+    mapped = [k for k in ("fmu_variables", "fmu_parameters") if getattr(scn.plant, k)]
+    if mapped:  # the SSD would name the plant's connectors and parameters by pyco's names, not the FMU's
+        raise PycoError(
+            f"{scn.where}: [plant] {mapped[0]}: pyco export does not map a plant FMU's names yet, expected a plant "
+            "FMU that names its variables as pyco does (pyco run takes this one)"
+        )
     try:  # every refusal before the output folder is touched
         description = system_description(scn, args.timing, args.base_step)
     except BaseStepError as exc:
