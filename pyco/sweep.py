@@ -378,10 +378,10 @@ def key_units(plan: SweepPlan) -> dict[str, str]:
 
 def _fmu_parameters(plan: SweepPlan) -> dict:
     from . import scenario as sc
-    from .scenario.load import fmu_parameters, resolve_fmu
+    from .scenario.load import plant_parameters
 
-    try:
-        return fmu_parameters(resolve_fmu(sc.from_dict(plan.raw, plan.runs[0].overrides, path=plan.path)))
+    try:  # by the names [plant] parameters takes (pyco's where [plant] fmu_parameters maps them)
+        return plant_parameters(sc.from_dict(plan.raw, plan.runs[0].overrides, path=plan.path))
     except (PycoError, OSError):  # no FMU to read (every run then fails and says why): no unit
         return {}
 

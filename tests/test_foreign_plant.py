@@ -121,6 +121,11 @@ def test_the_foreign_plant_is_read_by_pycos_names(tmp_path, foreign_fmu):
     assert plant.parameter("m") == 1.0 and plant.parameter("z0") == 10.0  # the scenario's values
     assert plant.parameter("g") == 9.81  # the FMU's start value of gravity
     assert plant.has_parameter("m") and not plant.has_parameter("mass")
+    # the parameters by the names [plant] parameters takes (a sweep's units are read by them)
+    from pyco.scenario.load import plant_parameters
+
+    params = plant_parameters(scenario.load(_mapped(tmp_path, foreign_fmu)))
+    assert params["z0"].name == "h0" and params["m"].name == "mass" and "h0" not in params
 
 
 # -- every mapping error one line, naming the FMU and the variable -----------------------------
@@ -162,6 +167,18 @@ def test_the_foreign_plant_is_read_by_pycos_names(tmp_path, foreign_fmu):
             r"variable 'altitude' \(mapped from pyco's m\) is a Real output, expected a Real parameter",
         ),
         (None, {**PARAMETERS, "m": "masss"}, "fmu_parameters", r"ForeignPlant.fmu has no variable 'masss'"),
+        (
+            None,
+            {k: v for k, v in PARAMETERS.items() if k != "m"},
+            "parameters.m",
+            r"ForeignPlant.fmu has no parameter 'm', expected one of g, ",
+        ),
+        (
+            None,
+            {k: v for k, v in PARAMETERS.items() if k != "g"},
+            "fmu_parameters",
+            r"ForeignPlant.fmu: no parameter for pyco's g \(map one with fmu_parameters",
+        ),
     ],
 )
 def test_a_mapping_error_is_one_line_naming_the_fmu_and_the_variable(

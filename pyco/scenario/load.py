@@ -447,6 +447,15 @@ def plant_mapping(scn: Scenario, fmu: Path):
         raise ScenarioError(f"{_where(scn.path, 'plant', exc.key)}: {exc}") from None
 
 
+def plant_parameters(scn: Scenario) -> dict:
+    """The plant FMU's parameters (model variables) by the names ``[plant] parameters`` takes:
+    pyco's where ``fmu_parameters`` maps them, else the FMU's own."""
+    fmu = resolve_fmu(scn)
+    mapping = plant_mapping(scn, fmu)
+    params = fmu_parameters(fmu)
+    return {name: params[mapping.fmu_name(name)] for name in _own_names(mapping, params)}
+
+
 def _taken(mapping) -> set[str]:
     """The names a mapping took: pyco's names it maps and the FMU variables it maps them to."""
     return set(mapping.names) | set(mapping.names.values())

@@ -17,7 +17,8 @@ only; an FMU variable whose name is the pyco name of a mapped signal or paramete
 Every mapping error is one line naming the FMU and the variable (:class:`PlantMapError`):
 an unknown pyco name, an FMU variable that is missing or of another type or causality, two
 pyco names on one variable, a value for a parameter the FMU has, and a plant without the
-signals the loop needs (``z`` and ``vz``, and ``thrust`` or ``vz_cmd``).
+signals the loop needs (``z`` and ``vz``, and ``thrust`` or ``vz_cmd``) or without the gravity
+``g`` its parts read.
 
 Model Exchange: pyco's master steps a plant as Co-Simulation (the FMU's own solver); a
 plant FMU with Model Exchange only is refused in one line (pyco integrates a Model Exchange
@@ -37,6 +38,8 @@ REAL = ("Real", "Float64")
 REQUIRED_OUTPUTS = ("z", "vz")
 #: a plant takes one of these commands
 COMMANDS = ("thrust", "vz_cmd")
+#: the plant parameters every loop reads (the efference copy's gravity; the mass has [controller] mass beside it)
+REQUIRED_PARAMETERS = ("g",)
 
 
 class PlantMapError(PycoError):
@@ -153,7 +156,7 @@ def _pyco_view(mapping: PlantMapping, by_name: dict) -> dict:
 
 
 def _check_required(mapping: PlantMapping, by_name: dict, label: str) -> None:
-    """The plant gives ``z`` and ``vz`` and takes ``thrust`` or ``vz_cmd`` (after the mapping)."""
+    """The plant gives ``z`` and ``vz``, has ``g`` and takes ``thrust`` or ``vz_cmd`` (after the mapping)."""
     view = _pyco_view(mapping, by_name)
 
     def has(name: str, causality: str) -> bool:
@@ -165,6 +168,13 @@ def _check_required(mapping: PlantMapping, by_name: dict, label: str) -> None:
             raise PlantMapError(
                 f'{label}: no output for pyco\'s {name} (map one with fmu_variables = {{{name} = "<output>"}}), '
                 f"expected a quadrotor plant with outputs {' and '.join(REQUIRED_OUTPUTS)}"
+            )
+    for name in REQUIRED_PARAMETERS:
+        if not has(name, "parameter") and name not in mapping.constants:
+            raise PlantMapError(
+                f"{label}: no parameter for pyco's {name} (map one with fmu_parameters = {{{name} = "
+                f'"<parameter>"}}, or give its value there), expected the value pyco\'s parts read from the plant',
+                "fmu_parameters",
             )
     if not any(has(c, "input") for c in COMMANDS):
         raise PlantMapError(
