@@ -86,6 +86,9 @@ def test_the_foreign_plant_detects_within_a_millimetre_of_the_shipped_plant(tmp_
     noise = f"observer.noise_std={SEEDING_NOISE!r}"
     shipped = _run(scenario_path("fixed_gain_landing"), noise).summary()
     foreign = _run(_mapped(tmp_path, foreign_fmu), noise).summary()
+    # the comparison is well-conditioned: with the seeding noise, 1e-12 m of z0 moves the detection by < 1 um
+    moved = _run(scenario_path("fixed_gain_landing"), noise, "plant.parameters.z0=10.000000000001").summary()
+    assert moved["detection_height"] == pytest.approx(shipped["detection_height"], abs=1e-6)
     assert shipped["stop_reason"] == foreign["stop_reason"] == "detector"
     assert foreign["detection_time"] == pytest.approx(shipped["detection_time"], abs=1e-9)
     assert foreign["detection_height"] == pytest.approx(shipped["detection_height"], abs=1e-3)

@@ -78,7 +78,8 @@ class Plant(Table):
         "(modelica/QuadrotorOF): the inputs thrust (or vz_cmd; thrust_x of the planar plant), the outputs z and "
         "vz (and az, v_air, thrust_effective, x, vx, ...), the parameters m, g, z0, vz0, ...; a plant FMU of "
         "another tool (FMI 2.0 or 3.0 Co-Simulation) whose names differ is mapped with fmu_variables and "
-        "fmu_parameters (pyco/scenario/plant.py)."
+        "fmu_parameters (pyco/scenario/plant.py). A plant FMU with Model Exchange only is refused: pyco's "
+        "master steps a plant with the FMU's own solver."
     )
     fmu: str = key(
         "VerticalQuadrotor",
