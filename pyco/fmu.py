@@ -28,6 +28,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .archive import check_archive
 from .errors import PycoError, ResourceError, SimulationError
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
@@ -45,6 +46,7 @@ def read_description(path: str | os.PathLike):
     path = Path(path)
     if not path.is_file():
         raise PycoError(f"{path}: FMU not found")
+    check_archive(path)  # size, entries, names: before anything is read from it
     try:
         return fmpy.read_model_description(str(path))
     except Exception as exc:  # FMPy raises plain exceptions for broken archives
@@ -59,6 +61,7 @@ def unzip_fmu(path: str | os.PathLike) -> str:
     """
     import fmpy
 
+    check_archive(path)  # size, entries, names: nothing unzipped from an archive refused
     tmp = None
     try:
         from .leftovers import fmu_temp_prefix, remove_stale_fmu_temps

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..errors import PycoError
 from ..paths import checkout, fmu_dir, modelica_dir, shipped_fmus
-from .output import check_out_dir
+from .output import check_out_dir, echo
 
 __all__ = ["cmd_build", "cmd_info", "cmd_validate"]
 
@@ -36,15 +36,15 @@ def cmd_build(args) -> int:
     from ..export.build import build_fmus
 
     t0 = time.perf_counter()
-    built = build_fmus(args.modelica, args.out, args.models or None, progress=print, windows=args.windows)
+    built = build_fmus(args.modelica, args.out, args.models or None, progress=echo, windows=args.windows)
     models = sorted({b.model for b in built})
-    print(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
+    echo(f"built {len(built)} FMUs ({', '.join(models)}) in {time.perf_counter() - t0:.2f} s")
     if own_sources and not args.models:  # the discrete parts too (pyco/export/parts.py), into <out>/parts
         from ..export.parts import build_parts
 
         t0 = time.perf_counter()
-        parts = build_parts(Path(args.out) / "parts", progress=print, windows=args.windows)
-        print(f"built {len(parts)} part FMUs in {time.perf_counter() - t0:.2f} s")
+        parts = build_parts(Path(args.out) / "parts", progress=echo, windows=args.windows)
+        echo(f"built {len(parts)} part FMUs in {time.perf_counter() - t0:.2f} s")
     return 0
 
 
@@ -68,6 +68,7 @@ def _fmusim_of(args) -> str | None:
 def cmd_validate(args) -> int:
     """Validate FMUs with FMPy (and run them in fmusim if asked); prints every problem; exit code
     1 if there is any, else 0."""
+    from ..errors import printable
     from ..export.inspect import fmusim_runs, validate_fmus
     from ..paths import fmu_spec
 
@@ -75,6 +76,8 @@ def cmd_validate(args) -> int:
     paths = [fmu_spec(p) for p in args.fmus] or shipped_fmus()
     if not paths:
         raise PycoError("no FMU to validate (none given and none shipped; run pyco build)")
+    for given, path in zip(args.fmus, paths, strict=False):
+        _check_exists(given, path)  # an FMU that is not there is an input error (exit 2), as in pyco info
     found = validate_fmus(paths)
     checked = dict.fromkeys(found, "FMPy")
     if fmusim is not None:
@@ -85,43 +88,55 @@ def cmd_validate(args) -> int:
                 checked[path] += "; fmusim " + ", ".join(passed)
     total = 0
     for path, problems in found.items():
+        shown = printable(str(path))
         if problems:
-            print(f"{path}: {len(problems)} problem{'s' if len(problems) != 1 else ''}")
-            for p in problems:
-                print(f"  {p}")
+            echo(f"{shown}: {len(problems)} problem{'s' if len(problems) != 1 else ''}")
+            for p in problems:  # FMPy's text quotes names of the FMU: escaped, one line each
+                echo(f"  {printable(str(p))}")
         else:
-            print(f"{path}: OK ({checked[path]})")
+            echo(f"{shown}: OK ({checked[path]})")
         total += len(problems)
-    print(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU{'s' if len(paths) != 1 else ''}")
+    echo(f"{total} problem{'s' if total != 1 else ''} in {len(paths)} FMU{'s' if len(paths) != 1 else ''}")
     return 1 if total else 0
+
+
+def _check_exists(given, path) -> None:
+    """An FMU named that is not a file: an input error (exit 2), one line."""
+    from ..errors import printable
+    from ..safeio import is_file
+
+    if not is_file(path):
+        names = sorted({p.stem for p in shipped_fmus()})
+        raise PycoError(
+            f"no such FMU: {printable(str(given))} (a .fmu file, or a shipped model: {', '.join(names)}; "
+            "fmi3/NAME for FMI 3)"
+        )
 
 
 def cmd_info(args) -> int:
     """Print the FMU's interfaces and a table of its variables."""
     from ..errors import printable
-    from ..paths import fmu_spec, shipped_fmus
-    from ..safeio import is_file
+    from ..paths import fmu_spec
 
     path = fmu_spec(args.fmu)
-    if not is_file(path):  # input errors: exit 2, like every command
-        names = sorted({p.stem for p in shipped_fmus()})
-        raise PycoError(
-            f"no such FMU: {printable(str(args.fmu))} (a .fmu file, or a shipped model: {', '.join(names)}; "
-            "fmi3/NAME for FMI 3)"
-        )
+    _check_exists(args.fmu, path)
     from ..export.inspect import variable_table
 
     try:
         header, rows = variable_table(path)
+    except PycoError:  # (the archive refused: its message names the FMU)
+        raise
     except Exception as exc:
-        raise PycoError(f"cannot read {path}: {exc}") from None
-    print(f"{header['model']}  (FMI {header['fmi']}: {header['interfaces']})")
-    print(f"token: {header['token']}   states: {header['states']}   tool: {header['tool']}")
-    print()
+        raise PycoError(f"cannot read {printable(str(path))}: {exc}") from None
+    header = {k: printable(str(v)) for k, v in header.items()}  # the FMU's own text: escaped
+    rows = [{k: printable(str(v)) for k, v in r.items()} for r in rows]
+    echo(f"{header['model']}  (FMI {header['fmi']}: {header['interfaces']})")
+    echo(f"token: {header['token']}   states: {header['states']}   tool: {header['tool']}")
+    echo()
     cols = ["name", "causality", "variability", "unit", "start", "description"]
-    widths = {c: max(len(c), *(len(r[c]) for r in rows)) for c in cols[:-1]}
-    print("  ".join(c.ljust(widths[c]) for c in cols[:-1]) + "  description")
-    print("  ".join("-" * widths[c] for c in cols[:-1]) + "  " + "-" * 11)
+    widths = {c: max([len(c), *(len(r[c]) for r in rows)]) for c in cols[:-1]}
+    echo("  ".join(c.ljust(widths[c]) for c in cols[:-1]) + "  description")
+    echo("  ".join("-" * widths[c] for c in cols[:-1]) + "  " + "-" * 11)
     for r in rows:
-        print("  ".join(r[c].ljust(widths[c]) for c in cols[:-1]) + "  " + r["description"])
+        echo("  ".join(r[c].ljust(widths[c]) for c in cols[:-1]) + "  " + r["description"])
     return 0

@@ -64,9 +64,15 @@ def read_part_fmu(path):
 
     from fmpy import read_model_description
 
+    from ..archive import check_archive
+
     path = Path(path)
     if not zipfile.is_zipfile(path):
         raise FmuPartError(f"{path}: not an FMU (not a zip archive)")
+    try:
+        check_archive(path)
+    except PycoError as exc:
+        raise FmuPartError(str(exc)) from None
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises many kinds for a broken description

@@ -7,6 +7,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from ..errors import printable
+
 __all__ = ["fmusim_runs", "validate_fmus", "variable_table"]
 
 #: the runs in fmusim: long enough for several samples of every part (period 0.03 s by default),
@@ -21,10 +23,18 @@ def validate_fmus(paths) -> dict[Path, list[str]]:
     """Every problem FMPy's validation finds, per FMU (an empty list if none)."""
     from fmpy.validation import validate_fmu
 
+    from ..archive import check_archive
+    from ..errors import PycoError
+
     problems = {}
     for path in map(Path, paths):
         if not path.is_file():
             problems[path] = [f"no such file: {path}"]
+            continue
+        try:
+            check_archive(path)
+        except PycoError as exc:
+            problems[path] = [str(exc).removeprefix(f"{printable(str(path))}: ")]
             continue
         try:
             problems[path] = [str(p) for p in validate_fmu(str(path))]
@@ -37,6 +47,9 @@ def variable_table(path) -> tuple[dict, list[dict]]:
     """Header facts and one row per variable (name, causality, variability, unit, start, ...)."""
     from fmpy import read_model_description
 
+    from ..archive import check_archive
+
+    check_archive(path)
     md = read_model_description(str(path), validate=False)
     kinds = []
     if md.modelExchange:
@@ -69,6 +82,9 @@ def variable_table(path) -> tuple[dict, list[dict]]:
 def _interfaces(path: Path) -> list[str]:
     from fmpy import read_model_description
 
+    from ..archive import check_archive
+
+    check_archive(path)
     md = read_model_description(str(path), validate=False)
     return [k for k, present in (("cs", md.coSimulation), ("me", md.modelExchange)) if present]
 
