@@ -25,6 +25,7 @@ else:  # pragma: no cover
 from ..errors import PycoError, ScenarioError, printable
 from ..safeio import is_file
 from . import schema as S
+from .bounds import MAX_KEY_PARTS, check_toml_text
 
 #: a scenario file is a few kB; larger files are refused before parsing
 MAX_FILE_BYTES = 256 * 1024
@@ -154,13 +155,17 @@ def parse_toml(text: str, where: str) -> dict:
         )
     if _bracket_depth(text) > MAX_NESTING + 2:
         raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    check_toml_text(text, where)  # dotted keys: before tomllib, which is quadratic in their parts
     try:
-        return tomllib.loads(text)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: invalid TOML: {exc}") from None
     except (ValueError, RecursionError, MemoryError) as exc:  # e.g. an integer of 10000 digits
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ScenarioError(f"{where}: invalid TOML: {msg[:200]}") from None
+    if _depth(raw) > MAX_NESTING:  # before any deep copy
+        raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    return raw
 
 
 def read_toml(path) -> dict:
@@ -186,6 +191,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     parts = key.strip().split(".")
     if len(parts) < 2 or not all(p.strip() for p in parts):
         raise ScenarioError(f"--set {text!r}: expected a key TABLE.KEY, e.g. controller.gain")
+    if len(parts) > MAX_KEY_PARTS:
+        raise ScenarioError(f"--set: a key of {len(parts)} dotted parts, expected at most {MAX_KEY_PARTS}")
     value = value.strip()
     if len(value) > S.MAX_STRING:
         raise ScenarioError(f"--set {shown}: a value of {len(value)} characters, expected at most {S.MAX_STRING}")
