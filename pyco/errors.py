@@ -46,15 +46,25 @@ class SimulationError(RuntimeError):
 
 
 #: characters that must not reach a terminal raw in a one-line message: C0/C1 controls (newline,
-#: carriage return, escape, ...), DEL and the Unicode line and paragraph separators
-_UNSAFE = {c for c in range(0x20)} | {0x7F} | set(range(0x80, 0xA0)) | {0x2028, 0x2029}
+#: carriage return, escape, CSI U+009B, ...), DEL, the Unicode line and paragraph separators and the
+#: bidirectional marks, embeddings, overrides and isolates (U+202E shows the rest of a line reversed)
+_UNSAFE = (
+    set(range(0x20))
+    | {0x7F}
+    | set(range(0x80, 0xA0))
+    | {0x2028, 0x2029}
+    | {0x061C, 0x200E, 0x200F}
+    | set(range(0x202A, 0x202F))
+    | set(range(0x2066, 0x206A))
+)
 
 
 def printable(text: str) -> str:
-    """``text`` with control and line-separator characters escaped (``\\n``, ``\\x1b``, ``\\u2028``).
+    """``text`` with control, line-separator and bidi characters escaped (``\\n``, ``\\x1b``, ``\\u202e``).
 
-    Keys, values and paths quoted in a message go through this, so that every error stays
-    one line on the terminal whatever the input holds.
+    The one escaping function of pyco: keys, values, paths, FMU names and descriptions, zip entry
+    names and FMPy's messages quoted in a message or printed go through this, so that every error
+    stays one line on the terminal and no input can forge a line, move the cursor or reverse text.
 
     >>> printable("a\\nb\\u2028c")
     'a\\\\nb\\\\u2028c'
@@ -73,3 +83,8 @@ def printable(text: str) -> str:
         else:
             out.append(f"\\u{o:04x}")
     return "".join(out)
+
+
+def printable_lines(text: str) -> str:
+    """``text`` with its newlines kept and every line made :func:`printable` (for multi-line printouts)."""
+    return "\n".join(printable(line) for line in text.split("\n"))

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 import time
 
+from ..errors import printable
 from ..paths import scenario_path
-from .output import output_dir
+from .output import echo, output_dir
+from .output import warn as _warn
 from .progress import RunsMeter
 
 #: how many left-out runs are shown with their parameters
@@ -19,14 +20,14 @@ def _values(entry) -> str:
 
 def _excluded_line(e) -> str:
     if e["reason"] == "failed":
-        return f"  {e['run_id']} ({_values(e)}): failed: {e.get('error')}"
+        return f"  {e['run_id']} ({printable(_values(e))}): failed: {printable(str(e.get('error')))}"
     state = []
     for key, fmt in (("final_height", "z = {:.3g} m"), ("final_gain", "K = {:.4g}"), ("final_cov", "cov = {:.3g}")):
         if e.get(key) is not None:
             state.append(fmt.format(e[key]))
     end = f" at t = {e['end_time']:.1f} s" if e.get("end_time") is not None else ""
     return (
-        f"  {e['run_id']} ({_values(e)}): not converged, stop {e.get('stop_reason')}{end}"
+        f"  {e['run_id']} ({printable(_values(e))}): not converged, stop {e.get('stop_reason')}{end}"
         f"{': ' + ', '.join(state) if state else ''}"
     )
 
@@ -45,7 +46,7 @@ def format_calibration(cal) -> str:
             lines += [_excluded_line(e) for e in group[:SHOW_EXCLUDED]]
     loop = ", ".join(f"{k} = {v}" for k, v in cal.applies_to.items())
     lines.append(f"valid for the loop: {loop}")
-    lines.append(f"made by: {cal.source['command']}")
+    lines.append(f"made by: {printable(str(cal.source['command']))}")
     return "\n".join(lines)
 
 
@@ -58,7 +59,7 @@ def cmd_calibrate(args) -> int:
     out = output_dir(args.out, path.stem + "-calibration")
 
     def warn(text):
-        print(f"pyco: warning: {text}", file=sys.stderr)
+        _warn(printable(str(text)))
 
     t0 = time.monotonic()
     meter = RunsMeter("calibrate")
@@ -74,11 +75,14 @@ def cmd_calibrate(args) -> int:
                 overwrite=getattr(args, "overwrite", False),
             )
     except KeyboardInterrupt:
-        print(f"pyco: the finished runs are in {out}/; pyco calibrate {name} --out {out} resumes", file=sys.stderr)
+        shown = printable(str(out))
+        again = f"pyco calibrate {printable(str(name))} --out {shown}"
+        echo(f"pyco: the finished runs are in {shown}/; {again} resumes", err=True)
         raise
-    print(format_calibration(cal))
-    print(f"{plan.runs} runs ({time.monotonic() - t0:.1f} s) -> {out / FILE_NAME} (sweep: {out}/sweep.csv)")
+    shown = printable(str(out))
+    echo(format_calibration(cal))
+    echo(f"{plan.runs} runs ({time.monotonic() - t0:.1f} s) -> {shown}/{FILE_NAME} (sweep: {shown}/sweep.csv)")
     if cal.failed:
-        print(f"(--retry-failed --out {out} runs the failed points again)")
+        echo(f"(--retry-failed --out {shown} runs the failed points again)")
         return 1
     return 0

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..paths import scenario_path
-from .output import check_out_dir
+from .output import check_out_dir, echo
 
 __all__ = ["add_parser", "cmd_export"]
 
@@ -60,7 +60,7 @@ def _export(args) -> int:
 
 def cmd_export(args) -> int:
     from .. import scenario as sc
-    from ..errors import PycoError
+    from ..errors import PycoError, printable
     from ..export.ssp import BaseStepError, system_description, write_ssp
 
     path = scenario_path(args.scenario)
@@ -72,8 +72,9 @@ def cmd_export(args) -> int:
     out = check_out_dir(args.out)
     out.mkdir(parents=True, exist_ok=True)
     done = write_ssp(scn, out, description)
-    print(
-        f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
+    echo(
+        f"wrote {printable(str(done.path))}: {len(done.components)} components "
+        f"({printable(', '.join(done.components))}), "
         f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"
     )
     return 0

@@ -15,7 +15,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..errors import PycoError, printable
+from ..errors import PycoError, printable, printable_lines
 
 
 def check_out_dir(path, option: str = "--out") -> Path:
@@ -94,3 +94,28 @@ def disk_full_message(exc: OSError) -> str | None:
         return None
     where = f"{exc.filename}: " if exc.filename else ""
     return f"{where}{os.strerror(exc.errno).lower()} (free some space, or write elsewhere with --out)"
+
+
+def echo(text: str = "", *, err: bool = False, flush: bool = False) -> None:
+    """Print ``text`` on stdout (``err``: stderr), every line made printable (:func:`pyco.errors.printable`).
+
+    The commands print only through this (and :func:`warn`): whatever a scenario, an FMU, a zip
+    entry, FMPy or a path holds, no control, line-separator or bidi character reaches the terminal
+    raw.  A value that could hold a newline is escaped where it is formatted, so that it cannot
+    start a line of its own.  A stream that is closed (``>&-``: ``sys.stdout`` is None) gets nothing.
+    """
+    import sys
+
+    stream = sys.stderr if err else sys.stdout
+    if stream is None:
+        return
+    print(printable_lines(text), file=stream, flush=flush)
+
+
+def warn(text: str, kind: str = "warning") -> None:
+    """``pyco: warning: TEXT`` on stderr, one line per line of ``text`` (each line prefixed)."""
+    for line in str(text).split("\n") or [""]:
+        try:
+            echo(f"pyco: {kind}: {line}", err=True, flush=True)
+        except (OSError, ValueError):  # a stderr that is a closed pipe or a full device
+            pass

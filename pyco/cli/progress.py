@@ -25,9 +25,11 @@ class Progress:
         if isatty is not None and isatty():
             from tqdm import tqdm
 
+            from ..errors import printable
+
             self.bar = tqdm(
                 total=total,
-                desc=desc,
+                desc=printable(desc),
                 unit=unit,
                 leave=False,
                 file=self.stream,
@@ -46,12 +48,17 @@ class Progress:
 
     def _line(self, done) -> None:
         pct = 100.0 * done / self.total if self.total else 100.0
-        print(
-            f"pyco: {self.desc}: {done:{self.fmt}}/{self.total:{self.fmt}} {self.unit} ({pct:.0f} %, "
-            f"{time.monotonic() - self.t0:.0f} s)",
-            file=self.stream,
-            flush=True,
-        )
+        from ..errors import printable
+
+        try:
+            print(
+                f"pyco: {printable(self.desc)}: {done:{self.fmt}}/{self.total:{self.fmt}} {self.unit} ({pct:.0f} %, "
+                f"{time.monotonic() - self.t0:.0f} s)",
+                file=self.stream,
+                flush=True,
+            )
+        except (OSError, ValueError, AttributeError):  # a stderr that is closed, a full device
+            pass
 
     def close(self) -> None:
         if self.bar is not None:

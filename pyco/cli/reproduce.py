@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import sys
 import time
 
-from .output import output_dir
+from ..errors import printable
+from .output import echo, output_dir
 from .progress import Progress
 
 
@@ -23,14 +23,12 @@ def cmd_reproduce(args) -> int:
             jobs=args.jobs,
             fresh=args.fresh,
             progress=lambda desc, total, unit: Progress(total, desc, unit),
-            log=lambda text: print(text, flush=True),
+            log=lambda text: echo(text, flush=True),
         )
     except KeyboardInterrupt:
-        print(
-            f"pyco: report (incomplete): {out / 'report.md'}; pyco reproduce{' --quick' if args.quick else ''} "
-            f"--out {out} resumes",
-            file=sys.stderr,
-        )
+        shown = printable(str(out))
+        quick = " --quick" if args.quick else ""
+        echo(f"pyco: report (incomplete): {shown}/report.md; pyco reproduce{quick} --out {shown} resumes", err=True)
         raise
-    print(f"report: {out / 'report.md'} ({time.perf_counter() - t0:.1f} s)")
+    echo(f"report: {printable(str(out))}/report.md ({time.perf_counter() - t0:.1f} s)")
     return 0

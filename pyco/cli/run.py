@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..paths import scenario_path
-from .output import output_dir
+from .output import echo, output_dir, warn
 from .progress import Progress
 
 
@@ -19,12 +19,13 @@ def write_run(result, out: Path, plot: bool = True) -> dict:
 def format_summary(s: dict) -> str:
     """The printout of a run: its stop, error, each part's lines (:class:`pyco.parts.Summary`), and the
     final values declared ``printed`` (:class:`pyco.parts.FinalValue`)."""
+    from ..errors import printable
     from ..parts import all_parts
     from ..results import final_values
 
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
-        lines.append(f"error: {s['error']['message']}")
+        lines.append(f"error: {printable(str(s['error']['message']))}")
     hooks = sorted((h for p in all_parts() for h in p.summary if h.lines), key=lambda h: h.rank)
     for h in hooks:
         lines += h.lines(s)  # type: ignore[misc]
@@ -39,9 +40,8 @@ def format_summary(s: dict) -> str:
 
 
 def cmd_run(args) -> int:
-    import sys
-
     from .. import scenario as sc
+    from ..errors import printable
     from ..recorder import Recorder
 
     path = scenario_path(args.scenario)
@@ -52,19 +52,16 @@ def cmd_run(args) -> int:
         check_run_folder(args.out, path, overwrite=getattr(args, "overwrite", False))
     out = output_dir(args.out, path.stem)
     if "sweep" in scn.raw:
-        print(
-            f"pyco: note: {args.scenario} has a [sweep] table; pyco run runs the base point only "
-            f"(pyco sweep runs the grid)",
-            file=sys.stderr,
-        )
-    with Progress(scn.run.end_time, f"run {path.stem}", "s simulated") as bar:
+        shown = printable(str(args.scenario))
+        warn(f"{shown} has a [sweep] table; pyco run runs the base point only (pyco sweep runs the grid)", "note")
+    with Progress(scn.run.end_time, f"run {printable(path.stem)}", "s simulated") as bar:
         # the rows streamed to a temporary file as they are recorded: memory flat in the run's length
         result = sc.run(scn, progress=bar.update, recorder=Recorder(stream=True))
     summary = write_run(result, out, plot=not args.no_plot)
-    print(format_summary(summary))
+    echo(format_summary(summary))
     for w in summary.get("warnings", []):
-        print(f"pyco: warning: {w}", file=sys.stderr)
-    print(f"results in {out}/ ({', '.join(summary['files'])})")
+        warn(printable(str(w)))
+    echo(f"results in {printable(str(out))}/ ({', '.join(summary['files'])})")
     if result.stop_reason == "error":
         return 1
     return 0

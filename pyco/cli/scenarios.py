@@ -21,12 +21,14 @@ def describe(path) -> str:
 
 
 def cmd_scenarios(args) -> int:
+    from ..errors import printable
     from ..paths import scenario_dir, shipped_scenarios
+    from .output import echo
 
     base = scenario_dir()
     names = shipped_scenarios()
     width = max(map(len, names), default=0)
     for name in names:
-        print(f"{name.ljust(width)}  {describe(base / (name + '.toml'))}")
-    print(f"({len(names)} scenarios in {base}; pyco run NAME or pyco sweep NAME)")
+        echo(f"{name.ljust(width)}  {printable(describe(base / (name + '.toml')))}")
+    echo(f"({len(names)} scenarios in {printable(str(base))}; pyco run NAME or pyco sweep NAME)")
     return 0

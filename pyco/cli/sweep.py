@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-from ..errors import PycoError
+from ..errors import PycoError, printable
 from ..paths import scenario_path
-from .output import output_dir
+from .output import echo, output_dir
+from .output import warn as _warn
 from .progress import RunsMeter
 
 #: how many failed runs are shown with their reason
@@ -24,7 +24,7 @@ def cmd_sweep(args) -> int:
     out = output_dir(args.out, path.stem + "-sweep")
 
     def warn(text):
-        print(f"pyco: warning: {text}", file=sys.stderr)
+        _warn(printable(str(text)))
 
     meter = RunsMeter("sweep")
     try:
@@ -50,26 +50,26 @@ def cmd_sweep(args) -> int:
                     break
         raise
     except KeyboardInterrupt:
-        print(
-            f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} resumes",
-            file=sys.stderr,
-        )
+        shown = printable(str(out))
+        again = f"pyco sweep {printable(str(args.scenario))} --out {shown}"
+        echo(f"pyco: the finished runs are in {shown}/sweep.csv; {again} resumes", err=True)
         raise
     n = len(res["rows"])
     failed = res["failed"]
-    print(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {out}/sweep.csv")
+    shown = printable(str(out))
+    echo(f"{n} runs ({res['skipped']} already done, {len(failed)} failed) -> {shown}/sweep.csv")
     if failed:
-        print(
+        echo(
             f"{len(failed)} of {n} runs failed{'; the first ' + str(SHOW_FAILED) if len(failed) > SHOW_FAILED else ''}:"
         )
         for r in failed[:SHOW_FAILED]:
-            values = ", ".join(f"{k}={r[k]!r}" for k in plan.keys)
-            print(f"  {r['run_id']} ({values}): {r['error']}")
-        print(f"(every reason is in the error column of sweep.csv; --retry-failed --out {out} runs them again)")
+            values = printable(", ".join(f"{k}={r[k]!r}" for k in plan.keys))
+            echo(f"  {printable(str(r['run_id']))} ({values}): {printable(str(r['error']))}")
+        echo(f"(every reason is in the error column of sweep.csv; --retry-failed --out {shown} runs them again)")
     f = res["fit"]
     if f and f["a"] is not None:
         mae = f"mae {f['mae']:.3f}, " if f["mae"] is not None else ""
-        print(f"fit {f['y']} = {f['a']:.4f} {f['x']} + {f['b']:.4f}  ({mae}n = {f['n']})")
+        echo(f"fit {printable(f['y'])} = {f['a']:.4f} {printable(f['x'])} + {f['b']:.4f}  ({mae}n = {f['n']})")
     if f and f.get("note"):
         warn(f"fit {f['y']} over {f['x']}: {f['note']}")
     return 1 if failed else 0
