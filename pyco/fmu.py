@@ -173,10 +173,7 @@ class FmuSession:
             self.phase = "load"
             self.fmu = self._load(ident)
             self.phase = "instantiate"
-            if self.callbacks is not None:
-                self.fmu.instantiate(callbacks=self.callbacks)
-            else:
-                self.fmu.instantiate()
+            self._instantiate()
             self._state = "instantiated"
             self.phase = "initialize"
             self._initialize()
@@ -200,6 +197,17 @@ class FmuSession:
             finally:
                 if os.getcwd() != cwd:  # FMPy does not change back when loading fails
                     os.chdir(cwd)
+
+    def _instantiate(self) -> None:
+        """Instantiate with a logger that prints the binary's messages escaped (FMPy's prints them raw)."""
+        from .fmulog import fmi2_callbacks, fmi3_logger
+
+        if self.major == "2":
+            if self.callbacks is None:
+                self.callbacks = fmi2_callbacks(self.instance_name)
+            self.fmu.instantiate(callbacks=self.callbacks)
+        else:
+            self.fmu.instantiate(logMessage=fmi3_logger(self.instance_name))
 
     def _initialize(self) -> None:
         fmu, vrs, vals = self.fmu, list(self.parameters), [float(v) for v in self.parameters.values()]

@@ -391,7 +391,7 @@ def plot_result(result, ax=None, *, path=None, title=None, panels=None) -> Resul
     if new:
         if window:
             grid[0, 1].set_title(f"zoom: {window[0]:.2f} to {window[1]:.2f} s", fontsize=8)
-        fig.suptitle(title_of(result, title), fontsize=8)
+        fig.suptitle(title_of(result, title), fontsize=8, parse_math=False)  # a name is text, never mathtext
         width = fig.get_size_inches()[0]
         fig.tight_layout(rect=(0.0, 0.0, 1.0 - LEGEND_INCHES / width, 1.0))
     if path is not None:

@@ -478,6 +478,8 @@ def _quiet_streams() -> None:
     import os
 
     for stream in (sys.stdout, sys.stderr):
+        if stream is None:  # closed when pyco started (pyco run ... >&-): nothing to flush
+            continue
         try:
             stream.flush()
         except (OSError, ValueError):

@@ -353,7 +353,8 @@ class FmuPart(Component):
             session.start()
         except Exception as exc:
             if session.phase == "load":  # no binary for this platform, a library that does not load
-                raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({exc})") from None
+                said = str(exc).replace(f"{session.unzipped}/", "") if session.unzipped else str(exc)
+                raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({said})") from None
             if session.phase == "instantiate":
                 raise self._error("fmi2Instantiate", exc) from None
             if session.phase == "initialize":
