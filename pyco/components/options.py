@@ -117,7 +117,14 @@ class Observer(Table):
     jump_fmu, jump_fmu_variables, jump_fmu_parameters = _fmu_keys("jump_", "the jump rejection", "jump_max set")
 
     def problems(self):
-        return _ordered(self, "jump_step", "jump_max") or _ordered(self, "min_corners", "max_corners", strict=False)
+        out = _ordered(self, "jump_step", "jump_max") or _ordered(self, "min_corners", "max_corners", strict=False)
+        if self.texture is not None and self.kind == "camera":  # read before any run: a refusal, not a failed run
+            from ..images import image_problem
+
+            problem = image_problem(self.texture)
+            if problem:
+                out = [*out, ("texture", problem)]
+        return out
 
 
 _GAIN_MAX = 1e4

@@ -21,7 +21,6 @@ texels, so its texel ``j`` is centred at level-0 coordinate
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import cv2
@@ -231,10 +230,6 @@ def procedural_texture(
     return GroundTexture(layers=tuple(out), mean=GROUND_MEAN)
 
 
-#: an image file of a ground texture is at most this large
-MAX_IMAGE_BYTES = 256 * 1024 * 1024
-
-
 def load_texture(path, *, extent: float) -> GroundTexture:
     """Load an image file as a periodic ground texture.
 
@@ -257,16 +252,12 @@ def load_texture(path, *, extent: float) -> GroundTexture:
     ValueError
         If the file does not exist or cannot be read as an image.
     """
-    from ..safeio import UnreadableFile, read_bytes
+    from ..images import read_image
 
-    path = os.fspath(path)
-    try:  # a regular file of bounded size (not a FIFO or a device: cv2.imread would block or read without end)
-        data = read_bytes(path, limit=MAX_IMAGE_BYTES, what="image file")
-    except UnreadableFile as exc:
+    try:  # bounded, not empty, a size range (pyco.images)
+        img = read_image(path)
+    except ValueError as exc:
         raise ValueError(f"texture: {exc}") from None
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE)
-    if img is None:
-        raise ValueError(f"texture: cannot read {path!r} as an image")
     if not (isinstance(extent, (int, float)) and math.isfinite(extent) and extent > 0):
         raise ValueError(f"texture_extent must be a positive number of metres, got {extent!r}")
     return GroundTexture.from_array(img, extent / img.shape[1], pad_to_pow2=True)
