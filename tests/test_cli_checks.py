@@ -125,7 +125,7 @@ def test_exit_codes_follow_one_rule(tmp_path):
     # 2: input errors, whatever the command
     assert pyco("info", tmp_path / "nope.fmu").returncode == 2
     assert pyco("run", "no_such_scenario").returncode == 2
-    assert pyco("validate", tmp_path / "nope.fmu").returncode == 1  # validation ran and found a problem
+    assert pyco("validate", tmp_path / "nope.fmu").returncode == 2  # an FMU that is not there, as in pyco info
     assert pyco("bench", "master", "--steps", "0").returncode == 2
     assert pyco("bench", "vision", "--steps", "5").returncode == 2
     assert pyco("sweep", scn, "--jobs", "0").returncode == 2

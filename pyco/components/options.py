@@ -383,10 +383,23 @@ class Estimators(Table):
             from ..calibration import CalibrationError, read_calibration
 
             try:
-                read_calibration(self.calibration)
+                cal = read_calibration(self.calibration)
             except CalibrationError as exc:
                 return [("calibration", str(exc))]
+            return self._calibration_problems(cal)
         return []
+
+    def _calibration_problems(self, cal) -> list[tuple[str, str]]:
+        """The fit's a and b within the bounds of gain_a and gain_b, each named in the calibration file."""
+        from ..errors import printable
+
+        specs, out = self.specs(), []
+        for name, key_, value in (("a", "gain_a", cal.a), ("b", "gain_b", cal.b)):
+            _, problem = specs[key_].check(value)
+            if problem:
+                where = printable(str(self.calibration))
+                out.append(("calibration", f"{where}: {name}: {problem}, expected {specs[key_].expected()}"))
+        return out
 
 
 @dataclass(kw_only=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -182,6 +183,10 @@ def read_toml(path) -> dict:
     return parse_toml(text, printable(str(path)))
 
 
+#: a bare word made of a number's characters only (``.5``, ``5.``, ``1e``): meant as a number
+_NUMBER_LIKE = re.compile(r"[+-]?[0-9_.]*[0-9][0-9_.]*(?:[eE][+-]?[0-9_]*)?|[+-]?\.")
+
+
 def parse_override(text: str) -> tuple[list[str], Any]:
     """``"controller.gain=30"`` -> ``(["controller", "gain"], 30)``; values are TOML, a bare word a string."""
     if not isinstance(text, str) or "=" not in text:
@@ -201,6 +206,10 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     except ScenarioError:
         if any(c in value for c in "[]{}\"'="):
             raise ScenarioError(f"--set {shown}: {value!r} is not a TOML value") from None
+        if _NUMBER_LIKE.fullmatch(value):  # .5, 5., 1e: a number mistyped, not a word
+            raise ScenarioError(
+                f"--set {shown}: got {printable(value)!r}, expected a TOML number (such as 0.5, 5.0 or 1e3)"
+            ) from None
         parsed = value  # a bare word is a string
     return [p.strip() for p in parts], parsed
 
