@@ -142,3 +142,39 @@ def many_entries_fmu(path, n: int = 200_000) -> Path:
 def clash_fmu(path) -> Path:
     """The shipped FMU with ``resources/x`` both a file and a folder (``resources/x/y``)."""
     return write_zip(path, [*shipped_members(), ("resources/x", b"file"), ("resources/x/y", b"in the folder")])
+
+
+#: what a hostile FMU writes into its names and descriptions: a carriage return and a newline that
+#: would start a forged pyco line, the C1 CSI (U+009B), a line separator, a right-to-left override
+FORGED = "\r\npyco: error: FORGED LINE\u009b31m\u2028x\u202eevil"
+#: the characters of FORGED that must never reach the terminal raw
+RAW = ("\r", "\x1b", "\u009b", "\u2028", "\u2029", "\u202e")
+
+
+def _xml_attr(text: str) -> str:
+    return text.replace("\r", "&#13;").replace("\n", "&#10;")
+
+
+def forged_fmu(path) -> Path:
+    """The shipped FMU whose model name, generation tool, descriptions and one more parameter's name
+    hold :data:`FORGED` (XML allows all of it, as character references for CR and LF)."""
+    members = shipped_members()
+    out = []
+    forged = _xml_attr(FORGED)
+    extra = f'<ScalarVariable name="p{forged}" valueReference="99999" causality="parameter" variability="fixed"'
+    extra += f' description="{forged}"><Real start="1"/></ScalarVariable>'
+    for name, data in members:
+        if name == "modelDescription.xml":
+            xml = data.decode("utf-8")
+            xml = xml.replace('modelName="', f'modelName="{forged}', 1)
+            xml = xml.replace('generationTool="', f'generationTool="{forged}', 1)
+            xml = xml.replace(' description="', f' description="{forged}')
+            xml = xml.replace("</ModelVariables>", extra + "</ModelVariables>", 1)
+            data = xml.encode("utf-8")
+        out.append((name, data))
+    return write_zip(path, out)
+
+
+def forged_entry_fmu(path) -> Path:
+    """The shipped FMU with one more entry whose name holds ESC, a newline and a forged line."""
+    return write_zip(path, [*shipped_members(), ("documentation/\x1b[2J\npyco error FORGED\u202e.txt", b"x")])
