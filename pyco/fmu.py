@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from .archive import check_archive
-from .errors import PycoError, ResourceError, SimulationError
+from .errors import PycoError, ResourceError, SimulationError, printable
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -338,7 +338,7 @@ class FmuPlant:
     def _var(self, name, causality=None):
         v = self.variables.get(name)
         if v is None:
-            known = ", ".join(sorted(self.variables))
+            known = printable(", ".join(sorted(self.variables)))  # the FMU's names: one line
             raise PycoError(f"{self.path.name}: no variable {name!r} (known: {known})")
         if causality and v.causality not in causality:
             raise PycoError(f"{self.path.name}: {name!r} is a {v.causality}, expected {' or '.join(causality)}")

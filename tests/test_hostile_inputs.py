@@ -16,7 +16,9 @@ from conftest import TINY, TINY_SWEEP, one_error_line, pyco_main
 from harness.hostile import bomb_fmu, clash_fmu, many_entries_fmu, shipped_members, write_zip
 
 from pyco.errors import ScenarioError
-from pyco.scenario.bounds import MAX_KEY_PARTS, check_toml_text
+
+#: the most dotted parts of a key (pyco.scenario.bounds.MAX_KEY_PARTS; the schema's deepest key has 3)
+MAX_KEY_PARTS = 8
 
 
 def _dotted(n: int) -> str:
@@ -65,6 +67,10 @@ def test_a_set_key_of_many_parts_is_one_line(tmp_path, capsys):
 
 
 def test_the_scan_counts_key_parts_not_dots_in_values_strings_or_comments():
+    from pyco.scenario import bounds
+
+    check_toml_text = bounds.check_toml_text
+    assert bounds.MAX_KEY_PARTS == MAX_KEY_PARTS
     ok = "\n".join(
         [
             f"{_dotted(MAX_KEY_PARTS)} = 1.5",  # the most parts allowed; a float's point is no key

@@ -403,7 +403,8 @@ def check_plant(scn: Scenario, fmu: Path) -> None:
         where = _where(scn.path, "plant", f"parameters.{name}")
         var = params.get(name)
         if var is None:
-            problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {', '.join(params)}")
+            known = ", ".join(printable(p) for p in params)  # the FMU's names: escaped, one line
+            problems.append(f"{where}: {printable(fmu.name)} has no parameter {name!r}, expected one of {known}")
         elif (expected := _out_of_bounds(value, var)) is not None:
             problems.append(f"{where}: got {value:g}, expected {expected}")
     if problems:
@@ -416,7 +417,7 @@ def _out_of_bounds(value: float, var) -> str | None:
     if not (lo is not None and value < lo or hi is not None and value > hi):
         return None
     rng = " and ".join(t for t in (lo is not None and f">= {lo:g}", hi is not None and f"<= {hi:g}") if t)
-    return f"{rng} {var.unit or ''}".rstrip()
+    return f"{rng} {printable(var.unit or '')}".rstrip()
 
 
 def _bound(x):

@@ -146,7 +146,7 @@ def clash_fmu(path) -> Path:
 
 #: what a hostile FMU writes into its names and descriptions: a carriage return and a newline that
 #: would start a forged pyco line, the C1 CSI (U+009B), a line separator, a right-to-left override
-FORGED = "\r\npyco: error: FORGED LINE\u009b31m\u2028x\u202eevil"
+FORGED = "\r\npyco: error: FORGED LINE\u009b31m\u2028x\u2029y\u202eevil"
 #: the characters of FORGED that must never reach the terminal raw
 RAW = ("\r", "\x1b", "\u009b", "\u2028", "\u2029", "\u202e")
 
