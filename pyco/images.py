@@ -48,10 +48,15 @@ def read_image(path) -> np.ndarray:
         raise ValueError(f"{where}: an empty file, {_expected()}")
     if data[:8] == _PNG and len(data) >= 24:  # the size the header declares, before decoding
         _check_sides(*struct.unpack(">II", data[16:24]), where)
+    log = cv2.utils.logging
+    level = log.getLogLevel()
+    log.setLogLevel(log.LOG_LEVEL_SILENT)  # OpenCV's own "[ERROR:0@...]" lines: pyco says it in one line
     try:
         img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE)
     except cv2.error:
         img = None
+    finally:
+        log.setLogLevel(level)
     if img is None or img.ndim != 2:
         raise ValueError(f"{where}: cannot be read as an image, {_expected()}")
     _check_sides(img.shape[1], img.shape[0], where)

@@ -205,13 +205,15 @@ def _png_header(width: int, height: int) -> bytes:
 
 IMAGES = {
     "empty": (b"", "an empty file"),
+    "truncated": (_png_header(64, 64)[:19], "cannot be read as an image"),
     "junk": (b"not an image at all", "cannot be read as an image"),
     "gigapixel": (_png_header(100_000, 100_000), "an image of 100000x100000 pixels"),
 }
 
 
 @pytest.mark.parametrize("kind", sorted(IMAGES))
-def test_a_texture_that_is_not_a_usable_image_is_refused_before_the_run(kind, tmp_path, capsys):
+def test_a_texture_that_is_not_a_usable_image_is_refused_before_the_run(kind, tmp_path, capfd):
+    capsys = capfd  # (OpenCV's own C++ log lines go to the file descriptor: they must not appear either)
     data, expected = IMAGES[kind]
     (tmp_path / "tex.png").write_bytes(data)
     camera = 'delay = 0.15\nkind = "camera"\ntexture = "tex.png"'
