@@ -47,7 +47,8 @@ def read_image(path) -> np.ndarray:
     if not data:
         raise ValueError(f"{where}: an empty file, {_expected()}")
     if data[:8] == _PNG and len(data) >= 24:  # the size the header declares, before decoding
-        _check_sides(*struct.unpack(">II", data[16:24]), where)
+        width, height = struct.unpack(">II", data[16:24])
+        _check_sides(width, height, where)
     log = cv2.utils.logging
     level = log.getLogLevel()
     log.setLogLevel(log.LOG_LEVEL_SILENT)  # OpenCV's own "[ERROR:0@...]" lines: pyco says it in one line
