@@ -291,3 +291,17 @@ def test_a_calibration_s_value_out_of_bounds_names_the_calibration_file(tmp_path
     rc, _, err = pyco_main("run", scn, "--out", tmp_path / "o", "--no-plot", capsys=capsys)
     assert rc == 2 and one_error_line(err), err
     assert f"[estimators] calibration: {tmp_path / 'cal.json'}: a: got {2 * hi}" in err, err
+
+
+def test_a_grid_point_s_bad_value_from_a_sweep_set_names_the_set(tmp_path, capsys):
+    (tmp_path / "sw.toml").write_text(TINY_SWEEP)
+    rc, _, err = pyco_main(
+        "sweep", tmp_path / "sw.toml", "--jobs", "1", "--set", "sweep.controller.gain=[-1, 2]", capsys=capsys
+    )
+    lines = err.splitlines()
+    assert rc == 2 and len(lines) == 2 and "1 of 2 grid points are invalid" in lines[0], err
+    assert lines[1].startswith("pyco: error:   --set sweep.controller.gain: got -1, expected a number > 0"), err
+    # the same value in the file's own [sweep] is the file's
+    (tmp_path / "own.toml").write_text(TINY_SWEEP.replace("[2.0, 3.0, 4.0]", "[-1.0, 2.0]"))
+    rc, _, err = pyco_main("sweep", tmp_path / "own.toml", "--jobs", "1", capsys=capsys)
+    assert rc == 2 and f"  {tmp_path / 'own.toml'}: [controller] gain: got -1" in err, err

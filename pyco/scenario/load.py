@@ -95,26 +95,25 @@ def name_set_keys(message: str, path, overrides) -> str:
     ``FILE: [controller] gain: got -1 ...`` becomes ``--set controller.gain: got -1 ...`` when
     ``--set controller.gain=-1`` set it: the file never held that value.
     """
-    keys = []
+    keys = []  # (table, key, what the --set named)
     for ov in overrides:
         if isinstance(ov, str) and "=" in ov:
             parts = [p.strip() for p in ov.split("=", 1)[0].split(".")]
             if len(parts) >= 2 and parts[0] != "sweep":
-                keys.append(parts)
+                keys.append((parts[0], ".".join(parts[1:]), ".".join(parts)))
+            elif len(parts) >= 3:  # a sweep axis: its grid points' values came from the --set
+                keys.append((parts[1], ".".join(parts[2:]), ".".join(parts)))
     if not keys:
         return message
     lines = message.split("\n")
-    for parts in keys:
-        table, key = parts[0], ".".join(parts[1:])
+    for table, key, given in keys:
         prefix = f"{_where(path, table, key)}:"
+        shown = f"--set {printable(given)}:"
         lines = [
-            f"--set {printable(table)}.{printable(key)}:{line[len(prefix) :]}" if line.startswith(prefix) else line
-            for line in lines
-        ]
-        indented = f"  {prefix}"
-        lines = [
-            f"  --set {printable(table)}.{printable(key)}:{line[len(indented) :]}"
-            if line.startswith(indented)
+            shown + line[len(prefix) :]
+            if line.startswith(prefix)
+            else f"  {shown}{line[len(prefix) + 2 :]}"
+            if line.startswith(f"  {prefix}")
             else line
             for line in lines
         ]
