@@ -135,3 +135,12 @@ def test_the_hostile_fmu_really_holds_the_raw_characters(forged):
     for c in RAW:
         if c != "\x1b":  # (XML 1.0 cannot hold ESC: the zip entry name carries it)
             assert c in md.modelName + md.generationTool, repr(c)
+
+
+def test_argparse_quotes_a_hostile_argument_escaped_in_one_line(tmp_path, capsys):
+    rc, out, err = pyco_main("run", tmp_path / "s.toml", "--bogus\x1b[2J\npyco: error: FORGED\u202e", capsys=capsys)
+    assert rc == 2 and out == ""
+    _no_raw(err)
+    lines = err.splitlines()
+    assert lines[0].startswith("usage: pyco ") and lines[-1].startswith("pyco: error: unrecognized arguments: ")
+    assert sum(line.startswith("pyco: error: ") for line in lines) == 1, err

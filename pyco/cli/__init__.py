@@ -147,10 +147,18 @@ class _Parser(argparse.ArgumentParser):
     """argparse whose messages never raise: a stderr that is a broken pipe or a full device keeps exit 2."""
 
     def _print_message(self, message, file=None):
+        from ..errors import printable_lines
+
         try:
-            super()._print_message(message, file)
+            super()._print_message(printable_lines(message) if message else message, file)
         except (OSError, ValueError):
             pass
+
+    def error(self, message):
+        """argparse's ``usage`` and one ``pyco: error:`` line; the arguments it quotes escaped (a newline too)."""
+        from ..errors import printable
+
+        super().error(printable(message))
 
     def exit(self, status=0, message=None):
         if message:
