@@ -305,3 +305,31 @@ def test_a_grid_point_s_bad_value_from_a_sweep_set_names_the_set(tmp_path, capsy
     (tmp_path / "own.toml").write_text(TINY_SWEEP.replace("[2.0, 3.0, 4.0]", "[-1.0, 2.0]"))
     rc, _, err = pyco_main("sweep", tmp_path / "own.toml", "--jobs", "1", capsys=capsys)
     assert rc == 2 and f"  {tmp_path / 'own.toml'}: [controller] gain: got -1" in err, err
+
+
+def test_an_unloadable_binary_is_the_same_failure_as_the_plant_and_as_a_part(tmp_path, capsys):
+    """A binary that does not load: the run stops with its error at t = 0, exit 1, its summary says
+    why -- whether the FMU is the plant or the controller (the controller's was an exit 2)."""
+    import zipfile
+
+    from conftest import write_broken_fmu
+
+    from pyco.fmu import repo_root
+
+    plant = write_broken_fmu(tmp_path / "BrokenPlant.fmu")
+    part = tmp_path / "BrokenController.fmu"
+    with zipfile.ZipFile(repo_root() / "fmus" / "parts" / "DivergenceController.fmu") as zin:
+        write_zip(
+            part,
+            [
+                (i.filename, b"not a library" if i.filename.startswith("binaries/") else zin.read(i))
+                for i in zin.infolist()
+            ],
+        )
+    for fmu, where in ((plant, "plant"), (part, "controller")):
+        out = tmp_path / f"o-{where}"
+        rc, stdout, err = pyco_main("run", _scenario(tmp_path, fmu, where), "--out", out, "--no-plot", capsys=capsys)
+        summary = json.loads((out / "summary.json").read_text())
+        assert rc == 1 and "Traceback" not in err and "stop: error at t = 0.000 s" in stdout, (where, stdout, err)
+        assert summary["stop_reason"] == "error" and fmu.name in summary["error"]["message"], summary
+        assert "Failed to load shared library binaries/" in summary["error"]["message"]  # named as in the FMU

@@ -288,8 +288,13 @@ class FmuPart(Component):
         super().reset()
         self.close()
         self._log: list[str] = []
+        self._failed: SimulationError | None = None
         session = self._session_of(self._make_callbacks(self._log))
-        self._start(session)
+        try:
+            self._start(session)
+        except SimulationError as exc:  # as for the plant: the run's error at the part's first step (exit 1)
+            self._failed, self._initial = exc, list(self._held)
+            return
         self._session = session
         self._slave = session.fmu
         self._finalizer = weakref.finalize(self, _close_quietly, session)
@@ -354,7 +359,10 @@ class FmuPart(Component):
         except Exception as exc:
             if session.phase == "load":  # no binary for this platform, a library that does not load
                 said = str(exc).replace(f"{session.unzipped}/", "") if session.unzipped else str(exc)
-                raise FmuPartError(f"{self.path}: cannot load its binary for this platform ({said})") from None
+                raise SimulationError(
+                    f"{self.name}: the FMU {self.path.name} cannot load its binary for this platform ({said})",
+                    component=self.name,
+                ) from None
             if session.phase == "instantiate":
                 raise self._error("fmi2Instantiate", exc) from None
             if session.phase == "initialize":
@@ -377,7 +385,7 @@ class FmuPart(Component):
         self._initial = out
 
     def initial_outputs(self) -> Sequence[float]:
-        if self._slave is None:
+        if self._slave is None and getattr(self, "_failed", None) is None:
             self.reset()
         return tuple(self._initial)
 
@@ -386,6 +394,9 @@ class FmuPart(Component):
 
         s = self._slave
         if s is None:
+            failed = getattr(self, "_failed", None)
+            if failed is not None:  # it could not start (reset): that is the run's error, at this step
+                raise SimulationError(str(failed), time=t, component=self.name)
             raise SimulationError(f"{self.name}: the FMU was not initialized (reset)", time=t, component=self.name)
         try:
             if self._vin:
