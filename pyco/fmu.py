@@ -28,7 +28,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import PycoError, ResourceError, SimulationError
+from .archive import check_archive
+from .errors import PycoError, ResourceError, SimulationError, printable
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
@@ -45,6 +46,7 @@ def read_description(path: str | os.PathLike):
     path = Path(path)
     if not path.is_file():
         raise PycoError(f"{path}: FMU not found")
+    check_archive(path)  # size, entries, names: before anything is read from it
     try:
         return fmpy.read_model_description(str(path))
     except Exception as exc:  # FMPy raises plain exceptions for broken archives
@@ -93,6 +95,7 @@ def unzip_fmu(path: str | os.PathLike) -> str:
     """
     import fmpy
 
+    check_archive(path)  # size, entries, names: nothing unzipped from an archive refused
     tmp = None
     try:
         from .leftovers import fmu_temp_prefix, remove_stale_fmu_temps
@@ -204,10 +207,7 @@ class FmuSession:
             self.phase = "load"
             self.fmu = self._load(ident)
             self.phase = "instantiate"
-            if self.callbacks is not None:
-                self.fmu.instantiate(callbacks=self.callbacks)
-            else:
-                self.fmu.instantiate()
+            self._instantiate()
             self._state = "instantiated"
             self.phase = "initialize"
             self._initialize()
@@ -231,6 +231,17 @@ class FmuSession:
             finally:
                 if os.getcwd() != cwd:  # FMPy does not change back when loading fails
                     os.chdir(cwd)
+
+    def _instantiate(self) -> None:
+        """Instantiate with a logger that prints the binary's messages escaped (FMPy's prints them raw)."""
+        from .fmulog import fmi2_callbacks, fmi3_logger
+
+        if self.major == "2":
+            if self.callbacks is None:
+                self.callbacks = fmi2_callbacks(self.instance_name)
+            self.fmu.instantiate(callbacks=self.callbacks)
+        else:
+            self.fmu.instantiate(logMessage=fmi3_logger(self.instance_name))
 
     def _initialize(self) -> None:
         fmu, vrs, vals = self.fmu, list(self.parameters), [float(v) for v in self.parameters.values()]
@@ -394,7 +405,7 @@ class FmuPlant:
     def _var(self, name, causality=None):
         v = self.variables.get(name)
         if v is None:
-            known = ", ".join(sorted(self.variables))
+            known = printable(", ".join(sorted(self.variables)))  # the FMU's names: one line
             raise PycoError(f"{self.path.name}: no variable {name!r} (known: {known})")
         if causality and v.causality not in causality:
             raise PycoError(f"{self.path.name}: {name!r} is a {v.causality}, expected {' or '.join(causality)}")

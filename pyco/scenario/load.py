@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +26,7 @@ else:  # pragma: no cover
 from ..errors import PycoError, ScenarioError, printable
 from ..safeio import is_file
 from . import schema as S
+from .bounds import MAX_KEY_PARTS, check_toml_text
 
 #: a scenario file is a few kB; larger files are refused before parsing
 MAX_FILE_BYTES = 256 * 1024
@@ -93,26 +95,25 @@ def name_set_keys(message: str, path, overrides) -> str:
     ``FILE: [controller] gain: got -1 ...`` becomes ``--set controller.gain: got -1 ...`` when
     ``--set controller.gain=-1`` set it: the file never held that value.
     """
-    keys = []
+    keys = []  # (table, key, what the --set named)
     for ov in overrides:
         if isinstance(ov, str) and "=" in ov:
             parts = [p.strip() for p in ov.split("=", 1)[0].split(".")]
             if len(parts) >= 2 and parts[0] != "sweep":
-                keys.append(parts)
+                keys.append((parts[0], ".".join(parts[1:]), ".".join(parts)))
+            elif len(parts) >= 3:  # a sweep axis: its grid points' values came from the --set
+                keys.append((parts[1], ".".join(parts[2:]), ".".join(parts)))
     if not keys:
         return message
     lines = message.split("\n")
-    for parts in keys:
-        table, key = parts[0], ".".join(parts[1:])
+    for table, key, given in keys:
         prefix = f"{_where(path, table, key)}:"
+        shown = f"--set {printable(given)}:"
         lines = [
-            f"--set {printable(table)}.{printable(key)}:{line[len(prefix) :]}" if line.startswith(prefix) else line
-            for line in lines
-        ]
-        indented = f"  {prefix}"
-        lines = [
-            f"  --set {printable(table)}.{printable(key)}:{line[len(indented) :]}"
-            if line.startswith(indented)
+            shown + line[len(prefix) :]
+            if line.startswith(prefix)
+            else f"  {shown}{line[len(prefix) + 2 :]}"
+            if line.startswith(f"  {prefix}")
             else line
             for line in lines
         ]
@@ -154,13 +155,17 @@ def parse_toml(text: str, where: str) -> dict:
         )
     if _bracket_depth(text) > MAX_NESTING + 2:
         raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    check_toml_text(text, where)  # dotted keys: before tomllib, which is quadratic in their parts
     try:
-        return tomllib.loads(text)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: invalid TOML: {exc}") from None
     except (ValueError, RecursionError, MemoryError) as exc:  # e.g. an integer of 10000 digits
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ScenarioError(f"{where}: invalid TOML: {msg[:200]}") from None
+    if _depth(raw) > MAX_NESTING:  # before any deep copy
+        raise ScenarioError(f"{where}: arrays or tables nested deeper than {MAX_NESTING} levels")
+    return raw
 
 
 def read_toml(path) -> dict:
@@ -177,6 +182,10 @@ def read_toml(path) -> dict:
     return parse_toml(text, printable(str(path)))
 
 
+#: a bare word made of a number's characters only (``.5``, ``5.``, ``1e``): meant as a number
+_NUMBER_LIKE = re.compile(r"[+-]?[0-9_.]*[0-9][0-9_.]*(?:[eE][+-]?[0-9_]*)?|[+-]?\.")
+
+
 def parse_override(text: str) -> tuple[list[str], Any]:
     """``"controller.gain=30"`` -> ``(["controller", "gain"], 30)``; values are TOML, a bare word a string."""
     if not isinstance(text, str) or "=" not in text:
@@ -186,6 +195,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     parts = key.strip().split(".")
     if len(parts) < 2 or not all(p.strip() for p in parts):
         raise ScenarioError(f"--set {text!r}: expected a key TABLE.KEY, e.g. controller.gain")
+    if len(parts) > MAX_KEY_PARTS:
+        raise ScenarioError(f"--set: a key of {len(parts)} dotted parts, expected at most {MAX_KEY_PARTS}")
     value = value.strip()
     if len(value) > S.MAX_STRING:
         raise ScenarioError(f"--set {shown}: a value of {len(value)} characters, expected at most {S.MAX_STRING}")
@@ -194,6 +205,10 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     except ScenarioError:
         if any(c in value for c in "[]{}\"'="):
             raise ScenarioError(f"--set {shown}: {value!r} is not a TOML value") from None
+        if _NUMBER_LIKE.fullmatch(value):  # .5, 5., 1e: a number mistyped, not a word
+            raise ScenarioError(
+                f"--set {shown}: got {printable(value)!r}, expected a TOML number (such as 0.5, 5.0 or 1e3)"
+            ) from None
         parsed = value  # a bare word is a string
     return [p.strip() for p in parts], parsed
 
@@ -420,12 +435,12 @@ def check_plant(scn: Scenario, fmu: Path) -> None:
         var = params.get(mapping.fmu_name(name))
         if name in mapping.constants:
             problems.append(
-                f"{where}: {fmu.name} does not expose {name} ([plant] fmu_parameters gives it as "
+                f"{where}: {printable(fmu.name)} does not expose {name} ([plant] fmu_parameters gives it as "
                 f"{mapping.constants[name]:g}), expected a parameter of the FMU"
             )
         elif var is None or (name not in mapping.names and name in _taken(mapping)):
-            shown = ", ".join(_own_names(mapping, params))
-            problems.append(f"{where}: {fmu.name} has no parameter {name!r}, expected one of {shown}")
+            shown = ", ".join(printable(p) for p in _own_names(mapping, params))  # escaped, one line
+            problems.append(f"{where}: {printable(fmu.name)} has no parameter {name!r}, expected one of {shown}")
         elif (expected := _out_of_bounds(value, var)) is not None:
             problems.append(f"{where}: got {value:g}, expected {expected}")
     if problems:
@@ -473,7 +488,7 @@ def _out_of_bounds(value: float, var) -> str | None:
     if not (lo is not None and value < lo or hi is not None and value > hi):
         return None
     rng = " and ".join(t for t in (lo is not None and f">= {lo:g}", hi is not None and f"<= {hi:g}") if t)
-    return f"{rng} {var.unit or ''}".rstrip()
+    return f"{rng} {printable(var.unit or '')}".rstrip()
 
 
 def _bound(x):
