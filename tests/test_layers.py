@@ -11,7 +11,7 @@ from pathlib import Path
 
 PYCO = Path(__file__).resolve().parent.parent / "pyco"
 #: where the size and complexity bars hold
-SMALL = ["master", "recorder.py", "scenario", "components"]
+SMALL = ["master", "recorder.py", "scenario", "components", "reproduce"]
 MAX_LINES, MAX_CC = 60, 15
 
 
@@ -118,7 +118,7 @@ def _blocks():
                 yield path, block
 
 
-def test_no_long_or_complex_function_in_the_master_recorder_scenarios_and_components():
+def test_no_long_or_complex_function_in_the_master_recorder_scenarios_components_and_reproduce():
     seen, bad = 0, []
     for path, b in _blocks():
         if type(b).__name__ == "Class":

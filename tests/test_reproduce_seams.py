@@ -22,7 +22,7 @@ TIGHT = [
 
 @pytest.fixture(scope="module")
 def tight_camera_run():
-    from pyco.reproduce.experiments import _camera_run
+    from pyco.reproduce.experiments.camera_hover_adaptive import _camera_run
 
     return _camera_run(CAMERA, TIGHT)
 
@@ -45,7 +45,7 @@ def test_a_camera_hover_that_leaves_its_envelope_carries_the_envelopes_cause(tig
 
 
 def test_the_camera_ablation_counts_a_runaway_by_its_cause(tight_camera_run):
-    from pyco.reproduce.experiments import _stops, _stops_text
+    from pyco.reproduce.experiments.camera_hover_adaptive import _stops, _stops_text
 
     row = tight_camera_run[0]
     stops = _stops([row, {"stop_reason": "converged"}, {"stop_reason": "converged"}])
@@ -54,6 +54,7 @@ def test_the_camera_ablation_counts_a_runaway_by_its_cause(tight_camera_run):
 
 
 def test_a_camera_hover_without_a_converged_run_draws_no_figure_and_says_why(tmp_path):
+    from pyco.reproduce.experiments import camera_hover_adaptive
     from pyco.reproduce.figures import draw
 
     rec = {
@@ -66,12 +67,12 @@ def test_a_camera_hover_without_a_converged_run_draws_no_figure_and_says_why(tmp
             "failed": [{"stop_reason": "runaway"}],
         },
     }
-    assert draw(tmp_path, "camera_hover_adaptive", rec) == []
+    assert draw(tmp_path, "camera_hover_adaptive", rec, camera_hover_adaptive.figure) == []
     assert not list(tmp_path.glob("*.png"))
     assert "no camera hover converged" in rec["no_figure"]
     rec["_data"]["camera"] = [{"converged_gain": 12.0, "converged_height": 3.5}]
     del rec["no_figure"]
-    assert draw(tmp_path, "camera_hover_adaptive", rec) == ["camera_hover_adaptive.png"]
+    assert draw(tmp_path, "camera_hover_adaptive", rec, camera_hover_adaptive.figure) == ["camera_hover_adaptive.png"]
     assert "no_figure" not in rec
 
 
@@ -99,7 +100,7 @@ def test_a_landing_that_ran_away_before_its_landing_phase_says_so():
 
 
 def test_a_hover_that_ran_to_its_end_time_is_explained_by_the_criterion_it_missed():
-    from pyco.reproduce.experiments import _camera_run, _hold_criteria, _hold_text
+    from pyco.reproduce.experiments.camera_hover_adaptive import _camera_run, _hold_criteria, _hold_text
 
     # pairing 2 frames: the ablation's row that neither converges nor runs away
     ov = ["plant.parameters.z0=4.0", 'observer.kind="ideal"', "observer.noise_std=0.0088"]
@@ -155,11 +156,11 @@ def test_a_colour_bar_of_a_plant_parameter_carries_its_unit(tmp_path, monkeypatc
     from matplotlib.image import imread
 
     from pyco.reproduce import figures
-    from pyco.reproduce.experiments import _key_label
+    from pyco.reproduce.experiments.common import key_label
 
     paper = scenario_dir() / "paper"
-    assert _key_label(paper / "detection_gusts.toml", "plant.parameters.wind_mean") == "wind_mean [m/s]"
-    assert _key_label(paper / "hover_adaptive.toml", "plant.parameters.z0") == "z0 [m]"
+    assert key_label(paper / "detection_gusts.toml", "plant.parameters.wind_mean") == "wind_mean [m/s]"
+    assert key_label(paper / "hover_adaptive.toml", "plant.parameters.z0") == "z0 [m]"
     rows = [
         {"k": float(k), "z": 0.1 * k, "plant.parameters.wind_mean": w} for k, w in ((10, -1.0), (20, 0.0), (30, 1.0))
     ]
@@ -171,7 +172,7 @@ def test_a_colour_bar_of_a_plant_parameter_carries_its_unit(tmp_path, monkeypatc
         real(fig, path)
 
     monkeypatch.setattr(figures, "save_figure", keep)
-    figures._scatter(
+    figures.scatter(
         tmp_path,
         "s",
         {

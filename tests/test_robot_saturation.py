@@ -158,7 +158,8 @@ def test_saturated_edge_gain_limits():
 def test_published_i_hunts_at_2m_with_the_outer_loops_period_and_ours_converges():
     """From 2 m (below the saturation) the paper's I = 0.075 makes the gain hunt around K*; the
     linearized outer loop predicts a negative margin and the hunting period; I = 0.02 converges."""
-    from pyco.reproduce.robot import _hunting, outer_loop
+    from pyco.reproduce.experiments.robot import outer_loop
+    from pyco.reproduce.experiments.robot_hover import _hunting
 
     path = PAPER / "robot_hover.toml"
     ours = sc.run(sc.load(path, overrides=[(["plant", "parameters", "z0"], 2.0)]))

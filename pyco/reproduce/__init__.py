@@ -1,12 +1,35 @@
 """``pyco reproduce``: every simulation result of the paper, with our numbers beside its.
 
-* :mod:`pyco.reproduce.paper` -- the paper's numbers, once (``paper.toml``)
-* :mod:`pyco.reproduce.experiments` and :mod:`pyco.reproduce.robot` -- each experiment runs the
-  paper's setting (a shipped scenario, most of them sweeps under ``scenarios/paper/``, or the
-  stability analysis) and returns a record of numbers and arrays
-* :mod:`pyco.reproduce.compare` -- ours beside the paper's, and the sentences made from them
-* :mod:`pyco.reproduce.figures` -- the drawing, from the records
-* :mod:`pyco.reproduce.report` -- ``report.md``
+Layout:
+
+* ``__init__`` -- :func:`reproduce` and the registry (:data:`REGISTRY`, in the paper's order)
+* ``experiments/<name>.py`` -- one module per experiment (shared helpers: ``experiments/common.py``,
+  ``detection.py`` for the three detection sweeps, ``robot.py`` for the robot's loop)
+* :mod:`~pyco.reproduce.context` -- what a run gets (output folder, ``quick``, sweeps, ``failed``)
+* :mod:`~pyco.reproduce.compare` -- the rows (ours beside a reference) and the sentences made from them
+* :mod:`~pyco.reproduce.report` -- ``report.md``; :mod:`~pyco.reproduce.figures` -- shared drawing
+* :mod:`~pyco.reproduce.paper` -- the paper's numbers, once (``paper.toml``)
+
+Adding an experiment: write ``experiments/<name>.py`` with
+
+* ``run(ctx) -> data`` -- the simulations only (``ctx.sweep(folder, scenario, quick_overrides=...,
+  overrides=...)`` runs or resumes a sweep into ``<out>/<folder>/runs``; ``ctx.quick``; ``ctx.out``);
+* ``numbers(data) -> record`` -- a dict with ``title``, ``section`` (where the paper states it),
+  ``comparisons`` (rows, below), ``failed`` (every run that did not detect, converge or land, from
+  :func:`~pyco.reproduce.context.failed`; the report's head counts them all), ``fits``, ``settings``,
+  ``notes`` and ``_data`` (the figure's arrays); keys starting with ``_`` stay out of ``results.json``;
+* ``prose(record) -> [str]`` -- the findings, every number in them read from the record;
+* ``figure(out, name, data, title) -> [png names]`` -- or ``figure = figures.scatter`` for a sweep
+  whose ``_data`` has ``rows``, ``x``, ``y`` (and ``colour``, ``fit``, ``paper_fit``, ``predicted``);
+
+then add its name to :data:`REGISTRY` (the only shared line to edit).
+
+A row is :func:`~pyco.reproduce.compare.compare` ``(quantity, ours, reference, unit, what=...,
+claim=..., relative=...)``: ``quantity``, ``unit``, ``ours``, ``paper`` (the reference), ``abs_diff``,
+``rel_diff``, ``what`` (``""``: the paper's number; ``"analytic"``; ``"analysis"``: the project's own
+analysis of the loop; another name: another of our simulations) and ``claim`` (``"smaller"`` or
+``"larger"``: the paper claims a direction).  A fit is two rows,
+:func:`~pyco.reproduce.compare.compare_fit` (slope and intercept).
 
 ``report.md`` and ``results.json`` are rewritten (atomically) after every experiment, so an
 interrupted reproduction keeps what it finished and says so at the top of the report; the
@@ -15,38 +38,40 @@ sweeps inside resume from their finished runs.  ``--quick`` uses reduced grids.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import time
 from pathlib import Path
 
 from ..results import jsonable, write_atomic
-from . import experiments as E
-from . import robot as R
 from .context import Context
+from .experiments import build
 from .figures import draw
 from .paper import paper
 from .report import write_report
 
-#: the experiments, in the order of the paper
-EXPERIMENTS = [
-    ("perfect_landing_thrust", E.perfect_landing_thrust),
-    ("root_locus", E.root_locus),
-    ("fixed_gain_landing", E.fixed_gain_landing),
-    ("detection_p", E.detection_p),
-    ("detection_pi", E.detection_pi),
-    ("detection_gusts", E.detection_gusts),
-    ("hover_adaptive", E.hover_adaptive),
-    ("edge_landing", E.edge_landing),
-    ("horizontal_hover", E.horizontal_hover),
-    ("thrust_vs_stability", E.thrust_vs_stability),
-    ("camera_hover_adaptive", E.camera_hover_adaptive),
-    ("robot_hover", R.robot_hover),
-    ("robot_landing", R.robot_landing),
-    ("robot_outdoor_hover", R.robot_outdoor_hover),
-    ("robot_camera_hover", R.robot_camera_hover),
-    ("robot_intercept", R.robot_intercept),
-]
+#: the experiments, in the order of the paper: each a module of pyco/reproduce/experiments/
+REGISTRY = (
+    "perfect_landing_thrust",
+    "root_locus",
+    "fixed_gain_landing",
+    "detection_p",
+    "detection_pi",
+    "detection_gusts",
+    "hover_adaptive",
+    "edge_landing",
+    "horizontal_hover",
+    "thrust_vs_stability",
+    "camera_hover_adaptive",
+    "robot_hover",
+    "robot_landing",
+    "robot_outdoor_hover",
+    "robot_camera_hover",
+    "robot_intercept",
+)
+#: ``(name, module)`` of each experiment, in the registry's order
+EXPERIMENTS = [(name, importlib.import_module(f"{__name__}.experiments.{name}")) for name in REGISTRY]
 
 __all__ = ["EXPERIMENTS", "Context", "check_reproduction_folder", "paper", "reproduce", "write_report"]
 
@@ -111,6 +136,33 @@ def check_reproduction_folder(out, *, overwrite: bool = False, option: str = "--
         raise refuse("its results.json is not a reproduction's")
 
 
+def _save(out: Path, quick: bool, records: dict, pending, reused, seconds: float, interrupted=False) -> None:
+    """Write ``results.json`` and ``report.md`` (atomically) as they stand."""
+    from .._version import __version__
+
+    state = {
+        "quick": quick,
+        "pyco_version": __version__,
+        "seconds": seconds,
+        "complete": not pending,
+        "finished": list(records),
+        "not_finished": list(pending),
+        "reused": reused,
+        "experiments": records,
+    }
+    write_atomic(out / "results.json", json.dumps(state, indent=2) + "\n")
+    write_report(out, records, quick, seconds, pending=pending, interrupted=interrupted, reused=reused)
+
+
+def _record(ctx: Context, name: str, module) -> dict:
+    """Run one experiment and draw its figures: its record as ``results.json`` keeps it."""
+    t0 = time.perf_counter()
+    rec = build(module, ctx)
+    rec["figures"] = draw(ctx.out, name, rec, getattr(module, "figure", None))
+    rec["seconds"] = time.perf_counter() - t0
+    return jsonable({k: v for k, v in rec.items() if not k.startswith("_")})
+
+
 def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False, progress=None) -> dict:
     """Run the experiments (all, or those in ``only``) into ``out``; returns their records.
 
@@ -121,59 +173,30 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     it was interrupted, with the experiments finished and not, and the interrupt is
     raised again.  ``progress`` is a meter factory (see :class:`Context`).
     """
-    from .._version import __version__
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out, quick, jobs, progress)
-    names = [name for name, _ in EXPERIMENTS if not only or name in only]
+    chosen = [(name, m) for name, m in EXPERIMENTS if not only or name in only]
     earlier = {} if fresh else _reusable(out, quick)
     records: dict = {}
-    t_all = time.perf_counter()
-
     reused: list = []
-
-    def save(pending, interrupted=False):
-        total = time.perf_counter() - t_all
-        write_atomic(
-            out / "results.json",
-            json.dumps(
-                {
-                    "quick": quick,
-                    "pyco_version": __version__,
-                    "seconds": total,
-                    "complete": not pending,
-                    "finished": list(records),
-                    "not_finished": list(pending),
-                    "reused": reused,
-                    "experiments": records,
-                },
-                indent=2,
-            )
-            + "\n",
-        )
-        write_report(out, records, quick, total, pending=pending, interrupted=interrupted, reused=reused)
-
-    pending = list(names)
+    pending = [name for name, _ in chosen]
+    t_all = time.perf_counter()
     try:
-        for k, (name, fn) in enumerate(e for e in EXPERIMENTS if e[0] in names):
+        for k, (name, module) in enumerate(chosen):
             if name in earlier:
                 records[name] = earlier[name]
                 reused.append(name)
                 pending.remove(name)
                 log(f"{name}: reused from {out / 'results.json'} ({earlier[name]['seconds']:.1f} s when it ran)")
                 continue
-            save(pending)
-            log(f"{name} ({k + 1}/{len(names)}) ...")
-            t0 = time.perf_counter()
-            rec = fn(ctx)
-            rec["figures"] = draw(out, name, rec)
-            rec["seconds"] = time.perf_counter() - t0
-            records[name] = jsonable({k: v for k, v in rec.items() if not k.startswith("_")})
+            _save(out, quick, records, pending, reused, time.perf_counter() - t_all)
+            log(f"{name} ({k + 1}/{len(chosen)}) ...")
+            records[name] = _record(ctx, name, module)
             pending.remove(name)
-            log(f"{name}: {rec['seconds']:.1f} s")
+            log(f"{name}: {records[name]['seconds']:.1f} s")
     except KeyboardInterrupt:
-        save(pending, interrupted=True)
+        _save(out, quick, records, pending, reused, time.perf_counter() - t_all, interrupted=True)
         raise
-    save([])
+    _save(out, quick, records, [], reused, time.perf_counter() - t_all)
     return records

@@ -92,37 +92,43 @@ def _summary_table(records) -> list[str]:
     return out + [""]
 
 
+def _stops_of(rows) -> dict:
+    stops: dict = {}
+    for a in rows:
+        for k, n in a["stops"].items():
+            stops[k] = stops.get(k, 0) + n
+    return stops
+
+
+def _ablation_line(name, rows, camera_published) -> str:
+    stops = _stops_of(rows)
+    away = sum(n for k, n in stops.items() if k.startswith("runaway"))
+    other = "".join(
+        f", {n} ended with {k}" for k, n in sorted(stops.items()) if k != "converged" and not k.startswith("runaway")
+    )
+    extra = camera_published or {}
+    camera = (
+        f"; its camera run with the published configuration ended with {extra['stop_reason']}"
+        if extra.get("stop_reason")
+        else ""
+    )
+    return (
+        f"Besides these, {name}'s ablation ({len(rows)} configurations of its safeguards and pairing, the "
+        f"published law among them) ran {sum(stops.values())} runs: {stops.get('converged', 0)} converged, "
+        f"{away} ran away and were stopped as `runaway`"
+        + other
+        + camera
+        + " (each configuration's outcome and its mechanism in the section)."
+    )
+
+
 def _ablation_count(records) -> list[str]:
     """How the runs of the ablations (configurations with safeguards off, shown for contrast) ended."""
     out = []
     for name, rec in records.items():
         rows = [a for a in rec.get("ablation") or [] if isinstance(a, dict) and isinstance(a.get("stops"), dict)]
-        if not rows:
-            continue
-        stops: dict = {}
-        for a in rows:
-            for k, n in a["stops"].items():
-                stops[k] = stops.get(k, 0) + n
-        away = sum(n for k, n in stops.items() if k.startswith("runaway"))
-        conv = stops.get("converged", 0)
-        total = sum(stops.values())
-        extra = rec.get("camera_published") or {}
-        out.append(
-            f"Besides these, {name}'s ablation ({len(rows)} configurations of its safeguards and pairing, the "
-            f"published law among them) ran {total} runs: {conv} converged, {away} ran away and were stopped as "
-            "`runaway`"
-            + "".join(
-                f", {n} ended with {k}"
-                for k, n in sorted(stops.items())
-                if k != "converged" and not k.startswith("runaway")
-            )
-            + (
-                f"; its camera run with the published configuration ended with {extra['stop_reason']}"
-                if extra.get("stop_reason")
-                else ""
-            )
-            + " (each configuration's outcome and its mechanism in the section)."
-        )
+        if rows:
+            out.append(_ablation_line(name, rows, rec.get("camera_published")))
     return out + [""] if out else []
 
 
@@ -137,10 +143,8 @@ def _settings(s: dict) -> str:
     return "; ".join(parts)
 
 
-def write_report(
-    out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False, reused=()
-) -> None:
-    """Write ``report.md``; at its top, whether the reproduction is complete."""
+def _head(out, records, quick, total, pending, interrupted, reused) -> list[str]:
+    """The report's top: whether it is complete, what ran, and the runs that failed."""
     command = f"pyco reproduce{' --quick' if quick else ''} --out {out}"
     lines = ["# Reproduction of the paper's simulation results", ""]
     if pending:
@@ -161,26 +165,37 @@ def write_report(
     fails = [(name, f) for name, r in records.items() for f in r.get("failed", [])]
     away = [name for name, f in fails if f.get("stop_reason") == "runaway"]
     where = ", ".join(f"{n} ({away.count(n)})" for n in dict.fromkeys(away))
-    lines += [
+    return lines + [
         f"Runs that did not detect, converge or land: {len(fails)} (listed in their sections); "
         f"{len(away)} of them ran away and were stopped as `runaway`" + (f": {where}." if away else "."),
         "",
     ]
+
+
+def _section(name, rec) -> list[str]:
+    """One experiment's section: its figures, table, findings, failed runs, notes and settings."""
+    lines = [f"## {name}: {rec['title']}", "", f"*Paper: {rec.get('section', '')}.*", ""]
+    for fig in rec.get("figures", []):
+        lines += [f"![{name}]({fig})", ""]
+    if rec.get("no_figure"):
+        lines += [f"*No figure: {rec['no_figure']}*", ""]
+    if rec.get("comparisons"):
+        lines += _table(rec["comparisons"]) + [""]
+    lines += [f"- {s}" for s in rec.get("findings", [])]
+    lines.append("")
+    lines += _failed(rec.get("failed", []))
+    if rec.get("notes"):
+        lines += [rec["notes"], ""]
+    return lines + [f"Settings: {_settings(rec.get('settings', {}))}.", "", f"Time: {rec['seconds']:.1f} s.", ""]
+
+
+def write_report(
+    out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False, reused=()
+) -> None:
+    """Write ``report.md``; at its top, whether the reproduction is complete."""
+    lines = _head(out, records, quick, total, pending, interrupted, reused)
     lines += _ablation_count(records)
     lines += _summary_table(records)
     for name, rec in records.items():
-        lines += [f"## {name}: {rec['title']}", "", f"*Paper: {rec.get('section', '')}.*", ""]
-        for fig in rec.get("figures", []):
-            lines += [f"![{name}]({fig})", ""]
-        if rec.get("no_figure"):
-            lines += [f"*No figure: {rec['no_figure']}*", ""]
-        if rec.get("comparisons"):
-            lines += _table(rec["comparisons"]) + [""]
-        for s in rec.get("findings", []):
-            lines.append(f"- {s}")
-        lines.append("")
-        lines += _failed(rec.get("failed", []))
-        if rec.get("notes"):
-            lines += [rec["notes"], ""]
-        lines += [f"Settings: {_settings(rec.get('settings', {}))}.", "", f"Time: {rec['seconds']:.1f} s.", ""]
+        lines += _section(name, rec)
     write_atomic(Path(out) / "report.md", "\n".join(lines) + "\n")

@@ -1,0 +1,163 @@
+"""What the three detection experiments share: the sweep, its fit and spreads, why some runs do not detect."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...sweep import linear_fit
+from ..compare import compare, compare_fit, describe, describe_fit
+from ..context import column, failed
+from ..figures import scatter
+from ..paper import paper
+from .common import WINDS_QUICK, key_label, settings
+
+KEYS = ["controller.gain", "plant.parameters.wind_mean"]
+
+
+def sweep(ctx, name, path) -> dict:
+    """The detection sweep ``name`` (winds reduced with --quick): its rows and its own fit."""
+    return ctx.sweep(name, path, quick_overrides=[f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"])
+
+
+def run(ctx, name, path) -> dict:
+    """The sweep, and each run that did not detect rerun for the P loop's offset (its mechanism)."""
+    from .. import mechanisms as M
+
+    res = sweep(ctx, name, path)
+    rows = res["rows"]
+    offsets = []
+    for r in rows:
+        if r.get("detection_height") is not None or r["stop_reason"] == "error":
+            continue
+        ov = [
+            f"controller.gain={r['controller.gain']}",
+            f"plant.parameters.wind_mean={r['plant.parameters.wind_mean']}",
+        ]
+        offsets.append({**M.p_loop_offset(path, ov, window=(5.0, 60.0)), "wind_mean": r["plant.parameters.wind_mean"]})
+    return {"name": name, "path": path, "rows": rows, "fit": res["fit"], "offsets": offsets, "quick": ctx.quick}
+
+
+def spreads(rows) -> dict:
+    """Per gain, the range of the detection heights over the winds (None: no run detected)."""
+    out = {}
+    for k in sorted({r["controller.gain"] for r in rows}):
+        h = column([r for r in rows if r["controller.gain"] == k], "detection_height")
+        h = h[np.isfinite(h)]
+        out[k] = float(np.ptp(h)) if len(h) else None
+    return out
+
+
+def numbers(data, title) -> dict:
+    from ... import scenario as sc
+
+    name, path, rows = data["name"], data["path"], data["rows"]
+    p = paper(name)
+    # the sweep's own fit (with its columns and units), else one over the detected runs
+    fit = data["fit"] or linear_fit(column(rows, "detection_gain"), column(rows, "detection_height"))
+    spread = spreads(rows)
+    fails = failed(
+        rows,
+        lambda r: r.get("detection_height") is not None,
+        KEYS,
+        lambda r: "no detection" if r["stop_reason"] != "error" else "the run failed",
+    )
+    for f in fails:
+        if f["stop_reason"] == "runaway" and f["values"].keys() >= {"gain", "wind_mean"}:
+            f["why"] = "ran away: climbs instead of landing"
+    comps = compare_fit("detection height", fit, p.get("fit"))
+    if "spread_over_winds" in p:
+        worst = max((v for v in spread.values() if v is not None), default=None)
+        comps.append(
+            compare("largest spread of the detection height over the winds", worst, p["spread_over_winds"], "m")
+        )
+    scn = sc.load(path)
+    return {
+        "title": title,
+        "section": p["section"],
+        "comparisons": comps,
+        "failed": fails,
+        "fits": {"detection height = a K + b": fit},
+        "settings": {**settings(path), "spread_over_winds": spread},
+        "notes": "",
+        "_detection": {
+            "fit": fit,
+            "paper_fit": p.get("fit"),
+            "quick": data["quick"],
+            "rows": len(rows),
+            "failed": len(fails),
+            "described": len(comps),
+            "offsets": data["offsets"],
+            "cov_threshold": scn.detector.cov_threshold,
+            "forces": _forces(scn.plant.parameters),
+        },
+        "_data": {
+            "rows": rows,
+            "fit": fit,
+            "paper_fit": p.get("fit"),
+            "x": "detection_gain",
+            "y": "detection_height",
+            "colour": "plant.parameters.wind_mean",
+            "colour_label": key_label(path, "plant.parameters.wind_mean"),
+            "xlabel": "gain K [m/s]",
+            "ylabel": "detection height z [m]",
+        },
+    }
+
+
+def _forces(par) -> str:
+    return (
+        "the drag and the propeller efficiency"
+        if par.get("efficiency_slope") or par.get("efficiency_offset")
+        else "the drag"
+    )
+
+
+def prose(rec) -> list[str]:
+    d = rec["_detection"]
+    comps = rec["comparisons"][: d["described"]]
+    n_fail = d["failed"]
+    out = [describe_fit("Detection height against gain", d["fit"], d["paper_fit"], quick=d["quick"])]
+    out += [describe(c) for c in comps]
+    out.append(
+        f"{d['rows'] - n_fail} of {d['rows']} runs detected the oscillation"
+        + (f"; {n_fail} did not (listed below)." if n_fail else ".")
+    )
+    return out + [_why_no_detection(m, d) for m in d["offsets"]]
+
+
+def _why_no_detection(m: dict, d: dict) -> str:
+    """Why a run of a detection sweep did not detect: the P loop's offset.
+
+    The mean extra force of drag (and propeller efficiency) makes the fixed-gain loop hold
+    theta = theta* + dF / (m K): a climb, or a descent too slow to reach, within the run, the
+    height where the gain oscillates (the sweep's fit).
+    """
+    forces, dfit = d["forces"], d["fit"]
+    verb = "add" if " and " in forces else "adds"
+    edge = (
+        f" (by the sweep's fit this gain oscillates near z = {dfit['a'] * m['gain'] + dfit['b']:.2f} m)"
+        if dfit.get("a") is not None
+        else ""
+    )
+    head = (
+        f"K = {m['gain']:g}, wind {m['wind_mean']:+g} m/s: {forces} {verb} a mean force of "
+        f"{m['extra_force']:+.3f} N (over 5 - 60 s) to the commanded thrust; a P loop then holds "
+        f"theta = theta* + dF/(m K) = {m['theta_ref']:+g} {m['extra_force'] / m['gain']:+.4f} = "
+        f"{m['predicted_theta']:+.4f} 1/s (measured mean {m['measured_theta']:+.4f} 1/s). "
+    )
+    if m["predicted_theta"] > 0:
+        return head + (
+            f"That is a climb: the extra force exceeds m K c^2 = {m['force_to_climb']:.2f} N, so the vehicle "
+            "climbs at a constant relative rate (exponentially), ever farther from the height where this "
+            f"gain oscillates{edge} (largest covariance {m['max_cov']:.3g} N/s against the threshold "
+            f"{d['cov_threshold']:g}); "
+            + (f"it stopped as runaway: {m['runaway']}." if m["runaway"] else f"it ended with {m['stop_reason']}.")
+        )
+    return head + (
+        f"The descent is {abs(m['predicted_theta']):.4f} 1/s instead of {abs(m['theta_ref']):g} "
+        f"1/s: within the run's {m['end_time']:.0f} s it reaches only {m['final_height']:.2f} m, "
+        f"above the height where this gain oscillates{edge}: no detection."
+    )
+
+
+figure = scatter

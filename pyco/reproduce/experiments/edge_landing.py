@@ -1,0 +1,160 @@
+"""Landing on the edge of oscillation (the paper's figure of the landing on the edge): three laws."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...plots import figure_rows
+from ...sweep import linear_fit
+from ..compare import compare_fit, describe_fit, fit_line
+from ..context import PAPER, failed
+from ..figures import fit_line_plot, save
+from ..paper import paper
+from .common import ab, settings, thrust_loop_line
+
+NAME = "edge_landing"
+PATH = PAPER / "edge_landing.toml"
+QUICK = ["sweep.plant.parameters.z0=[5.0, 15.0, 30.0, 50.0]"]
+#: the markers' fits are split at this height (the paper's two slopes)
+Z_SPLIT = 15.0
+LANDED = ("final_landing", "touchdown")
+
+#: the three landing laws: (sweep folder, overrides of scenarios/paper/edge_landing.toml)
+LAWS = {
+    "paper's law": ("edge_landing_paper_law", ["adaptive.feedforward=false", "supervisor.landing_i=0.1"]),
+    "feed-forward": ("edge_landing", []),
+    "exponential": ("edge_landing_exponential", ['supervisor.landing_method="exponential"']),
+}
+
+
+def landing_markers(ctx, name, rows, eps):
+    """(K, z, z0) where the landing phase has |e_cov| < eps (the paper's markers), and the landed runs."""
+    ks, zs, z0s, n_runs = [], [], [], 0
+    for r in rows:
+        if r.get("stop_reason") not in LANDED:
+            continue
+        ts = ctx.timeseries(name, r["run_id"], ("z", "gain", "phase", "cov_error"))
+        keep = (ts["phase"] == 1.0) & (np.abs(ts["cov_error"]) < eps) & (ts["z"] > 0.0)
+        ks.append(ts["gain"][keep])
+        zs.append(ts["z"][keep])
+        z0s.append(np.full(int(keep.sum()), float(r.get("plant.parameters.z0", np.nan))))
+        n_runs += 1
+    K, Z, Z0 = (np.concatenate(a) if a else np.zeros(0) for a in (ks, zs, z0s))
+    return K, Z, Z0, n_runs
+
+
+def run(ctx) -> dict:
+    """Each law's sweep and its markers; the analysis' lines at the landing's operating point and in hover."""
+    from ... import scenario as sc
+
+    scn = sc.load(PATH)
+    eps = scn.supervisor.epsilon
+    laws = {}
+    for law, (key, ov) in LAWS.items():
+        rows = ctx.sweep(key, PATH, quick_overrides=QUICK, overrides=ov)["rows"]
+        K, Z, Z0, _ = landing_markers(ctx, key, rows, eps)
+        laws[law] = {"rows": rows, "K": K, "Z": Z, "Z0": Z0}
+    heights = [5.0, 15.0, 30.0, 50.0] if ctx.quick else [5.0 * k for k in range(1, 11)]
+    return {
+        "quick": ctx.quick,
+        "eps": eps,
+        "laws": laws,
+        "pred": thrust_loop_line(PATH, heights, theta_ref=scn.supervisor.landing_theta_ref),
+        "pred_hover": thrust_loop_line(PATH, heights),
+    }
+
+
+def _law_numbers(law, d) -> tuple[dict, list[dict]]:
+    rows, K, Z = d["rows"], d["K"], d["Z"]
+    lo, hi = Z_SPLIT > Z, Z_SPLIT <= Z
+    fails = [
+        {**f, "why": f"{law}: {f['why']}"}
+        for f in failed(
+            rows, lambda r: r.get("stop_reason") in LANDED, ["plant.parameters.z0"], lambda r: "did not land"
+        )
+    ]
+    summary = {
+        "below_15m": linear_fit(K[lo], Z[lo]),
+        "above_15m": linear_fit(K[hi], Z[hi]),
+        "whole": linear_fit(K, Z),
+        "landed": sum(r.get("stop_reason") in LANDED for r in rows),
+        "runs": len(rows),
+        "K": K,
+        "Z": Z,
+        "Z0": d["Z0"],
+    }
+    return summary, fails
+
+
+def numbers(data) -> dict:
+    p = paper(NAME)
+    laws, comps, fails = {}, [], []
+    for law, d in data["laws"].items():
+        laws[law], f = _law_numbers(law, d)
+        fails += f
+        comps += compare_fit(law, laws[law]["whole"], p["fit"])
+    pred = data["pred"]
+    comps += compare_fit(
+        "feed-forward against the landing loop's analysis",
+        laws["feed-forward"]["whole"],
+        [pred.slope, pred.intercept],
+        what="analysis",
+    )
+    summary = {law: {k: v for k, v in d.items() if k not in ("K", "Z", "Z0")} for law, d in laws.items()}
+    return {
+        "title": "Landing on the edge of oscillation: the paper's law, its feed-forward, the exponential gain",
+        "section": p["section"],
+        "comparisons": comps,
+        "failed": fails,
+        "fits": summary,
+        "settings": settings(PATH),
+        "notes": f"Markers: the landing phase where |e_cov| < {data['eps']:g} (the paper's rule). 'paper's law' is "
+        "the adaptive law alone with the landing I the descent needs; 'feed-forward' multiplies the "
+        "gain state by exp(theta* T) each period; 'exponential' schedules K = K_h exp(theta* t) "
+        "after the hover (Ho, de Croon et al.). The scenario file says why each setting is chosen.",
+        "_edge": {"pred": pred, "pred_hover": data["pred_hover"], "quick": data["quick"]},
+        "_data": {"laws": laws, "paper_fit": p["fit"], "predicted": ab(pred)},
+    }
+
+
+def prose(rec) -> list[str]:
+    out = []
+    for law, L in rec["fits"].items():
+        below, above, whole = L["below_15m"], L["above_15m"], L["whole"]
+        ratio = above["a"] / below["a"] if above.get("a") and below.get("a") else None
+        out.append(
+            f"{law}: {L['landed']} of {L['runs']} runs landed; {fit_line(whole)} over {whole['n']} "
+            f"markers; slope {below.get('a') or float('nan'):.3f} below 15 m and "
+            f"{above.get('a') or float('nan'):.3f} above" + (f" (ratio {ratio:.2f})." if ratio else ".")
+        )
+    e, ff = rec["_edge"], rec["fits"]["feed-forward"]["whole"]
+    out.append(
+        f"The analysis of this loop predicts {fit_line(e['pred'])} at the landing's operating "
+        f"point (v_z = theta* z) and {fit_line(e['pred_hover'])} in hover; the feed-forward "
+        f"landing's slope is {ff['a'] / e['pred'].slope:.2f} times the landing prediction."
+        if ff.get("a")
+        else "No landing markers."
+    )
+    out.append(describe_fit("Feed-forward landing", ff, paper(NAME)["fit"], quick=e["quick"]))
+    return out
+
+
+def figure(out, name, d, title) -> list[str]:
+    laws = d["laws"]
+    fig, axes = figure_rows(len(laws), height=3.2)
+    for ax, (law, L) in zip(axes, laws.items(), strict=True):
+        K, Z = np.asarray(L["K"]), np.asarray(L["Z"])
+        if len(K):
+            step = max(1, len(K) // 4000)
+            sc = ax.scatter(K[::step], Z[::step], c=np.asarray(L["Z0"])[::step], cmap="viridis", s=3)
+            fig.colorbar(sc, ax=ax, label="z0 [m]")
+        xs = np.linspace(0.0, (K.max() if len(K) else 1.0) * 1.05, 50)
+        fit_line_plot(ax, xs, L["whole"], "k--", "ours")
+        fit_line_plot(ax, xs, {"a": d["paper_fit"][0], "b": d["paper_fit"][1]}, "g:", "paper")
+        fit_line_plot(ax, xs, d["predicted"], "r-.", "analysis")
+        ax.set_ylabel("height z [m]", fontsize=8)
+        ax.set_title(f"{law}: {L['landed']} of {L['runs']} landed", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[-1].set_xlabel("gain K [m/s] (landing phase, |e_cov| < epsilon)")
+    return save(fig, out, name)
