@@ -113,3 +113,52 @@ def one_error_line(err: str) -> bool:
     """``err`` is exactly one line ``pyco: error: ...`` (no traceback, nothing split)."""
     lines = err.split("\n")
     return len(lines) == 2 and lines[1] == "" and lines[0].startswith("pyco: error: ") and err.splitlines() == lines[:1]
+
+
+@pytest.fixture(scope="session")
+def quick_reproduction(tmp_path_factory):
+    """One `pyco reproduce --quick` in process: its folder, results.json, report.md, and what each saved
+    figure drew (``{png name: [axes: {"title", "lines": [(x, y, marker, linestyle, label)],
+    "points": [(offsets, colour values or None)]}]}``, read from the matplotlib artists before saving)."""
+    import json
+
+    import numpy as np
+    from matplotlib.collections import PathCollection
+
+    import pyco.plots
+    import pyco.reproduce.figures
+    from pyco.reproduce import reproduce
+
+    drawn: dict = {}
+    real = pyco.plots.save_figure
+
+    def record(fig, path):
+        axes = []
+        for ax in fig.axes:
+            lines = [
+                (
+                    np.asarray(ln.get_xdata(), float),
+                    np.asarray(ln.get_ydata(), float),
+                    ln.get_marker(),
+                    ln.get_linestyle(),
+                    ln.get_label(),
+                )
+                for ln in ax.get_lines()
+            ]
+            points = []
+            for c in ax.collections:
+                if isinstance(c, PathCollection):
+                    arr = c.get_array()
+                    colour = None if arr is None else np.ma.filled(np.ma.asarray(arr, float), np.nan)
+                    points.append((np.asarray(c.get_offsets(), float), colour))
+            axes.append({"title": ax.get_title(), "lines": lines, "points": points})
+        drawn[Path(path).name] = axes
+        real(fig, path)
+
+    out = tmp_path_factory.mktemp("quick")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pyco.plots, "save_figure", record)
+        mp.setattr(pyco.reproduce.figures, "save_figure", record)
+        reproduce(out, quick=True, log=lambda text: None)
+    results = json.loads((out / "results.json").read_text())
+    return {"out": out, "results": results, "report": (out / "report.md").read_text(), "drawn": drawn}

@@ -159,8 +159,8 @@ def test_adaptive_gain_follows_the_loops_own_analysis(reproduction):
     for name in ("hover_adaptive", "horizontal_hover", "robot_hover"):
         rows = _rows(exps[name], "ours against the loop's analysis")
         a = rows["ours against the loop's analysis: slope a"]
-        if a["ours"] is not None:
-            assert abs(a["rel_diff"]) < 0.4, (name, a)
+        assert a["ours"] is not None, name  # each quick sweep has a fit to compare
+        assert abs(a["rel_diff"]) < 0.4, (name, a)
 
 
 def test_edge_landing_laws(reproduction):
@@ -185,10 +185,14 @@ def test_stability_based_estimate_is_hardly_affected_by_wind(reproduction):
 
 def test_camera_hovers_converge_or_are_listed(reproduction):
     e = reproduction[1]["camera_hover_adaptive"]
+    heights = [r["plant.parameters.z0"] for r in e["rows"]]
+    converged = [r["plant.parameters.z0"] for r in e["rows"] if r["stop_reason"] == "converged"]
+    # the camera runs' failures (not the ideal loop's or the ablation's, listed beside them)
+    others = ("the ideal loop", "ablation", "the camera with the published law")
+    listed = [f["values"]["z0"] for f in e["failed"] if not f["why"].startswith(others)]
+    assert len(heights) == 3 and sorted(converged + listed) == sorted(heights)  # each run once, either way
     fit = e["fits"]["converged height = a K + b"]
-    listed = len(e["failed"])
-    assert (fit["n"] if fit["a"] is not None else 0) + listed <= 3
-    assert listed > 0 or fit["a"] is not None
+    assert fit["n"] == len(converged) and (fit["a"] is None) == (len(converged) < 3)
 
 
 def test_a_rerun_reuses_finished_experiments_unless_fresh(tmp_path):

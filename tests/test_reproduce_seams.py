@@ -131,23 +131,26 @@ def test_a_hover_that_ran_to_its_end_time_is_explained_by_the_criterion_it_misse
     assert _hold_criteria(r, scn) == h
 
 
-def test_the_reports_head_counts_the_ablations_runaways_apart(tmp_path):
+def test_the_reports_head_counts_the_ablations_runs_among_the_failed_ones(tmp_path):
     from pyco.reproduce.report import write_report
 
     abl = [
         {"label": "a", "stops": {"runaway (height)": 3, "converged": 2}},
         {"label": "b", "stops": {"end_time": 4, "runaway (gain_sign)": 1}},
     ]
-    rec = {"title": "t", "section": "s", "findings": [], "failed": [], "settings": {}, "seconds": 0.0}
+    # every run of the experiment that did not converge is listed, the ablation's too (8 of its 10)
+    stops = ["runaway"] * 3 + ["end_time"] * 4 + ["runaway"]
+    failed = [{"values": {"z0": 2.0}, "stop_reason": s, "why": "ablation: did not converge"} for s in stops]
+    rec = {"title": "t", "section": "s", "findings": [], "failed": failed, "settings": {}, "seconds": 0.0}
     write_report(
         tmp_path, {"cam": {**rec, "ablation": abl, "camera_published": {"stop_reason": "runaway"}}}, False, 1.0
     )
     text = (tmp_path / "report.md").read_text()
-    assert "Runs that did not detect, converge or land: 0" in text
+    assert "Runs that did not detect, converge or land: 8 (listed in their sections); 4 of them ran away" in text
     assert (
-        "cam's ablation (2 configurations of its safeguards and pairing, the published law among them) ran 10 runs: "
-        "2 converged, 4 ran away and were stopped as `runaway`, 4 ended with end_time; its camera run with the "
-        "published configuration ended with runaway" in text
+        "Of them, 8 are runs of cam's ablation (2 configurations of its safeguards and pairing, the published law "
+        "among them, shown for contrast), which ran 10 runs: 2 converged, 4 ran away and were stopped as `runaway`, "
+        "4 ended with end_time; its camera run with the published configuration ended with runaway" in text
     )
 
 

@@ -176,14 +176,14 @@ def test_comparisons_are_counted_like_with_like_and_directions_by_their_directio
 
     rows = [
         compare("slope", 0.105, 0.1),  # paper: within 10 %
-        compare("intercept", 5.0, -0.2, relative=False),  # near-0 reference: not counted
+        compare("intercept", 5.0, -0.2, "m", relative=False),  # near-0 reference: counted in metres, 5.2 m off
         compare("law", 66.0, 66.7, what="analytic"),
         compare("against the analysis", 0.07, 0.105, what="analysis"),  # -33 %
         compare("PI spread", 0.02, 0.2, what="P controller", claim="smaller"),  # -90 %, but smaller: holds
         compare("PI spread 2", 0.3, 0.2, what="P controller", claim="smaller"),  # larger: does not hold
     ]
     t = tally(rows)
-    assert t == {"paper": (1, 1), "analytic": (1, 1), "own analysis": (0, 1), "direction": (1, 2)}
+    assert t == {"paper setup": (1, 2), "analytic": (1, 1), "own analysis": (0, 1), "direction": (1, 2)}
     assert "as the paper claims" in describe(rows[4]) and "not below" in describe(rows[5])
     with pytest.raises(ValueError, match="claim"):
         compare("x", 1.0, 2.0, claim="less")
@@ -223,8 +223,9 @@ def test_a_figure_without_points_is_not_drawn_and_the_report_says_why(tmp_path):
     assert "*No figure: no run gave a point" in text and "![empty]" not in text and "![full](full.png)" in text
     # the summary table: the direction row is counted under "direction", as holding
     lines = text.splitlines()
-    header = next(line for line in lines if line.startswith("| experiment | comparisons |"))
-    row = next(line for line in lines if line.startswith("| empty |"))
+    at = next(k for k, line in enumerate(lines) if line.startswith("| experiment | comparisons |"))
+    header = lines[at]
+    row = next(line for line in lines[at:] if line.startswith("| empty |"))
     cells = dict(zip(header.split("|"), row.split("|"), strict=True))
     assert cells[" direction "] == " 1 of 1 " and " paper " not in cells  # no paper row: no paper column
 

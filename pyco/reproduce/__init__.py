@@ -24,12 +24,23 @@ Adding an experiment: write ``experiments/<name>.py`` with
 
 then add its name to :data:`REGISTRY` (the only shared line to edit).
 
-A row is :func:`~pyco.reproduce.compare.compare` ``(quantity, ours, reference, unit, what=...,
-claim=..., relative=...)``: ``quantity``, ``unit``, ``ours``, ``paper`` (the reference), ``abs_diff``,
-``rel_diff``, ``what`` (``""``: the paper's number; ``"analytic"``; ``"analysis"``: the project's own
-analysis of the loop; another name: another of our simulations) and ``claim`` (``"smaller"`` or
-``"larger"``: the paper claims a direction).  A fit is two rows,
-:func:`~pyco.reproduce.compare.compare_fit` (slope and intercept).
+A row is :func:`~pyco.reproduce.compare.compare` ``(quantity, ours, reference, unit, what=..., claim=...,
+setup=..., reason=..., measure=..., relative=..., tolerance=...)``: ``quantity``, ``unit``, ``ours``,
+``paper`` (the reference), ``abs_diff``, ``rel_diff``, ``what`` (``""``: the paper's number;
+``"analytic"``; ``"analysis"``: the project's own analysis of the loop; another name: another of our
+simulations), ``claim`` (``"smaller"``/``"larger"``: the paper claims a direction), ``setup``
+(:data:`~pyco.reproduce.compare.PAPER_SETUP` when pyco ran exactly as the paper states it -- its
+parameters, start, law, stop and scoring rule -- else the name of pyco's variant, with its ``reason``:
+pass ``**variant(name, reason)``), ``measure`` (what the paper's number is of: the paper's setup and its
+variants share it, and a line of the report's first table), ``kind`` (``paper setup``, ``variant``,
+``analytic``, ``own analysis``, ``direction``, ``other``), ``tolerance`` (metres, for an intercept:
+:data:`~pyco.reproduce.compare.INTERCEPT_TOLERANCE`) and ``holds``.  A fit is two rows,
+:func:`~pyco.reproduce.compare.compare_fit`: the slope by its relative difference
+(:data:`~pyco.reproduce.compare.CLOSE`), the intercept in metres.
+
+Every run that did not detect, converge or land is in its record's ``failed``: a sweep's folder is
+``<experiment>`` or ``<experiment>_<variant>``, and the runs of those folders that missed their goal
+(``ctx.sweep(..., ok=)``) and that the record does not list are added to it.
 
 ``report.md`` and ``results.json`` are rewritten (atomically) after every experiment, so an
 interrupted reproduction keeps what it finished and says so at the top of the report; the
@@ -45,7 +56,7 @@ import time
 from pathlib import Path
 
 from ..results import jsonable, write_atomic
-from .context import Context
+from .context import Context, unlisted_failures
 from .experiments import build
 from .figures import draw
 from .paper import paper
@@ -158,6 +169,7 @@ def _record(ctx: Context, name: str, module) -> dict:
     """Run one experiment and draw its figures: its record as ``results.json`` keeps it."""
     t0 = time.perf_counter()
     rec = build(module, ctx)
+    rec["failed"] += unlisted_failures(name, ctx.sweeps, rec["failed"])
     rec["figures"] = draw(ctx.out, name, rec, getattr(module, "figure", None))
     rec["seconds"] = time.perf_counter() - t0
     return jsonable({k: v for k, v in rec.items() if not k.startswith("_")})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,8 @@ class Context:
     def __init__(self, out: Path, quick: bool, jobs, progress=None):
         self.out, self.quick, self.jobs = Path(out), quick, jobs
         self._progress = progress
+        #: every sweep run so far: folder -> (rows, the test of a run that reached its goal)
+        self.sweeps: dict[str, tuple[list[dict], Callable[[dict], bool]]] = {}
 
     def meter(self, desc, total, unit):
         return self._progress(desc, total, unit) if self._progress is not None else _NoMeter()
@@ -44,8 +47,13 @@ class Context:
     def sweep_dir(self, name: str) -> Path:
         return self.out / name / "runs"
 
-    def sweep(self, name, scenario, quick_overrides=(), overrides=()) -> dict:
-        """Run (or resume) the sweep of ``scenario`` into ``<out>/<name>/runs``."""
+    def sweep(self, name, scenario, quick_overrides=(), overrides=(), ok=None) -> dict:
+        """Run (or resume) the sweep of ``scenario`` into ``<out>/<name>/runs``.
+
+        ``ok(row)``: whether a run reached its goal (default :func:`reached`); every run that did
+        not is listed among its experiment's failed runs (see :func:`unlisted_failures`).  Each row
+        carries its folder as ``"sweep"``.
+        """
         ov = list(overrides) + (list(quick_overrides) if self.quick else [])
         meter = None
 
@@ -56,12 +64,16 @@ class Context:
             meter.update(done)
 
         try:
-            return run_sweep(  # an earlier reproduction's other grid (--quick or not) is replaced
+            res = run_sweep(  # an earlier reproduction's other grid (--quick or not) is replaced
                 scenario, self.sweep_dir(name), jobs=self.jobs, overrides=ov, progress=progress, overwrite=True
             )
         finally:
             if meter is not None:
                 meter.close()
+        for r in res["rows"]:
+            r["sweep"] = name
+        self.sweeps[name] = (res["rows"], ok or reached)
+        return res
 
     def timeseries(self, name: str, run_id: str, names=None) -> dict:
         """A run's kept time series, through the sweep's API."""
@@ -78,6 +90,38 @@ def column(rows, key) -> np.ndarray:
         except (TypeError, ValueError):
             out.append(np.nan)
     return np.array(out)
+
+
+#: the stops of a run that reached its goal: a hover converged, a landing landed, a detector fired
+GOALS = ("converged", "final_landing", "touchdown", "detector")
+
+
+def reached(row) -> bool:
+    """Whether a sweep's run reached its goal (:data:`GOALS`)."""
+    return row.get("stop_reason") in GOALS
+
+
+def detected(row) -> bool:
+    """Whether a detection sweep's run detected the oscillation."""
+    return row.get("detection_height") is not None
+
+
+def owns(experiment: str, folder: str) -> bool:
+    """Whether a sweep folder is ``experiment``'s: named ``<experiment>`` or ``<experiment>_<variant>``."""
+    return folder == experiment or folder.startswith(experiment + "_")
+
+
+def unlisted_failures(experiment: str, sweeps: dict, listed) -> list[dict]:
+    """The failed runs of ``experiment``'s sweeps that its record does not list (by folder and run id)."""
+    seen = {(f.get("sweep"), f.get("run_id")) for f in listed}
+    out = []
+    for folder, (rows, ok) in sweeps.items():
+        if not owns(experiment, folder):
+            continue
+        todo = [r for r in rows if not ok(r) and (folder, r.get("run_id")) not in seen]
+        keys = [k for k in todo[0] if "." in k or k == "seed"] if todo else []
+        out += failed(todo, lambda r: False, keys, lambda r, f=folder: f"did not reach its goal (sweep {f})")
+    return out
 
 
 def failed(rows, ok, keys, why) -> list[dict]:
@@ -102,6 +146,8 @@ def failed(rows, ok, keys, why) -> list[dict]:
                 "why": "ran away" if away else why(r),
                 "runaway": (r.get("runaway") or "the run left its envelope") if away else None,
                 "error": r.get("error") or None,
+                "sweep": r.get("sweep"),
+                "run_id": r.get("run_id"),
             }
         )
     return out

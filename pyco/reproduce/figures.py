@@ -7,11 +7,65 @@ drawing from ``record["_data"]``); the sweeps whose figure is the scatter of two
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..plots import figure_rows, save_figure
+
+
+def number(x: float) -> str:
+    """``x`` as a person writes it in a title: its shortest decimal of at most 4 significant digits if
+    that is exact (0.15, 50, 1.32), else a unit fraction if it is one (1/30), else 2 significant
+    digits (0.033)."""
+    x = float(x)
+    for digits in range(1, 5):
+        text = f"{x:.{digits}g}"
+        if math.isclose(float(text), x, rel_tol=1e-9, abs_tol=1e-15):
+            return np.format_float_positional(float(text), trim="-")
+    if x > 0 and math.isclose(1 / x, round(1 / x), rel_tol=1e-9) and round(1 / x) <= 1000:
+        return f"1/{round(1 / x)}"
+    return f"{x:.2g}"
+
+
+def _value(v) -> float:
+    """A table's value as a float (None and text: nan); 0 is a value."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _merge_identical_lines(fig) -> None:
+    """Draw a line that another of the same axes repeats exactly once, with both labels: none hides another."""
+    for ax in fig.axes:
+        kept: list = []
+        merged = False
+        for line in list(ax.get_lines()):
+            x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+            twin = next((k for k, kx, ky in kept if _same(kx, x) and _same(ky, y)), None)
+            if twin is None or len(x) < 2:
+                kept.append((line, x, y))
+                continue
+            if not line.get_label().startswith("_"):
+                twin.set_label(f"{twin.get_label()}; the same line: {line.get_label()}")
+            line.remove()
+            merged = True
+        legend = ax.get_legend()
+        if merged and legend is not None:
+            texts = legend.get_texts()
+            ax.legend(fontsize=texts[0].get_fontsize() if texts else 7)
+
+
+def _same(a, b) -> bool:
+    return a.shape == b.shape and bool(np.array_equal(a, b))
+
+
+def save_as(fig, path) -> None:
+    """Write a figure of the reproduction (atomically), a line repeated exactly drawn once with both labels."""
+    _merge_identical_lines(fig)
+    save_figure(fig, path)
 
 
 def fit_line_plot(ax, xs, fit, style, label):
@@ -23,7 +77,7 @@ def fit_line_plot(ax, xs, fit, style, label):
 def save(fig, out: Path, name: str) -> list[str]:
     """Lay the figure out, write ``out/<name>.png`` (atomically) and name it."""
     fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
+    save_as(fig, out / f"{name}.png")
     return [f"{name}.png"]
 
 
@@ -32,11 +86,11 @@ def scatter(out: Path, name: str, d: dict, title: str) -> list[str]:
     fig, axes = figure_rows(1, height=4.0)
     ax = axes[0]
     rows = d["rows"]
-    x = np.array([float(r.get(d["x"]) or np.nan) for r in rows])
-    y = np.array([float(r.get(d["y"]) or np.nan) for r in rows])
+    x = np.array([_value(r.get(d["x"])) for r in rows])
+    y = np.array([_value(r.get(d["y"])) for r in rows])
     colour = d.get("colour")
     if colour and rows and colour in rows[0]:
-        c = np.array([float(r.get(colour) or np.nan) for r in rows])
+        c = np.array([_value(r.get(colour)) for r in rows])
         sc = ax.scatter(x, y, c=c, cmap="coolwarm", s=26, edgecolors="k", linewidths=0.3)
         fig.colorbar(sc, ax=ax, label=d.get("colour_label") or colour.split(".")[-1])
     else:

@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..results import write_atomic
-from .compare import CLOSE, KIND_ORDER, tally
+from .compare import CLOSE, INTERCEPT_TOLERANCE, KIND_ORDER, PAPER_SETUP, holds, kind, tally
+from .paper import paper
 
 
 def _n(x, spec=".4g") -> str:
@@ -16,15 +17,91 @@ def _rel(x) -> str:
     return "-" if x is None else f"{x:+.1%}"
 
 
+def _unit(r) -> str:
+    return f" {r['unit']}" if r.get("unit") and r["unit"] != "1" else ""
+
+
+def _verdict(r) -> str:
+    h = holds(r)
+    return "-" if h is None else "yes" if h else "no"
+
+
 def _table(rows) -> list[str]:
-    out = ["| quantity | ours | paper (or the reference named) | difference | relative |", "|---|---|---|---|---|"]
+    out = [
+        "| quantity | setup | ours | paper (or the reference named) | difference | relative | agrees |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        unit = f" {r['unit']}" if r.get("unit") and r["unit"] != "1" else ""
-        paper = _n(r["paper"]) + (f" ({r['what']})" if r.get("what") and r["paper"] is not None else "")
+        paper_ = _n(r["paper"]) + (f" ({r['what']})" if r.get("what") and r["paper"] is not None else "")
+        setup = "the paper's" if r.get("setup", PAPER_SETUP) == PAPER_SETUP else r["setup"]
         out.append(
-            f"| {r['quantity']} | {_n(r['ours'])}{unit} | {paper} | {_n(r['abs_diff'])} | {_rel(r['rel_diff'])} |"
+            f"| {r['quantity']} | {setup} | {_n(r['ours'])}{_unit(r)} | {paper_} | {_n(r['abs_diff'])} | "
+            f"{_rel(r['rel_diff'])} | {_verdict(r)} |"
         )
+    reasons = {r["setup"]: r["reason"] for r in rows if r.get("setup", PAPER_SETUP) != PAPER_SETUP}
+    if reasons:
+        out += ["", "Variants of the paper's setup:"] + [f"- *{k}*: {v}." for k, v in reasons.items()]
     return out
+
+
+def _cell(r) -> str:
+    """A row's number and its difference from the paper's, for the first table."""
+    if r["ours"] is None:
+        return "no value"
+    if r["abs_diff"] is None:
+        return f"{_n(r['ours'])}{_unit(r)}"
+    tol = r.get("tolerance")
+    how = (
+        f"{r['rel_diff']:+.0%}"
+        if r["rel_diff"] is not None
+        else f"within {tol:g}{_unit(r)}: {_verdict(r)}"
+        if tol
+        else "-"
+    )
+    return f"{_n(r['ours'])}{_unit(r)} ({r['abs_diff']:+.3g}, {how})"
+
+
+def _cells(rows, named) -> str:
+    return "; ".join((f"*{r['setup']}*: " if named else "") + _cell(r) for r in rows)
+
+
+def _measure(r) -> str:
+    return r.get("measure") or r["quantity"]
+
+
+def _against_paper(rows) -> list[dict]:
+    return [r for r in rows if kind(r) in ("paper setup", "variant") and r.get("paper") is not None]
+
+
+def _paper_lines(name, rows) -> list[str]:
+    """The first table's lines of one experiment: per number of the paper, its setup in pyco and the variants."""
+    rows = _against_paper(rows)
+    if not rows:
+        return [f"| {name} | (no number of the paper compared) | - | - | - |"]
+    out = []
+    for measure in dict.fromkeys(_measure(r) for r in rows):
+        group = [r for r in rows if _measure(r) == measure]
+        mine = _cells([r for r in group if kind(r) == "paper setup"], False) or "not run"
+        var = _cells([r for r in group if kind(r) == "variant"], True) or "-"
+        out.append(f"| {name} | {measure} | {_n(group[0]['paper'])}{_unit(group[0])} | {mine} | {var} |")
+    return out
+
+
+def _paper_table(records) -> list[str]:
+    """The report's first table: every number of the paper beside its setup in pyco and pyco's variants."""
+    out = [
+        "## The paper's numbers, its setups in pyco and pyco's variants",
+        "",
+        "Each number of the paper beside pyco run on the paper's own setup (its parameters, start, law, stop and "
+        "scoring rule) and beside each of pyco's variants (each named, with its reason in its section); the "
+        "difference ours - paper, relative for a slope or a value, in metres for an intercept.",
+        "",
+        "| experiment | quantity | paper | pyco, the paper's setup | pyco's variants |",
+        "|---|---|---|---|---|",
+    ]
+    for name, rec in records.items():
+        out += _paper_lines(name, rec.get("comparisons", []))
+    return out + [""]
 
 
 def _failed(rows) -> list[str]:
@@ -65,27 +142,66 @@ def _failed(rows) -> list[str]:
     return out
 
 
+#: what each kind of row compares, for the summary
+KIND_TEXT = {
+    "paper setup": "the paper's number, pyco on the paper's own setup",
+    "variant": "the paper's number, pyco on one of its variants (named in the row)",
+    "analytic": "an analytic formula",
+    "own analysis": "the project's own analysis of the loop",
+    "direction": "a direction the paper claims (counted by whether it holds)",
+    "other": "another of our simulations, named in the row",
+}
+
+
+def _totals(records) -> dict:
+    totals: dict = {}
+    for rec in records.values():
+        for k, (good, n) in tally(rec.get("comparisons", [])).items():
+            g0, n0 = totals.get(k, (0, 0))
+            totals[k] = (g0 + good, n0 + n)
+    return totals
+
+
+def _tolerance_text() -> str:
+    errs = [paper(f"robot.{k}")["median_ae"] for k in ("indoor_hover", "indoor_landing", "outdoor_hover")]
+    return (
+        f"a slope or a value agrees within {CLOSE:.0%} of its reference; an intercept (a reference near 0, where a "
+        f"relative difference says nothing) within {INTERCEPT_TOLERANCE:g} m, about the scatter of the paper's own "
+        f"markers about its lines (the median absolute errors of its robot fits: {min(errs):g} - {max(errs):g} m)"
+    )
+
+
+def _kind_summary(records) -> list[str]:
+    """One summary by kind, and the count on the paper's own setups."""
+    totals = _totals(records)
+    good, n = totals.get("paper setup", (0, 0))
+    out = [
+        f"**On the paper's own setups: {good} of {n} numbers agree with the paper's** ({_tolerance_text()}).",
+        "",
+        "| kind | agree | judged | compared with |",
+        "|---|---|---|---|",
+    ]
+    for k in KIND_ORDER:
+        g, m = totals.get(k, (0, 0))
+        out.append(f"| {k} | {g} | {m} | {KIND_TEXT[k]} |")
+    return out + [""]
+
+
 def _summary_table(records) -> list[str]:
     """Per experiment: the comparisons that agree with their reference, like compared with like."""
     kinds = [k for k in KIND_ORDER if any(k in tally(r.get("comparisons", [])) for r in records.values())]
     out = [
-        f"Agreement, like compared with like: a number within {CLOSE:.0%} of the paper's, of an analytic "
-        "formula's, or of the project's own analysis of the loop; a direction the paper claims "
-        '(e.g. "the PI spread is smaller") counted by whether it holds; "other": another of our own '
-        "simulations, named in the row (the camera hover against the same loop with an ideal observer). "
-        "Rows without a reference number, or with a reference near 0 (intercepts), are not counted.",
+        "Agreement per experiment, like compared with like (the kinds above); rows without a reference "
+        "number are not counted.",
         "",
         "| experiment | comparisons | " + " | ".join(kinds) + " |",
         "|---|---|" + "---|" * len(kinds),
     ]
-    totals: dict = {}
     for name, rec in records.items():
         t = tally(rec.get("comparisons", []))
-        for k, (good, n) in t.items():
-            g0, n0 = totals.get(k, (0, 0))
-            totals[k] = (g0 + good, n0 + n)
         cells = [f"{t[k][0]} of {t[k][1]}" if k in t else "-" for k in kinds]
         out.append(f"| {name} | {len(rec.get('comparisons', []))} | " + " | ".join(cells) + " |")
+    totals = _totals(records)
     cells = [f"{totals[k][0]} of {totals[k][1]}" if k in totals else "-" for k in kinds]
     out.append("| **all** | " + str(sum(len(r.get("comparisons", [])) for r in records.values())) + " | ")
     out[-1] += " | ".join(cells) + " |"
@@ -112,9 +228,10 @@ def _ablation_line(name, rows, camera_published) -> str:
         if extra.get("stop_reason")
         else ""
     )
+    total, conv = sum(stops.values()), stops.get("converged", 0)
     return (
-        f"Besides these, {name}'s ablation ({len(rows)} configurations of its safeguards and pairing, the "
-        f"published law among them) ran {sum(stops.values())} runs: {stops.get('converged', 0)} converged, "
+        f"Of them, {total - conv} are runs of {name}'s ablation ({len(rows)} configurations of its safeguards and "
+        f"pairing, the published law among them, shown for contrast), which ran {total} runs: {conv} converged, "
         f"{away} ran away and were stopped as `runaway`"
         + other
         + camera
@@ -195,6 +312,8 @@ def write_report(
     """Write ``report.md``; at its top, whether the reproduction is complete."""
     lines = _head(out, records, quick, total, pending, interrupted, reused)
     lines += _ablation_count(records)
+    lines += _paper_table(records)
+    lines += _kind_summary(records)
     lines += _summary_table(records)
     for name, rec in records.items():
         lines += _section(name, rec)

@@ -375,6 +375,25 @@ def _ablation_table(ablation, noise, heights) -> str:
     )
 
 
+def _ablation_failed(runs_of, heights) -> list[dict]:
+    """The ablation's runs that did not converge (every run of the experiment is counted)."""
+    out = []
+    for (_, label, _, _), runs in zip(CAMERA_ABLATION, runs_of, strict=True):
+        for x, z0 in zip(runs, heights, strict=True):
+            if x["stop_reason"] == "converged":
+                continue
+            why = "ran away" if x["stop_reason"] == "runaway" else "did not converge"
+            out.append(
+                {
+                    **{k: x.get(k) for k in ("stop_reason", "end_time", "final_height", "final_vz", "final_gain")},
+                    "values": {"configuration": label, "z0": z0},
+                    "why": f"ablation: {why}",
+                    "runaway": x.get("runaway"),
+                }
+            )
+    return out
+
+
 def numbers(data) -> dict:
     rows, ideal_rows = data["rows"], data["ideal_rows"]
     fit, ifit = converged_fit(rows), converged_fit(ideal_rows)
@@ -386,6 +405,14 @@ def numbers(data) -> dict:
         for (_, label, over, unset), runs in zip(CAMERA_ABLATION, data["ablation_runs"], strict=True)
     ]
     fails = failed(rows, lambda r: r["stop_reason"] == "converged", ["plant.parameters.z0"], _fail_why)
+    fails += [
+        {**f, "why": f"the ideal loop with the camera's noise: {f['why']}"}
+        for f in failed(ideal_rows, lambda r: r["stop_reason"] == "converged", ["plant.parameters.z0"], _fail_why)
+    ]
+    fails += _ablation_failed(data["ablation_runs"], heights)
+    pub = data["camera_published"]
+    if pub is not None and pub["stop_reason"] != "converged":
+        fails += failed([pub], lambda r: False, ["z0"], lambda r: "the camera with the published law: did not converge")
     return {
         "title": "Hover with adaptive gain, thrust-commanded plant, rendered camera in the loop",
         "section": "Real-world experiments (the paper's drone with a camera); here a simulation of a "

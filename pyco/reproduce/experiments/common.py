@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from ...sweep import linear_fit
-from ..compare import compare_fit, describe_fit, enough, fit_line
+from ..compare import compare_fit, describe_fit, enough, fit_line, variant
 from ..context import SCENARIOS, column, failed
+from ..paper import paper
 
 #: the winds of a detection or hover sweep with --quick
 WINDS_QUICK = "[-3.0, 0.0, 3.0]"
@@ -58,6 +59,30 @@ def converged_fit(rows) -> dict:
     return enough(linear_fit(column(ok, "converged_gain"), column(ok, "converged_height")))
 
 
+def half_rho_cd_a(path) -> float:
+    """The plant's 1/2 rho C_D A of a scenario (its parameters over the FMU's defaults), N s^2/m^2."""
+    from ... import scenario as sc
+    from ...fmu import FmuPlant
+    from ...scenario.load import resolve_fmu
+
+    scn = sc.load(path)
+    plant = FmuPlant(resolve_fmu(scn), parameters=scn.plant.parameters)
+    return 0.5 * plant.parameter("rho") * plant.parameter("C_D") * plant.parameter("A")
+
+
+def drag_setup(path) -> dict:
+    """The setup keywords of a row whose only possible departure from the paper is the drag: none when the
+    scenario's 1/2 rho C_D A is the simulation section's, else a variant naming both."""
+    ours, theirs = half_rho_cd_a(path), paper("simulation.half_rho_cd_a")
+    if abs(ours - theirs) <= 1e-9 * theirs:
+        return {}
+    return variant(
+        f"1/2 rho C_D A = {ours:.3g}",
+        f"the scenario's drag (its rho, C_D and A over the FMU's defaults) is not the {theirs:g} N s^2/m^2 "
+        f"the paper's section '{paper('simulation.section')}' states for all its simulations",
+    )
+
+
 def thrust_loop_line(path, heights, theta_ref=0.0, axis="z", wind=0.0):
     """The analysis' edge-of-oscillation line of a scenario's loop (period, delay in samples, drag)."""
     from ... import scenario as sc
@@ -85,8 +110,13 @@ def converged_numbers(
     section="",
     unit_a="s",
     quick=False,
+    setup=None,
 ) -> dict:
-    """The record of a hover sweep: the converged (K, z), their fit beside the paper's and the analysis'."""
+    """The record of a hover sweep: the converged (K, z), their fit beside the paper's and the analysis'.
+
+    ``setup``: the keywords of the rows against the paper's fit (:func:`~pyco.reproduce.compare.variant`;
+    none: the paper's setup).
+    """
     ok = [r for r in rows if r.get("stop_reason") == "converged"]
     fit = converged_fit(rows)
     fails = failed(
@@ -95,11 +125,10 @@ def converged_numbers(
         swept_keys(rows),
         lambda r: "did not converge" if r["stop_reason"] != "error" else "the run failed",
     )
-    comps = compare_fit("ours against the paper", fit, paper_fit, unit_a)
+    comps = compare_fit("ours against the paper", fit, paper_fit, unit_a, **(setup or {}))
     if predicted is not None:
-        comps += compare_fit(
-            "ours against the loop's analysis", fit, [predicted.slope, predicted.intercept], unit_a, what="analysis"
-        )
+        line = [predicted.slope, predicted.intercept]
+        comps += compare_fit("ours against the loop's analysis", fit, line, unit_a, what="analysis", **(setup or {}))
     return {
         "title": title,
         "section": section,
@@ -123,13 +152,16 @@ def converged_numbers(
             "paper_fit": paper_fit,
             "x": "converged_gain",
             "y": "converged_height",
-            "colour": colour,
-            "colour_label": key_label(path, colour) if colour else None,
+            **_colours(path, colour),
             "xlabel": xlabel,
             "ylabel": "height z [m]",
             "predicted": ab(predicted),
         },
     }
+
+
+def _colours(path, colour) -> dict:
+    return {"colour": colour, "colour_label": key_label(path, colour) if colour else None}
 
 
 def converged_prose(rec: dict) -> list[str]:

@@ -6,17 +6,17 @@ import numpy as np
 
 from ...sweep import linear_fit
 from ..compare import compare, compare_fit, describe, describe_fit
-from ..context import column, failed
+from ..context import column, detected, failed
 from ..figures import scatter
 from ..paper import paper
-from .common import WINDS_QUICK, key_label, settings
+from .common import WINDS_QUICK, drag_setup, key_label, settings
 
 KEYS = ["controller.gain", "plant.parameters.wind_mean"]
 
 
 def sweep(ctx, name, path) -> dict:
     """The detection sweep ``name`` (winds reduced with --quick): its rows and its own fit."""
-    return ctx.sweep(name, path, quick_overrides=[f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"])
+    return ctx.sweep(name, path, quick_overrides=[f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"], ok=detected)
 
 
 def run(ctx, name, path) -> dict:
@@ -57,18 +57,21 @@ def numbers(data, title) -> dict:
     spread = spreads(rows)
     fails = failed(
         rows,
-        lambda r: r.get("detection_height") is not None,
+        detected,
         KEYS,
         lambda r: "no detection" if r["stop_reason"] != "error" else "the run failed",
     )
     for f in fails:
         if f["stop_reason"] == "runaway" and f["values"].keys() >= {"gain", "wind_mean"}:
             f["why"] = "ran away: climbs instead of landing"
-    comps = compare_fit("detection height", fit, p.get("fit"))
+    setup = drag_setup(path)
+    comps = compare_fit("detection height", fit, p.get("fit"), **setup)
     if "spread_over_winds" in p:
         worst = max((v for v in spread.values() if v is not None), default=None)
         comps.append(
-            compare("largest spread of the detection height over the winds", worst, p["spread_over_winds"], "m")
+            compare(
+                "largest spread of the detection height over the winds", worst, p["spread_over_winds"], "m", **setup
+            )
         )
     scn = sc.load(path)
     return {
@@ -79,6 +82,7 @@ def numbers(data, title) -> dict:
         "fits": {"detection height = a K + b": fit},
         "settings": {**settings(path), "spread_over_winds": spread},
         "notes": "",
+        "_setup": setup,
         "_detection": {
             "fit": fit,
             "paper_fit": p.get("fit"),

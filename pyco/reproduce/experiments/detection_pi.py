@@ -35,6 +35,7 @@ def numbers(data) -> dict:
                     "m",
                     what="P controller",
                     claim="smaller",
+                    **rec["_setup"],
                 )
             )
     return rec

@@ -6,7 +6,7 @@ import numpy as np
 
 from ...plots import figure_rows
 from ...sweep import linear_fit
-from ..compare import compare_fit, describe_fit, fit_line
+from ..compare import compare_fit, describe_fit, fit_line, variant
 from ..context import PAPER, failed
 from ..figures import fit_line_plot, save
 from ..paper import paper
@@ -24,6 +24,13 @@ LAWS = {
     "paper's law": ("edge_landing_paper_law", ["adaptive.feedforward=false", "supervisor.landing_i=0.1"]),
     "feed-forward": ("edge_landing", []),
     "exponential": ("edge_landing_exponential", ['supervisor.landing_method="exponential"']),
+}
+#: why each law is a variant of the paper's setup (none of them runs the paper's literal settings)
+REASONS = {
+    "paper's law": "the paper's adaptive law alone, but with the landing I raised to what the descent needs "
+    "(supervisor.landing_i = 0.1) and pyco's hover before it (scenarios/paper/edge_landing.toml)",
+    "feed-forward": "pyco's feed-forward of the descent (adaptive.feedforward), which the paper's law does not have",
+    "exponential": "the exponential gain schedule of Ho, de Croon et al., not this paper's law",
 }
 
 
@@ -92,13 +99,14 @@ def numbers(data) -> dict:
     for law, d in data["laws"].items():
         laws[law], f = _law_numbers(law, d)
         fails += f
-        comps += compare_fit(law, laws[law]["whole"], p["fit"])
+        comps += compare_fit(law, laws[law]["whole"], p["fit"], **variant(law, REASONS[law]))
     pred = data["pred"]
     comps += compare_fit(
         "feed-forward against the landing loop's analysis",
         laws["feed-forward"]["whole"],
         [pred.slope, pred.intercept],
         what="analysis",
+        **variant("feed-forward", REASONS["feed-forward"]),
     )
     summary = {law: {k: v for k, v in d.items() if k not in ("K", "Z", "Z0")} for law, d in laws.items()}
     return {
@@ -145,8 +153,7 @@ def figure(out, name, d, title) -> list[str]:
     for ax, (law, L) in zip(axes, laws.items(), strict=True):
         K, Z = np.asarray(L["K"]), np.asarray(L["Z"])
         if len(K):
-            step = max(1, len(K) // 4000)
-            sc = ax.scatter(K[::step], Z[::step], c=np.asarray(L["Z0"])[::step], cmap="viridis", s=3)
+            sc = ax.scatter(K, Z, c=np.asarray(L["Z0"]), cmap="viridis", s=3, rasterized=True)
             fig.colorbar(sc, ax=ax, label="z0 [m]")
         xs = np.linspace(0.0, (K.max() if len(K) else 1.0) * 1.05, 50)
         fit_line_plot(ax, xs, L["whole"], "k--", "ours")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...plots import save_figure
 from ..compare import compare, describe
 from ..context import SCENARIOS
+from ..figures import save_as
 from ..paper import paper
-from .common import settings
+from .common import drag_setup, settings
 
 PATH = SCENARIOS / "fixed_gain_landing.toml"
 
@@ -28,7 +28,7 @@ def numbers(data) -> dict:
     onset = float(r["z"][up[0]]) if len(up) else None
     onset_t = float(r.time[up[0]]) if len(up) else None
     rows = [
-        compare("height at the onset of oscillation (first climb)", onset, p["onset_height"], "m"),
+        compare("height at the onset of oscillation (first climb)", onset, p["onset_height"], "m", **drag_setup(PATH)),
         compare(
             "height at our detection (cov > threshold and theta > threshold)", s.get("detection_height"), None, "m"
         ),
@@ -91,5 +91,5 @@ def figure(out, name, d, title) -> list[str]:
             va="top",
             ha="right",
         )
-    save_figure(fig, out / f"{name}.png")
+    save_as(fig, out / f"{name}.png")
     return [f"{name}.png"]

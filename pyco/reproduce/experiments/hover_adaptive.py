@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ...plots import figure_rows, save_figure
+from ...plots import figure_rows
 from ...sweep import linear_fit
-from ..compare import compare_fit, describe_fit, fit_line
+from ..compare import compare_fit, describe_fit, fit_line, variant
 from ..context import PAPER, column, failed
-from ..figures import scatter
+from ..figures import save_as, scatter
 from ..paper import paper
 from .common import WINDS_QUICK, converged_fit, converged_numbers, converged_prose, swept_keys, thrust_loop_line
 
@@ -63,15 +63,23 @@ def numbers(data) -> dict:
 
     p = paper(NAME)
     rows, crow, keys = data["rows"], data["clip_rows"], data["keys"]
-    rec = converged_numbers(rows, PATH, TITLE, p["fit"], data["pred"], section=p["section"], quick=data["quick"])
+    scn = sc.load(PATH)
+    setup = _setup(scn)
+    rec = converged_numbers(
+        rows, PATH, TITLE, p["fit"], data["pred"], section=p["section"], quick=data["quick"], setup=setup
+    )
     cfit = converged_fit(crow)
-    rec["comparisons"] += compare_fit("with the error clip |e_cov| <= cov_ref", cfit, p["fit"])
+    clip = variant(
+        f"{setup['setup']} + the error clip",
+        "the onboard clip of the covariance error in the paper's author's implementation (adaptive.error_clip), "
+        "which the paper's law does not have",
+    )
+    rec["comparisons"] += compare_fit("with the error clip |e_cov| <= cov_ref", cfit, p["fit"], **clip)
     rec["fits"]["with the error clip"] = cfit
     rec["failed"] += [
         {**f, "why": f"with the error clip: {f['why']}"}
         for f in failed(crow, lambda r: r.get("stop_reason") == "converged", keys, lambda r: "did not converge")
     ]
-    scn = sc.load(PATH)
     rec["_hover"] = {
         "edges": data["edges"],
         "runaways": [(r, m) for r, m in data["traces"]],
@@ -91,6 +99,18 @@ def numbers(data) -> dict:
     }
     rec["_data"]["extra"] = {f"{NAME}_mechanism": lambda f: mechanism_figure(f, edges, traces)}
     return rec
+
+
+def _setup(scn) -> dict:
+    """pyco's hover against the paper's: its stop rule, and the settings the paper does not give."""
+    sup, ad = scn.supervisor, scn.adaptive
+    return variant(
+        "pyco's hover",
+        f"pyco's stop rule (the covariance within epsilon = {sup.epsilon:g} and the gain within "
+        f"{sup.gain_tolerance:.0%} over {sup.hold_time:g} s) instead of the paper's first instant with "
+        f"|e_cov| < {paper(NAME)['epsilon']:g}; I = {ad.i:g} and measurement noise "
+        f"{scn.observer.noise_std:g} 1/s are pyco's choices (the scenario file says why)",
+    )
 
 
 def _n_converged(rows) -> int:
@@ -284,7 +304,7 @@ def mechanism_figure(path: Path, edges, traces) -> list[str]:
     if traces:
         _runaway_axes(axes[1], traces)
     fig.tight_layout()
-    save_figure(fig, path)
+    save_as(fig, path)
     return [Path(path).name]
 
 

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..compare import compare, compare_fit, fit_line
+from ..compare import compare, compare_fit, fit_line, variant
 from ..context import PAPER
 from ..figures import scatter
 from ..paper import paper
@@ -172,6 +172,20 @@ def hover_run(ctx, name, full=HOVER_HEIGHTS, quick=HOVER_HEIGHTS_QUICK) -> dict:
     }
 
 
+def setup(path) -> dict:
+    """pyco's robot hover against the paper's: its I and its scoring (the converged runs)."""
+    from ... import scenario as sc
+
+    i = sc.load(path).adaptive.i
+    i_paper = paper("robot.i")
+    what = f"I = {i:g}, " if i != i_paper else ""
+    return variant(
+        f"{what}converged runs",
+        (f"pyco's I = {i:g} instead of the paper's {i_paper:g} (the paper's hunts, robot_hover); " if what else "")
+        + "the fit is over each run's converged (K, z), the paper's over every instant with |e_cov| < epsilon",
+    )
+
+
 def hover_numbers(data, paper_key, title, errors=("median_ae",)) -> dict:
     """The record of a robot hover: the converged (K, z) against the paper's real-drone fit and the analysis."""
     p = paper(paper_key)
@@ -187,10 +201,11 @@ def hover_numbers(data, paper_key, title, errors=("median_ae",)) -> dict:
         section=paper("robot.section"),
         unit_a="1",
         quick=data["quick"],
+        setup=setup(data["path"]),
     )
     fit = rec["fits"]["converged height = a K + b"]
     for e in errors:
-        rec["comparisons"].append(compare(ERROR_NAMES[e], fit.get(e), p[e], "m"))
+        rec["comparisons"].append(compare(ERROR_NAMES[e], fit.get(e), p[e], "m", **setup(data["path"])))
     if sat is not None:
         rec["comparisons"] += compare_fit(
             "ours against the saturated loop (describing function)",
@@ -198,6 +213,7 @@ def hover_numbers(data, paper_key, title, errors=("median_ae",)) -> dict:
             [sat.slope, sat.intercept],
             "1",
             what="analysis",
+            **setup(data["path"]),
         )
     by_z0 = {e.z: e for e in data["edges"]}
     rec["_robot"] = {

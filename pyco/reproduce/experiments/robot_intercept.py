@@ -6,7 +6,7 @@ import numpy as np
 
 from ...plots import figure_rows
 from ...sweep import linear_fit
-from ..compare import compare, enough, fit_line
+from ..compare import compare, enough, fit_line, variant
 from ..context import PAPER
 from ..figures import fit_line_plot, save
 from ..paper import paper
@@ -157,9 +157,22 @@ def run(ctx) -> dict:
 def numbers(data) -> dict:
     p = paper("robot.indoor_hover")
     base, table = data["base"], data["table"]
-    comps = [compare("intercept b, the hover as it is", base.get("b"), p["fit"][1], "m", relative=False)]
+    hover = robot.setup(PATH)
+    comps = [
+        compare(
+            "intercept b, the hover as it is",
+            base.get("b"),
+            p["fit"][1],
+            "m",
+            relative=False,
+            measure="intercept b",
+            **hover,
+        )
+    ]
     for hyp, setting, fit in table:
-        comps.append(compare(f"intercept b, {hyp}: {setting}", fit.get("b"), p["fit"][1], "m", relative=False))
+        why = variant(f"{hyp}: {setting}", f"a hypothesis for the intercept, on pyco's hover ({hover['setup']})")
+        q = f"intercept b, {hyp}: {setting}"
+        comps.append(compare(q, fit.get("b"), p["fit"][1], "m", relative=False, measure="intercept b", **why))
     return {
         "title": "The robot's intercept: hypotheses, one sweep each",
         "section": paper("robot.section"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...sweep import linear_fit
-from ..compare import compare, compare_fit, describe_fit, enough, fit_line
+from ..compare import compare, compare_fit, describe_fit, enough, fit_line, variant
 from ..context import PAPER, failed
 from ..paper import paper
 from . import robot
@@ -45,9 +45,13 @@ def numbers(data) -> dict:
     rows, K, Z, pred = data["rows"], data["K"], data["Z"], data["pred"]
     fit = enough(linear_fit(K, Z))
     fails = failed(rows, lambda r: r.get("stop_reason") in LANDED, swept_keys(rows), lambda r: "did not land")
-    comps = compare_fit("ours against the paper", fit, p["fit"], "1")
-    comps += compare_fit("ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis")
-    comps.append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
+    hover = robot.setup(PATH)  # the landing's markers are the paper's; its hover is pyco's
+    setup = variant(f"hover with {hover['setup']}", f"the landing is commenced from pyco's hover: {hover['reason']}")
+    comps = compare_fit("ours against the paper", fit, p["fit"], "1", **setup)
+    comps += compare_fit(
+        "ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis", **setup
+    )
+    comps.append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m", **setup))
     return {
         "title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
         "section": paper("robot.section"),
@@ -64,7 +68,7 @@ def numbers(data) -> dict:
             "gain_min": scn.supervisor.gain_min,
         },
         "_data": {
-            "rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K[::5], Z[::5], strict=True)],
+            "rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K, Z, strict=True)],
             "fit": fit,
             "paper_fit": p["fit"],
             "x": "converged_gain",

@@ -21,7 +21,7 @@ from ..compare import compare
 from ..figures import save
 from ..paper import paper
 from .common import settings, thrust_loop_line
-from .edge_landing import LAWS, PATH
+from .edge_landing import LANDED, LAWS, PATH
 
 WINDOW = (2.0, 15.0)
 Z0 = 20.0
@@ -103,7 +103,7 @@ def _errors(x, cal_gain, cal_thrust) -> tuple[dict, tuple]:
         "z_over_k": float(np.median(z[edge] / k[edge])) if edge.any() else None,
         "analysis_z_over_k": x["line"].slope if x["line"] is not None else None,
     }
-    return e, (z[edge][::5], zg[edge][::5], zh[edge][::5])
+    return e, (z[edge], zg[edge], zh[edge])
 
 
 def _failed(landings) -> list[dict]:
@@ -125,6 +125,22 @@ def _failed(landings) -> list[dict]:
         row(w, L, "the hover never converged, no landing phase")
         for w, L in landings.items()
         if not L.get("landed_phase")
+    ]
+
+
+def _paper_law_failed(paper_law) -> list[dict]:
+    """The reruns with the paper's law that did not land (every run of the experiment is counted)."""
+    return [
+        {
+            "values": {"wind_mean": w, "z0": Z0, "law": "paper's law"},
+            "stop_reason": P["stop_reason"],
+            "end_time": P["end_time"],
+            "final_height": P["final_height"],
+            "why": "the same landing with the paper's law did not land",
+            "runaway": P["runaway"],
+        }
+        for w, P in paper_law.items()
+        if P is not None and P["stop_reason"] not in LANDED
     ]
 
 
@@ -154,7 +170,7 @@ def numbers(data) -> dict:
         "title": "Thrust-based versus stability-based height estimates under wind",
         "section": paper("thrust_vs_stability.section"),
         "comparisons": comps,
-        "failed": _failed(landings),
+        "failed": _failed(landings) + _paper_law_failed({w: x["paper_law"] for w, x in data["per_wind"].items()}),
         "fits": {"gain-based calibration": cal_gain, "thrust-based calibration": cal_thrust, "errors": errors},
         "settings": {**settings(PATH), "winds": data["winds"], "height_window": list(WINDOW), "z0": Z0},
         "notes": "Same manoeuvre (edge landing from 20 m), same height window, calibration out of sample "
