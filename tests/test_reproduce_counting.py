@@ -73,7 +73,7 @@ def test_the_count_on_the_papers_setups_is_recomputed_from_a_synthetic_results_j
     line = next(x for x in report.splitlines() if x.startswith("| one | intercept b |"))
     assert "| -0.2 m |" in line and "0 m (+0.2, within 0.3 m: yes)" in line and "*error clip*: 0 m" in line
     two = next(x for x in report.splitlines() if x.startswith("| two | slope a |"))
-    assert "0.048 s (+0.008, +20%)" in two
+    assert "0.048 s (+0.008, +20.0%)" in two
 
 
 def test_an_intercept_is_counted_in_metres_and_a_variant_needs_its_reason():

@@ -52,7 +52,7 @@ def _cell(r) -> str:
         return f"{_n(r['ours'])}{_unit(r)}"
     tol = r.get("tolerance")
     how = (
-        f"{r['rel_diff']:+.0%}"
+        f"{r['rel_diff']:+.1%}"
         if r["rel_diff"] is not None
         else f"within {tol:g}{_unit(r)}: {_verdict(r)}"
         if tol

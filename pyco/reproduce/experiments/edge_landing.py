@@ -25,7 +25,12 @@ LAWS = {
     "feed-forward": ("edge_landing", []),
     "exponential": ("edge_landing_exponential", ['supervisor.landing_method="exponential"']),
 }
-#: why each law is a variant of the paper's setup (none of them runs the paper's literal settings)
+#: each law as a variant of the paper's setup (none of them runs the paper's literal settings): its name, why
+VARIANTS = {
+    "paper's law": "the paper's law, landing I = 0.1",
+    "feed-forward": "feed-forward",
+    "exponential": "exponential gain",
+}
 REASONS = {
     "paper's law": "the paper's adaptive law alone, but with the landing I raised to what the descent needs "
     "(supervisor.landing_i = 0.1) and pyco's hover before it (scenarios/paper/edge_landing.toml)",
@@ -99,14 +104,14 @@ def numbers(data) -> dict:
     for law, d in data["laws"].items():
         laws[law], f = _law_numbers(law, d)
         fails += f
-        comps += compare_fit(law, laws[law]["whole"], p["fit"], **variant(law, REASONS[law]))
+        comps += compare_fit(law, laws[law]["whole"], p["fit"], **variant(VARIANTS[law], REASONS[law]))
     pred = data["pred"]
     comps += compare_fit(
         "feed-forward against the landing loop's analysis",
         laws["feed-forward"]["whole"],
         [pred.slope, pred.intercept],
         what="analysis",
-        **variant("feed-forward", REASONS["feed-forward"]),
+        **variant(VARIANTS["feed-forward"], REASONS["feed-forward"]),
     )
     summary = {law: {k: v for k, v in d.items() if k not in ("K", "Z", "Z0")} for law, d in laws.items()}
     return {

@@ -6,6 +6,7 @@ import numpy as np
 
 from ...plots import figure_rows
 from ...sweep import linear_fit
+from ..compare import INTERCEPT_TOLERANCE as NEAR
 from ..compare import compare, enough, fit_line, variant
 from ..context import PAPER
 from ..figures import fit_line_plot, save
@@ -27,8 +28,6 @@ SONAR_SCALE = 0.02
 AIR_TEMPERATURE = 293.15  # K, for the sonar's scale error
 #: seeds of each hypothesis' sweep (the hover's own sweep has one)
 INTERCEPT_SEEDS = [1, 2]
-#: a hypothesis comes near the paper's intercept within this distance (m)
-NEAR = 0.3
 
 
 def _fit_rows(rows, scale=1.0) -> dict:
