@@ -117,3 +117,17 @@ def test_every_failed_run_of_every_sweep_is_in_the_heads_count(quick_reproductio
     assert sweeps >= 10 and missing == []
     total = sum(len(e["failed"]) for e in results["experiments"].values())
     assert FAILED.search(quick_reproduction["report"]).group(1) == str(total)
+
+
+def test_records_of_an_older_layout_are_not_reused(tmp_path):
+    """A folder reproduced before the rows had setups is redone, not mixed into the counts."""
+    from pyco.reproduce import reproduce
+
+    logs = []
+    reproduce(tmp_path, quick=True, only=["perfect_landing_thrust"], log=logs.append)
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["experiments"]["perfect_landing_thrust"]["comparisons"][0]["setup"] == PAPER_SETUP
+    del results["record_format"]
+    (tmp_path / "results.json").write_text(json.dumps(results))
+    reproduce(tmp_path, quick=True, only=["perfect_landing_thrust"], log=logs.append)
+    assert not any("reused" in line for line in logs)

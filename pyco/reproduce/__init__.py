@@ -81,6 +81,8 @@ REGISTRY = (
     "robot_camera_hover",
     "robot_intercept",
 )
+#: the records' layout in ``results.json``: records of another layout are not reused (2: rows with setups and kinds)
+RECORD_FORMAT = 2
 #: ``(name, module)`` of each experiment, in the registry's order
 EXPERIMENTS = [(name, importlib.import_module(f"{__name__}.experiments.{name}")) for name in REGISTRY]
 
@@ -96,7 +98,9 @@ def _reusable(out: Path, quick: bool) -> dict:
         old = read_json(out / "results.json", what="results file")
     except UnreadableFile:
         return {}
-    if not isinstance(old, dict) or old.get("quick") != quick or old.get("pyco_version") != __version__:
+    if not isinstance(old, dict) or (old.get("pyco_version"), old.get("record_format")) != (__version__, RECORD_FORMAT):
+        return {}
+    if old.get("quick") != quick:
         return {}
     records = old.get("experiments")
     if not isinstance(records, dict):
@@ -154,6 +158,7 @@ def _save(out: Path, quick: bool, records: dict, pending, reused, seconds: float
     state = {
         "quick": quick,
         "pyco_version": __version__,
+        "record_format": RECORD_FORMAT,
         "seconds": seconds,
         "complete": not pending,
         "finished": list(records),
