@@ -206,7 +206,10 @@ def hover_numbers(data, paper_key, title, errors=("median_ae",)) -> dict:
     fit = rec["fits"]["converged height = a K + b"]
     for e in errors:
         rec["comparisons"].append(compare(ERROR_NAMES[e], fit.get(e), p[e], "m", **setup(data["path"])))
-    if sat is not None:
+    pred = data["pred"]
+    # the describing function's line, where it is another line than the linear one (at heights below the
+    # saturation it is the same: compared once, not counted twice)
+    if sat is not None and (sat.slope, sat.intercept) != (pred.slope, pred.intercept):
         rec["comparisons"] += compare_fit(
             "ours against the saturated loop (describing function)",
             fit,
