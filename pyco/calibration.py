@@ -42,6 +42,7 @@ from typing import ClassVar
 import numpy as np
 
 from .errors import PycoError
+from .fitting import linear_fit
 
 #: what a calibration file says it is
 FORMAT = "pyco calibration 1"
@@ -411,14 +412,14 @@ def fit_converged(rows, keys=()) -> dict:
             what = f"failed: {e.get('error')}" if e["reason"] == "failed" else f"stop {e.get('stop_reason')}"
             lines.append(f"  {e['run_id']} ({', '.join(f'{k}={v!r}' for k, v in e['values'].items())}): {what}")
         raise CalibrationError("\n".join(lines))
-    a, b = np.polyfit(k, z, 1)
-    res = np.abs(z - (a * k + b))
+    line = linear_fit(k, z)  # every point finite and at least MIN_POINTS of them: a, b and both errors
+    res = np.abs(z - (line["a"] * k + line["b"]))
     return {
-        "a": float(a),
-        "b": float(b),
+        "a": line["a"],
+        "b": line["b"],
         "n": len(points),
-        "mae": float(res.mean()),
-        "median_ae": float(np.median(res)),
+        "mae": line["mae"],
+        "median_ae": line["median_ae"],
         "max_ae": float(res.max()),
         "points": points,
         "excluded": excluded,

@@ -79,7 +79,7 @@ class Master:
         recorder = Recorder() if recorder is None else recorder
         before = [Progress(progress)] if progress is not None else []
         stop = [StopConditions(schedule.stops)] if schedule.stops else []
-        everyone = [*before, *stop, recorder, *observers]
+        everyone: list = [*before, *stop, recorder, *observers]  # the recorder is an observer by its methods
         for o in everyone:
             o.start(schedule.names, schedule.ticks_per_second)
         try:

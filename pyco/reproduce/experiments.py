@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sweep import linear_fit
+from ..fitting import linear_fit
 from .compare import compare, compare_fit, describe, describe_fit, enough, fit_line
 from .context import PAPER, SCENARIOS, Context, column, failed
 from .paper import paper

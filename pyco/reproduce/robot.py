@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..sweep import linear_fit
+from ..fitting import linear_fit
 from .compare import compare, compare_fit, describe_fit, enough, fit_line
 from .context import PAPER, Context, failed
 from .experiments import _ab, _converged_sweep, _settings, _swept_keys

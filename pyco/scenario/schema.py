@@ -34,6 +34,7 @@ from ..components.options import (
     Observer,
     Supervisor,
 )
+from ..fitting import MIN_FIT_POINTS
 from ..parts import all_parts, builtin_parts
 from ..spec import (
     MAX_END_TIME,
@@ -89,8 +90,6 @@ class Plant(Table):
 #: a sweep has at most this many grid points (the product of its axes, seeds included); a larger
 #: grid is refused before anything is allocated
 MAX_POINTS = 10_000
-#: a fit of fewer points than this has no error estimate (a line through 2 points fits them exactly)
-MIN_FIT_POINTS = 3
 
 #: every table: ``[run]``, ``[plant]``, then each part's (:mod:`pyco.parts`), in the order of the data flow
 TABLES: dict[str, type[Table]] = {t.NAME: t for t in (Run, Plant)} | {p.name: p.table for p in all_parts()}
@@ -159,7 +158,7 @@ def markdown(parts=None) -> str:
         "`pyco: error: FILE: [table] key: what was wrong, expected what` (exit code 2, nothing written).",
         f"Numbers are finite and at most {MAX_MAGNITUDE:g} in magnitude unless a key says otherwise;",
         f"strings are at most {MAX_STRING} characters. A `[sweep]` table is read by `pyco sweep`",
-        "(see `pyco/sweep.py`); `pyco run` runs the base point only and says so.",
+        "(see `pyco/sweep/`); `pyco run` runs the base point only and says so.",
         "",
     ]
     for name, table in tables.items():
