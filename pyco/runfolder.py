@@ -52,6 +52,12 @@ def _refuse(out: Path, what: str, option: str) -> PycoError:
 def check_run_folder(out, scenario_file, *, overwrite: bool = False, option: str = "--out") -> None:
     """Refuse ``out`` if it holds anything but an earlier run of ``scenario_file`` (or nothing)."""
     out = Path(out)
+    sweep = out.parent.parent
+    if out.parent.name == "runs" and kind_of(sweep / "sweep.json") == "file":  # only that sweep writes it
+        raise PycoError(
+            f"{option} {printable(str(out))}: is a point of the sweep in {printable(str(sweep))}; nothing was "
+            f"changed (pyco sweep --out {printable(str(sweep))} writes it; give another {option})"
+        )
     if overwrite or kind_of(out) != "folder":
         return
     for name, what in OTHER_RESULTS.items():

@@ -73,8 +73,8 @@ DAMAGE = {
     "sweep.csv a folder": _replace("sweep.csv", lambda p: p.mkdir()),
     "sweep.csv a FIFO": _replace("sweep.csv", lambda p: os.mkfifo(p)),
     "fit.json a folder": _replace("fit.json", lambda p: p.mkdir()),
-    ".sweep.lock a folder": _replace(".sweep.lock", lambda p: p.mkdir()),
-    ".sweep.lock a FIFO": _replace(".sweep.lock", lambda p: os.mkfifo(p)),
+    ".pyco.lock a folder": _replace(".pyco.lock", lambda p: p.mkdir()),
+    ".pyco.lock a FIFO": _replace(".pyco.lock", lambda p: os.mkfifo(p)),
     "sweep.json not JSON": _replace("sweep.json", lambda p: p.write_text("{")),
     "sweep.json a folder": _replace("sweep.json", lambda p: p.mkdir()),
 }

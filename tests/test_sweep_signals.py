@@ -164,14 +164,14 @@ def test_a_second_sweep_on_the_same_folder_is_refused(slow, tmp_path):
     first = sweep(slow, "--out", out, "--jobs", "1")
     try:
         deadline = time.time() + 60
-        while not (out / ".sweep.lock").exists() and time.time() < deadline:
+        while not (out / ".pyco.lock").exists() and time.time() < deadline:
             time.sleep(0.05)
         time.sleep(0.5)
         second = subprocess.run(
             [sys.executable, "-m", "pyco", "sweep", slow, "--out", out], capture_output=True, text=True, timeout=60
         )
         assert second.returncode == 2, second.stderr
-        assert second.stderr.startswith(f"pyco: error: --out {out}: another sweep (pid {first.pid}) is running")
+        assert second.stderr.startswith(f"pyco: error: --out {out}: is being written by pid {first.pid} (pyco sweep")
         assert len(second.stderr.splitlines()) == 1
     finally:
         first.send_signal(signal.SIGINT)

@@ -491,9 +491,11 @@ def _quiet_streams() -> None:
 
 def main(argv=None) -> int:
     from ..errors import PycoError
+    from ..outlock import set_command
 
     parser = make_parser()
     args = parser.parse_args(argv)
+    set_command(sys.argv[1:] if argv is None else argv)  # what a lock file names as its holder
     previous = _signals_as_interrupt()
     try:
         rc = args.func(args)

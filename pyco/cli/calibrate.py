@@ -50,12 +50,21 @@ def format_calibration(cal) -> str:
 
 
 def cmd_calibrate(args) -> int:
-    from ..calibrate import FILE_NAME, calibrate, plan_calibration
+    from ..calibrate import plan_calibration
+    from ..outlock import hold, refuse_if_held
 
     path = scenario_path(args.scenario)
+    if args.out:
+        refuse_if_held(args.out)
     name = args.scenario if not str(args.scenario).endswith(".toml") else path.stem
     plan = plan_calibration(args.scenario, args.overrides)  # every grid point, before the folder is made
     out = output_dir(args.out, path.stem + "-calibration")
+    with hold(out):  # the sweep and calibration.json: one writer
+        return _calibrate(args, plan, out, name)
+
+
+def _calibrate(args, plan, out, name) -> int:
+    from ..calibrate import FILE_NAME, calibrate
 
     def warn(text):
         print(f"pyco: warning: {text}", file=sys.stderr)

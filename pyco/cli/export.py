@@ -62,6 +62,7 @@ def cmd_export(args) -> int:
     from .. import scenario as sc
     from ..errors import PycoError
     from ..export.ssp import BaseStepError, system_description, write_ssp
+    from ..outlock import hold, refuse_if_held
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
@@ -69,9 +70,10 @@ def cmd_export(args) -> int:
         description = system_description(scn, args.timing, args.base_step)
     except BaseStepError as exc:
         raise PycoError(f"--base-step: {exc.detail}") from None
+    refuse_if_held(args.out)
     out = check_out_dir(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    done = write_ssp(scn, out, description)
+    with hold(out):
+        done = write_ssp(scn, out, description)
     print(
         f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
         f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"

@@ -10,11 +10,20 @@ from .progress import Progress
 
 
 def cmd_reproduce(args) -> int:
-    from ..reproduce import check_reproduction_folder, reproduce
+    from ..outlock import hold, refuse_if_held
+    from ..reproduce import check_reproduction_folder
 
     if args.out:
+        refuse_if_held(args.out)  # another command writing the folder is named, whatever it holds so far
         check_reproduction_folder(args.out, overwrite=getattr(args, "overwrite", False))
     out = output_dir(args.out, "reproduce-quick" if args.quick else "reproduce")
+    with hold(out):
+        return _reproduce(args, out)
+
+
+def _reproduce(args, out) -> int:
+    from ..reproduce import reproduce
+
     t0 = time.perf_counter()
     try:
         reproduce(

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import PycoError, printable
 from ..fitting import linear_fit
+from ..outlock import hold, refuse_if_held
 from ..results import write_atomic
 from ..safeio import UnreadableFile, kind_of, read_json
 from .cluster import _close_quietly, _connect_dask, _one_line, _run_dask
@@ -130,54 +131,6 @@ def _set_aside(path: Path) -> Path | None:
     return target
 
 
-class _Lock:
-    """``<out>/.sweep.lock`` held (``flock``) while a sweep runs: one sweep per folder."""
-
-    def __init__(self, out: Path):
-        self.path = out / ".sweep.lock"
-        self.fd: int | None = None
-
-    def __enter__(self):
-        try:
-            import fcntl
-        except ImportError:  # pragma: no cover - not POSIX: no lock
-            return self
-        kind = kind_of(self.path)
-        if kind not in (None, "file") or os.path.islink(self.path):
-            raise PycoError(
-                f"--out {printable(str(self.path.parent))}: .sweep.lock is a {kind or 'link'}, expected a regular "
-                "file; remove it (no sweep runs on this folder while it is one)"
-            )
-        try:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0), 0o644)
-        except OSError as exc:
-            raise PycoError(
-                f"--out {printable(str(self.path.parent))}: cannot open .sweep.lock ({exc.strerror or exc})"
-            ) from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            try:
-                holder = os.read(fd, 32).decode(errors="replace").strip()
-            except OSError:
-                holder = ""
-            os.close(fd)
-            holder = holder if holder.isdigit() else ""
-            raise PycoError(
-                f"--out {printable(str(self.path.parent))}: another sweep{f' (pid {holder})' if holder else ''} "
-                f"is running on this folder; wait for it to end or give another --out"
-            ) from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        self.fd = fd
-        return self
-
-    def __exit__(self, *exc):
-        if self.fd is not None:
-            os.close(self.fd)  # releases the lock
-            self.fd = None
-
-
 # --------------------------------------------------------------------------- the sweep folder
 #: ``sweep.json``: which sweep a folder holds (written when a sweep starts in it)
 MANIFEST = "sweep.json"
@@ -290,13 +243,20 @@ def _prepare_folder(out: Path, plan: SweepPlan, overwrite: bool, warn) -> None:
         p = out / name
         kind = kind_of(p)
         if kind is not None and (kind != want or p.is_symlink()):
+            was = _found(p, kind)
             moved = _set_aside(p)
             warn(
-                f"{name} was a {kind if not p.is_symlink() or kind == 'link' else 'link to a ' + kind}, "
-                f"not a {'regular file' if want == 'file' else want}; moved aside to {moved.name if moved else '?'}"
-                + ("; every point runs again" if name == "runs" else "")
+                f"{name} was {was}, not a {'regular file' if want == 'file' else want}; moved aside to "
+                f"{moved.name if moved else '?'}" + ("; every point runs again" if name == "runs" else "")
             )
     write_atomic(out / MANIFEST, json.dumps(manifest(plan), indent=2) + "\n")
+
+
+def _found(p: Path, kind: str) -> str:
+    """What is at ``p``, as found: ``a symbolic link to a folder``, ``a dangling symbolic link``, ``a FIFO``, ..."""
+    if not p.is_symlink():
+        return f"a {kind}"
+    return "a dangling symbolic link" if kind == "link" else f"a symbolic link to a {kind}"
 
 
 def run_sweep(
@@ -355,95 +315,88 @@ def run_sweep(
         if warn is not None:
             warn(text)
 
+    refuse_if_held(out)  # another command writing the folder is named, whatever it holds so far
     check_sweep_folder(out, plan, overwrite=overwrite, warn=_warn)
     client = _connect_dask(scheduler, timeout) if scheduler else None  # refused: nothing created yet
     try:
-        return _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, warnings, timeout, overwrite)
+        # links at the sweep's own names are moved aside (with a warning); what another command wrote
+        # since the check is refused still
+        with hold(out, allow_links=SWEEP_FILES):
+            check_sweep_folder(out, plan, overwrite=overwrite)
+            return _run_in(
+                out, plan, client, scheduler, jobs, progress, retry_failed, _warn, warnings, timeout, overwrite
+            )
     finally:
         if client is not None:
             _close_quietly(client)
 
 
 def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, warnings, timeout, overwrite) -> dict:
-    created = [p for p in (out, *out.parents) if not p.exists()]
-    out.mkdir(parents=True, exist_ok=True)
-    try:
-        lock = _Lock(out).__enter__()
-    except BaseException:
-        for p in created:  # deepest first: a refused start leaves no folder
-            try:
-                p.rmdir()
-            except OSError:
-                pass
-        raise
-    try:
-        _prepare_folder(out, plan, overwrite, _warn)
-        rows: dict[str, dict] = {}
-        run_units: dict[str, dict] = {}
-        todo = []
+    _prepare_folder(out, plan, overwrite, _warn)
+    rows: dict[str, dict] = {}
+    run_units: dict[str, dict] = {}
+    todo = []
 
-        def take(row):  # the row, its units apart
-            run_units[row["run_id"]] = row.pop(_UNITS, {})
-            rows[row["run_id"]] = row
+    def take(row):  # the row, its units apart
+        run_units[row["run_id"]] = row.pop(_UNITS, {})
+        rows[row["run_id"]] = row
 
-        for spec in plan.runs:
-            done, why = _load_done(out, spec)
-            if why:
-                _warn(f"{why}; running the point again")
-                run_dir = out / "runs" / spec.run_id
-                _set_aside(run_dir if kind_of(run_dir) != "folder" else run_dir / "summary.json")
-            if done is not None and not (retry_failed and done["stop_reason"] == "error"):
-                take(done)
-            else:
-                todo.append(spec)
-        skipped = len(rows)
-        total = len(plan.runs)
+    for spec in plan.runs:
+        done, why = _load_done(out, spec)
+        if why:
+            _warn(f"{why}; running the point again")
+            run_dir = out / "runs" / spec.run_id
+            _set_aside(run_dir if kind_of(run_dir) != "folder" else run_dir / "summary.json")
+        if done is not None and not (retry_failed and done["stop_reason"] == "error"):
+            take(done)
+        else:
+            todo.append(spec)
+    skipped = len(rows)
+    total = len(plan.runs)
 
-        def report(row):
-            take(row)
-            if callable(progress):
-                progress(len(rows), total)
-
-        def finish():  # the table of every run that finished, also on interrupt
-            for spec in todo:
-                if spec.run_id not in rows:
-                    done, _ = _load_done(out, spec)
-                    if done is not None:
-                        take(done)
-            if rows or (out / "sweep.csv").exists():  # nothing ran in a new folder: no empty table
-                write_table(out / "sweep.csv", plan.keys, rows.values())
-                units, mixed = table_units(plan, (run_units[i] for i in rows))
-                described = {**manifest(plan), "units": units, **({"units_mixed": mixed} if mixed else {})}
-                write_atomic(out / MANIFEST, json.dumps(described, indent=2) + "\n")
-
-        args = (plan.path, plan.raw)
-        keep = plan.options["timeseries"]
+    def report(row):
+        take(row)
         if callable(progress):
-            progress(skipped, total)
-        try:
-            if client is not None:
-                _run_dask(client, scheduler, args, todo, str(out), keep, report, timeout)
-            elif (jobs or os.cpu_count() or 1) == 1 or len(todo) <= 1:
-                for spec in todo:
-                    report(run_one(*args, spec, str(out), keep))
-            else:
-                _run_pool(jobs or os.cpu_count() or 1, args, todo, str(out), keep, report, finish)
-        finally:
-            finish()
-        result: dict[str, Any] = {
-            "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
-            "skipped": skipped,
-            "fit": None,
-            "warnings": warnings,
-        }
-        result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
-        if plan.options["fit"]:
-            units, _ = table_units(plan, run_units.values())
-            result["fit"] = fit_rows(result["rows"], plan.options["fit"], units)
-            write_atomic(out / "fit.json", json.dumps(result["fit"], indent=2) + "\n")
-        return result
+            progress(len(rows), total)
+
+    def finish():  # the table of every run that finished, also on interrupt
+        for spec in todo:
+            if spec.run_id not in rows:
+                done, _ = _load_done(out, spec)
+                if done is not None:
+                    take(done)
+        if rows or (out / "sweep.csv").exists():  # nothing ran in a new folder: no empty table
+            write_table(out / "sweep.csv", plan.keys, rows.values())
+            units, mixed = table_units(plan, (run_units[i] for i in rows))
+            described = {**manifest(plan), "units": units, **({"units_mixed": mixed} if mixed else {})}
+            write_atomic(out / MANIFEST, json.dumps(described, indent=2) + "\n")
+
+    args = (plan.path, plan.raw)
+    keep = plan.options["timeseries"]
+    if callable(progress):
+        progress(skipped, total)
+    try:
+        if client is not None:
+            _run_dask(client, scheduler, args, todo, str(out), keep, report, timeout)
+        elif (jobs or os.cpu_count() or 1) == 1 or len(todo) <= 1:
+            for spec in todo:
+                report(run_one(*args, spec, str(out), keep))
+        else:
+            _run_pool(jobs or os.cpu_count() or 1, args, todo, str(out), keep, report, finish)
     finally:
-        lock.__exit__(None, None, None)
+        finish()
+    result: dict[str, Any] = {
+        "rows": sorted(rows.values(), key=lambda r: r["run_id"]),
+        "skipped": skipped,
+        "fit": None,
+        "warnings": warnings,
+    }
+    result["failed"] = [r for r in result["rows"] if r["stop_reason"] == "error"]
+    if plan.options["fit"]:
+        units, _ = table_units(plan, run_units.values())
+        result["fit"] = fit_rows(result["rows"], plan.options["fit"], units)
+        write_atomic(out / "fit.json", json.dumps(result["fit"], indent=2) + "\n")
+    return result
 
 
 def write_table(path: Path, keys, rows) -> None:
