@@ -207,7 +207,12 @@ class Recorder:
         """Pack the last rows (and flush them to the file when streaming)."""
         self._pack()
         if self._file is not None:
-            self._file.flush()
+            try:
+                self._file.flush()
+            except OSError as exc:
+                if exc.filename is None and self._path is not None:
+                    exc.filename = str(self._path)
+                raise
 
     def _pack(self) -> None:
         if not self._ticks:
@@ -227,7 +232,12 @@ class Recorder:
         out = np.empty((len(ticks), width), dtype=_F8)
         out[:, 0] = ticks
         out[:, 1:] = block
-        out.tofile(self._file)
+        try:
+            self._file.write(out.data)  # not tofile: its OSError has no errno (a file size limit: "oserror")
+        except OSError as exc:
+            if exc.filename is None and self._path is not None:
+                exc.filename = str(self._path)
+            raise
 
     def abort(self) -> None:
         """The run failed: close and remove a streamed file (nothing half-written is left)."""

@@ -34,19 +34,22 @@ def _one_error_line(err: str) -> str:
 def test_disk_full_while_writing_the_results_is_one_line(tmp_path, monkeypatch, capsys):
     real_mkstemp = tempfile.mkstemp
 
+    out = tmp_path / "out"
+
     def mkstemp_on_a_full_disk(*args, **kwargs):
-        fd, name = real_mkstemp(*args, **kwargs)  # the file exists; its writes go to /dev/full
+        fd, name = real_mkstemp(*args, **kwargs)  # the file exists; its writes into --out go to /dev/full
+        if not name.startswith(str(out)):  # the temp folder (the recording) is on another disk
+            return fd, name
         os.close(fd)
         return os.open("/dev/full", os.O_WRONLY), name
 
     monkeypatch.setattr(tempfile, "mkstemp", mkstemp_on_a_full_disk)
-    out = tmp_path / "out"
     rc = main([*RUN, "--out", str(out)])
     line = _one_error_line(capsys.readouterr().err)
     assert rc == 1
     assert line == (
         f"pyco: error: {out / 'timeseries.csv'}: no space left on device "
-        "(free some space, or write elsewhere with --out)"
+        "(free some space, or write elsewhere with --out) [errno 28 ENOSPC]"
     )
     assert not any(out.glob(".*.tmp")), "the temporary file is removed"
 

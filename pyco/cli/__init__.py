@@ -459,18 +459,20 @@ def os_error_message(exc: OSError) -> tuple[str, int]:
     import os
 
     from ..errors import printable
+    from ..faults import errno_text
     from .output import disk_full_message
 
     message = disk_full_message(exc)
     if message is not None:
-        return message, EXIT_PROBLEMS
+        return f"{message} [{errno_text(exc.errno)}]", EXIT_PROBLEMS
     names = [f for f in (exc.filename, exc.filename2) if f is not None]
     where = " -> ".join(printable(os.fsdecode(f) if isinstance(f, bytes) else str(f)) for f in names)
     why = exc.strerror or (os.strerror(exc.errno) if exc.errno else type(exc).__name__)
     code = _errno.errorcode.get(exc.errno or -1, "")
     hint = " (write elsewhere with --out)" if code == "EROFS" else ""
     rc = EXIT_USAGE if code in _PATH_ERRNOS else EXIT_PROBLEMS
-    return f"{where + ': ' if where else ''}{why.lower() if why[:1].isupper() else why}{hint}", rc
+    number = f" [{errno_text(exc.errno)}]" if exc.errno else ""
+    return f"{where + ': ' if where else ''}{why.lower() if why[:1].isupper() else why}{hint}{number}", rc
 
 
 def _quiet_streams() -> None:

@@ -24,7 +24,9 @@ def format_summary(s: dict) -> str:
 
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
-        lines.append(f"error: {s['error']['message']}")
+        t = s["error"].get("time")
+        at = f" (at the step t = {t:.3f} s; the last recorded t = {s['end_time']:.3f} s)" if t is not None else ""
+        lines.append(f"error: {s['error']['message']}{at}")
     hooks = sorted((h for p in all_parts() for h in p.summary if h.lines), key=lambda h: h.rank)
     for h in hooks:
         lines += h.lines(s)  # type: ignore[misc]
@@ -77,5 +79,17 @@ def _run(args, scn, path, out) -> int:
         print(f"pyco: warning: {w}", file=sys.stderr)
     print(f"results in {out}/ ({', '.join(summary['files'])})")
     if result.stop_reason == "error":
+        print(f"pyco: error: {failure_line(summary)}", file=sys.stderr)
         return 1
     return 0
+
+
+def failure_line(summary: dict) -> str:
+    """What failed, where and at which step: ``the run failed at the step t = 5.010 s (plant): ...``."""
+    from ..errors import printable
+
+    err = summary.get("error") or {}
+    t = err.get("time")
+    step = f" at the step t = {t:.3f} s" if isinstance(t, (int, float)) else ""
+    who = f" ({printable(str(err['component']))})" if err.get("component") else ""
+    return f"the run failed{step}{who}: {printable(' '.join(str(err.get('message', '')).split()))}"

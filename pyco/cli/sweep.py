@@ -50,10 +50,8 @@ def cmd_sweep(args) -> int:
                     break
         raise
     except KeyboardInterrupt:
-        print(
-            f"pyco: the finished runs are in {out}/sweep.csv; pyco sweep {args.scenario} --out {out} resumes",
-            file=sys.stderr,
-        )
+        kept = f"the finished runs are in {out}/sweep.csv" if (out / "sweep.csv").is_file() else "no run had finished"
+        print(f"pyco: {kept}; pyco sweep {args.scenario} --out {out} resumes", file=sys.stderr)
         raise
     n = len(res["rows"])
     failed = res["failed"]

@@ -431,8 +431,10 @@ def write_ssp(scn, out_dir, description) -> ExportedSSP:
                 zf.writestr(zipfile.ZipInfo(arc, date_time=_ZIP_DATE), path.read_bytes(), zipfile.ZIP_STORED)
         os.chmod(tmp, 0o644)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError) and exc.filename in (None, tmp):  # name the archive asked for
+            exc.filename = str(target)
         raise
     return ExportedSSP(target, components, base, tuple(sorted(resources)))
 

@@ -23,6 +23,8 @@ from .cluster import _close_quietly, _connect_dask, _one_line, _run_dask
 from .plan import (
     _UNITS,
     BOOL_FIELDS,
+    CHECKSUM,
+    FAULT,
     MESSAGE_FIELDS,
     NUMERIC_FIELDS,
     SUMMARY_FIELDS,
@@ -31,6 +33,7 @@ from .plan import (
     SweepPlan,
     _required_by_stop,
     _row,
+    checksum,
     plan_sweep,
     ratio_unit,
     run_one,
@@ -51,7 +54,9 @@ def _field_problem(summary: dict) -> str | None:
     if not (isinstance(reason, str) and reason.isidentifier()):
         return f"has stop_reason {printable(repr(reason))}, expected the name of a stop reason"
     end = summary.get("end_time")
-    if not (isinstance(end, (int, float)) and not isinstance(end, bool) and math.isfinite(end)):
+    if reason == "error" and end is None and "end_time" not in summary:  # failed before it ran: no end time
+        pass
+    elif not (isinstance(end, (int, float)) and not isinstance(end, bool) and math.isfinite(end)):
         return f"has end_time {printable(repr(end))}, expected a finite number"
     for f in NUMERIC_FIELDS:
         v = summary.get(f)
@@ -104,6 +109,10 @@ def _load_done(out_dir: Path, spec: RunSpec):
     sweep = summary.get("sweep")
     if not isinstance(sweep, dict) or sweep.get("values") != dict(spec.values):
         return None, f"{where} belongs to another point"
+    if CHECKSUM not in summary:
+        return None, f"{where} has no checksum (written by an older pyco, or edited)"
+    if summary[CHECKSUM] != checksum(summary):
+        return None, f"{where} does not match its checksum (edited since its run)"
     problem = _field_problem(summary)
     if problem:
         return None, f"{where} {problem}"
@@ -355,6 +364,9 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
     total = len(plan.runs)
 
     def report(row):
+        if FAULT in row:  # the environment failed: every other point would fail alike
+            kept = f"the {len(rows)} finished runs are in sweep.csv" if rows else "no run had finished"
+            raise SweepError(f"{row[FAULT]}; the sweep stopped ({kept}; run it again to resume)")
         take(row)
         if callable(progress):
             progress(len(rows), total)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PycoError, ScenarioError, printable
+from ..faults import environment_fault
 from ..parts import all_parts
 from ..results import final_values, write_atomic
 from ..scenario.schema import MAX_POINTS
@@ -281,20 +282,38 @@ def run_one(scenario_path: str, raw: dict, spec: RunSpec, out_dir: str, keep_tim
     run_dir = Path(out_dir) / "runs" / spec.run_id
     row = {"run_id": spec.run_id, **{k: v for k, v in spec.values}}
     try:
-        scn = sc.from_dict(raw, spec.overrides, path=scenario_path)
-        result = sc.run(scn)
-        summary = result.summary()
-        if keep_timeseries:
-            result.to_csv(run_dir / "timeseries.csv")
-    except Exception as exc:  # a failed run is recorded, not fatal
-        summary = {"stop_reason": "error", "error": {"message": f"{type(exc).__name__}: {exc}"}}
-    summary["sweep"] = {"run_id": spec.run_id, "values": dict(spec.values)}
-    try:
+        try:
+            scn = sc.from_dict(raw, spec.overrides, path=scenario_path)
+            result = sc.run(scn)
+            summary = result.summary()
+            if keep_timeseries:
+                result.to_csv(run_dir / "timeseries.csv")
+        except Exception as exc:  # a failed run is recorded, not fatal -- unless the environment failed
+            if environment_fault(exc):
+                raise
+            summary = {"stop_reason": "error", "error": {"message": f"{type(exc).__name__}: {exc}"}}
+        summary["sweep"] = {"run_id": spec.run_id, "values": dict(spec.values)}
+        summary[CHECKSUM] = checksum(summary)
         write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
-    except OSError as exc:  # a full or read-only disk: the run is lost, the sweep goes on and says why
-        where = f"runs/{spec.run_id}/summary.json"
+    except OSError as exc:  # a full or read-only disk, a file size limit: the sweep stops (the point is not done)
+        fault = environment_fault(exc)
+        if fault is not None:
+            return {**row, FAULT: fault}
+        where = f"runs/{spec.run_id}/summary.json"  # another write error: this point failed, the sweep goes on
         summary = {"stop_reason": "error", "error": {"message": f"{where} not written: {exc.strerror or exc}"}}
     return _row(row, summary)
+
+
+#: the field of a point's summary.json that holds the checksum of the rest (:func:`checksum`)
+CHECKSUM = "checksum"
+#: the field of a row that says the environment failed (a full disk): the sweep stops with it
+FAULT = "_environment_fault"
+
+
+def checksum(summary: dict) -> str:
+    """``sha256:<hex>`` of a summary's fields but :data:`CHECKSUM`, as canonical JSON (keys sorted)."""
+    body = {k: v for k, v in summary.items() if k != CHECKSUM}
+    return "sha256:" + hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
 #: summary fields that are objects with a ``message``: the table shows the message

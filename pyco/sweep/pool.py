@@ -61,10 +61,20 @@ class _Worker:
         self.proc = ctx.Process(target=_worker_main, args=(child_conn, os.getpid()), daemon=True)
         self.spec: RunSpec | None = None
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited: ignored from its first instruction
+        # a SIGTERM/SIGHUP while the child starts is handled once it has: a stop that interrupted the parent
+        # between the spawn and its handing over of the child's setup would leave the child reading a
+        # closed pipe ("EOFError: Ran out of input" on the terminal)
+        came: list[int] = []
+        later = [s for s in _STOP_SIGNALS if s != signal.SIGINT]
+        deferred = {s: signal.signal(s, lambda signum, frame: came.append(signum)) for s in later}
         try:
             self.proc.start()
         finally:
             signal.signal(signal.SIGINT, previous)
+            for s, handler in deferred.items():
+                signal.signal(s, handler)
+            for s in came:
+                os.kill(os.getpid(), s)
         child_conn.close()
 
 
