@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import PycoError, printable
-from .plan import SweepError, run_one
+from .plan import SweepError, _row, run_one
 
 # --------------------------------------------------------------------------- Dask
 # Every Dask fault ends in one line within about ``timeout`` s: an address that refuses at
@@ -116,89 +116,185 @@ def _connect_dask(address, timeout):
     return client
 
 
-def _workers(client, seconds: float) -> int | None:
-    """The number of workers the scheduler knows, or None if it does not answer within ``seconds``."""
-    try:
-        info = _within(seconds, client.scheduler_info)
-    except Exception:
-        return None
-    workers = info.get("workers") if isinstance(info, dict) else None
-    return len(workers) if isinstance(workers, dict) else None
+class _Heartbeats:
+    """Which workers answer: one whose heartbeat (the scheduler's ``last_seen``) has not moved for
+    ``timeout`` s is silent (stopped with SIGSTOP, hung in C holding the GIL, cut off by the network),
+    although the scheduler still lists it (it drops a worker only after minutes)."""
+
+    def __init__(self, timeout: float):
+        self.timeout = timeout
+        self.moved: dict[str, tuple[Any, float]] = {}  # worker -> (its last_seen, when that last changed)
+
+    def read(self, info) -> tuple[list[str], list[str], float | None]:
+        """``(live, silent, when the last live heartbeat moved)`` from a ``scheduler_info`` answer."""
+        import time
+
+        now = time.monotonic()
+        workers = info.get("workers") if isinstance(info, dict) else None
+        live: list[str] = []
+        silent: list[str] = []
+        latest = None
+        for addr, w in (workers or {}).items():
+            beat = w.get("last_seen") if isinstance(w, dict) else None
+            before = self.moved.get(addr)
+            if beat is None or before is None or before[0] != beat:  # no heartbeat known: taken as alive
+                self.moved[addr] = (beat, now)
+            when = self.moved[addr][1]
+            (live if now - when <= self.timeout else silent).append(addr)
+            latest = when if latest is None else max(latest, when)
+        return live, silent, latest if live else None
 
 
-def _run_dask(client, address, args, todo, out, keep, report, timeout):
-    import time
+def _run_dask(client, address, args, todo, out, keep, report, timeout, recover=None):
+    """Run ``todo`` on the cluster; ``report`` each row; a :class:`SweepError` after ``timeout`` s without
+    a live worker.  ``recover(spec)`` reads a point's row from its summary on disk (a result whose worker
+    went silent before it was gathered), or None."""
+    _DaskSweep(client, address, args, out, keep, report, timeout, recover).run(todo)
 
-    from dask.distributed import wait
 
-    where = f"--scheduler {printable(str(address))}"
-    resume = "the finished runs are in sweep.csv, run the sweep again to resume"
-    futs = [client.submit(run_one, *args, spec, out, keep, pure=False) for spec in todo]
-    pending = set(futs)
-    # the sweep ends when this passes: only an answer naming a worker, or a result, moves it on
-    alone_until = time.monotonic() + timeout
-    none_left = False  # the scheduler said "no worker" since the last worker or result
+#: how often a point is moved off a worker that went silent before it is reported failed
+MAX_MOVES = 2
 
-    def budget() -> float:  # one call's bound: at most _CALL, and short once the deadline is near
-        return min(_CALL, max(_POLL, alone_until - time.monotonic()))
 
-    try:
-        while pending:
-            try:
-                done, pending = _within(budget() + _POLL, wait, pending, timeout=_POLL, return_when="FIRST_COMPLETED")
-            except (KeyboardInterrupt, PycoError):
-                raise
-            except Exception as exc:
-                if not isinstance(exc, _NoAnswer) and "Timeout" not in type(exc).__name__:
-                    raise
-                done = set()
-            for f in done:
-                status = f.status
-                if status == "cancelled":  # the client cancels every future when it loses the scheduler
-                    gone = f"the connection to the scheduler was lost (client {client.status})"
-                    raise SweepError(f"{where}: {gone}; {resume}")
-                try:
-                    if status == "finished":
-                        row = _within(budget() + 1.0, f.result, timeout=budget())
-                    elif status == "error":  # the task failed on the cluster (KilledWorker: the run killed its workers)
-                        failure = _within(budget() + 1.0, f.exception, timeout=budget())
-                        raise SweepError(
-                            f"{where}: the sweep stopped ({type(failure).__name__}: "
-                            f"{printable(_one_line(failure))[:200]}); {resume}"
-                        )
-                    else:  # reset since wait() saw it done (its data lost with its worker): wait again
-                        pending.add(f)
-                        continue
-                except (_NoAnswer, TimeoutError):  # the result went with its worker: the summary is on disk
-                    pending.add(f)
-                    continue
-                report(row)
-                alone_until, none_left = time.monotonic() + timeout, False
-            if client.status not in ("running", "connecting"):
-                raise SweepError(f"{where}: the scheduler was lost (client {client.status}); {resume}")
-            if pending:
-                n = _workers(client, budget())
-                if n:
-                    alone_until, none_left = time.monotonic() + timeout, False
-                none_left = none_left or n == 0
-                if time.monotonic() > alone_until:
-                    what = "no worker left" if none_left else "no answer from the scheduler"
-                    raise SweepError(f"{where}: {what} for {timeout:g} s with {len(pending)} runs to do; {resume}")
-    except (KeyboardInterrupt, PycoError):
-        raise
-    except Exception as exc:
-        lost = client.status not in ("running",) or "cancelled" in type(exc).__name__.lower()
-        why = (
-            f"the connection to the scheduler was lost (client {client.status})"
-            if lost
-            else f"the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]})"
-        )
-        raise SweepError(f"{where}: {why}; {resume}") from None
-    finally:
+def _failed(message: str) -> dict:
+    return {"stop_reason": "error", "error": {"message": message}}
+
+
+class _DaskSweep:
+    def __init__(self, client, address, args, out, keep, report, timeout, recover):
+        import time
+
+        self.client, self.args, self.out, self.keep, self.report = client, args, out, keep, report
+        self.timeout, self.recover = timeout, recover
+        self.where = f"--scheduler {printable(str(address))}"
+        self.resume = "the finished runs are in sweep.csv, run the sweep again to resume"
+        self.spec_of: dict[Any, Any] = {}  # future -> its point
+        self.moves: dict[str, int] = {}  # point -> how often it was moved off a silent worker
+        self.beats = _Heartbeats(timeout)
+        # the sweep ends when this passes: only a live worker's heartbeat, or a result, moves it on
+        self.alone_until = time.monotonic() + timeout
+        self.none_left = False  # the scheduler said "no worker" since the last worker or result
+        self.silent: list[str] = []
+
+    def submit(self, spec, workers=None):
+        f = self.client.submit(run_one, *self.args, spec, self.out, self.keep, pure=False, workers=workers)
+        self.spec_of[f] = spec
+        return f
+
+    def budget(self) -> float:  # one call's bound: at most _CALL, and short once the deadline is near
+        import time
+
+        return min(_CALL, max(_POLL, self.alone_until - time.monotonic()))
+
+    def stop(self, why: str) -> SweepError:
+        return SweepError(f"{self.where}: {why}; {self.resume}")
+
+    def run(self, todo) -> None:
+        from dask.distributed import wait
+
+        pending = {self.submit(spec) for spec in todo}
         try:
-            _within(_CALL, client.cancel, [f for f in futs if not f.done()])
+            while pending:
+                try:
+                    done, pending = _within(
+                        self.budget() + _POLL, wait, pending, timeout=_POLL, return_when="FIRST_COMPLETED"
+                    )
+                except (KeyboardInterrupt, PycoError):
+                    raise
+                except Exception as exc:
+                    if not isinstance(exc, _NoAnswer) and "Timeout" not in type(exc).__name__:
+                        raise
+                    done = set()
+                for f in done:
+                    self.collect(f, pending)
+                if self.client.status not in ("running", "connecting"):
+                    raise self.stop(f"the scheduler was lost (client {self.client.status})")
+                if pending:
+                    self.look(pending)
+        except (KeyboardInterrupt, PycoError):
+            raise
+        except Exception as exc:
+            lost = self.client.status not in ("running",) or "cancelled" in type(exc).__name__.lower()
+            raise self.stop(
+                f"the connection to the scheduler was lost (client {self.client.status})"
+                if lost
+                else f"the sweep stopped ({type(exc).__name__}: {printable(_one_line(exc))[:200]})"
+            ) from None
+        finally:
+            try:
+                _within(_CALL, self.client.cancel, [f for f in self.spec_of if not f.done()])
+            except Exception:
+                pass
+
+    def collect(self, f, pending) -> None:
+        """A future ``wait`` saw done: its row reported, or ``f`` back in ``pending``."""
+        import time
+
+        status = f.status
+        if status == "cancelled":  # the client cancels every future when it loses the scheduler
+            raise self.stop(f"the connection to the scheduler was lost (client {self.client.status})")
+        try:
+            if status == "finished":
+                row = _within(self.budget() + 1.0, f.result, timeout=self.budget())
+            elif status == "error":  # the task failed on the cluster (KilledWorker: the run killed its workers)
+                failure = _within(self.budget() + 1.0, f.exception, timeout=self.budget())
+                raise self.stop(f"the sweep stopped ({type(failure).__name__}: {printable(_one_line(failure))[:200]})")
+            else:  # reset since wait() saw it done (its data lost with its worker): wait again
+                pending.add(f)
+                return
+        except (_NoAnswer, TimeoutError):  # the result went with its worker: the summary is on disk
+            row = self.recover(self.spec_of[f]) if self.recover else None
+            if row is None:
+                pending.add(f)
+                return
+        self.report(row)
+        self.alone_until, self.none_left = time.monotonic() + self.timeout, False
+
+    def look(self, pending) -> None:
+        """Ask the scheduler for its workers; move points off silent ones; stop once none answers."""
+        import time
+
+        try:
+            info = _within(self.budget(), self.client.scheduler_info)
         except Exception:
-            pass
+            info = None
+        if info is not None:
+            live, self.silent, latest = self.beats.read(info)
+            if latest is not None:
+                self.alone_until, self.none_left = max(self.alone_until, latest + self.timeout), False
+            self.none_left = self.none_left or not (live or self.silent)
+            if live and self.silent:
+                self.move_off(pending, live)
+        if time.monotonic() > self.alone_until:
+            what = (
+                f"no worker answering ({len(self.silent)} silent: stopped, hung or cut off)"
+                if self.silent
+                else "no worker left"
+                if self.none_left
+                else "no answer from the scheduler"
+            )
+            raise self.stop(f"{what} for {self.timeout:g} s with {len(pending)} runs to do")
+
+    def move_off(self, pending, live) -> None:
+        """Submit again, to the live workers, the points running on silent ones (each at most :data:`MAX_MOVES`)."""
+        try:
+            running = _within(_CALL, self.client.processing, workers=self.silent)
+        except Exception:
+            return
+        keys = {k for ks in (running or {}).values() for k in ks}
+        for f in [f for f in pending if f.key in keys]:
+            spec = self.spec_of[f]
+            self.moves[spec.run_id] = self.moves.get(spec.run_id, 0) + 1
+            pending.discard(f)
+            if self.moves[spec.run_id] > MAX_MOVES:  # it silences every worker it runs on: failed
+                why = f"its worker stopped answering, {MAX_MOVES + 1} times (on {', '.join(self.silent)})"
+                self.report(_row({"run_id": spec.run_id, **dict(spec.values)}, _failed(why)))
+            else:
+                pending.add(self.submit(spec, workers=live))
+            try:
+                _within(_CALL, self.client.cancel, [f])
+            except Exception:
+                pass
 
 
 def _connect(address, timeout):
