@@ -195,16 +195,7 @@ class _DaskSweep:
         pending = {self.submit(spec) for spec in todo}
         try:
             while pending:
-                try:
-                    done, pending = _within(
-                        self.budget() + _POLL, wait, pending, timeout=_POLL, return_when="FIRST_COMPLETED"
-                    )
-                except (KeyboardInterrupt, PycoError):
-                    raise
-                except Exception as exc:
-                    if not isinstance(exc, _NoAnswer) and "Timeout" not in type(exc).__name__:
-                        raise
-                    done = set()
+                done, pending = self.wait_some(wait, pending)
                 for f in done:
                     self.collect(f, pending)
                 if self.client.status not in ("running", "connecting"):
@@ -225,6 +216,17 @@ class _DaskSweep:
                 _within(_CALL, self.client.cancel, [f for f in self.spec_of if not f.done()])
             except Exception:
                 pass
+
+    def wait_some(self, wait, pending) -> tuple[set, set]:
+        """``(done, pending)`` after at most about :data:`_POLL` s (none done if Dask did not answer)."""
+        try:
+            return _within(self.budget() + _POLL, wait, pending, timeout=_POLL, return_when="FIRST_COMPLETED")
+        except (KeyboardInterrupt, PycoError):
+            raise
+        except Exception as exc:
+            if not isinstance(exc, _NoAnswer) and "Timeout" not in type(exc).__name__:
+                raise
+            return set(), pending
 
     def collect(self, f, pending) -> None:
         """A future ``wait`` saw done: its row reported, or ``f`` back in ``pending``."""
