@@ -135,6 +135,17 @@ def refuse_if_held(out) -> None:
             raise _refusal(out, folder, holder)
 
 
+def check_unheld(out, check) -> None:
+    """``check()`` (a folder check that reads only) with the holder named first: a folder another command
+    writes is refused naming it, also when ``check`` refused what that command was writing meanwhile."""
+    refuse_if_held(out)
+    try:
+        check()
+    except PycoError:
+        refuse_if_held(out)
+        raise
+
+
 def _acquire(out: Path) -> int:
     path = out / LOCK_NAME
     while True:

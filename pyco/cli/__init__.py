@@ -260,7 +260,9 @@ def make_parser() -> argparse.ArgumentParser:
         type=float,
         default=30.0,
         metavar="SECONDS",
-        help="Dask only: how long to wait for the scheduler to answer and for a worker to appear, in s (default: 30)",
+        help="Dask only: how long to wait for the scheduler to answer, for a worker to appear and for a silent "
+        "worker (no heartbeat: stopped, hung, cut off) before its points move elsewhere or the sweep ends, in s "
+        "(default: 30)",
     )
     s.add_argument(
         "--retry-failed",

@@ -10,12 +10,12 @@ from .progress import Progress
 
 
 def cmd_reproduce(args) -> int:
-    from ..outlock import hold, refuse_if_held
+    from ..outlock import check_unheld, hold
     from ..reproduce import check_reproduction_folder
 
     if args.out:
-        refuse_if_held(args.out)  # another command writing the folder is named, whatever it holds so far
-        check_reproduction_folder(args.out, overwrite=getattr(args, "overwrite", False))
+        # another command writing the folder is named, whatever it holds so far
+        check_unheld(args.out, lambda: check_reproduction_folder(args.out, overwrite=getattr(args, "overwrite", False)))
     out = output_dir(args.out, "reproduce-quick" if args.quick else "reproduce")
     with hold(out):
         return _reproduce(args, out)

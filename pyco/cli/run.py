@@ -43,15 +43,15 @@ def format_summary(s: dict) -> str:
 def cmd_run(args) -> int:
 
     from .. import scenario as sc
-    from ..outlock import hold, refuse_if_held
+    from ..outlock import check_unheld, hold
     from ..runfolder import check_run_folder
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
     overwrite = getattr(args, "overwrite", False)
     if args.out:
-        refuse_if_held(args.out)  # another command writing the folder is named, whatever it holds so far
-        check_run_folder(args.out, path, overwrite=overwrite)
+        # another command writing the folder is named, whatever it holds so far
+        check_unheld(args.out, lambda: check_run_folder(args.out, path, overwrite=overwrite))
     out = output_dir(args.out, path.stem)
     with hold(out):  # one writer: a folder that holds another result since the check is refused still
         check_run_folder(out, path, overwrite=overwrite)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import PycoError, printable
 from ..fitting import linear_fit
-from ..outlock import hold, refuse_if_held
+from ..outlock import check_unheld, hold
 from ..results import write_atomic
 from ..safeio import UnreadableFile, kind_of, read_json
 from .cluster import _close_quietly, _connect_dask, _one_line, _run_dask
@@ -324,8 +324,8 @@ def run_sweep(
         if warn is not None:
             warn(text)
 
-    refuse_if_held(out)  # another command writing the folder is named, whatever it holds so far
-    check_sweep_folder(out, plan, overwrite=overwrite, warn=_warn)
+    # another command writing the folder is named, whatever it holds so far
+    check_unheld(out, lambda: check_sweep_folder(out, plan, overwrite=overwrite, warn=_warn))
     client = _connect_dask(scheduler, timeout) if scheduler else None  # refused: nothing created yet
     try:
         # links at the sweep's own names are moved aside (with a warning); what another command wrote
