@@ -208,3 +208,20 @@ def test_a_sigterm_as_the_pool_starts_is_pyco_s_lines_only_and_names_only_files_
     if not (out / "sweep.csv").exists():
         assert "sweep.csv" not in err, err
         assert "no run had finished" in err, err
+
+
+def test_a_full_disk_during_export_names_the_archive(tmp_path, monkeypatch, capsys):
+    import zipfile
+
+    scn = tmp_path / "run.toml"
+    scn.write_text(TINY)
+
+    def writestr(self, *args, **kwargs):  # the device fills as the archive is written (no file named)
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", writestr)
+    out = tmp_path / "x"
+    rc, _, err = pyco_main("export", scn, "--out", out, capsys=capsys)
+    assert rc == 1 and one_error_line(err), err
+    assert err.startswith(f"pyco: error: {out / 'run.ssp'}: no space left on device"), err
+    assert f"[errno {errno.ENOSPC} ENOSPC]" in err and not out.exists(), err  # the folder it made is gone
