@@ -18,19 +18,12 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import TINY, one_error_line
+from conftest import one_error_line
 
 pytest.importorskip("distributed")
 
-from test_dask_faults import _free_port, _wait
+from test_dask_faults import SWEEP, _free_port, _wait  # SWEEP: 24 points of 3 s simulated
 
-SWEEP = (
-    TINY.replace("end_time = 0.3", "end_time = 3.0")
-    + """
-[sweep]
-"controller.gain" = {start = 1.0, stop = 16.0, step = 1.0}
-"""
-)
 #: the bound the issue sets: the sweep ends within --timeout + this, in s
 SLACK = 30.0
 
@@ -137,6 +130,6 @@ def test_a_stopped_worker_s_points_run_on_the_other_worker(two_workers, tmp_path
         if p.poll() is None:
             p.kill()
     assert p.returncode == 0, (stdout, err)
-    assert len(_table(out)) == 16 == len(_finished(out)), stdout
+    assert len(_table(out)) == 24 == len(_finished(out)), stdout
     assert "Traceback" not in err, err
     assert os.path.exists(out / "sweep.csv")
