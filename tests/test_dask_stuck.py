@@ -28,7 +28,7 @@ from test_dask_faults import SWEEP, _free_port, _wait  # SWEEP: 24 points of 3 s
 SLACK = 30.0
 
 
-def _cluster(tmp_path: Path, workers: int):
+def _cluster(tmp_path: Path, workers: int, nanny: bool = False):
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     log_path = tmp_path / "cluster.log"
@@ -43,7 +43,8 @@ def _cluster(tmp_path: Path, workers: int):
     for i in range(workers):
         procs.append(
             subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny", "--nthreads", "1",
+                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nanny" if nanny else "--no-nanny",
+                 "--nthreads", "1",
                  "--no-dashboard", "--local-directory", str(tmp_path / f"dask-worker-{i}")],
                 stdout=log, stderr=log, start_new_session=True, cwd=tmp_path,
             )
@@ -61,10 +62,38 @@ def _end(procs, log) -> None:
     log.close()
 
 
-@pytest.fixture
-def one_worker(tmp_path):
-    address, procs, log = _cluster(tmp_path, 1)
-    yield address, procs[1]
+class _Pid:
+    """A process known by its pid only (the worker process a nanny started)."""
+
+    def __init__(self, pid: int):
+        self.pid = pid
+
+    def send_signal(self, sig) -> None:
+        os.kill(self.pid, sig)
+
+
+def _children(pid: int) -> list[int]:
+    """The child processes of ``pid``, of every thread (a nanny starts its worker from another thread)."""
+    return [int(k) for t in Path(f"/proc/{pid}/task").iterdir() for k in (t / "children").read_text().split()]
+
+
+@pytest.fixture(params=["no nanny", "the nanny alive"])
+def one_worker(tmp_path, request):
+    nanny = request.param == "the nanny alive"
+    address, procs, log = _cluster(tmp_path, 1, nanny=nanny)
+    stopped = procs[1]
+    if nanny:  # the worker is the nanny's child, beside multiprocessing's resource tracker
+        kids = [
+            k for k in _children(procs[1].pid) if b"resource_tracker" not in Path(f"/proc/{k}/cmdline").read_bytes()
+        ]
+        assert len(kids) == 1, kids
+        stopped = _Pid(kids[0])
+    yield address, stopped
+    if nanny:
+        try:
+            os.kill(stopped.pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
     _end(procs, log)
 
 
