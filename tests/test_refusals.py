@@ -114,7 +114,7 @@ def test_an_interrupted_write_leaves_the_earlier_run_whole(two, tmp_path, capsys
     assert rc == 130
     assert tree(out) == before  # the staging folder is gone, the earlier run untouched
     rc, _, err = pyco_main("run", a, "--out", tmp_path / "fresh", capsys=capsys)
-    assert rc == 130 and os.listdir(tmp_path / "fresh") == []  # nothing that looks like a result
+    assert rc == 130 and not (tmp_path / "fresh").exists()  # nothing that looks like a result, no folder
 
 
 def _dead_pid() -> int:

@@ -145,11 +145,13 @@ class _Heartbeats:
         return live, silent, latest if live else None
 
 
-def _run_dask(client, address, args, todo, out, keep, report, timeout, recover=None):
+def _run_dask(client, address, args, todo, out, keep, report, timeout, recover=None, done_before=0):
     """Run ``todo`` on the cluster; ``report`` each row; a :class:`SweepError` after ``timeout`` s without
     a live worker.  ``recover(spec)`` reads a point's row from its summary on disk (a result whose worker
-    went silent before it was gathered), or None."""
-    _DaskSweep(client, address, args, out, keep, report, timeout, recover).run(todo)
+    went silent before it was gathered), or None; ``done_before``: the runs finished by an earlier start."""
+    sweep = _DaskSweep(client, address, args, out, keep, report, timeout, recover)
+    sweep.done_before = done_before
+    sweep.run(todo)
 
 
 #: how often a point is moved off a worker that went silent before it is reported failed
@@ -167,7 +169,8 @@ class _DaskSweep:
         self.client, self.args, self.out, self.keep, self.report = client, args, out, keep, report
         self.timeout, self.recover = timeout, recover
         self.where = f"--scheduler {printable(str(address))}"
-        self.resume = "the finished runs are in sweep.csv, run the sweep again to resume"
+        self.finished = 0  # runs reported (with those done before, the rows sweep.csv will hold)
+        self.done_before = 0
         self.spec_of: dict[Any, Any] = {}  # future -> its point
         self.moves: dict[str, int] = {}  # point -> how often it was moved off a silent worker
         self.beats = _Heartbeats(timeout)
@@ -187,7 +190,8 @@ class _DaskSweep:
         return min(_CALL, max(_POLL, self.alone_until - time.monotonic()))
 
     def stop(self, why: str) -> SweepError:
-        return SweepError(f"{self.where}: {why}; {self.resume}")
+        kept = "the finished runs are in sweep.csv" if self.finished + self.done_before else "no run had finished"
+        return SweepError(f"{self.where}: {why}; {kept}, run the sweep again to resume")
 
     def run(self, todo) -> None:
         from dask.distributed import wait
@@ -250,6 +254,7 @@ class _DaskSweep:
                 pending.add(f)
                 return
         self.report(row)
+        self.finished += 1
         self.alone_until, self.none_left = time.monotonic() + self.timeout, False
 
     def look(self, pending) -> None:
@@ -291,6 +296,7 @@ class _DaskSweep:
             if self.moves[spec.run_id] > MAX_MOVES:  # it silences every worker it runs on: failed
                 why = f"its worker stopped answering, {MAX_MOVES + 1} times (on {', '.join(self.silent)})"
                 self.report(_row({"run_id": spec.run_id, **dict(spec.values)}, _failed(why)))
+                self.finished += 1
             else:
                 pending.add(self.submit(spec, workers=live))
             try:

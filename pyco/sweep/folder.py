@@ -390,7 +390,7 @@ def _run_in(out, plan, client, scheduler, jobs, progress, retry_failed, _warn, w
     try:
         if client is not None:
             recover = lambda spec: _load_done(out, spec)[0]  # noqa: E731 - a point's row from its summary
-            _run_dask(client, scheduler, args, todo, str(out), keep, report, timeout, recover)
+            _run_dask(client, scheduler, args, todo, str(out), keep, report, timeout, recover, skipped)
         elif (jobs or os.cpu_count() or 1) == 1 or len(todo) <= 1:
             for spec in todo:
                 report(run_one(*args, spec, str(out), keep))
