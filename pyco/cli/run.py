@@ -26,7 +26,9 @@ def format_summary(s: dict) -> str:
 
     lines = [f"stop: {s['stop_reason']} at t = {s['end_time']:.3f} s"]
     if "error" in s:
-        lines.append(f"error: {printable(str(s['error']['message']))}")
+        t = s["error"].get("time")
+        at = f" (at the step t = {t:.3f} s; the last recorded t = {s['end_time']:.3f} s)" if t is not None else ""
+        lines.append(f"error: {printable(str(s['error']['message']))}{at}")
     for name, record in (s.get("settings", {}).get("fmus") or {}).items():
         lines.append(f"fmu: {printable(identity_text(name, record))}")
     hooks = sorted((h for p in all_parts() for h in p.summary if h.lines), key=lambda h: h.rank)
@@ -44,16 +46,27 @@ def format_summary(s: dict) -> str:
 
 def cmd_run(args) -> int:
     from .. import scenario as sc
-    from ..errors import printable
-    from ..recorder import Recorder
+    from ..outlock import check_unheld, hold
+    from ..runfolder import check_run_folder
 
     path = scenario_path(args.scenario)
     scn = sc.load(path, args.overrides)
+    overwrite = getattr(args, "overwrite", False)
     if args.out:
-        from ..runfolder import check_run_folder
-
-        check_run_folder(args.out, path, overwrite=getattr(args, "overwrite", False))
+        # another command writing the folder is named, whatever it holds so far
+        check_unheld(args.out, lambda: check_run_folder(args.out, path, overwrite=overwrite))
     out = output_dir(args.out, path.stem)
+    with hold(out):  # one writer: a folder that holds another result since the check is refused still
+        check_run_folder(out, path, overwrite=overwrite)
+        return _run(args, scn, path, out)
+
+
+def _run(args, scn, path, out) -> int:
+
+    from .. import scenario as sc
+    from ..errors import printable
+    from ..recorder import Recorder
+
     if "sweep" in scn.raw:
         shown = printable(str(args.scenario))
         warn(f"{shown} has a [sweep] table; pyco run runs the base point only (pyco sweep runs the grid)", "note")
@@ -66,5 +79,17 @@ def cmd_run(args) -> int:
         warn(printable(str(w)))
     echo(f"results in {printable(str(out))}/ ({', '.join(summary['files'])})")
     if result.stop_reason == "error":
+        echo(f"pyco: error: {failure_line(summary)}", err=True)
         return 1
     return 0
+
+
+def failure_line(summary: dict) -> str:
+    """What failed, where and at which step: ``the run failed at the step t = 5.010 s (plant): ...``."""
+    from ..errors import printable
+
+    err = summary.get("error") or {}
+    t = err.get("time")
+    step = f" at the step t = {t:.3f} s" if isinstance(t, (int, float)) else ""
+    who = f" ({printable(str(err['component']))})" if err.get("component") else ""
+    return f"the run failed{step}{who}: {printable(' '.join(str(err.get('message', '')).split()))}"

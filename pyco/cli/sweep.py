@@ -51,8 +51,8 @@ def cmd_sweep(args) -> int:
         raise
     except KeyboardInterrupt:
         shown = printable(str(out))
-        again = f"pyco sweep {printable(str(args.scenario))} --out {shown}"
-        echo(f"pyco: the finished runs are in {shown}/sweep.csv; {again} resumes", err=True)
+        kept = f"the finished runs are in {shown}/sweep.csv" if (out / "sweep.csv").is_file() else "no run had finished"
+        echo(f"pyco: {kept}; pyco sweep {printable(str(args.scenario))} --out {shown} resumes", err=True)
         raise
     n = len(res["rows"])
     failed = res["failed"]
