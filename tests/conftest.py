@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import functools
+import os
 import subprocess
 import sys
+import warnings
 import zipfile
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 
@@ -88,9 +92,90 @@ def pyco_main(*args, capsys):
     return rc, out, err
 
 
+class Ran(NamedTuple):
+    """What a ``pyco`` command left, by the names of ``subprocess.CompletedProcess``."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+#: the warning filters of the interpreter (before any test changed them): a ``pyco`` process starts with these
+_PROCESS_WARNING_FILTERS = list(warnings.filters)
+
+
+def _warn_on_stderr(message, category, filename, lineno, file=None, line=None):
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def run_pyco_here(*args, capsys, monkeypatch, cwd=None, env=None, umask=None) -> Ran:
+    """``pyco ARGS`` in this process as a subprocess would see it: the exit code (argparse's too), stdout,
+    stderr (with any warning the command emits, as the interpreter would print it), in the folder ``cwd``,
+    with exactly the environment ``env`` (when given) and the file-mode mask ``umask``."""
+    from pyco.cli import main
+
+    capsys.readouterr()
+    with monkeypatch.context() as m, warnings.catch_warnings():
+        warnings.filters[:] = _PROCESS_WARNING_FILTERS
+        warnings.showwarning = _warn_on_stderr
+        if cwd is not None:
+            m.chdir(cwd)
+        if env is not None:
+            for key in set(os.environ) - set(env):
+                m.delenv(key)
+            for key, value in env.items():
+                m.setenv(key, value)
+        old_mask = os.umask(umask) if umask is not None else None
+        try:
+            rc = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse; as the interpreter exits for it
+            if exc.code is None or isinstance(exc.code, int):
+                rc = exc.code or 0
+            else:
+                print(exc.code, file=sys.stderr)
+                rc = 1
+        finally:
+            if old_mask is not None:
+                os.umask(old_mask)
+        out, err = capsys.readouterr()
+    return Ran(rc, out, err)
+
+
+@pytest.fixture
+def pyco_here(capsys, monkeypatch):
+    """``pyco_here(*args, cwd=, env=, umask=)``: ``run_pyco_here`` bound to this test's capture."""
+    return functools.partial(run_pyco_here, capsys=capsys, monkeypatch=monkeypatch)
+
+
+def wait_until(condition, what: str, timeout: float = 120.0, every: float = 0.02):
+    """Poll ``condition()`` until it is true (returning its value); fail naming ``what`` after ``timeout`` s."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{what}: not within {timeout:g} s")
+        time.sleep(every)
+
+
+def maps_library_under(pid: int, prefix: str) -> bool:
+    """Process ``pid`` has a shared library mapped whose path starts with ``prefix`` (from /proc): an FMU
+    unzipped there is loaded, its instance made -- the process is inside the run, past its imports."""
+    try:
+        maps = Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+    return any(
+        len(fields) == 6 and fields[5].startswith(prefix) and fields[5].endswith(".so")
+        for fields in (line.split(maxsplit=5) for line in maps.splitlines())
+    )
+
+
 def tree(path) -> dict:
     """Every entry under ``path`` with its kind and content (files), for byte-identical comparisons."""
-    import os
     import stat
 
     path = Path(path)
