@@ -7,15 +7,15 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
-from conftest import write_broken_fmu
+from conftest import TINY, maps_library_under, wait_until, write_broken_fmu
 
 from pyco.paths import scenario_dir
 
@@ -62,10 +62,12 @@ def writers(tmp_path):
 
 @pytest.mark.parametrize("bad", ["/proc/x", "FILE/sub", "FILE"])
 @pytest.mark.parametrize("command", ["run", "sweep", "reproduce", "build", "stability"])
-def test_an_output_folder_that_cannot_be_written_is_one_line_and_exit_2_before_the_work(tmp_path, command, bad):
+def test_an_output_folder_that_cannot_be_written_is_one_line_and_exit_2_before_the_work(
+    tmp_path, command, bad, pyco_here
+):
     (tmp_path / "FILE").write_text("keep me\n")
     out = bad.replace("FILE", str(tmp_path / "FILE"))
-    r = pyco(*writers(tmp_path)[command], "--out", out, cwd=tmp_path)
+    r = pyco_here(*writers(tmp_path)[command], "--out", out, cwd=tmp_path)
     assert r.returncode == 2, r.stdout + r.stderr
     lines = r.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"pyco: error: --out {out}: "), r.stderr
@@ -89,7 +91,8 @@ def test_the_output_check_leaves_nothing_behind(tmp_path):
 
 
 def test_two_runs_started_at_once_keep_both_results(tmp_path):
-    cmd = [sys.executable, "-m", "pyco", "run", "fixed_gain_landing", "--no-plot"]
+    (tmp_path / "tiny.toml").write_text(TINY)  # 10 control steps: the two runs end as close together as they start
+    cmd = [sys.executable, "-m", "pyco", "run", "tiny.toml", "--no-plot"]
     procs = [
         subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
     ]
@@ -97,20 +100,23 @@ def test_two_runs_started_at_once_keep_both_results(tmp_path):
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
     runs = sorted((tmp_path / "results").iterdir())
-    assert len(runs) == 2 and all(d.name.startswith("fixed_gain_landing-") for d in runs)
+    assert len(runs) == 2 and all(d.name.startswith("tiny-") for d in runs)
     for d in runs:
-        assert (d / "summary.json").stat().st_size > 100 and (d / "timeseries.csv").stat().st_size > 1000
+        assert json.loads((d / "summary.json").read_text())["stop_reason"] == "end_time"
+        assert len((d / "timeseries.csv").read_text().splitlines()) == 1 + 11  # the header, t = 0, 0.03, ..., 0.3
+    assert (runs[0] / "timeseries.csv").read_bytes() == (runs[1] / "timeseries.csv").read_bytes()
 
 
-def test_output_files_are_0644_whatever_the_umask(tmp_path):
-    r = pyco("run", "fixed_gain_landing", "--out", tmp_path / "o", preexec_fn=lambda: os.umask(0o077))
+def test_output_files_are_0644_whatever_the_umask(tmp_path, pyco_here):
+    (tmp_path / "tiny.toml").write_text(TINY)
+    r = pyco_here("run", tmp_path / "tiny.toml", "--out", tmp_path / "o", umask=0o077)
     assert r.returncode == 0, r.stderr
     for name in ("timeseries.csv", "summary.json", "plot.png"):
         assert (tmp_path / "o" / name).stat().st_mode & 0o777 == 0o644, name
 
 
 # --------------------------------------------------------------------------- exit codes
-def test_exit_codes_follow_one_rule(tmp_path):
+def test_exit_codes_follow_one_rule(tmp_path, pyco_here):
     # 1: a run that stopped with an error (its binary cannot be loaded); its files are written
     write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "broken.toml"
@@ -119,18 +125,27 @@ def test_exit_codes_follow_one_rule(tmp_path):
         .read_text()
         .replace('fmu = "VerticalQuadrotor"', f'fmu = "{tmp_path / "Broken.fmu"}"')
     )
-    r = pyco("run", scn, "--out", tmp_path / "o", "--no-plot")
+    r = pyco_here("run", scn, "--out", tmp_path / "o", "--no-plot")
     assert r.returncode == 1 and "stop: error" in r.stdout and "Traceback" not in r.stderr, r.stdout + r.stderr
     assert (tmp_path / "o" / "summary.json").is_file()
     # 2: input errors, whatever the command
-    assert pyco("info", tmp_path / "nope.fmu").returncode == 2
-    assert pyco("run", "no_such_scenario").returncode == 2
-    assert pyco("validate", tmp_path / "nope.fmu").returncode == 1  # validation ran and found a problem
-    assert pyco("bench", "master", "--steps", "0").returncode == 2
-    assert pyco("bench", "vision", "--steps", "5").returncode == 2
-    assert pyco("sweep", scn, "--jobs", "0").returncode == 2
+    assert pyco_here("info", tmp_path / "nope.fmu").returncode == 2
+    assert pyco_here("run", "no_such_scenario").returncode == 2
+    assert pyco_here("validate", tmp_path / "nope.fmu").returncode == 1  # validation ran and found a problem
+    assert pyco_here("bench", "master", "--steps", "0").returncode == 2
+    assert pyco_here("bench", "vision", "--steps", "5").returncode == 2
+    assert pyco_here("sweep", scn, "--jobs", "0").returncode == 2
+    assert pyco_here("run", "--no-such-option").returncode == 2  # argparse's usage error
     # 0
-    assert pyco("scenarios").returncode == 0
+    assert pyco_here("scenarios").returncode == 0
+
+
+def test_the_process_exits_with_the_code_of_the_command(tmp_path):
+    """The program (``python -m pyco``) exits with what the command returned: 2 and its one line, 0."""
+    r = pyco("run", "no_such_scenario", "--out", tmp_path / "o")
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.startswith("pyco: error: "), r.stderr
+    assert len(r.stderr.splitlines()) == 1
+    assert pyco("--help").returncode == 0
 
 
 def test_sigterm_during_a_run_unwinds_removes_the_unzipped_fmu_and_exits_130(tmp_path):
@@ -147,11 +162,10 @@ def test_sigterm_during_a_run_unwinds_removes_the_unzipped_fmu_and_exits_130(tmp
             stderr=subprocess.PIPE,
             text=True,
         )
-        deadline = time.monotonic() + 60
-        while not list(tmp.glob("pyco-fmu-*")) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert list(tmp.glob("pyco-fmu-*")), "the run did not start"
-        time.sleep(0.3)
+        # inside the run: the FMU unzipped into the temp folder has its binary loaded
+        wait_until(lambda p=p: maps_library_under(p.pid, str(tmp / "pyco-fmu-")) or p.poll() is not None, "the run")
+        assert p.poll() is None, p.communicate()
+        assert list(tmp.glob("pyco-fmu-*"))
         p.send_signal(sig)
         _, err = p.communicate(timeout=30)
         assert p.returncode == 130, err
@@ -216,8 +230,8 @@ def test_every_option_has_help_with_its_default():
     assert seen > 30
 
 
-def test_help_claims_no_timing_that_no_command_measures():
-    r = pyco("reproduce", "--help")
+def test_help_claims_no_timing_that_no_command_measures(pyco_here):
+    r = pyco_here("reproduce", "--help")
     assert r.returncode == 0 and "minute" not in r.stdout and "about" not in r.stdout
     readme = (ROOT / "README.md").read_text()
     for claim in ("about 10 s", "about 30 s", "about 2 s", "about 2 minutes"):
