@@ -108,13 +108,14 @@ def _warn_on_stderr(message, category, filename, lineno, file=None, line=None):
     sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
-def run_pyco_here(*args, capsys, monkeypatch, cwd=None, env=None, umask=None) -> Ran:
+def run_pyco_here(*args, capture, monkeypatch, cwd=None, env=None, umask=None) -> Ran:
     """``pyco ARGS`` in this process as a subprocess would see it: the exit code (argparse's too), stdout,
-    stderr (with any warning the command emits, as the interpreter would print it), in the folder ``cwd``,
-    with exactly the environment ``env`` (when given) and the file-mode mask ``umask``."""
+    stderr (with any warning the command emits, as the interpreter would print it, and, with ``capture``
+    pytest's ``capfd``, what its child processes write there), in the folder ``cwd``, with exactly the
+    environment ``env`` (when given) and the file-mode mask ``umask``."""
     from pyco.cli import main
 
-    capsys.readouterr()
+    capture.readouterr()
     with monkeypatch.context() as m, warnings.catch_warnings():
         warnings.filters[:] = _PROCESS_WARNING_FILTERS
         warnings.showwarning = _warn_on_stderr
@@ -137,14 +138,14 @@ def run_pyco_here(*args, capsys, monkeypatch, cwd=None, env=None, umask=None) ->
         finally:
             if old_mask is not None:
                 os.umask(old_mask)
-        out, err = capsys.readouterr()
+        out, err = capture.readouterr()
     return Ran(rc, out, err)
 
 
 @pytest.fixture
-def pyco_here(capsys, monkeypatch):
-    """``pyco_here(*args, cwd=, env=, umask=)``: ``run_pyco_here`` bound to this test's capture."""
-    return functools.partial(run_pyco_here, capsys=capsys, monkeypatch=monkeypatch)
+def pyco_here(capfd, monkeypatch):
+    """``pyco_here(*args, cwd=, env=, umask=)``: ``run_pyco_here`` bound to this test's file-descriptor capture."""
+    return functools.partial(run_pyco_here, capture=capfd, monkeypatch=monkeypatch)
 
 
 def wait_until(condition, what: str, timeout: float = 120.0, every: float = 0.02):
