@@ -1,7 +1,7 @@
 """``pyco build`` / ``validate`` / ``info``: sync of fmus/ with modelica/, source FMUs, errors.
 
-The CLI is tested through a subprocess; the Modelica examples are built into a
-temporary folder and checked against analytic results and an independent
+The CLI is tested in this process (``pyco_here``), the timed full build through a subprocess; the
+Modelica examples are built into a temporary folder and checked against analytic results and an independent
 integration.
 """
 
@@ -34,9 +34,16 @@ PART_CONTRACT = [f"parts/{m}.fmu" for m in PARTS]
 
 
 def run_pyco(*args, env=None, cwd=None):
+    """``python -m pyco ARGS`` in a subprocess (the timed build, interpreter start included)."""
     return subprocess.run(
         [sys.executable, "-m", "pyco", *map(str, args)], capture_output=True, text=True, env=env, cwd=cwd or REPO
     )
+
+
+@pytest.fixture
+def cli(pyco_here):
+    """``pyco ARGS`` in this process, from the repository's root."""
+    return lambda *args, env=None, cwd=None: pyco_here(*args, env=env, cwd=cwd or REPO)
 
 
 def assert_clean_error(proc, pattern):
@@ -166,26 +173,26 @@ def test_fmu_rebuilt_from_its_sources_gives_the_same_trajectory(tmp_path, versio
 
 
 # --------------------------------------------------------------------------- errors
-def test_broken_modelica_names_file_and_line(package_copy, tmp_path):
+def test_broken_modelica_names_file_and_line(package_copy, tmp_path, cli):
     drag = package_copy / "QuadrotorOF" / "Blocks" / "Drag.mo"
     lines = drag.read_text().splitlines()
     n = next(i for i, line in enumerate(lines) if line.strip().startswith("v_air = "))
     lines[n] = lines[n].rstrip(";")  # missing semicolon
     drag.write_text("\n".join(lines) + "\n")
     out = tmp_path / "out"
-    proc = run_pyco("build", "--modelica", package_copy, "--out", out)
+    proc = cli("build", "--modelica", package_copy, "--out", out)
     assert_clean_error(proc, rf"Drag\.mo:{n + 2}:\d+: Modelica syntax error")
     assert not out.exists()
 
 
-def test_unknown_model_is_named(tmp_path):
+def test_unknown_model_is_named(tmp_path, cli):
     out = tmp_path / "out"
-    proc = run_pyco("build", "--modelica", MODELICA, "--out", out, "VerticalQuadrotor", "Nope")
+    proc = cli("build", "--modelica", MODELICA, "--out", out, "VerticalQuadrotor", "Nope")
     assert_clean_error(proc, r"unknown model 'Nope'.*exported models: " + ", ".join(sorted(EXPORTED_MODELS)))
     assert not out.exists()
 
 
-def test_construct_outside_the_subset_is_named(package_copy, tmp_path):
+def test_construct_outside_the_subset_is_named(package_copy, tmp_path, cli):
     drag = package_copy / "QuadrotorOF" / "Blocks" / "Drag.mo"
     text = drag.read_text()
     drag.write_text(text.replace("*speed;", "*noEvent(speed);"))
@@ -193,7 +200,7 @@ def test_construct_outside_the_subset_is_named(package_copy, tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("unrelated")
-    proc = run_pyco("build", "--modelica", package_copy, "--out", out)
+    proc = cli("build", "--modelica", package_copy, "--out", out)
     assert_clean_error(
         proc,
         rf"Drag\.mo:{n}: function noEvent\(\) is outside the Modelica "
@@ -202,30 +209,30 @@ def test_construct_outside_the_subset_is_named(package_copy, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
 
 
-def test_missing_compiler_from_cc_is_named(tmp_path):
+def test_missing_compiler_from_cc_is_named(tmp_path, cli):
     out = tmp_path / "out"
     env = dict(os.environ, CC="/nonexistent/cc")
-    proc = run_pyco("build", "--modelica", MODELICA, "--out", out, env=env)
+    proc = cli("build", "--modelica", MODELICA, "--out", out, env=env)
     assert_clean_error(proc, r"C compiler '/nonexistent/cc' \(from \$CC\) not found")
     assert not out.exists()
 
 
-def test_no_compiler_on_path_is_named(tmp_path):
+def test_no_compiler_on_path_is_named(tmp_path, cli):
     out = tmp_path / "out"
     empty = tmp_path / "bin"
     empty.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "CC"}
     env["PATH"] = str(empty)
-    proc = run_pyco("build", "--modelica", MODELICA, "--out", out, env=env)
+    proc = cli("build", "--modelica", MODELICA, "--out", out, env=env)
     assert_clean_error(proc, r"no C compiler found")
     assert not out.exists()
 
 
-def test_failing_compiler_leaves_no_partial_fmu(tmp_path):
+def test_failing_compiler_leaves_no_partial_fmu(tmp_path, cli):
     if not shutil.which("false"):
         pytest.skip("no 'false' program")
     out = tmp_path / "out"
-    proc = run_pyco("build", "--modelica", MODELICA, "--out", out, env=dict(os.environ, CC="false"))
+    proc = cli("build", "--modelica", MODELICA, "--out", out, env=dict(os.environ, CC="false"))
     assert_clean_error(proc, r"C compiler failed on")
     assert not out.exists()
 
@@ -331,13 +338,13 @@ def test_example_gusty_hover_matches_an_independent_integration(examples):
 
 
 # --------------------------------------------------------------------------- validate and info
-def test_validate_default_finds_zero_problems():
-    proc = run_pyco("validate")
+def test_validate_default_finds_zero_problems(cli):
+    proc = cli("validate")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.strip().endswith(f"0 problems in {len(CONTRACT) + len(PART_CONTRACT)} FMUs")
 
 
-def test_validate_prints_every_problem_and_exits_1(tmp_path):
+def test_validate_prints_every_problem_and_exits_1(tmp_path, cli):
     bad = tmp_path / "Bad.fmu"
     with zipfile.ZipFile(default_fmu_path("VerticalQuadrotor", 2)) as zin, zipfile.ZipFile(bad, "w") as zout:
         for n in zin.namelist():
@@ -346,17 +353,17 @@ def test_validate_prints_every_problem_and_exits_1(tmp_path):
                 data = data.replace(b'name="az"', b'name="v_air"')
                 data = data.replace(b'unit="N" start="0.0"', b'unit="N"')
             zout.writestr(n, data)
-    proc = run_pyco("validate", bad, default_fmu_path("PlanarQuadrotor", 3))
+    proc = cli("validate", bad, default_fmu_path("PlanarQuadrotor", 3))
     assert proc.returncode == 1  # problems found (not their number: 2 is a usage error)
     assert 'The variable name "v_air"' in proc.stdout and "has no start value" in proc.stdout
     assert "PlanarQuadrotor.fmu: OK" in proc.stdout
-    missing = run_pyco("validate", tmp_path / "missing.fmu")
+    missing = cli("validate", tmp_path / "missing.fmu")
     assert missing.returncode == 1 and "no such file" in missing.stdout
 
 
 @pytest.mark.parametrize("version", [2, 3])
-def test_info_lists_causality_unit_start_and_description(version):
-    proc = run_pyco("info", default_fmu_path("PlanarQuadrotor", version))
+def test_info_lists_causality_unit_start_and_description(version, cli):
+    proc = cli("info", default_fmu_path("PlanarQuadrotor", version))
     assert proc.returncode == 0, proc.stderr
     rows = {line.split()[0]: line.split() for line in proc.stdout.splitlines()[5:] if line.strip()}
     assert rows["m"][:5] == ["m", "parameter", "fixed", "kg", "1.0"]
@@ -368,8 +375,8 @@ def test_info_lists_causality_unit_start_and_description(version):
         assert name in rows
 
 
-def test_info_on_a_missing_file_is_a_clean_error(tmp_path):
-    assert_clean_error(run_pyco("info", tmp_path / "nope.fmu"), "no such FMU")
+def test_info_on_a_missing_file_is_a_clean_error(tmp_path, cli):
+    assert_clean_error(cli("info", tmp_path / "nope.fmu"), "no such FMU")
 
 
 def test_default_fmu_path():
