@@ -288,15 +288,9 @@ def _cases(tmp_path):
     )
 
 
-def _build(tmp_path, package):
+def _build(pyco_here, tmp_path, package):
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-m", "pyco", "build", "--modelica", str(package), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-    )
-    return proc, out
+    return pyco_here("build", "--modelica", package, "--out", out, cwd=tmp_path), out
 
 
 @pytest.mark.parametrize(
@@ -313,10 +307,10 @@ def _build(tmp_path, package):
         "non-ASCII description",
     ],
 )
-def test_hostile_names_are_refused_or_escaped(tmp_path, case):
+def test_hostile_names_are_refused_or_escaped(tmp_path, case, pyco_here):
     cases, secret, marker = _cases(tmp_path)
     package = _package(tmp_path, **cases[case])
-    proc, out = _build(tmp_path, package)
+    proc, out = _build(pyco_here, tmp_path, package)
     assert "Traceback" not in proc.stderr, proc.stderr
     assert SECRET not in proc.stdout + proc.stderr
     if proc.returncode != 0:
@@ -337,7 +331,7 @@ def test_hostile_names_are_refused_or_escaped(tmp_path, case):
                 if name.startswith("sources/"):  # the hostile text is in no C file
                     assert b"pwn(" not in data and str(secret).encode() not in data, name
             md = zf.read("modelDescription.xml").decode("utf-8")
-        load = subprocess.run(
+        load = subprocess.run(  # in its own process: whatever the FMU's code does cannot touch the tests
             [sys.executable, "-c", ("import fmpy,sys; fmpy.simulate_fmu(sys.argv[1], stop_time=0.1)"), str(fmu)],
             capture_output=True,
             text=True,
@@ -359,9 +353,9 @@ def test_hostile_names_are_refused_or_escaped(tmp_path, case):
         ("unit with quotes", "unit of k"),
     ],
 )
-def test_refusals_name_what_and_where(tmp_path, case, expected):
+def test_refusals_name_what_and_where(tmp_path, case, expected, pyco_here):
     cases, _, _ = _cases(tmp_path)
-    proc, _ = _build(tmp_path, _package(tmp_path, **cases[case]))
+    proc, _ = _build(pyco_here, tmp_path, _package(tmp_path, **cases[case]))
     assert proc.returncode != 0
     line = proc.stderr.strip()
     assert re.match(rf"pyco: error: \S*M\.mo:\d+: {expected} ", line), line
