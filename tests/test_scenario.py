@@ -1,11 +1,10 @@
 """Scenario files: validation, overrides and the CLI's handling of bad input."""
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import one_error_line
 
 from pyco import scenario as sc
 from pyco.errors import ScenarioError
@@ -23,8 +22,10 @@ gain = 5.0
 """
 
 
-def pyco(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "pyco", *args], capture_output=True, text=True, cwd=cwd)
+@pytest.fixture
+def pyco(pyco_here):
+    """``pyco ARGS`` in this process."""
+    return pyco_here
 
 
 def write(tmp_path, text, name="s.toml"):
@@ -63,7 +64,7 @@ def test_minimal_scenario_fills_defaults(tmp_path):
         ),
     ],
 )
-def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
+def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message, pyco):
     p = write(tmp_path, MINIMAL.replace(*edit))
     with pytest.raises(ScenarioError, match=message):
         sc.load(p)
@@ -78,21 +79,24 @@ def test_bad_scenarios_give_one_line_errors(tmp_path, edit, message):
     assert not out.exists()
 
 
-def test_unknown_fmu_parameter_is_an_error(tmp_path):
+def test_unknown_fmu_parameter_is_an_error(tmp_path, pyco):
     p = write(
         tmp_path, MINIMAL.replace('fmu = "VerticalQuadrotor"', 'fmu = "VerticalQuadrotor"\nparameters = {mass = 1.0}')
     )
     r = pyco("run", str(p), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "[plant] parameters.mass: VerticalQuadrotor.fmu has no parameter 'mass'" in r.stderr
+    assert one_error_line(r.stderr) and not (tmp_path / "o").exists(), r.stderr
 
 
-def test_missing_scenario_file(tmp_path):
-    r = pyco("run", str(tmp_path / "nope.toml"))
+def test_missing_scenario_file(tmp_path, pyco):
+    r = pyco("run", str(tmp_path / "nope.toml"), cwd=tmp_path)
     assert r.returncode == 2 and "scenario file not found" in r.stderr
+    assert one_error_line(r.stderr) and r.stdout == "", r.stderr
+    assert not (tmp_path / "results").exists()
 
 
-def test_overrides(tmp_path):
+def test_overrides(tmp_path, pyco):
     p = write(tmp_path, MINIMAL)
     scn = sc.load(p, ["controller.gain=30", "plant.parameters.wind_mean=-1.5", 'observer.kind="ideal"'])
     assert scn["controller"]["gain"] == 30.0
@@ -103,9 +107,10 @@ def test_overrides(tmp_path):
         sc.load(p, ["controller.gain"])
     r = pyco("run", str(p), "--set", "observer.period=abc", "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "pyco: error: --set observer.period: got 'abc', expected a number" in r.stderr
+    assert one_error_line(r.stderr) and not (tmp_path / "o").exists(), r.stderr
 
 
-def test_period_not_representable_in_ticks(tmp_path):
+def test_period_not_representable_in_ticks(tmp_path, pyco):
     p = write(
         tmp_path,
         MINIMAL.replace("end_time = 1.0", "end_time = 1.0\nticks_per_second = 1000").replace(
@@ -114,6 +119,7 @@ def test_period_not_representable_in_ticks(tmp_path):
     )
     r = pyco("run", str(p), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and "not a whole number of ticks" in r.stderr
+    assert one_error_line(r.stderr) and not (tmp_path / "o").exists(), r.stderr
 
 
 def test_docs_are_generated_from_the_schema():
