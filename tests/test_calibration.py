@@ -2,8 +2,6 @@
 
 import hashlib
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +21,10 @@ HOVER = ROOT / "scenarios" / "paper" / "hover_adaptive.toml"
 REDUCED = ["sweep.plant.parameters.z0=[5.0, 20.0]", "sweep.plant.parameters.wind_mean=[-1.0, 0.0]"]
 
 
-def pyco(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "pyco", *args], capture_output=True, text=True, cwd=cwd)
+@pytest.fixture
+def pyco(pyco_here):
+    """``pyco ARGS`` in this process."""
+    return pyco_here
 
 
 def _rows(rng, n=12):
@@ -245,7 +245,7 @@ def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_
         assert json.dumps(e["values"], sort_keys=True) in left_out
 
 
-def test_calibrate_end_to_end_on_a_tiny_grid(tmp_path):
+def test_calibrate_end_to_end_on_a_tiny_grid(tmp_path, pyco):
     out = tmp_path / "cal"
     args = [
         "calibrate",
@@ -286,7 +286,7 @@ def test_calibrate_end_to_end_on_a_tiny_grid(tmp_path):
     assert (out / "calibration.json").read_bytes() == before
 
 
-def test_calibrate_refuses_before_running(tmp_path):
+def test_calibrate_refuses_before_running(tmp_path, pyco):
     r = pyco("calibrate", "paper/edge_landing", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "pyco: error:" in r.stderr and "[sweep] fit" in r.stderr
     assert not (tmp_path / "x").exists()
