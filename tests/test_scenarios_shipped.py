@@ -14,11 +14,12 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
 def pyco(*args):
+    """``python -m pyco ARGS`` in a subprocess."""
     return subprocess.run([sys.executable, "-m", "pyco", *args], capture_output=True, text=True)
 
 
-def test_fixed_gain_landing_detects_between_0_2_and_1_5_m(tmp_path):
-    r = pyco("run", str(ROOT / "scenarios" / "fixed_gain_landing.toml"), "--out", str(tmp_path))
+def test_fixed_gain_landing_detects_between_0_2_and_1_5_m(tmp_path, pyco_here):
+    r = pyco_here("run", str(ROOT / "scenarios" / "fixed_gain_landing.toml"), "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["stop_reason"] == "detector"
@@ -41,11 +42,12 @@ def test_higher_gain_detects_higher():
     assert heights[0] < heights[1] < heights[2]
 
 
-def test_same_seed_same_bytes_other_seed_differs(tmp_path):
+def test_same_seed_same_bytes_other_seed_differs(tmp_path, pyco_here):
+    """Run a in a process of its own (another hash seed, nothing shared), b and c in this one."""
     scn = ROOT / "scenarios" / "hover_adaptive.toml"
     outs = []
-    for seed, name in ((3, "a"), (3, "b"), (4, "c")):
-        r = pyco(
+    for seed, name, how in ((3, "a", pyco), (3, "b", pyco_here), (4, "c", pyco_here)):
+        r = how(
             "run",
             str(scn),
             "--set",
