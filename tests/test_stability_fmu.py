@@ -1,11 +1,9 @@
 """Critical gains with the plant linearized from the FMUs, and ``pyco stability``
-through a subprocess.  The FMUs in ``fmus/`` are part of the repository: a missing
+(in this process).  The FMUs in ``fmus/`` are part of the repository: a missing
 one is a failure."""
 
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 from numpy.testing import assert_allclose
@@ -56,10 +54,10 @@ def test_fmu_horizontal_critical_gain(z, T, vx):
     assert_allclose(r.critical_gain, 2 * z / T, rtol=1e-6)
 
 
-def run_cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "pyco", "stability", *args], check=False, capture_output=True, text=True, timeout=120
-    )
+@pytest.fixture
+def run_cli(pyco_here):
+    """``pyco stability ARGS`` in this process."""
+    return lambda *args: pyco_here("stability", *args)
 
 
 @pytest.mark.parametrize(
@@ -72,14 +70,14 @@ def run_cli(*args):
         (["--pade-order", "0"], "--pade-order: expected an integer from 1 to 10, got 0"),
     ],
 )
-def test_cli_bad_input(args, message):
+def test_cli_bad_input(args, message, run_cli):
     res = run_cli(*args)
     assert res.returncode == 2
     assert res.stderr.strip() == f"pyco: error: {message}"
     assert "Traceback" not in res.stderr
 
 
-def test_cli_json(tmp_path):
+def test_cli_json(tmp_path, run_cli):
     res = run_cli("--z", "1,10", "--period", "0.03", "--delay", "0.15", "--json", "--out", str(tmp_path))
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)
@@ -96,7 +94,7 @@ def test_cli_json(tmp_path):
     assert pngs == ["root_locus_continuous_z_tau0.15.png", "root_locus_discrete_z_T0.03.png"]
 
 
-def test_cli_table():
+def test_cli_table(run_cli):
     res = run_cli("--z", "10")
     assert res.returncode == 0, res.stderr
     assert "K numeric" in res.stdout and "K onset" in res.stdout
