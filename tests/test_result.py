@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import run_pyco, write_broken_fmu
+from conftest import write_broken_fmu
 
 from pyco import scenario as sc
 from pyco.master import Connection, Master, System
@@ -60,12 +60,12 @@ def test_a_system_built_by_hand_summarises_and_plots(tmp_path):
     assert (tmp_path / "p.png").stat().st_size > 5000
 
 
-def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path):
+def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path, pyco_here):
     from pyco.paths import scenario_dir
     from pyco.plots import title_of
 
     path = scenario_dir() / "fixed_gain_landing.toml"
-    r = run_pyco(
+    r = pyco_here(
         "run", path, "--set", "controller.gain=30", "--set", "run.end_time=2.0", "--no-plot", "--out", tmp_path / "o"
     )
     assert r.returncode == 0, r.stderr
@@ -76,13 +76,13 @@ def test_overrides_are_recorded_and_the_title_shows_effective_values(tmp_path):
     assert "K = 30" in title_of(res)
 
 
-def test_a_run_that_fails_at_t0_writes_only_its_summary(tmp_path):
+def test_a_run_that_fails_at_t0_writes_only_its_summary(tmp_path, pyco_here):
     broken = write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "s.toml"
     scn.write_text(
         f'[run]\nend_time = 1.0\n[plant]\nfmu = "{broken}"\n[observer]\nperiod = 0.03\n[controller]\ngain = 5.0\n'
     )
-    r = run_pyco("run", scn, "--out", tmp_path / "o")
+    r = pyco_here("run", scn, "--out", tmp_path / "o")
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["stop_reason"] == "error" and s["samples"] == 0 and "initialization failed" in s["error"]["message"]
@@ -122,10 +122,10 @@ def test_warnings_name_meaningless_results():
     assert ok.warnings() == []
 
 
-def test_a_sweep_scenario_run_says_it_runs_the_base_point(tmp_path):
+def test_a_sweep_scenario_run_says_it_runs_the_base_point(tmp_path, pyco_here):
     from pyco.paths import scenario_dir
 
-    r = run_pyco(
+    r = pyco_here(
         "run",
         scenario_dir() / "paper" / "detection_p.toml",
         "--set",
