@@ -31,7 +31,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_pyco
 
 from pyco import scenario
 from pyco.components.fmu_part import FmuPart
@@ -192,10 +191,10 @@ def test_a_file_that_is_no_fmi2_co_simulation_fmu_is_one_line(tmp_path):
         scenario.build(scenario.load(scenario_path("hover_adaptive"), ["adaptive.fmu_parameters.p=1.0"]))
 
 
-def test_pyco_run_refuses_a_mistyped_variable_in_one_line_exit_2(tmp_path):
+def test_pyco_run_refuses_a_mistyped_variable_in_one_line_exit_2(tmp_path, pyco_here):
     fmu = part_fmu_path("DivergenceController")
     out = tmp_path / "run"
-    proc = run_pyco(
+    proc = pyco_here(
         "run",
         "fixed_gain_landing",
         "--out",
@@ -447,7 +446,7 @@ def test_a_supervisor_fmu_without_converged_is_fine_for_a_landing():
     _assert_same_run(python, scenario.run(scenario.load(scenario_path("edge_landing"), ov)))
 
 
-def test_a_part_the_scenario_does_not_wire_or_cannot_replace_is_one_line(tmp_path):
+def test_a_part_the_scenario_does_not_wire_or_cannot_replace_is_one_line(tmp_path, pyco_here):
     fmu = part_fmu_path("ThrustHeightEstimator")
     cases = [
         (
@@ -471,7 +470,7 @@ def test_a_part_the_scenario_does_not_wire_or_cannot_replace_is_one_line(tmp_pat
             scenario.build(scenario.load(scenario_path(name), ov))
         assert len(str(err.value).splitlines()) == 1
     out = tmp_path / "run"
-    proc = run_pyco("run", "hover_adaptive", "--out", out, "--set", cases[0][1][0])
+    proc = pyco_here("run", "hover_adaptive", "--out", out, "--set", cases[0][1][0])
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert re.fullmatch(r"pyco: error: .*" + cases[0][2], proc.stderr.strip()), proc.stderr
     assert not Path(out).exists()
@@ -551,7 +550,7 @@ def test_pyco_export_embeds_an_fmu_stepped_at_its_period_when_the_period_is_the_
     np.testing.assert_array_equal(a, b)
 
 
-def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_one_line(tmp_path):
+def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_one_line(tmp_path, pyco_here):
     from pyco.export.ssp import ExportError
 
     renamed = _edited(tmp_path, "DivergenceController", {'name="theta"': 'name="divergence"'}, "renamed.fmu")
@@ -591,7 +590,7 @@ def test_pyco_export_refuses_a_user_fmu_an_ssp_importer_would_step_otherwise_in_
     args = ["export", "fixed_gain_landing", "--out", out, "--base-step", "0.01"]  # the base step of _export_lib
     for o in cases[1][0]:
         args += ["--set", o]
-    proc = run_pyco(*args)
+    proc = pyco_here(*args)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert re.fullmatch(r"pyco: error: .*" + cases[1][1] + r".*", proc.stderr.strip()), proc.stderr
     assert list(out.iterdir()) == []
