@@ -14,7 +14,7 @@ import shutil
 import tempfile
 
 import pytest
-from conftest import run_pyco, write_broken_fmu
+from conftest import write_broken_fmu
 
 from pyco.cli import main
 
@@ -98,13 +98,13 @@ def test_a_temp_folder_that_cannot_be_written_is_one_line_naming_it(tmp_path, mo
     )
 
 
-def test_an_fmu_binary_that_cannot_be_loaded_is_one_line(tmp_path):
+def test_an_fmu_binary_that_cannot_be_loaded_is_one_line(tmp_path, pyco_here):
     fmu = write_broken_fmu(tmp_path / "Broken.fmu")
     scn = tmp_path / "s.toml"
     scn.write_text(
         f'[run]\nend_time = 1.0\n[plant]\nfmu = "{fmu}"\n[observer]\nperiod = 0.03\n[controller]\ngain = 5.0\n'
     )
-    r = run_pyco("run", scn, "--out", tmp_path / "o", "--no-plot", timeout=120)
+    r = pyco_here("run", scn, "--out", tmp_path / "o", "--no-plot")
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     errors = [line for line in r.stdout.splitlines() if line.startswith("error: ")]
     assert len(errors) == 1, r.stdout
