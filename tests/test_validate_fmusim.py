@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import stat
-import subprocess
 import sys
 
 import pytest
@@ -38,26 +37,30 @@ with open(args[args.index("--output-file") + 1], "w") as out:
 """
 
 
-def _validate(tmp_path, *fmus, mode="ok", fmusim=None):
+@pytest.fixture
+def validate(pyco_here, tmp_path):
+    """``pyco validate --fmusim STAND-IN FMUS`` in this process: the result and the stand-in's calls."""
+
+    def run(*fmus, mode="ok", fmusim=None):
+        return _validate(pyco_here, tmp_path, *fmus, mode=mode, fmusim=fmusim)
+
+    return run
+
+
+def _validate(pyco_here, tmp_path, *fmus, mode="ok", fmusim=None):
     exe = tmp_path / "fmusim"
     exe.write_text(STAND_IN.format(python=sys.executable))
     exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
     log = tmp_path / "calls.jsonl"
     env = {**os.environ, "FAKE_FMUSIM_LOG": str(log), "FAKE_FMUSIM_MODE": mode}
     env.pop("PYCO_FMUSIM", None)
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "validate", "--fmusim", str(fmusim or exe), *fmus],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=120,
-    )
+    r = pyco_here("validate", "--fmusim", fmusim or exe, *fmus, env=env)
     calls = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
     return r, calls
 
 
-def test_every_interface_of_each_fmu_runs_at_a_step_that_divides_the_parts_period(tmp_path):
-    r, calls = _validate(tmp_path, "VerticalQuadrotor", "fmi3/VelocityQuadrotor")
+def test_every_interface_of_each_fmu_runs_at_a_step_that_divides_the_parts_period(tmp_path, validate):
+    r, calls = validate("VerticalQuadrotor", "fmi3/VelocityQuadrotor")
     assert r.returncode == 0, r.stdout + r.stderr
     ran = sorted((c[c.index("--interface-type") + 1], os.path.basename(c[-1])) for c in calls)
     assert ran == [("cs", "VelocityQuadrotor.fmu"), ("cs", "VerticalQuadrotor.fmu")] + [
@@ -72,8 +75,8 @@ def test_every_interface_of_each_fmu_runs_at_a_step_that_divides_the_parts_perio
     assert r.stdout.strip().endswith("0 problems in 2 FMUs")
 
 
-def test_a_part_fmu_has_only_its_co_simulation_interface_run(tmp_path):
-    r, calls = _validate(tmp_path, part_fmu_path("AdaptiveGain"))
+def test_a_part_fmu_has_only_its_co_simulation_interface_run(tmp_path, validate):
+    r, calls = validate(part_fmu_path("AdaptiveGain"))
     assert r.returncode == 0, r.stdout + r.stderr
     assert [c[c.index("--interface-type") + 1] for c in calls] == ["cs"]
     assert "OK (FMPy; fmusim cs)" in r.stdout
@@ -83,18 +86,18 @@ def test_a_part_fmu_has_only_its_co_simulation_interface_run(tmp_path):
     "mode, problem",
     [("fail", "fmusim me: exit 3: Simulation failed."), ("nan", "fmusim cs: output line 4 holds nan")],
 )
-def test_a_failing_run_or_a_non_finite_output_is_a_problem_and_exit_1(tmp_path, mode, problem):
-    r, _ = _validate(tmp_path, "VerticalQuadrotor", mode=mode)
+def test_a_failing_run_or_a_non_finite_output_is_a_problem_and_exit_1(tmp_path, mode, problem, validate):
+    r, _ = validate("VerticalQuadrotor", mode=mode)
     assert r.returncode == 1
     assert f"  {problem}" in r.stdout.splitlines()
     assert "Traceback" not in r.stderr
 
 
-def test_a_bad_fmusim_is_one_line_and_exit_2(tmp_path):
+def test_a_bad_fmusim_is_one_line_and_exit_2(tmp_path, validate):
     not_executable = tmp_path / "fmusim.txt"
     not_executable.write_text("")
     for bad in (tmp_path / "missing", not_executable):
-        r, calls = _validate(tmp_path, "VerticalQuadrotor", fmusim=bad)
+        r, calls = validate("VerticalQuadrotor", fmusim=bad)
         assert r.returncode == 2 and not calls
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith(f"pyco: error: --fmusim {bad}: not an executable file")
