@@ -1,7 +1,8 @@
 """Dask faults end in one line within ``--timeout``, with every finished run in ``sweep.csv``.
 
 A real scheduler and a single worker (no nanny, so a killed worker stays dead) run in their own
-processes; the sweep is ``python -m pyco sweep --scheduler``.  The worker killed mid-sweep: the
+processes; the sweep is ``python -m pyco sweep --scheduler`` (to a refused port: in this process).
+The worker killed mid-sweep: the
 sweep ends within 40 s (``--timeout 5``), exit 1, one ``pyco: error:`` line, and ``sweep.csv``
 lists exactly the runs whose summary was written.  The scheduler killed: one line, no traceback
 text.  The scheduler stopped (SIGSTOP: connected but silent, as a swapped-out or frozen host):
@@ -137,16 +138,15 @@ def test_a_lost_worker_or_scheduler_ends_the_sweep_in_one_line_with_the_finished
         assert r["stop_reason"] == s["stop_reason"] and float(r["end_time"]) == s["end_time"]
 
 
-def test_a_refused_port_fails_at_once_and_creates_nothing(tmp_path):
+def test_a_refused_port_fails_at_once_and_creates_nothing(tmp_path, pyco_here):
     scn = tmp_path / "s.toml"
     scn.write_text(SWEEP)
     address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
     t0 = time.monotonic()
-    p = _sweep(scn, tmp_path / "out", address, timeout=60)
-    _, err = p.communicate(timeout=120)
+    p = pyco_here("sweep", scn, "--out", tmp_path / "out", "--scheduler", address, "--timeout", "60")
     took = time.monotonic() - t0
     print(f"a refused port: {took:.1f} s to the error (--timeout 60)")
-    assert p.returncode == 2 and one_error_line(err) and "connection refused" in err, err
+    assert p.returncode == 2 and one_error_line(p.stderr) and "connection refused" in p.stderr, p.stderr
     assert took < 30, f"{took:.1f} s: waited for the --timeout of 60 s"
     assert not (tmp_path / "out").exists()
 
