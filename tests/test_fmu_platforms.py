@@ -25,7 +25,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import time
 import zipfile
 from pathlib import Path
@@ -384,17 +383,11 @@ def test_build_without_cross_compiler_skips_windows_in_one_line(tmp_path, monkey
         ),
     ],
 )
-def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message):
+def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message, pyco_here):
     if value in ("false", "gcc") and not shutil.which(value):
         pytest.fail(f"{value} not on PATH", pytrace=False)
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-m", "pyco", "build", "--modelica", str(MODELICA), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        env=dict(os.environ, PYCO_MINGW_CC=value),
-    )
+    proc = pyco_here("build", "--modelica", MODELICA, "--out", out, cwd=REPO, env=dict(os.environ, PYCO_MINGW_CC=value))
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pyco: error: "), proc.stderr
@@ -402,24 +395,17 @@ def test_broken_cross_compiler_is_a_one_line_error(tmp_path, value, message):
     assert not out.exists()
 
 
-def test_no_windows_flag_skips_the_cross_compiler(tmp_path):
+def test_no_windows_flag_skips_the_cross_compiler(tmp_path, pyco_here):
     """--no-windows builds only the native binaries, even with a broken $PYCO_MINGW_CC."""
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pyco",
-            "build",
-            "--modelica",
-            str(MODELICA),
-            "--out",
-            str(out),
-            "--no-windows",
-            "PlanarQuadrotor",
-        ],
-        capture_output=True,
-        text=True,
+    proc = pyco_here(
+        "build",
+        "--modelica",
+        MODELICA,
+        "--out",
+        out,
+        "--no-windows",
+        "PlanarQuadrotor",
         cwd=REPO,
         env=dict(os.environ, PYCO_MINGW_CC="/nonexistent/cc"),
     )
