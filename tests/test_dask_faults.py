@@ -3,9 +3,10 @@
 A real scheduler and a single worker (no nanny, so a killed worker stays dead) run in their own
 processes; the sweep is ``python -m pyco sweep --scheduler`` (to a refused port: in this process).
 The worker killed mid-sweep: the sweep ends within 40 s (``--timeout 5``), exit 1, one
-``pyco: error:`` line, and ``sweep.csv`` lists exactly the runs whose summary was written.  The scheduler killed: one line, no traceback
-text.  The scheduler stopped (SIGSTOP: connected but silent, as a swapped-out or frozen host):
-one line within the same bound.  A refused port: one line at once, and no folder.
+``pyco: error:`` line, and ``sweep.csv`` lists exactly the runs whose summary was written.  The
+scheduler killed: one line, no traceback text.  The scheduler stopped (SIGSTOP: connected but
+silent, as a swapped-out or frozen host): one line within the same bound.  A refused port: one
+line at once, and no folder.
 
 Two ways Dask waits for ever, found under load (stack dumps of a hung sweep), are checked
 deterministically with a stand-in client: a future reported finished whose worker dies before
