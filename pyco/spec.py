@@ -60,94 +60,132 @@ class Spec:
 
     def expected(self) -> str:
         """What a value must be, in words."""
-        if self.kind == "bool":
-            return "true or false"
-        if self.kind == "choice":
-            return "one of " + ", ".join(f'"{c}"' for c in self.choices)
-        if self.kind == "str":
-            return f"a string of at most {MAX_STRING} characters"
-        if self.kind == "path":
-            return "the path of an existing file"
-        if self.kind == "numbers":
-            bound = "" if self.hi is None else f" of magnitude at most {_fmt(self.hi)}"
-            return f"a table of numbers{bound}, e.g. {{z0 = 10.0}}"
-        if self.kind == "names":
-            return 'a table of names, e.g. {theta = "e"}'
-        if self.kind == "resolution":
-            return "[width, height] in pixels, each 16 to 4096"
-        what = "an integer" if self.kind == "int" else "a number"
-        lo, hi = self.lo, self.hi
-        if hi is None:
-            hi = MAX_INT if self.kind == "int" else MAX_MAGNITUDE
-        if lo is None:
-            lo = -hi
-        left = f"> {_fmt(lo)}" if self.lo_open else f">= {_fmt(lo)}"
-        right = f"< {_fmt(hi)}" if self.hi_open else f"<= {_fmt(hi)}"
-        unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
-        return f"{what} {left} and {right}{unit}"
+        return _EXPECTED.get(self.kind, _expected_number)(self)
 
     def check(self, value: Any) -> tuple[Any, str | None]:
         """``(converted value, None)`` or ``(None, problem)``."""
-        if self.kind == "bool":
-            return (value, None) if isinstance(value, bool) else (None, _got(value))
-        if self.kind == "choice":
-            if isinstance(value, int) and not isinstance(value, bool):
-                value = str(value)
-            return (value, None) if isinstance(value, str) and value in self.choices else (None, _got(value))
-        if self.kind in ("str", "path"):
-            if not isinstance(value, str):
-                return None, _got(value)
-            if len(value) > MAX_STRING:
-                return None, f"got a string of {len(value)} characters"
-            if any(ord(ch) < 32 for ch in value):
-                return None, "got a string with control characters"
-            return value, None
-        if self.kind == "numbers":
-            if not isinstance(value, dict):
-                return None, _got(value)
-            out = {}
-            for k, v in value.items():
-                number = Spec("float", "", lo=self.lo, hi=self.hi)  # each number within the key's bounds
-                conv, problem = number.check(v)
-                if problem:
-                    return None, f"{k}: {problem}"
-                out[str(k)] = conv
-            return out, None
-        if self.kind == "names":
-            if not isinstance(value, dict):
-                return None, _got(value)
-            names = {}
-            for k, v in value.items():
-                conv, problem = Spec("str", "").check(v)
-                if problem:
-                    return None, f"{k}: {problem}"
-                names[str(k)] = conv
-            return names, None
-        if self.kind == "resolution":
-            ok = (
-                isinstance(value, list)
-                and len(value) == 2
-                and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 4096 for v in value)
-            )
-            return (list(value), None) if ok else (None, _got(value))
-        if self.kind == "int":
-            if not isinstance(value, int) or isinstance(value, bool):
-                return None, _got(value)
-            conv = value
-        else:
-            if not isinstance(value, (int, float)) or isinstance(value, bool):
-                return None, _got(value)
-            try:
-                conv = float(value)
-            except OverflowError:
-                return None, "got an integer too large for a number"
-            if not math.isfinite(conv):
-                return None, f"got {value!r}"
+        return _CHECKS.get(self.kind, _check_number)(self, value)
+
+    def bounds(self) -> tuple[float, float]:
+        """``(lo, hi)`` of a number: the key's, else the magnitude limit of its kind."""
         hi = self.hi if self.hi is not None else (MAX_INT if self.kind == "int" else MAX_MAGNITUDE)
-        lo = self.lo if self.lo is not None else -hi
-        if conv < lo or (self.lo_open and conv == lo) or conv > hi or (self.hi_open and conv == hi):
-            return None, f"got {_short(value)}"
-        return conv, None
+        return (self.lo if self.lo is not None else -hi), hi
+
+
+# --------------------------------------------------------------------------- what a kind expects
+def _expected_numbers(spec: Spec) -> str:
+    bound = "" if spec.hi is None else f" of magnitude at most {_fmt(spec.hi)}"
+    return f"a table of numbers{bound}, e.g. {{z0 = 10.0}}"
+
+
+def _expected_number(spec: Spec) -> str:
+    what = "an integer" if spec.kind == "int" else "a number"
+    lo, hi = spec.bounds()
+    left = f"> {_fmt(lo)}" if spec.lo_open else f">= {_fmt(lo)}"
+    right = f"< {_fmt(hi)}" if spec.hi_open else f"<= {_fmt(hi)}"
+    unit = f" {spec.unit}" if spec.unit and spec.unit != "1" else ""
+    return f"{what} {left} and {right}{unit}"
+
+
+_EXPECTED = {
+    "bool": lambda spec: "true or false",
+    "choice": lambda spec: "one of " + ", ".join(f'"{c}"' for c in spec.choices),
+    "str": lambda spec: f"a string of at most {MAX_STRING} characters",
+    "path": lambda spec: "the path of an existing file",
+    "numbers": _expected_numbers,
+    "names": lambda spec: 'a table of names, e.g. {theta = "e"}',
+    "resolution": lambda spec: "[width, height] in pixels, each 16 to 4096",
+}
+
+
+# --------------------------------------------------------------------------- the check of a kind
+def _check_bool(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    return (value, None) if isinstance(value, bool) else (None, _got(value))
+
+
+def _check_choice(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    return (value, None) if isinstance(value, str) and value in spec.choices else (None, _got(value))
+
+
+def _check_str(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    if not isinstance(value, str):
+        return None, _got(value)
+    if len(value) > MAX_STRING:
+        return None, f"got a string of {len(value)} characters"
+    if any(ord(ch) < 32 for ch in value):
+        return None, "got a string with control characters"
+    return value, None
+
+
+def _check_each(value: Any, item: Spec) -> tuple[Any, str | None]:
+    """A table whose every value passes ``item``: the converted table, or the first problem by its key."""
+    if not isinstance(value, dict):
+        return None, _got(value)
+    out = {}
+    for k, v in value.items():
+        conv, problem = item.check(v)
+        if problem:
+            return None, f"{k}: {problem}"
+        out[str(k)] = conv
+    return out, None
+
+
+def _check_numbers(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    return _check_each(value, Spec("float", "", lo=spec.lo, hi=spec.hi))  # each number within the key's bounds
+
+
+def _check_names(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    return _check_each(value, Spec("str", ""))
+
+
+def _check_resolution(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    ok = (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) and 16 <= v <= 4096 for v in value)
+    )
+    return (list(value), None) if ok else (None, _got(value))
+
+
+def _check_int(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    if not isinstance(value, int) or isinstance(value, bool):
+        return None, _got(value)
+    return _within(spec, value, value)
+
+
+def _check_number(spec: Spec, value: Any) -> tuple[Any, str | None]:
+    """``float`` (and any kind not in ``_CHECKS``): a finite number within the bounds."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None, _got(value)
+    try:
+        conv = float(value)
+    except OverflowError:
+        return None, "got an integer too large for a number"
+    if not math.isfinite(conv):
+        return None, f"got {value!r}"
+    return _within(spec, value, conv)
+
+
+def _within(spec: Spec, value: Any, conv: float) -> tuple[Any, str | None]:
+    """``conv`` (the number ``value`` converted) if it is within the key's bounds, else the problem."""
+    lo, hi = spec.bounds()
+    if conv < lo or (spec.lo_open and conv == lo) or conv > hi or (spec.hi_open and conv == hi):
+        return None, f"got {_short(value)}"
+    return conv, None
+
+
+_CHECKS = {
+    "bool": _check_bool,
+    "choice": _check_choice,
+    "str": _check_str,
+    "path": _check_str,
+    "numbers": _check_numbers,
+    "names": _check_names,
+    "resolution": _check_resolution,
+    "int": _check_int,
+}
 
 
 def _fmt(x) -> str:
