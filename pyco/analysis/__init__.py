@@ -24,9 +24,10 @@ Modules, one per responsibility:
     The gain-to-height line on the edge of oscillation predicted from the loop
     (:func:`edge_of_oscillation_line`, the slope of the paper's ``z = a K + b``).
 ``rootlocus``
-    :func:`root_locus_map` returning a :class:`RootLocus` (with ``.plot()``).
+    :func:`root_locus_map` returning a :class:`RootLocus` (with ``.plot()``), the paper's gain
+    grids and their PNGs (:func:`write_root_locus_plots`).
 ``plots``
-    Drawing only: :func:`plot_root_locus`, :func:`write_root_locus_plots`.
+    Drawing only: :func:`plot_root_locus` (it imports nothing of ``rootlocus``).
 
 Examples
 --------
@@ -61,8 +62,8 @@ from .linearize import (
 )
 from .loops import FeedbackLoop, continuous_loop, discrete_loop
 from .lti import discretize_zoh, pade, pade_state_space
-from .plots import plot_root_locus, write_root_locus_plots
-from .rootlocus import RootLocus, continuous_root_loci, discrete_root_loci, root_locus_map
+from .plots import plot_root_locus
+from .rootlocus import RootLocus, continuous_root_loci, discrete_root_loci, root_locus_map, write_root_locus_plots
 
 __all__ = [
     "ANALYSIS_PARAMETERS",

@@ -9,11 +9,9 @@ later, narrower ones, so that every curve stays visible.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-__all__ = ["plot_root_locus", "write_root_locus_plots"]
+__all__ = ["plot_root_locus"]
 
 _MARKERS = {
     "unstable": ("x", "red", "unstable (critical gain)"),
@@ -154,43 +152,3 @@ def plot_root_locus(loci, title="", ax=None):
     ax.grid(True, lw=0.3)
     ax.legend(handles, labels, loc="best", fontsize=8)
     return fig
-
-
-def write_root_locus_plots(out, axis, discrete, continuous):
-    """Root-locus PNGs of ``pyco stability`` results, one per period and one per delay.
-
-    Parameters
-    ----------
-    out : str or Path
-        Folder (created if missing).
-    axis : {"z", "x"}
-        The loop, for titles and file names.
-    discrete : sequence of DiscreteStability
-        ``root_locus_discrete_<axis>_T<period>.png`` per period.
-    continuous : sequence of ContinuousStability
-        ``root_locus_continuous_<axis>_tau<delay>.png`` per delay.
-
-    Returns
-    -------
-    list of str
-        The paths written.
-    """
-    from ..plots import save_figure
-    from .rootlocus import continuous_root_loci, discrete_root_loci
-
-    os.makedirs(out, exist_ok=True)
-    written = []
-    for T, loci in discrete_root_loci(discrete).items():
-        fig = plot_root_locus(loci, title=f"ZOH loop ({axis}), T = {T:g} s: poles in the z-plane")
-        path = os.path.join(out, f"root_locus_discrete_{axis}_T{T:g}.png")
-        save_figure(fig, path)
-        written.append(path)
-    for tau, loci in continuous_root_loci(continuous).items():
-        fig = plot_root_locus(
-            loci,
-            title=f"continuous loop ({axis}), delay {tau:g} s (Pade {continuous[0].pade_order}): poles in the s-plane",
-        )
-        path = os.path.join(out, f"root_locus_continuous_{axis}_tau{tau:g}.png")
-        save_figure(fig, path)
-        written.append(path)
-    return written

@@ -5,18 +5,20 @@ Discrete loops are in the ``w``-plane (the paper's name for the Z-transform
 variable, since ``z`` is the height; stable inside the unit circle), continuous
 loops in the ``s``-plane (stable left of the imaginary axis).  The gain grids of
 the paper's two root-locus figures are :func:`discrete_root_loci` and
-:func:`continuous_root_loci`.
+:func:`continuous_root_loci`; :func:`write_root_locus_plots` draws them (with
+:mod:`pyco.analysis.plots`, which imports nothing from here) into PNGs.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from .loops import FeedbackLoop
 
-__all__ = ["RootLocus", "continuous_root_loci", "discrete_root_loci", "root_locus_map"]
+__all__ = ["RootLocus", "continuous_root_loci", "discrete_root_loci", "root_locus_map", "write_root_locus_plots"]
 
 
 @dataclass(frozen=True)
@@ -180,3 +182,43 @@ def continuous_root_loci(results):
             )
         out[tau] = loci
     return out
+
+
+def write_root_locus_plots(out, axis, discrete, continuous):
+    """Root-locus PNGs of ``pyco stability`` results, one per period and one per delay.
+
+    Parameters
+    ----------
+    out : str or Path
+        Folder (created if missing).
+    axis : {"z", "x"}
+        The loop, for titles and file names.
+    discrete : sequence of DiscreteStability
+        ``root_locus_discrete_<axis>_T<period>.png`` per period.
+    continuous : sequence of ContinuousStability
+        ``root_locus_continuous_<axis>_tau<delay>.png`` per delay.
+
+    Returns
+    -------
+    list of str
+        The paths written.
+    """
+    from ..plots import save_figure
+    from .plots import plot_root_locus
+
+    os.makedirs(out, exist_ok=True)
+    written = []
+    for T, loci in discrete_root_loci(discrete).items():
+        fig = plot_root_locus(loci, title=f"ZOH loop ({axis}), T = {T:g} s: poles in the z-plane")
+        path = os.path.join(out, f"root_locus_discrete_{axis}_T{T:g}.png")
+        save_figure(fig, path)
+        written.append(path)
+    for tau, loci in continuous_root_loci(continuous).items():
+        fig = plot_root_locus(
+            loci,
+            title=f"continuous loop ({axis}), delay {tau:g} s (Pade {continuous[0].pade_order}): poles in the s-plane",
+        )
+        path = os.path.join(out, f"root_locus_continuous_{axis}_tau{tau:g}.png")
+        save_figure(fig, path)
+        written.append(path)
+    return written
