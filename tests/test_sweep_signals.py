@@ -1,22 +1,26 @@
 """Sweeps around signals and faults: interrupts, dead workers, unreadable summaries, a locked folder.
 
-Each test drives ``pyco sweep`` in a subprocess, as a user's shell or a job
-scheduler would, and checks what is left: the exit code, the time to stop, no
-process of the sweep alive, and a ``sweep.csv`` with every run that finished.
+The tests of signals and of the lock drive ``pyco sweep`` in a subprocess, as a user's shell or
+a job scheduler would, and check what is left: the exit code, the time to stop, no process of
+the sweep alive, and a ``sweep.csv`` with every run that finished.  The others (damaged
+summaries, bad grids, failed runs, Dask addresses) run ``pyco sweep`` in this process.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import pytest
-from conftest import write_broken_fmu
+from conftest import maps_library_under, wait_until, write_broken_fmu
 
 #: hovering runs of about a second each (no stop before end_time)
 SLOW = """
@@ -115,8 +119,9 @@ def test_an_interrupted_parallel_sweep_stops_keeps_its_runs_and_resumes(slow, tm
         p.send_signal(signal.SIGTERM)
     else:
         p.send_signal(signal.SIGINT)
-        time.sleep(0.3)
-        p.send_signal(signal.SIGINT)
+        # the second one while the sweep winds down: once a worker has gone (or the sweep has ended)
+        wait_until(lambda: p.poll() is not None or not all(alive(w) for w in workers), "the sweep winding down", 30)
+        p.send_signal(signal.SIGINT)  # a no-op if the sweep has ended
     _, err = p.communicate(timeout=30)
     elapsed = time.monotonic() - t0
     assert p.returncode == 130, err
@@ -142,13 +147,19 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     scn = tmp_path / "long.toml"
     scn.write_text(SLOW.replace("end_time = 300.0", "end_time = 20000.0"))  # runs of tens of seconds
     p = sweep(scn, "--out", tmp_path / "out", "--jobs", "2")
+    fmus = os.path.join(tempfile.gettempdir(), "pyco-fmu-")  # where a worker unzips its FMU
+
+    def two_inside_a_run():  # imported and inside a run: two workers hold the FMU binary each unzipped
+        if p.poll() is not None:
+            return "ended"
+        found = [w for w in children(p.pid) if maps_library_under(w, f"{fmus}{w}-")]
+        return found if len(found) >= 2 else None
+
     try:
-        deadline = time.monotonic() + 60
-        while len(children(p.pid)) < 2 and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(4.0)  # imported and inside a run
+        running = wait_until(two_inside_a_run, "two workers inside a run", every=0.05)
+        assert running != "ended", p.communicate()
         workers = children(p.pid)  # the workers (and multiprocessing's resource tracker)
-        assert len(workers) >= 2
+        assert set(running) <= set(workers)
     finally:
         p.kill()
         p.wait()
@@ -159,17 +170,21 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     assert not list((tmp_path / "out").rglob("*.tmp"))
 
 
-def test_a_second_sweep_on_the_same_folder_is_refused(slow, tmp_path):
+def _holder(lock: Path) -> str:
+    try:
+        return lock.read_text()
+    except OSError:
+        return ""
+
+
+def test_a_second_sweep_on_the_same_folder_is_refused(slow, tmp_path, pyco_here):
     out = tmp_path / "out"
     first = sweep(slow, "--out", out, "--jobs", "1")
     try:
-        deadline = time.time() + 60
-        while not (out / ".sweep.lock").exists() and time.time() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.5)
-        second = subprocess.run(
-            [sys.executable, "-m", "pyco", "sweep", slow, "--out", out], capture_output=True, text=True, timeout=60
-        )
+        # the first sweep holds the lock once it has written its pid into it
+        wait_until(lambda: _holder(out / ".sweep.lock") == f"{first.pid}\n" or first.poll() is not None, "the lock")
+        assert first.poll() is None, first.communicate()
+        second = pyco_here("sweep", slow, "--out", out)
         assert second.returncode == 2, second.stderr
         assert second.stderr.startswith(f"pyco: error: --out {out}: another sweep (pid {first.pid}) is running")
         assert len(second.stderr.splitlines()) == 1
@@ -181,18 +196,28 @@ def test_a_second_sweep_on_the_same_folder_is_refused(slow, tmp_path):
 FAST = SLOW.replace("end_time = 300.0", "end_time = 5.0")
 
 
+@pytest.fixture(scope="module")
+def fast_sweep(tmp_path_factory):
+    """``(scenario, folder)``: the 20 points of ``FAST`` swept once (in this process), for tests to copy."""
+    import contextlib
+    import io
+
+    from pyco.cli import main
+
+    d = tmp_path_factory.mktemp("fast")
+    (d / "fast.toml").write_text(FAST)
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        rc = main(["sweep", str(d / "fast.toml"), "--out", str(d / "out"), "--jobs", "1"])
+    assert rc == 0, err.getvalue()
+    return d / "fast.toml", d / "out"
+
+
 @pytest.mark.parametrize("damage", ["not UTF-8", "not an object", "a folder", "not JSON"])
-def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
-    scn = tmp_path / "fast.toml"
-    scn.write_text(FAST)
+def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage, fast_sweep, pyco_here):
+    scn, done = fast_sweep
     out = tmp_path / "out"
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode == 0, r.stderr
+    shutil.copytree(done, out)  # a finished sweep of its own, to damage
     whole = (out / "sweep.csv").read_text()
     victim = sorted((out / "runs").iterdir())[3] / "summary.json"
     if damage == "not UTF-8":
@@ -204,12 +229,7 @@ def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
     else:
         victim.unlink()
         victim.mkdir()
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "1"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = pyco_here("sweep", scn, "--out", out, "--jobs", "1")
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     assert f"pyco: warning: runs/{victim.parent.name}/summary.json" in r.stderr
@@ -217,9 +237,10 @@ def test_an_unreadable_summary_is_rerun_with_a_warning(tmp_path, damage):
     assert "(19 already done, 0 failed)" in r.stdout
     assert (out / "sweep.csv").read_text() == whole
     json.loads(victim.read_text())
+    assert (done / "sweep.csv").read_text() == whole  # the copy was swept, not the original
 
 
-def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path):
+def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path, pyco_here):
     scn = tmp_path / "bad.toml"
     scn.write_text(
         FAST.replace(
@@ -229,9 +250,7 @@ def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path):
     )
     out = tmp_path / "out"
     t0 = time.monotonic()
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out], capture_output=True, text=True, timeout=120
-    )
+    r = pyco_here("sweep", scn, "--out", out)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     lines = r.stderr.splitlines()
     assert lines[0] == f"pyco: error: {scn}: [sweep]: 15 of 15 grid points are invalid (nothing was run):"
@@ -244,7 +263,7 @@ def test_every_bad_grid_point_is_reported_before_anything_runs(tmp_path):
     assert time.monotonic() - t0 < 60  # nothing ran: 15 points are not 15 runs
 
 
-def test_failed_runs_are_explained_and_retried(tmp_path, monkeypatch):
+def test_failed_runs_are_explained_and_retried(tmp_path, pyco_here):
     """A run that fails at run time (a binary that cannot be loaded) prints its reason; --retry-failed reruns it."""
     from pyco.paths import fmu_path
 
@@ -254,38 +273,23 @@ def test_failed_runs_are_explained_and_retried(tmp_path, monkeypatch):
     scn = tmp_path / "s.toml"
     scn.write_text(FAST.replace('fmu = "VerticalQuadrotor"', f'fmu = "{fmu}"'))
     out = tmp_path / "out"
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = pyco_here("sweep", scn, "--out", out, "--jobs", "2")
     assert r.returncode == 1, r.stderr
     assert "20 of 20 runs failed; the first 3:" in r.stdout
     reasons = [line for line in r.stdout.splitlines() if line.startswith("  0")]
     assert len(reasons) == 3 and all(
         "controller.gain=" in line and "Plant.fmu: initialization failed" in line for line in reasons
     )
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = pyco_here("sweep", scn, "--out", out, "--jobs", "2")
     assert r.returncode == 1 and "(20 already done, 20 failed)" in r.stdout  # a plain resume keeps the failures
     fmu.write_bytes(good)
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", scn, "--out", out, "--jobs", "2", "--retry-failed"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = pyco_here("sweep", scn, "--out", out, "--jobs", "2", "--retry-failed")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "(0 already done, 0 failed)" in r.stdout
     assert all(row["stop_reason"] == "end_time" for row in table(out / "sweep.csv"))
 
 
-def test_dask_addresses_that_do_not_work_end_in_one_line_within_the_timeout(tmp_path):
+def test_dask_addresses_that_do_not_work_end_in_one_line_within_the_timeout(tmp_path, pyco_here):
     import socket
     import threading
 
@@ -301,24 +305,7 @@ def test_dask_addresses_that_do_not_work_end_in_one_line_within_the_timeout(tmp_
 
     def attempt(address):
         t0 = time.monotonic()
-        r = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "pyco",
-                "sweep",
-                scn,
-                "--out",
-                tmp_path / "o",
-                "--scheduler",
-                address,
-                "--timeout",
-                "2",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        r = pyco_here("sweep", scn, "--out", tmp_path / "o", "--scheduler", address, "--timeout", "2")
         return r, time.monotonic() - t0
 
     try:
