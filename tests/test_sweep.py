@@ -165,18 +165,13 @@ def test_interrupted_sweep_keeps_finished_runs_and_a_whole_table(scenario, tmp_p
     assert res["skipped"] == done and len(res["rows"]) == 9
 
 
-def test_cli_sweep(scenario, tmp_path):
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", str(scenario), "--out", str(tmp_path / "o"), "--jobs", "2"],
-        capture_output=True,
-        text=True,
-    )
+def test_cli_sweep(scenario, tmp_path, pyco_here):
+    r = pyco_here("sweep", scenario, "--out", tmp_path / "o", "--jobs", "2")
     assert r.returncode == 0, r.stderr
     assert "9 runs" in r.stdout and "fit detection_height" in r.stdout
     bad = tmp_path / "bad.toml"
     bad.write_text(SCENARIO.replace('"controller.gain"', '"controller.gian"'))
-    r = subprocess.run(
-        [sys.executable, "-m", "pyco", "sweep", str(bad), "--out", str(tmp_path / "b")], capture_output=True, text=True
-    )
+    r = pyco_here("sweep", bad, "--out", tmp_path / "b")
     assert r.returncode == 2 and "[controller] gian: unknown key" in r.stderr and "Traceback" not in r.stderr
+    assert all(line.startswith("pyco: error: ") for line in r.stderr.splitlines()) and r.stdout == "", r.stderr
     assert not (tmp_path / "b").exists()
