@@ -142,6 +142,31 @@ def run_pyco_here(*args, capture, monkeypatch, cwd=None, env=None, umask=None) -
     return Ran(rc, out, err)
 
 
+class _Captured:
+    """``readouterr()`` over ``sys.stdout``/``sys.stderr`` swapped for buffers: a capture for module fixtures."""
+
+    def __init__(self, out, err):
+        self.out, self.err = out, err
+
+    def readouterr(self):
+        taken = (self.out.getvalue(), self.err.getvalue())
+        for stream in (self.out, self.err):
+            stream.seek(0)
+            stream.truncate()
+        return taken
+
+
+def run_pyco_captured(*args) -> Ran:
+    """``pyco ARGS`` in this process outside a test (a module fixture): ``run_pyco_here`` with the
+    Python streams captured (not what child processes write to the file descriptors)."""
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), pytest.MonkeyPatch.context() as m:
+        return run_pyco_here(*args, capture=_Captured(out, err), monkeypatch=m)
+
+
 @pytest.fixture
 def pyco_here(capfd, monkeypatch):
     """``pyco_here(*args, cwd=, env=, umask=)``: ``run_pyco_here`` bound to this test's file-descriptor capture."""
