@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import maps_library_under, wait_until, write_broken_fmu
+from conftest import maps_library_under, run_pyco_captured, wait_until, write_broken_fmu
 
 #: hovering runs of about a second each (no stop before end_time)
 SLOW = """
@@ -199,17 +199,10 @@ FAST = SLOW.replace("end_time = 300.0", "end_time = 5.0")
 @pytest.fixture(scope="module")
 def fast_sweep(tmp_path_factory):
     """``(scenario, folder)``: the 20 points of ``FAST`` swept once (in this process), for tests to copy."""
-    import contextlib
-    import io
-
-    from pyco.cli import main
-
     d = tmp_path_factory.mktemp("fast")
     (d / "fast.toml").write_text(FAST)
-    err = io.StringIO()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
-        rc = main(["sweep", str(d / "fast.toml"), "--out", str(d / "out"), "--jobs", "1"])
-    assert rc == 0, err.getvalue()
+    r = run_pyco_captured("sweep", d / "fast.toml", "--out", d / "out", "--jobs", "1")
+    assert r.returncode == 0, r.stderr
     return d / "fast.toml", d / "out"
 
 
