@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_pyco
+from conftest import run_pyco_captured
 
 from pyco import scenario
 from pyco.export.inspect import validate_fmus
@@ -50,11 +50,11 @@ def _base_step(ssp) -> float:
 
 
 def _export(tmp, name, *overrides, timing="pyco"):
-    """The export by the command ``pyco export``."""
+    """The export by the command ``pyco export`` (in this process)."""
     args = ["export", name, "--out", tmp, "--timing", timing]
     for o in overrides:
         args += ["--set", o]
-    proc = run_pyco(*args)
+    proc = run_pyco_captured(*args)
     assert proc.returncode == 0, proc.stderr
     path = Path(tmp) / f"{name}.ssp"
     assert proc.stdout.strip().startswith(f"wrote {path}")
@@ -282,17 +282,17 @@ def _assert_one_line(proc, pattern):
     assert re.search(pattern, lines[0]), lines[0]
 
 
-def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path):
+def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path, pyco_here):
     out = tmp_path / "out"
-    _assert_one_line(run_pyco("export", "no_such_scenario", "--out", out), "no_such_scenario")
+    _assert_one_line(pyco_here("export", "no_such_scenario", "--out", out), "no_such_scenario")
     _assert_one_line(
-        run_pyco("export", "camera_hover_adaptive", "--out", out),
+        pyco_here("export", "camera_hover_adaptive", "--out", out),
         r'\[observer\] kind: got "camera", expected "ideal"',
     )
     assert not out.exists()
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    _assert_one_line(run_pyco("export", "fixed_gain_landing", "--out", blocker / "sub"), "is a file, not a folder")
+    _assert_one_line(pyco_here("export", "fixed_gain_landing", "--out", blocker / "sub"), "is a file, not a folder")
     assert blocker.read_text() == "not a folder"
 
 
@@ -376,15 +376,15 @@ def test_an_importer_reads_the_runaway_stop_from_the_envelope_outputs(tmp_path):
     print(f"runaway: Jacobi definition at {t_stop:.2f} s, libcosim's envelope.runaway_time {rows[k, 2]:.2f} s")
 
 
-def test_the_base_step_from_the_command_and_a_refused_one(tmp_path):
+def test_the_base_step_from_the_command_and_a_refused_one(tmp_path, pyco_here):
     """``pyco export --base-step 0.005`` writes that base step (the delays shortened by it, the
     pyco timing); one that does not divide the 10 ms tick is one line, exit 2, nothing written."""
-    proc = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "ok", "--base-step", "0.005")
+    proc = pyco_here("export", "fixed_gain_landing", "--out", tmp_path / "ok", "--base-step", "0.005")
     assert proc.returncode == 0, proc.stderr
     ssp = tmp_path / "ok" / "fixed_gain_landing.ssp"
     assert _base_step(ssp) == 0.005
     ctrl = _bindings(_components(_ssd(ssp))["controller"])
     assert float(ctrl["theta_delay"]) == pytest.approx(0.15 - 0.005, abs=1e-15)
-    bad = run_pyco("export", "fixed_gain_landing", "--out", tmp_path / "bad", "--base-step", "0.007")
+    bad = pyco_here("export", "fixed_gain_landing", "--out", tmp_path / "bad", "--base-step", "0.007")
     _assert_one_line(bad, r"--base-step: got 0.007 s, expected the scenario's tick 1/100 s divided by a whole number")
     assert not (tmp_path / "bad").exists()
