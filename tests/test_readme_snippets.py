@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_pyco
 from test_ssp_export import _libcosim
 
 from pyco import scenario
@@ -52,12 +51,12 @@ def _height(out, tool, what="height", unit="m"):
     return float(m.group(1))
 
 
-def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path):
+def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path, pyco_here):
     (_, command), (_, libcosim), (_, fmpy) = _blocks()
     for line in command.strip().splitlines():
         argv = shlex.split(line.split("#")[0])
         assert argv[0] == "pyco"
-        proc = run_pyco(*argv[1:], cwd=tmp_path)
+        proc = pyco_here(*argv[1:], cwd=tmp_path)  # the command in this process, the snippets each in their own
         assert proc.returncode == 0, proc.stderr
     outputs = {}
     for tool, code in (("libcosim", libcosim), ("FMPy", fmpy)):
