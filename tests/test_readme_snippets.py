@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_ssp_export import _libcosim
+from test_ssp_export import _base_step, _libcosim
 
 from pyco import scenario
 from pyco.paths import scenario_path
@@ -67,7 +67,9 @@ def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path, pyco_he
             fmpy_time = _height(proc.stdout, tool, "time", "s")
     pyco_height = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()["detection_height"]
     ssp = tmp_path / "exported" / "fixed_gain_landing.ssp"
-    rows = _libcosim(ssp, 30000, ["detector.detected", "detector.detection_height", "detector.detection_time"], True)
+    # libcosim from FMPy's start, at the SSD's base step, to a second past FMPy's detection (it must detect too)
+    steps = int(round((fmpy_time + 1.0) / _base_step(ssp)))
+    rows = _libcosim(ssp, steps, ["detector.detected", "detector.detection_height", "detector.detection_time"], True)
     k = int(np.argmax(rows[:, 0] > 0.5))
     print(
         f"detection height: pyco run {pyco_height:.4f} m, "
