@@ -62,6 +62,7 @@ from scipy.optimize import brentq
 __all__ = [
     "OuterLoop",
     "SaturatedEdge",
+    "best_margin",
     "describing_function",
     "growth_slope",
     "outer_loop_margin",
@@ -174,6 +175,23 @@ def outer_loop_margin(*, p: float, i: float, cov_ref: float, period: float, lag:
     wc = brentq(lambda w: mag(w) - 1.0, 1e-6, 2 * math.pi / W * (1 - 1e-9), xtol=1e-14)
     pm = math.degrees(math.atan(wc * p * T / i) - wc * (late + W / 2))
     return OuterLoop(frequency=wc, margin=pm)
+
+
+def best_margin(p_values, *, i: float, **setup) -> tuple[float, OuterLoop]:
+    """``(P, OuterLoop)`` of the ``P`` in ``p_values`` with the largest phase margin at ``i``.
+
+    ``setup``: the other keywords of :func:`outer_loop_margin` (``cov_ref``, ``period``,
+    ``lag``, ``window``, ``sigma_slope``).  The margin is
+    ``atan(w_c P T / I) - w_c ((n + 1) T + W / 2)``: a larger ``P`` adds the PI law's lead
+    but raises the crossover ``w_c``, and with it the lag of the delay and the window; the
+    best ``P`` balances the two.
+    """
+    ps = [float(p) for p in p_values]
+    if not ps:
+        raise ValueError("p_values is empty")
+    loops = [outer_loop_margin(p=p, i=i, **setup) for p in ps]
+    k = max(range(len(ps)), key=lambda j: loops[j].margin)
+    return ps[k], loops[k]
 
 
 def vehicle_matrices(*, tau: float, thrust_lag: float = 0.0, integral_gain: float = 0.0):
