@@ -64,9 +64,12 @@ REGISTRY = (
     "horizontal_hover",
     "thrust_vs_stability",
     "camera_hover_adaptive",
+    "robot_fixed_gain_landing",
+    "robot_zoom",
     "robot_hover",
     "robot_landing",
     "robot_outdoor_hover",
+    "robot_outdoor_landing",
     "robot_camera_hover",
     "robot_intercept",
 )

@@ -16,7 +16,6 @@ import numpy as np
 
 from ..compare import compare, compare_fit, fit_line
 from ..context import PAPER
-from ..figures import scatter
 from ..paper import paper
 from .common import converged_numbers, converged_prose
 
@@ -43,6 +42,35 @@ def loop(path):
         "tau": plant.parameter("tau"),
         "filter_tau": scn.observer.filter_tau,
     }
+
+
+def unknowns(path) -> str:
+    """The robot parameters the paper leaves open, with the value ``path`` flies and why (one sentence)."""
+    from ... import scenario as sc
+    from ...fmu import FmuPlant
+    from ...scenario.load import resolve_fmu
+
+    scn = sc.load(path)
+    plant = FmuPlant(resolve_fmu(scn), parameters=scn.plant.parameters)
+    lo, hi = paper("robot.delay")
+    lp = loop(path)
+    ki = plant.parameter("vz_integral_gain")
+    obs = scn.observer
+    noise = (
+        f"the camera itself ({obs.kind})"
+        if obs.kind == "camera"
+        else f"an ideal observer with {obs.noise_std:g} 1/s noise (the paper's camera pipeline is not simulated)"
+    )
+    return (
+        f"Unknown parameters of the paper's robot, as flown here: the delay {lp['delay']:g} s (the middle of the "
+        f"paper's {lo:g}-{hi:g} s); the onboard velocity loop, the FMU's first-order lag tau = {lp['tau']:g} s"
+        + (f" with an integral gain of {ki:g} 1/s^2" if ki else " (no integral action)")
+        + " (the Parrot firmware is a black box); the low-pass filter on theta, "
+        + (f"{lp['filter_tau']:g} s" if lp["filter_tau"] else "none")
+        + f" (the paper names a filter but not its constant); the covariance window {scn.covariance.window} samples"
+        f" = {scn.covariance.window * lp['period']:.2f} s (about one period of the self-induced oscillation, "
+        f"2 (delay + tau) = {2 * (lp['delay'] + lp['tau']):.2f} s); {noise}."
+    )
 
 
 class Line:
@@ -211,12 +239,16 @@ def hover_numbers(data, paper_key, title, errors=("median_ae",)) -> dict:
         ],
     }
     rec["_data"]["saturated"] = None if sat is None else {"a": sat.slope, "b": sat.intercept}
+    rec["notes"] = unknowns(data["path"])
     return rec
 
 
 def hover_prose(rec) -> list[str]:
     r = rec["_robot"]
-    out = converged_prose(rec) + saturation_sentences(r["vmax"], r["sat"], r["edges"], rec["_converged"]["predicted"])
+    conv = converged_prose(rec)
+    if rec.get("_variant_label"):
+        conv[0] = f"{rec['_variant_label']}: {conv[0]}"
+    out = conv + saturation_sentences(r["vmax"], r["sat"], r["edges"], rec["_converged"]["predicted"])
     by_z0 = {e.z: e for e in r["edges"]}
     if r["pairs"]:
         out.append(
@@ -248,4 +280,44 @@ def saturation_sentences(vmax, sat, edges, linear) -> list[str]:
     ]
 
 
-figure = scatter
+def figure(out, name, d, title) -> list[str]:
+    """The sweep's scatter (:func:`pyco.reproduce.figures.scatter`'s points) with its lines drawn apart:
+    a line on another one (the describing function below the saturation is the linear analysis) says so."""
+    from ...plots import figure_rows
+    from ..figures import save
+    from .robot_figures import draw_lines
+
+    fig, axes = figure_rows(1, height=4.0)
+    ax = axes[0]
+    rows = d["rows"]
+    x = np.array([_num(r.get(d["x"])) for r in rows])
+    y = np.array([_num(r.get(d["y"])) for r in rows])
+    colour = d.get("colour")
+    if colour and rows and colour in rows[0]:
+        sc = ax.scatter(x, y, c=[_num(r.get(colour)) for r in rows], cmap="coolwarm", s=26, edgecolors="k", lw=0.3)
+        fig.colorbar(sc, ax=ax, label=d.get("colour_label") or colour.split(".")[-1])
+    else:
+        ax.scatter(x, y, s=10, color="tab:blue", label="ours")
+    xs = np.linspace(0.0, np.nanmax(x) * 1.1 if np.any(np.isfinite(x)) else 1.0, 50)
+    named = [
+        ("ours", d.get("fit"), "k"),
+        ("paper", {"a": d["paper_fit"][0], "b": d["paper_fit"][1]} if d.get("paper_fit") else None, "g"),
+        ("analysis of this loop", d.get("predicted"), "r"),
+        ("with the saturation (describing function)", d.get("saturated"), "m"),
+    ]
+    draw_lines(ax, xs, [(lab, f["a"], f["b"], c) for lab, f, c in named if f and f.get("a") is not None])
+    ax.set_xlabel(d["xlabel"])
+    ax.set_ylabel(d["ylabel"])
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=6)
+    return save(fig, out, name)
+
+
+def _num(v) -> float:
+    """A table value as a float (None or text: nan; 0 stays 0)."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return float("nan")

@@ -1,5 +1,10 @@
-"""The robot's (velocity commands) hover with the adaptive gain indoors, in simulation; the hover with
-the paper's I and why it hunts; the slope against a thrust-commanded loop."""
+"""The robot's (velocity commands) hover with the adaptive gain indoors, in simulation.
+
+First the paper's setup (I = 0.075, every instant with |e_cov| < 0.005 scored:
+:mod:`~pyco.reproduce.experiments.robot_published`), then pyco's variant (I = 0.02, one converged
+(K, z) per hover: ``scenarios/paper/robot_hover.toml``); the hover with the paper's I and pyco's hold
+criterion, why it hunts, the outer loop's margin against P for two covariance windows; the slope
+against a thrust-commanded loop."""
 
 from __future__ import annotations
 
@@ -8,6 +13,7 @@ import numpy as np
 from ..context import PAPER
 from ..paper import paper
 from . import robot
+from . import robot_published as published
 
 NAME = "robot_hover"
 PATH = PAPER / "robot_hover.toml"
@@ -43,15 +49,11 @@ def _z0s(rows) -> str:
 
 def _published_run(ctx, zs) -> dict:
     """The hover with the paper's I: its runs, the hunts of those that do not converge, the outer loop's margins."""
-    from ...analysis.saturation import outer_loop_margin
-
     i_paper = paper("robot.i")
     ov = [f"adaptive.i={i_paper}", "sweep.timeseries=true", f"sweep.plant.parameters.z0={zs}"]
     rows = ctx.sweep(PUBLISHED_I, PATH, overrides=ov)["rows"]
     bad = [r for r in rows if r.get("stop_reason") != "converged"]
     ok = [r for r in rows if r.get("stop_reason") == "converged"]
-    setup = robot.outer_setup(PATH)
-    scan = [(p, outer_loop_margin(p=p, i=i_paper, **setup).margin) for p in np.arange(0.5, 15.0, 0.1)]
     return {
         "i": i_paper,
         "ok": ok,
@@ -59,7 +61,6 @@ def _published_run(ctx, zs) -> dict:
         "hunts": [_hunting(ctx.timeseries(PUBLISHED_I, r["run_id"], ("gain_state", "cov"))) for r in bad],
         "ours": robot.outer_loop(PATH),
         "theirs": robot.outer_loop(PATH, i=i_paper),
-        "best": max(scan, key=lambda x: x[1]),
         "ratios": [e.ratio for e in robot.saturated_line(PATH, [float(x["plant.parameters.z0"]) for x in ok])[1]]
         if ok
         else [],
@@ -84,6 +85,14 @@ def run(ctx) -> dict:
     data = robot.hover_run(ctx, NAME)
     # quick: the lowest and the highest height (one that hunts, one that converges)
     data["published"] = _published_run(ctx, [zs[0], zs[-1]] if ctx.quick else zs)
+    data["paper_setup"] = published.published_hover_run(
+        ctx,
+        scenario="robot_hover_published",
+        variant=NAME,
+        quick_heights=[zs[0], zs[-1]],
+        kind="indoor",
+        converging=data["published"]["ok"] + data["published"]["bad"],
+    )
     data["velocity_or_delay"] = _velocity_or_delay()
     return data
 
@@ -97,20 +106,24 @@ def numbers(data) -> dict:
     ad = sc.load(PATH).adaptive
     rec["_published"] = {**data["published"], "scenario": (ad.i, ad.p, ad.cov_ref)}
     rec["_velocity_or_delay"] = data["velocity_or_delay"]
-    return rec
+    return published.merge_paper_setup(rec, data["paper_setup"], "robot.indoor_hover", NAME, ad.i)
 
 
 def prose(rec) -> list[str]:
-    return robot.hover_prose(rec) + [
-        _published_sentence(rec["_published"]),
-        _velocity_sentence(rec["_velocity_or_delay"]),
-    ]
+    return (
+        published.published_hover_prose(rec["_paper_setup"], "robot.indoor_hover")
+        + robot.hover_prose(rec)
+        + [
+            _published_sentence(rec["_published"]),
+            _velocity_sentence(rec["_velocity_or_delay"]),
+        ]
+    )
 
 
 def _published_sentence(d) -> str:
     """The hover with the paper's I: which heights hunt, and the outer loop's analysis of why."""
     i_ours, p_ours, cov_ref = d["scenario"]
-    i_paper, ok, bad, ours, theirs, best = d["i"], d["ok"], d["bad"], d["ours"], d["theirs"], d["best"]
+    i_paper, ok, bad, ours, theirs = d["i"], d["ok"], d["bad"], d["ours"], d["theirs"]
     text = (
         f"Why the hover needs I = {i_ours:g} instead of the paper's {i_paper:g} (P = {p_ours:g}, "
         f"cov* = {cov_ref:g}): with the paper's I, {len(ok)} of {len(ok) + len(bad)} hovers converge"
@@ -131,8 +144,7 @@ def _published_sentence(d) -> str:
         f". Below the saturation the oscillation's amplitude integrates the gain's excess over K*, and the law "
         f"integrates the covariance error: the linearized outer loop (pyco.analysis.saturation) has a phase "
         f"margin of {theirs.margin:.1f} deg at I = {i_paper:g} (crossover period {theirs.period:.1f} s) and "
-        f"{ours.margin:.1f} deg at I = {i_ours:g} (period {ours.period:.1f} s); at I = {i_paper:g} no P "
-        f"makes it positive (at best {best[1]:.1f} deg, P = {best[0]:.1f})."
+        f"{ours.margin:.1f} deg at I = {i_ours:g} (period {ours.period:.1f} s); against P and the window: above."
     )
     if ok:
         text += (

@@ -8,7 +8,7 @@ from ...plots import figure_rows
 from ...sweep import linear_fit
 from ..compare import compare, enough, fit_line
 from ..context import PAPER
-from ..figures import fit_line_plot, save
+from ..figures import save
 from ..paper import paper
 from . import robot
 from .common import settings
@@ -172,7 +172,8 @@ def numbers(data) -> dict:
             "series": [("hover as it is", base)] + [(f"{h}: {s}", f) for h, s, f in table],
             "paper_fit": p["fit"],
         },
-        "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in data['heights'])} m; `{data['seeds']}`.",
+        "notes": f"Heights z0 = {', '.join(format(z, 'g') for z in data['heights'])} m; `{data['seeds']}`. "
+        + robot.unknowns(PATH),
     }
 
 
@@ -236,28 +237,26 @@ def _vehicle_sentence(what, d) -> str:
 
 
 def figure(out, name, d, title) -> list[str]:
-    """Converged (K, z) and the fit of each hypothesis' sweep, beside the paper's line."""
+    """Converged (K, z) and the fit of each hypothesis' sweep, beside the paper's line; a fit on another's
+    line is drawn in its own dash pattern and says so in the legend."""
+    from .robot_figures import draw_lines
+
     fig, axes = figure_rows(1, height=4.5)
     ax = axes[0]
     top = max([max(f["_points"][0], default=0.0) for _, f in d["series"]] + [1.0]) * 1.1
     xs = np.linspace(0.0, top, 50)
+    lines = []
     for k, (label, fit) in enumerate(d["series"]):
         colour = f"C{k % 10}"
         K, Z = fit["_points"]
         ax.plot(K, Z, "o", ms=3, color=colour)
         if fit.get("a") is not None:
-            ax.plot(
-                xs,
-                fit["a"] * xs + fit["b"],
-                "-",
-                color=colour,
-                lw=0.9,
-                label=f"{label}: z = {fit['a']:.3f} K {fit['b']:+.2f}",
-            )
-    fit_line_plot(ax, xs, {"a": d["paper_fit"][0], "b": d["paper_fit"][1]}, "k:", "paper")
+            lines.append((label, fit["a"], fit["b"], colour))
+    lines.append(("paper", d["paper_fit"][0], d["paper_fit"][1], "k"))
+    draw_lines(ax, xs, lines)
     ax.set_xlabel("gain K at convergence [m]")
     ax.set_ylabel("height z [m]")
     ax.set_title(title, fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=5)
     return save(fig, out, name)

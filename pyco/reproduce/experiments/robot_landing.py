@@ -1,4 +1,9 @@
-"""The robot's landing on the edge of oscillation indoors, in simulation."""
+"""The robot's landing on the edge of oscillation indoors, in simulation.
+
+First the paper's setup (``scenarios/paper/robot_landing_published.toml``: I = 0.075 throughout, the
+landing from the first |e_cov| < 0.005), then pyco's variant (``scenarios/paper/robot_landing.toml``:
+a hover at I = 0.02 until a hold criterion, a ramped set point, the landing at I = 0.075); both scored
+as the paper scores, at every landing instant with |e_cov| < 0.005 (:mod:`pyco.reproduce.scoring`)."""
 
 from __future__ import annotations
 
@@ -9,6 +14,7 @@ from ..compare import compare, compare_fit, describe_fit, enough, fit_line
 from ..context import PAPER, failed
 from ..paper import paper
 from . import robot
+from . import robot_published as published
 from .common import ab, settings, swept_keys
 
 NAME = "robot_landing"
@@ -21,20 +27,22 @@ LANDED = ("final_landing", "touchdown")
 def run(ctx) -> dict:
     """The sweep and its markers: the landing phase where |e_cov| < epsilon (the paper's rule)."""
     from ... import scenario as sc
+    from ..scoring import scored_fit
 
-    eps = sc.load(PATH).supervisor.epsilon
+    scn = sc.load(PATH)
     rows = ctx.sweep(NAME, PATH, quick_overrides=["sweep.seeds=[1, 2]"])["rows"]
-    ks, zs = [], []
-    for r in rows:
-        if r.get("stop_reason") not in LANDED:
-            continue
-        ts = ctx.timeseries(NAME, r["run_id"], ("z", "gain", "phase", "cov_error"))
-        keep = (ts["phase"] == 1.0) & (np.abs(ts["cov_error"]) < eps)
-        ks.append(ts["gain"][keep])
-        zs.append(ts["z"][keep])
-    K = np.concatenate(ks) if ks else np.zeros(0)
-    Z = np.concatenate(zs) if zs else np.zeros(0)
-    return {"quick": ctx.quick, "rows": rows, "K": K, "Z": Z, "pred": robot.velocity_line(PATH, HEIGHTS)}
+    landed = [ctx.timeseries(NAME, r["run_id"], published.COLUMNS) for r in rows if r.get("stop_reason") in LANDED]
+    fit = scored_fit(landed, published.rule("landing"), scn.observer.period)
+    K, Z = (np.asarray(v) for v in fit["_points"])
+    paper_setup = published.published_run(ctx, f"{NAME}_published", f"{NAME}_published", quick=["sweep.seeds=[1, 2]"])
+    return {
+        "quick": ctx.quick,
+        "rows": rows,
+        "K": K,
+        "Z": Z,
+        "pred": robot.velocity_line(PATH, HEIGHTS),
+        "paper_setup": paper_setup,
+    }
 
 
 def numbers(data) -> dict:
@@ -44,27 +52,51 @@ def numbers(data) -> dict:
     scn = sc.load(PATH)
     rows, K, Z, pred = data["rows"], data["K"], data["Z"], data["pred"]
     fit = enough(linear_fit(K, Z))
+    label = f"pyco's variant (hover I = {scn.adaptive.i:g} until a hold criterion, a ramped set point)"
     fails = failed(rows, lambda r: r.get("stop_reason") in LANDED, swept_keys(rows), lambda r: "did not land")
-    comps = compare_fit("ours against the paper", fit, p["fit"], "1")
-    comps += compare_fit("ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis")
-    comps.append(compare("median absolute error of the fit", fit.get("median_ae"), p["median_ae"], "m"))
+    n_variant_failed = len(fails)
+    ps = data["paper_setup"]
+    pfit = published.published_fit(ps, "landing")
+    fails = (
+        failed(
+            ps["rows"],
+            lambda r: r.get("stop_reason") in LANDED,
+            ["seed"],
+            lambda r: "did not land (the paper's setup)",
+        )
+        + fails
+    )
+    comps = published.published_rows(pfit, "robot.indoor_landing")
+    comps += compare_fit(f"{label}: ours against the paper", fit, p["fit"], "1")
+    comps += compare_fit(
+        f"{label}: ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis"
+    )
+    for e in ("median_ae", "mae"):
+        comps.append(compare(f"{label}: {robot.ERROR_NAMES[e]}", fit.get(e), p[e], "m"))
     return {
         "title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
         "section": paper("robot.section"),
         "comparisons": comps,
         "failed": fails,
-        "fits": {"landing markers z = a K + b": fit},
+        "fits": {published.PAPER_SETUP: _public(pfit), f"{label}: landing markers z = a K + b": fit},
         "settings": settings(PATH),
-        "notes": f"Markers: the landing phase where |e_cov| < {scn.supervisor.epsilon:g} (the paper's rule).",
+        "notes": f"Markers: the landing phase where |e_cov| < {scn.supervisor.epsilon:g} (the paper's rule). "
+        + robot.unknowns(PATH),
+        "_paper_setup": {
+            "fit": _public(pfit),
+            "label": label,
+            "landed": len(ps["rows"]) - sum(1 for r in ps["rows"] if r.get("stop_reason") not in LANDED),
+            "runs": len(ps["rows"]),
+        },
         "_landing": {
             "quick": data["quick"],
             "pred": pred,
             "runs": len(rows),
-            "failed": len(fails),
+            "failed": n_variant_failed,
             "gain_min": scn.supervisor.gain_min,
         },
         "_data": {
-            "rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K[::5], Z[::5], strict=True)],
+            "rows": [{"converged_gain": k, "converged_height": z} for k, z in zip(K, Z, strict=True)],
             "fit": fit,
             "paper_fit": p["fit"],
             "x": "converged_gain",
@@ -73,19 +105,51 @@ def numbers(data) -> dict:
             "xlabel": "gain K [m]",
             "ylabel": "height z [m]",
             "predicted": ab(pred),
+            "extra": {f"{NAME}_paper_setup": _paper_setup_figure(pfit, p["fit"], fit, label)},
         },
     }
 
 
+def _paper_setup_figure(pfit, paper_fit, variant, label):
+    from functools import partial
+
+    from .robot_figures import scored_figure
+
+    named = [
+        (published.PAPER_SETUP, pfit, "k"),
+        ("paper", {"a": paper_fit[0], "b": paper_fit[1]}, "g"),
+        (label, variant, "r"),
+    ]
+    return partial(
+        scored_figure,
+        points=pfit["_points"],
+        lines=[(lab, f["a"], f["b"], c) for lab, f, c in named if f.get("a") is not None],
+        title=f"Robot landing, the paper's setup: {published.rule('landing').describe()}",
+    )
+
+
 def prose(rec) -> list[str]:
-    d = rec["_landing"]
-    fit = rec["fits"]["landing markers z = a K + b"]
+    d, ps = rec["_landing"], rec["_paper_setup"]
+    p = paper("robot.indoor_landing")
+    f = ps["fit"]
+    fit = rec["fits"][f"{ps['label']}: landing markers z = a K + b"]
+    line = f"z = {f['a']:.3f} K {f['b']:+.2f}" if f.get("a") is not None else "no fit"
+    errors = f" (median absolute error {f['median_ae']:.2f} m, mean {f['mae']:.2f} m)" if f.get("mae") else ""
     return [
-        describe_fit("Robot landing", fit, paper("robot.indoor_landing")["fit"], quick=d["quick"]),
+        f"The paper's setup (I = {paper('robot.i'):g} throughout, the landing from the first |e_cov| < "
+        f"{paper('robot.epsilon'):g}; scored at {published.rule('landing').describe()}): {line} from {f['n']} "
+        f"instants of {ps['runs']} landings{errors}, against the paper's z = {p['fit'][0]:g} K {p['fit'][1]:+g} "
+        f"(median {p['median_ae']:g} m, mean {p['mae']:g} m); {ps['landed']} of {ps['runs']} reach the final landing.",
+        describe_fit(ps["label"], fit, p["fit"], quick=d["quick"]),
         f"The analysis of this loop predicts {fit_line(d['pred'])} (hover critical gain over "
         f"{HEIGHTS[0]:g} - {HEIGHTS[-1]:g} m).",
-        f"{d['runs'] - d['failed']} of {d['runs']} landings reached the final landing (K <= {d['gain_min']:g}).",
+        f"{ps['label']}: {d['runs'] - d['failed']} of {d['runs']} landings reached the final landing "
+        f"(K <= {d['gain_min']:g}).",
     ]
 
 
 figure = robot.figure
+
+
+def _public(fit) -> dict:
+    return {k: v for k, v in fit.items() if not k.startswith("_")}
