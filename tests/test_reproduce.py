@@ -111,9 +111,9 @@ def test_the_paper_numbers_come_from_the_data_file(reproduction):
         ("robot_landing", "robot.indoor_landing"),
         ("robot_outdoor_hover", "robot.outdoor_hover"),
     ):
-        rows = _rows(exps[name], "ours against the paper")
-        assert rows["ours against the paper: slope a"]["paper"] == paper(key)["fit"][0]
-        assert rows["ours against the paper: intercept b"]["paper"] == paper(key)["fit"][1]
+        rows = _rows(exps[name], "the paper's setup")  # the robot rows: the paper's setup first
+        assert rows["the paper's setup (I = 0.075, every scored instant): slope a"]["paper"] == paper(key)["fit"][0]
+        assert rows["the paper's setup (I = 0.075, every scored instant): intercept b"]["paper"] == paper(key)["fit"][1]
 
 
 def test_perfect_landing_physics(reproduction):
@@ -157,7 +157,8 @@ def test_detection_against_the_paper_and_the_physics(reproduction):
 def test_adaptive_gain_follows_the_loops_own_analysis(reproduction):
     exps = reproduction[1]
     for name in ("hover_adaptive", "horizontal_hover", "robot_hover"):
-        rows = _rows(exps[name], "ours against the loop's analysis")
+        # the robot's variant rows carry its label before the quantity ("pyco's variant (...): ...")
+        rows = {r["quantity"].rsplit("): ", 1)[-1]: r for r in exps[name]["comparisons"]}
         a = rows["ours against the loop's analysis: slope a"]
         if a["ours"] is not None:
             assert abs(a["rel_diff"]) < 0.4, (name, a)

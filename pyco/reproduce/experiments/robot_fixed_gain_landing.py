@@ -54,25 +54,26 @@ def _first(t, z, cov, level):
     return (None, None) if not len(hit) else (float(t[hit[0]]), float(z[hit[0]]))
 
 
+def _per_gain(tr, data) -> dict:
+    """One landing's numbers: where cov first reaches the paper's mark and the earlier level."""
+    k = float(tr["row"]["controller.gain"])
+    t_mark, z_mark = _first(tr["t"], tr["z"], tr["cov"], data["threshold"])
+    _, z_early = _first(tr["t"], tr["z"], tr["cov"], EARLY_COV)
+    return {
+        "gain": k,
+        "mark_time": t_mark,
+        "mark_height": z_mark,
+        "early_height": z_early,
+        "critical_height": data["slope"] * k,
+        "stop_reason": tr["row"].get("stop_reason"),
+        "final_height": tr["row"].get("final_height"),
+        "max_cov": float(np.max(tr["cov"])),
+    }
+
+
 def numbers(data: dict) -> dict:
     p = paper("robot.fixed_gain_landing")
-    per_gain = []
-    for tr in data["traces"]:
-        k = float(tr["row"]["controller.gain"])
-        t_mark, z_mark = _first(tr["t"], tr["z"], tr["cov"], data["threshold"])
-        t_early, z_early = _first(tr["t"], tr["z"], tr["cov"], EARLY_COV)
-        per_gain.append(
-            {
-                "gain": k,
-                "mark_time": t_mark,
-                "mark_height": z_mark,
-                "early_height": z_early,
-                "critical_height": data["slope"] * k,
-                "stop_reason": tr["row"].get("stop_reason"),
-                "final_height": tr["row"].get("final_height"),
-                "max_cov": float(np.max(tr["cov"])),
-            }
-        )
+    per_gain = [_per_gain(tr, data) for tr in data["traces"]]
     per_gain.sort(key=lambda g: g["gain"])
     comps = []
     for key, level in (("mark_height", data["threshold"]), ("early_height", EARLY_COV)):

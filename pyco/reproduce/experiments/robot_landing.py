@@ -57,22 +57,13 @@ def numbers(data) -> dict:
     n_variant_failed = len(fails)
     ps = data["paper_setup"]
     pfit = published.published_fit(ps, "landing")
-    fails = (
-        failed(
-            ps["rows"],
-            lambda r: r.get("stop_reason") in LANDED,
-            ["seed"],
-            lambda r: "did not land (the paper's setup)",
-        )
-        + fails
-    )
+    fails = failed(ps["rows"], lambda r: r.get("stop_reason") in LANDED, ["seed"], lambda r: "did not land") + fails
     comps = published.published_rows(pfit, "robot.indoor_landing")
     comps += compare_fit(f"{label}: ours against the paper", fit, p["fit"], "1")
     comps += compare_fit(
         f"{label}: ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis"
     )
-    for e in ("median_ae", "mae"):
-        comps.append(compare(f"{label}: {robot.ERROR_NAMES[e]}", fit.get(e), p[e], "m"))
+    comps += [compare(f"{label}: {robot.ERROR_NAMES[e]}", fit.get(e), p[e], "m") for e in ("median_ae", "mae")]
     return {
         "title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
         "section": paper("robot.section"),

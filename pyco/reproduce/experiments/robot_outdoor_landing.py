@@ -48,6 +48,11 @@ def _descent(ts, period) -> dict:
     return {"t0": float(t[0]), "z0": float(z[0]), "k0": float(g[0]), "rate": float(np.median(rate))}
 
 
+def _failed(row) -> dict:
+    keep = ("stop_reason", "end_time", "final_height")
+    return {"values": {"seed": row.get("seed")}, **{k: row.get(k) for k in keep}, "why": "did not land"}
+
+
 def numbers(data: dict) -> dict:
     p = paper("robot.outdoor_landing")
     fit = published_fit(data, "landing")
@@ -55,35 +60,12 @@ def numbers(data: dict) -> dict:
     r = float(np.corrcoef(K, Z)[0, 1]) if len(K) > 2 and np.ptp(K) > 0 else None
     starts = [_descent(ts, data["period"]) for ts in data["series"]]
     growth = math.log1p(data["i"] * data["cov_ref"]) / data["period"]
+    rel = "a linear relation"
     comps = [
-        compare(
-            "slope a of the landing markers (the paper: a linear relation, a > 0)",
-            fit.get("a"),
-            0.0,
-            "1",
-            what="a linear relation",
-            claim="larger",
-        ),
-        compare(
-            "correlation of K and z over the markers (the paper: linear)",
-            r,
-            0.0,
-            "1",
-            what="a linear relation",
-            claim="larger",
-        ),
+        compare("slope a of the landing markers (the paper: a > 0)", fit.get("a"), 0.0, "1", what=rel, claim="larger"),
+        compare("correlation of K and z over the markers (the paper: > 0)", r, 0.0, "1", what=rel, claim="larger"),
     ]
-    fails = [
-        {
-            "values": {"seed": row.get("seed")},
-            "stop_reason": row.get("stop_reason"),
-            "end_time": row.get("end_time"),
-            "final_height": row.get("final_height"),
-            "why": "did not land",
-        }
-        for row in data["rows"]
-        if row.get("stop_reason") not in LANDED
-    ]
+    fails = [_failed(row) for row in data["rows"] if row.get("stop_reason") not in LANDED]
     nums = {
         "fit": {k: v for k, v in fit.items() if not k.startswith("_")},
         "r": r,
