@@ -70,7 +70,7 @@ def numbers(data) -> dict:
         "comparisons": comps,
         "failed": fails,
         "fits": {published.PAPER_SETUP: _public(pfit), f"{label}: landing markers z = a K + b": fit},
-        "settings": settings(PATH),
+        "settings": {**settings(PATH), "paper's setup": settings(ps["path"])["scenario"]},
         "notes": f"Markers: the landing phase where |e_cov| < {scn.supervisor.epsilon:g} (the paper's rule). "
         + robot.unknowns(PATH),
         "_paper_setup": {

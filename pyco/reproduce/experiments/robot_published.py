@@ -13,6 +13,7 @@ from ..compare import compare, compare_fit
 from ..context import PAPER, Context
 from ..paper import paper
 from ..scoring import Rule, scored_fit
+from .common import settings
 
 #: the columns the scoring reads
 COLUMNS = ("z", "gain", "cov", "cov_error", "phase")
@@ -165,7 +166,8 @@ def published_hover_run(
     heights = quick_heights if ctx.quick else None
     if converging is None:
         ov = [f"adaptive.i={r['i']!r}"] + ([f"sweep.plant.parameters.z0={heights}"] if heights else [])
-        converging = ctx.sweep(f"{variant}_published_i", path, overrides=ov)["rows"]
+        quick = [f"run.end_time={QUICK_END_TIME!r}"]
+        converging = ctx.sweep(f"{variant}_published_i", path, overrides=ov, quick_overrides=quick)["rows"]
     out["converging"] = converging
     if kind == "indoor":
         curves = margin_curves(path, r["i"], r["p"])
@@ -250,7 +252,11 @@ def published_hover_prose(n: dict, paper_key: str) -> list[str]:
         f"{f['runs']} hovers{_errors(f)}, against the paper's z = {p['fit'][0]:g} K {p['fit'][1]:+g}{perr}.",
         f"At I = {r['i']:g} with pyco's hold criterion {c['converged']} of {c['runs']} hovers converge"
         + (f" (from z0 = {', '.join(format(z, 'g') for z in n['converging_z0'])} m)" if n["converging_z0"] else "")
-        + (f", their fit {_line(c)}" if c.get("a") is not None else f", too few for a fit ({c['n']} points)")
+        + (
+            f", their fit {_line(c)}"
+            if c.get("a") is not None
+            else f", too few for a fit ({c['n']} point{'s' if c['n'] != 1 else ''})"
+        )
         + "; the others hunt and are listed among the failed runs.",
     ]
     if "indoor_rule" in n:
@@ -349,7 +355,8 @@ def merge_paper_setup(rec: dict, data: dict, paper_key: str, name: str, i_varian
     rec["_data"]["extra"] = extra
     rec["notes"] = (
         (rec.get("notes") or "")
-        + f" {label}: with the paper's I the hovers below the command saturation hunt (the outer loop's "
-        "margin, below), so pyco's rows hover at a smaller I until a hold criterion holds."
+        + f" {label}: with the paper's I the hovers below the command saturation hunt (robot_hover: the outer "
+        "loop's margin), so pyco's rows hover at a smaller I until a hold criterion holds."
     ).strip()
+    rec["settings"]["paper's setup"] = settings(data["published"]["path"])["scenario"]
     return rec
