@@ -93,6 +93,9 @@ def run(ctx) -> dict:
         kind="indoor",
         converging=data["published"]["ok"] + data["published"]["bad"],
     )
+    # the same instants scored on hovers that stop when pyco's hold criterion holds: does the stop rule matter?
+    rows = data["paper_setup"]["converging"]
+    data["paper_setup"]["stopping"] = [ctx.timeseries(PUBLISHED_I, r["run_id"], published.COLUMNS) for r in rows]
     data["velocity_or_delay"] = _velocity_or_delay()
     return data
 

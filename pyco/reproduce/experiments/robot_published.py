@@ -190,6 +190,36 @@ def sc_window(path) -> int:
     return int(sc.load(path).covariance.window)
 
 
+def _public(fit) -> dict:
+    return {k: v for k, v in fit.items() if not k.startswith("_")}
+
+
+def _alternatives(data) -> dict:
+    """The paper's scoring under another stop rule (hovers that stop at pyco's hold criterion) and, outdoors,
+    the indoor rule on the same instants: do they move the number?"""
+    out: dict = {}
+    if data.get("stopping"):
+        out["stopping"] = _public(scored_fit(data["stopping"], rule(data["kind"]), data["published"]["period"]))
+    if data["kind"] == "outdoor":
+        out["indoor_rule"] = _public(published_fit(data["published"], "indoor"))
+        out["indoor_rule_text"] = rule("indoor").describe()
+    return out
+
+
+def _hypotheses(data, nums, i) -> list[dict]:
+    """The margin curves and the window hypotheses into ``nums``; their failed runs."""
+    fails: list[dict] = []
+    if "curves" not in data:
+        return fails
+    nums["curves"] = {w: {k: v for k, v in c.items() if k not in ("p", "margin")} for w, c in data["curves"].items()}
+    nums["hypotheses"] = []
+    for h in data["hypotheses"]:
+        hf = converged_rows_fit(h["rows"])
+        nums["hypotheses"].append({"window": h["window"], "p": h["p"], "margin": h["margin"], "fit": hf})
+        fails += not_converged(h["rows"], f"hypothesis: window {h['window']}, P = {h['p']:g}, I = {i:g}")
+    return fails
+
+
 def published_hover_numbers(data: dict, paper_key: str) -> dict:
     """Rows, failed runs, fits and numbers of :func:`published_hover_run` (merged into a robot hover's record)."""
     p = paper(paper_key)
@@ -201,26 +231,15 @@ def published_hover_numbers(data: dict, paper_key: str) -> dict:
     comps += compare_fit(label, conv, p["fit"], "1")
     fails = not_converged(data["converging"], f"the paper's I = {r['i']:g}, pyco's hold criterion")
     nums: dict = {
-        "published": {k: v for k, v in fit.items() if not k.startswith("_")},
+        "published": _public(fit),
         "converging": conv,
         "converging_z0": [
             float(x["plant.parameters.z0"]) for x in data["converging"] if x.get("stop_reason") == "converged"
         ],
         "rule": rule(data["kind"]).describe(),
     }
-    if data["kind"] == "outdoor":  # the indoor rule on the same instants: does the rule move the number?
-        alt = published_fit(data["published"], "indoor")
-        nums["indoor_rule"] = {k: v for k, v in alt.items() if not k.startswith("_")}
-        nums["indoor_rule_text"] = rule("indoor").describe()
-    if "curves" in data:
-        nums["curves"] = {
-            w: {k: v for k, v in c.items() if k not in ("p", "margin")} for w, c in data["curves"].items()
-        }
-        nums["hypotheses"] = []
-        for h in data["hypotheses"]:
-            hf = converged_rows_fit(h["rows"])
-            nums["hypotheses"].append({"window": h["window"], "p": h["p"], "margin": h["margin"], "fit": hf})
-            fails += not_converged(h["rows"], f"hypothesis: window {h['window']}, P = {h['p']:g}, I = {r['i']:g}")
+    fails += _hypotheses(data, nums, r["i"])
+    nums.update(_alternatives(data))
     return {
         "comparisons": comps,
         "failed": fails,
@@ -259,6 +278,12 @@ def published_hover_prose(n: dict, paper_key: str) -> list[str]:
         )
         + "; the others hunt and are listed among the failed runs.",
     ]
+    if "stopping" in n:
+        a = n["stopping"]
+        out.append(
+            f"The stop rule moves the number: scored the same way on hovers that stop once pyco's hold criterion "
+            f"holds (the converging sweep above), {_line(a)} from {a['n']} instants{_errors(a)}."
+        )
     if "indoor_rule" in n:
         a = n["indoor_rule"]
         out.append(
