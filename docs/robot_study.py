@@ -12,6 +12,8 @@ Prints
      heights (with the FMU's command saturation at 0.75 m/s);
   4. adaptive-gain hovers (cov* = 0.05, P = 2, I = 0.075) at those heights: where the
      gain settles relative to K* of the height actually flown.
+  5. the adaptive outer loop's phase margin against P at I = 0.075 for the robot scenarios'
+     45-sample covariance window and a 20-sample one (whether any P makes it positive).
 Every number is computed here; nothing is typed in from a previous run.
 """
 
@@ -46,6 +48,7 @@ SIM_PERIOD, SIM_DELAY = 0.03, 0.15
 #: this study's choices
 HEIGHTS = (2.0, 3.5, 5.0)
 WINDOWS = (20, 40)  # covariance window: the project's default, about one period
+MARGIN_WINDOWS = (45, 20)  # the robot scenarios' window (3 s) and a shorter one
 NOISE = 0.01  # std of theta noise in 1/s (excites the loop in hover)
 HOVER_TIME, LATE = 240.0, 60.0
 STUDY_DELAY = 1.0
@@ -223,8 +226,30 @@ def section_adaptive():
         )
 
 
+def section_outer_loop():
+    """The adaptive outer loop's phase margin against P at the paper's I, for two covariance windows."""
+    from pyco.analysis.saturation import best_margin, growth_slope, outer_loop_margin
+    from pyco.analysis.velocity import lag_samples
+
+    print(f"\n5. The outer loop's phase margin at I = {I_GAIN} (delay {STUDY_DELAY} s, linearized at 3 m)")
+    loop = dict(period=PERIOD, delay=STUDY_DELAY, tau=TAU)
+    k = critical_gain(3.0, **loop)
+    setup = dict(cov_ref=COV_REF, period=PERIOD, lag=lag_samples(STUDY_DELAY, PERIOD))
+    setup["sigma_slope"] = growth_slope(3.0, k.gain, **loop)
+    ps = [round(0.5 + 0.1 * j, 1) for j in range(146)]
+    for window in MARGIN_WINDOWS:
+        p_best, best = best_margin(ps, i=I_GAIN, window=window, **setup)
+        at_p = outer_loop_margin(p=P_GAIN, i=I_GAIN, window=window, **setup).margin
+        verdict = "no P makes it positive" if best.margin < 0 else f"positive from some P (best P = {p_best:g})"
+        print(
+            f"   window {window} samples ({window * PERIOD:.2f} s): {at_p:+.1f} deg at P = {P_GAIN:g}, "
+            f"at most {best.margin:+.1f} deg (P = {p_best:g}) over P = {ps[0]:g}-{ps[-1]:g}: {verdict}"
+        )
+
+
 if __name__ == "__main__":
     section_slopes()
     section_thrust_loop()
     section_fixed_gain()
     section_adaptive()
+    section_outer_loop()
