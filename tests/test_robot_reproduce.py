@@ -1,6 +1,6 @@
 """The robot rows of ``pyco reproduce`` on the paper's setup are scored as the paper scores.
 
-A short sweep of ``scenarios/paper/robot_hover_published.toml`` (two heights, 80 s) goes through
+A short sweep of ``scenarios/paper/robot_hover.toml`` (the paper's setup; two heights, 80 s) goes through
 the experiment's own code (:mod:`pyco.reproduce.experiments.robot_published`); the reference is
 computed here from the ``timeseries.csv`` files the sweep kept, read with :mod:`csv`: every
 sample instant with ``|cov_ref - cov| < 0.005``, the line by ``numpy.linalg.lstsq``, the errors
@@ -16,6 +16,7 @@ import pytest
 
 from pyco.reproduce.context import Context
 from pyco.reproduce.experiments import robot_published as published
+from pyco.reproduce.experiments.robot import variant_path
 from pyco.reproduce.paper import paper
 
 QUICK = ("run.end_time=80.0", "sweep.plant.parameters.z0=[2.0, 4.5]")
@@ -24,8 +25,8 @@ QUICK = ("run.end_time=80.0", "sweep.plant.parameters.z0=[2.0, 4.5]")
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     ctx = Context(tmp_path_factory.mktemp("robot"), quick=True, jobs=1)
-    data = published.published_run(ctx, "hover", "robot_hover_published", quick=QUICK)
-    conv = ctx.sweep("conv", published.PAPER / "robot_hover.toml", overrides=["adaptive.i=0.075", *QUICK[1:]])
+    data = published.published_run(ctx, "hover", "robot_hover", quick=QUICK)
+    conv = ctx.sweep("conv", variant_path("robot_hover"), overrides=["adaptive.i=0.075", *QUICK[1:]])
     data_all = {"published": data, "kind": "indoor", "converging": conv["rows"]}
     return ctx, data, published.published_hover_numbers(data_all, "robot.indoor_hover")
 

@@ -161,7 +161,7 @@ def test_published_i_hunts_at_2m_with_the_outer_loops_period_and_ours_converges(
     from pyco.reproduce.experiments.robot import outer_loop
     from pyco.reproduce.experiments.robot_hover import _hunting
 
-    path = PAPER / "robot_hover.toml"
+    path = PAPER / "variants" / "robot_hover_i002.toml"  # pyco's variant: I = 0.02
     ours = sc.run(sc.load(path, overrides=[(["plant", "parameters", "z0"], 2.0)]))
     assert ours.stop_reason == "converged"
     assert outer_loop(path).margin > 0

@@ -101,13 +101,11 @@ def test_a_rule_needs_a_band():
 
 
 def test_the_published_hover_scores_the_instants_a_run_flies(tmp_path):
-    """A shortened hover of scenarios/paper/robot_hover_published.toml: it does not stop as
+    """A shortened hover of scenarios/paper/robot_hover.toml (the paper's setup): it does not stop as
     converged, and the scored instants are those of its time series file read here."""
     from pyco.paths import scenario_dir
 
-    scn = sc.load(
-        scenario_dir() / "paper" / "robot_hover_published.toml", ["run.end_time=80", "plant.parameters.z0=4.5"]
-    )
+    scn = sc.load(scenario_dir() / "paper" / "robot_hover.toml", ["run.end_time=80", "plant.parameters.z0=4.5"])
     r = sc.run(scn)
     assert r.stop_reason == "end_time"
     r.write(tmp_path)
@@ -144,7 +142,7 @@ def outer_setup():
     from pyco.paths import scenario_dir
     from pyco.scenario.load import resolve_fmu
 
-    scn = sc.load(scenario_dir() / "paper" / "robot_hover.toml")
+    scn = sc.load(scenario_dir() / "paper" / "robot_hover.toml")  # the paper's setup: its period, delay, cov*
     T_, d = scn.observer.period, scn.observer.delay
     # the FMU's onboard lag, its drag left out
     kw = {"period": T_, "delay": d, "tau": FmuPlant(resolve_fmu(scn)).parameter("tau")}

@@ -181,9 +181,15 @@ def outer_loop(path, i=None, p=None, z=3.0):
 
 
 # --------------------------------------------------------------------------- a robot hover sweep
-def hover_run(ctx, name, full=HOVER_HEIGHTS, quick=HOVER_HEIGHTS_QUICK) -> dict:
-    """A hover sweep of a robot scenario, and the loop's analysis (linear, and with the saturation)."""
-    path = PAPER / f"{name}.toml"
+def variant_path(name: str):
+    """pyco's variant of the paper's robot scenario ``name``: ``scenarios/paper/variants/<name>_i002.toml``."""
+    return PAPER / "variants" / f"{name}_i002.toml"
+
+
+def hover_run(ctx, name, full=HOVER_HEIGHTS, quick=HOVER_HEIGHTS_QUICK, *, path=None) -> dict:
+    """A hover sweep of a robot scenario (``path``, default ``scenarios/paper/<name>.toml``) into the folder
+    ``name``, and the loop's analysis (linear, and with the saturation)."""
+    path = path if path is not None else PAPER / f"{name}.toml"
     zs = heights(ctx, full, quick)
     crit = critical(path, zs)
     a, b = np.polyfit([c.gain for c in crit], np.asarray(zs, float), 1)

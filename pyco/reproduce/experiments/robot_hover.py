@@ -2,7 +2,7 @@
 
 First the paper's setup (I = 0.075, every instant with |e_cov| < 0.005 scored:
 :mod:`~pyco.reproduce.experiments.robot_published`), then pyco's variant (I = 0.02, one converged
-(K, z) per hover: ``scenarios/paper/robot_hover.toml``); the hover with the paper's I and pyco's hold
+(K, z) per hover: ``scenarios/paper/variants/robot_hover_i002.toml``); the hover with the paper's I and pyco's hold
 criterion, why it hunts, the outer loop's margin against P for two covariance windows; the slope
 against a thrust-commanded loop."""
 
@@ -16,7 +16,7 @@ from . import robot
 from . import robot_published as published
 
 NAME = "robot_hover"
-PATH = PAPER / "robot_hover.toml"
+PATH = robot.variant_path("robot_hover")  # pyco's variant; the paper's setup: robot_published
 PUBLISHED_I = "robot_hover_published_i"
 
 
@@ -82,12 +82,12 @@ def _velocity_or_delay() -> dict:
 
 def run(ctx) -> dict:
     zs = robot.heights(ctx)
-    data = robot.hover_run(ctx, NAME)
+    data = robot.hover_run(ctx, NAME, path=PATH)
     # quick: the lowest and the highest height (one that hunts, one that converges)
     data["published"] = _published_run(ctx, [zs[0], zs[-1]] if ctx.quick else zs)
     data["paper_setup"] = published.published_hover_run(
         ctx,
-        scenario="robot_hover_published",
+        scenario=NAME,
         variant=NAME,
         quick_heights=[zs[0], zs[-1]],
         kind="indoor",

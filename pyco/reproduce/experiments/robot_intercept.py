@@ -7,14 +7,13 @@ import numpy as np
 from ...plots import figure_rows
 from ...sweep import linear_fit
 from ..compare import compare, enough, fit_line
-from ..context import PAPER
 from ..figures import save
 from ..paper import paper
 from . import robot
 from .common import settings
 
 NAME = "robot_intercept"
-PATH = PAPER / "robot_hover.toml"
+PATH = robot.variant_path("robot_hover")  # the hover as it is: pyco's variant
 #: the intercept's hypotheses: divergence scale factors, thrust lags (s) and integral gains (1/s^2) of
 #: the onboard loop, exponents of a height-dependent camera noise and its level at 3 m (1/s), the sonar's
 #: scale error

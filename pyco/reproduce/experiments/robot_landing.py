@@ -1,7 +1,7 @@
 """The robot's landing on the edge of oscillation indoors, in simulation.
 
-First the paper's setup (``scenarios/paper/robot_landing_published.toml``: I = 0.075 throughout, the
-landing from the first |e_cov| < 0.005), then pyco's variant (``scenarios/paper/robot_landing.toml``:
+First the paper's setup (``scenarios/paper/robot_landing.toml``: I = 0.075 throughout, the
+landing from the first |e_cov| < 0.005), then pyco's variant (``scenarios/paper/variants/robot_landing_i002.toml``:
 a hover at I = 0.02 until a hold criterion, a ramped set point, the landing at I = 0.075); both scored
 as the paper scores, at every landing instant with |e_cov| < 0.005 (:mod:`pyco.reproduce.scoring`)."""
 
@@ -11,14 +11,14 @@ import numpy as np
 
 from ...sweep import linear_fit
 from ..compare import compare, compare_fit, describe_fit, enough, fit_line
-from ..context import PAPER, failed
+from ..context import failed
 from ..paper import paper
 from . import robot
 from . import robot_published as published
 from .common import ab, settings, swept_keys
 
 NAME = "robot_landing"
-PATH = PAPER / "robot_landing.toml"
+PATH = robot.variant_path("robot_landing")  # pyco's variant; the paper's setup: robot_landing.toml
 #: the heights of the analysis' line
 HEIGHTS = [0.5, 1.0, 2.0, 3.0, 3.5]
 LANDED = ("final_landing", "touchdown")
@@ -34,7 +34,7 @@ def run(ctx) -> dict:
     landed = [ctx.timeseries(NAME, r["run_id"], published.COLUMNS) for r in rows if r.get("stop_reason") in LANDED]
     fit = scored_fit(landed, published.rule("landing"), scn.observer.period)
     K, Z = (np.asarray(v) for v in fit["_points"])
-    paper_setup = published.published_run(ctx, f"{NAME}_published", f"{NAME}_published", quick=["sweep.seeds=[1, 2]"])
+    paper_setup = published.published_run(ctx, f"{NAME}_paper_setup", NAME, quick=["sweep.seeds=[1, 2]"])
     return {
         "quick": ctx.quick,
         "rows": rows,

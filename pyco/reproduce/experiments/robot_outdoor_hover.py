@@ -1,8 +1,8 @@
 """The robot's hover outdoors (gusts) with the adaptive gain, in simulation.
 
 First the paper's setup (I = 0.075, every instant with cov within [0.005, 0.015] scored:
-``scenarios/paper/robot_outdoor_hover_published.toml``), then pyco's variant (I = 0.02, one
-converged (K, z) per hover: ``scenarios/paper/robot_outdoor_hover.toml``)."""
+``scenarios/paper/robot_outdoor_hover.toml``), then pyco's variant (I = 0.02, one
+converged (K, z) per hover: ``scenarios/paper/variants/robot_outdoor_hover_i002.toml``)."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ NAME = "robot_outdoor_hover"
 
 
 def run(ctx) -> dict:
-    data = robot.hover_run(ctx, NAME)
+    data = robot.hover_run(ctx, NAME, path=robot.variant_path(NAME))
     data["paper_setup"] = published.published_hover_run(
         ctx,
-        scenario="robot_outdoor_hover_published",
+        scenario=NAME,
         variant=NAME,
         quick_heights=published.QUICK_HEIGHTS,
         kind="outdoor",

@@ -1,7 +1,7 @@
 """The robot's experiments as the paper states them: its I = 0.075 and its scoring.
 
 Shared by ``robot_hover``, ``robot_outdoor_hover`` and ``robot_landing``: a sweep of a
-``scenarios/paper/robot_*_published.toml`` (the paper's cov* = 0.05, P = 2, I = 0.075; a
+``scenarios/paper/robot_*.toml`` (the paper's cov* = 0.05, P = 2, I = 0.075; a
 hover that never stops, a landing that starts at the first ``|e_cov| < 0.005``) and the
 paper's fit over every scored instant (:mod:`pyco.reproduce.scoring`), with its median and
 mean absolute errors, beside the paper's numbers.
@@ -161,8 +161,10 @@ def published_hover_run(
     ``variant`` (which hovers converge; ``converging``: those rows if already run); for the indoor hover
     also the covariance windows' hypotheses."""
     r = paper("robot")
-    path = PAPER / f"{variant}.toml"
-    out = {"published": published_run(ctx, scenario, scenario), "kind": kind}
+    from .robot import variant_path
+
+    path = variant_path(variant)
+    out = {"published": published_run(ctx, f"{scenario}_paper_setup", scenario), "kind": kind}
     heights = quick_heights if ctx.quick else None
     if converging is None:
         ov = [f"adaptive.i={r['i']!r}"] + ([f"sweep.plant.parameters.z0={heights}"] if heights else [])
