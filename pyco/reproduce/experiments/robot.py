@@ -64,7 +64,7 @@ def unknowns(path) -> str:
     return (
         f"Unknown parameters of the paper's robot, as flown here: the delay {lp['delay']:g} s (the middle of the "
         f"paper's {lo:g}-{hi:g} s); the onboard velocity loop, the FMU's first-order lag tau = {lp['tau']:g} s"
-        + (f" with an integral gain of {ki:g} 1/s^2" if ki else " (no integral action)")
+        + (f" with an integral gain of {ki:g} 1/s^2" if ki else ", no integral action")
         + " (the Parrot firmware is a black box); the low-pass filter on theta, "
         + (f"{lp['filter_tau']:g} s" if lp["filter_tau"] else "none")
         + f" (the paper names a filter but not its constant); the covariance window {scn.covariance.window} samples"
