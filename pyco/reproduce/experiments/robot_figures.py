@@ -35,14 +35,22 @@ def coincide(lines, xs, tol: float = COINCIDE) -> list[tuple[int, float] | None]
 
 
 def draw_lines(ax, xs, series) -> None:
-    """Draw ``series`` = ``[(label, a, b, colour)]`` over ``xs``, each in its own style; coinciding lines say so."""
+    """Draw ``series`` = ``[(label, a, b, colour)]`` over ``xs``, each in its own style; a line within
+    :data:`COINCIDE` of an earlier one says so, and one that is exactly an earlier one is not drawn again:
+    the earlier one carries both labels."""
     xs = np.asarray(xs, float)
     same = coincide([(a, b) for _, a, b, _ in series], xs)
+    texts = [f"{label}: z = {a:.3f} K {b:+.2f}" for label, a, b, _ in series]
+    drawn = []
     for k, ((label, a, b, colour), hit) in enumerate(zip(series, same, strict=True)):
-        text = f"{label}: z = {a:.3f} K {b:+.2f}"
+        if hit is not None and hit[1] == 0.0:  # the very same line: named with the one it repeats
+            texts[hit[0]] += f"; the same line: {label}"
+            continue
         if hit is not None:
-            text += f" (on the line of {series[hit[0]][0]}: at most {hit[1]:.3f} m apart)"
-        ax.plot(xs, a * xs + b, linestyle=STYLES[k % len(STYLES)], color=colour, lw=2.2 - 0.3 * (k % 5), label=text)
+            texts[k] += f" (on the line of {series[hit[0]][0]}: at most {hit[1]:.3f} m apart)"
+        drawn.append((k, a, b, colour))
+    for k, a, b, colour in drawn:
+        ax.plot(xs, a * xs + b, linestyle=STYLES[k % len(STYLES)], color=colour, lw=2.2 - 0.3 * (k % 5), label=texts[k])
 
 
 def scored_figure(path, points, lines, title: str, xlabel: str = "gain K [m]") -> list[str]:

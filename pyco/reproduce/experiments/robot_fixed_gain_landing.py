@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..compare import compare
-from ..context import PAPER, Context
+from ..compare import compare, variant
+from ..context import PAPER, Context, detected, failed
 from ..paper import paper
 from ..scoring import sample_mask
 from . import robot
@@ -32,7 +32,7 @@ def run(ctx: Context) -> dict:
     from ... import scenario as sc
 
     scn = sc.load(SCENARIO)
-    res = ctx.sweep(NAME, SCENARIO, overrides=["sweep.timeseries=true"])
+    res = ctx.sweep(NAME, SCENARIO, overrides=["sweep.timeseries=true"], ok=detected)
     traces = []
     for r in res["rows"]:
         ts = ctx.timeseries(NAME, r["run_id"], ("z", "cov"))
@@ -76,7 +76,12 @@ def numbers(data: dict) -> dict:
     per_gain = [_per_gain(tr, data) for tr in data["traces"]]
     per_gain.sort(key=lambda g: g["gain"])
     comps = []
-    for key, level in (("mark_height", data["threshold"]), ("early_height", EARLY_COV)):
+    early = variant(
+        f"onset at cov = {EARLY_COV:g}",
+        f"an earlier sign of the oscillation than the paper's mark (cov = {EARLY_COV:g}, the detection threshold of "
+        "the paper's simulations): how the onset is defined",
+    )
+    for key, level, setup in (("mark_height", data["threshold"], {}), ("early_height", EARLY_COV, early)):
         for lo, hi in zip(per_gain, per_gain[1:], strict=False):
             comps.append(
                 compare(
@@ -86,6 +91,7 @@ def numbers(data: dict) -> dict:
                     "m",
                     what=f"K = {lo['gain']:g}",
                     claim="larger",
+                    **setup,
                 )
             )
     for g in per_gain:
@@ -98,17 +104,16 @@ def numbers(data: dict) -> dict:
                 what="analysis",
             )
         )
-    fails = [
-        {
-            "values": {"gain": g["gain"]},
-            "stop_reason": g["stop_reason"],
-            "end_time": None,
-            "final_height": g["final_height"],
-            "why": f"cov never reached {data['threshold']:g} (at most {g['max_cov']:.3f})",
-        }
-        for g in per_gain
-        if g["mark_height"] is None
-    ]
+    by_gain = {g["gain"]: g for g in per_gain}
+    rows = [tr["row"] for tr in data["traces"]]
+    fails = failed(
+        rows,
+        detected,
+        ["controller.gain"],
+        lambda r: (
+            f"cov never reached {data['threshold']:g} (at most {by_gain[float(r['controller.gain'])]['max_cov']:.3f})"
+        ),
+    )
     return {
         "title": f"Robot fixed-gain landings, K = {', '.join(format(g['gain'], 'g') for g in per_gain)}",
         "section": paper("robot.section") + ", " + p["section"],

@@ -6,7 +6,8 @@ import numpy as np
 
 from ...plots import figure_rows
 from ...sweep import linear_fit
-from ..compare import compare, enough, fit_line
+from ..compare import INTERCEPT_TOLERANCE as NEAR
+from ..compare import compare, enough, fit_line, variant
 from ..figures import save
 from ..paper import paper
 from . import robot
@@ -26,8 +27,6 @@ SONAR_SCALE = 0.02
 AIR_TEMPERATURE = 293.15  # K, for the sonar's scale error
 #: seeds of each hypothesis' sweep (the hover's own sweep has one)
 INTERCEPT_SEEDS = [1, 2]
-#: a hypothesis comes near the paper's intercept within this distance (m)
-NEAR = 0.3
 
 
 def _fit_rows(rows, scale=1.0) -> dict:
@@ -156,9 +155,22 @@ def run(ctx) -> dict:
 def numbers(data) -> dict:
     p = paper("robot.indoor_hover")
     base, table = data["base"], data["table"]
-    comps = [compare("intercept b, the hover as it is", base.get("b"), p["fit"][1], "m", relative=False)]
+    hover = robot.setup(PATH)
+    comps = [
+        compare(
+            "intercept b, the hover as it is",
+            base.get("b"),
+            p["fit"][1],
+            "m",
+            relative=False,
+            measure="intercept b",
+            **hover,
+        )
+    ]
     for hyp, setting, fit in table:
-        comps.append(compare(f"intercept b, {hyp}: {setting}", fit.get("b"), p["fit"][1], "m", relative=False))
+        why = variant(f"{hyp}: {setting}", f"a hypothesis for the intercept, on pyco's hover ({hover['setup']})")
+        q = f"intercept b, {hyp}: {setting}"
+        comps.append(compare(q, fit.get("b"), p["fit"][1], "m", relative=False, measure="intercept b", **why))
     return {
         "title": "The robot's intercept: hypotheses, one sweep each",
         "section": paper("robot.section"),

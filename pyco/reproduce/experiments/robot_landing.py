@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...sweep import linear_fit
-from ..compare import compare, compare_fit, describe_fit, enough, fit_line
+from ..compare import compare, compare_fit, describe_fit, enough, fit_line, variant
 from ..context import failed
 from ..paper import paper
 from . import robot
@@ -52,24 +52,26 @@ def numbers(data) -> dict:
     scn = sc.load(PATH)
     rows, K, Z, pred = data["rows"], data["K"], data["Z"], data["pred"]
     fit = enough(linear_fit(K, Z))
-    label = f"pyco's variant (hover I = {scn.adaptive.i:g} until a hold criterion, a ramped set point)"
     fails = failed(rows, lambda r: r.get("stop_reason") in LANDED, swept_keys(rows), lambda r: "did not land")
     n_variant_failed = len(fails)
     ps = data["paper_setup"]
     pfit = published.published_fit(ps, "landing")
     fails = failed(ps["rows"], lambda r: r.get("stop_reason") in LANDED, ["seed"], lambda r: "did not land") + fails
+    hover = robot.setup(PATH)  # the landing's markers are the paper's; its hover is pyco's
+    setup = variant(f"hover with {hover['setup']}", f"the landing is commenced from pyco's hover: {hover['reason']}")
+    label = f"pyco's variant ({setup['setup']})"
     comps = published.published_rows(pfit, "robot.indoor_landing")
-    comps += compare_fit(f"{label}: ours against the paper", fit, p["fit"], "1")
+    comps += compare_fit("ours against the paper", fit, p["fit"], "1", **setup)
     comps += compare_fit(
-        f"{label}: ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis"
+        "ours against the loop's analysis", fit, [pred.slope, pred.intercept], "1", what="analysis", **setup
     )
-    comps += [compare(f"{label}: {robot.ERROR_NAMES[e]}", fit.get(e), p[e], "m") for e in ("median_ae", "mae")]
+    comps += [compare(robot.ERROR_NAMES[e], fit.get(e), p[e], "m", **setup) for e in ("median_ae", "mae")]
     return {
         "title": f"Robot landing on the edge of oscillation from {scn.plant.parameters.get('z0', 0):g} m",
         "section": paper("robot.section"),
         "comparisons": comps,
         "failed": fails,
-        "fits": {published.PAPER_SETUP: _public(pfit), f"{label}: landing markers z = a K + b": fit},
+        "fits": {published.PAPER_SETUP: _public(pfit), "landing markers z = a K + b": fit},  # the latter: the variant's
         "settings": {**settings(PATH), "paper's setup": settings(ps["path"])["scenario"]},
         "notes": f"Markers: the landing phase where |e_cov| < {scn.supervisor.epsilon:g} (the paper's rule). "
         + robot.unknowns(PATH),
@@ -101,7 +103,7 @@ def numbers(data) -> dict:
     }
 
 
-def _paper_setup_figure(pfit, paper_fit, variant, label):
+def _paper_setup_figure(pfit, paper_fit, vfit, label):
     from functools import partial
 
     from .robot_figures import scored_figure
@@ -109,7 +111,7 @@ def _paper_setup_figure(pfit, paper_fit, variant, label):
     named = [
         (published.PAPER_SETUP, pfit, "k"),
         ("paper", {"a": paper_fit[0], "b": paper_fit[1]}, "g"),
-        (label, variant, "r"),
+        (label, vfit, "r"),
     ]
     return partial(
         scored_figure,
@@ -123,7 +125,7 @@ def prose(rec) -> list[str]:
     d, ps = rec["_landing"], rec["_paper_setup"]
     p = paper("robot.indoor_landing")
     f = ps["fit"]
-    fit = rec["fits"][f"{ps['label']}: landing markers z = a K + b"]
+    fit = rec["fits"]["landing markers z = a K + b"]
     line = f"z = {f['a']:.3f} K {f['b']:+.2f}" if f.get("a") is not None else "no fit"
     errors = f" (median absolute error {f['median_ae']:.2f} m, mean {f['mae']:.2f} m)" if f.get("mae") else ""
     return [

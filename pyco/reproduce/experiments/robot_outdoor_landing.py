@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..compare import compare
-from ..context import Context
+from ..context import Context, failed
 from ..paper import paper
 from ..scoring import sample_mask
 from .common import settings
@@ -48,11 +48,6 @@ def _descent(ts, period) -> dict:
     return {"t0": float(t[0]), "z0": float(z[0]), "k0": float(g[0]), "rate": float(np.median(rate))}
 
 
-def _failed(row) -> dict:
-    keep = ("stop_reason", "end_time", "final_height")
-    return {"values": {"seed": row.get("seed")}, **{k: row.get(k) for k in keep}, "why": "did not land"}
-
-
 def numbers(data: dict) -> dict:
     p = paper("robot.outdoor_landing")
     fit = published_fit(data, "landing")
@@ -65,7 +60,7 @@ def numbers(data: dict) -> dict:
         compare("slope a of the landing markers (the paper: a > 0)", fit.get("a"), 0.0, "1", what=rel, claim="larger"),
         compare("correlation of K and z over the markers (the paper: > 0)", r, 0.0, "1", what=rel, claim="larger"),
     ]
-    fails = [_failed(row) for row in data["rows"] if row.get("stop_reason") not in LANDED]
+    fails = failed(data["rows"], lambda r: r.get("stop_reason") in LANDED, ["seed"], lambda r: "did not land")
     nums = {
         "fit": {k: v for k, v in fit.items() if not k.startswith("_")},
         "r": r,

@@ -9,7 +9,7 @@ mean absolute errors, beside the paper's numbers.
 
 from __future__ import annotations
 
-from ..compare import compare, compare_fit
+from ..compare import compare, compare_fit, variant
 from ..context import PAPER, Context
 from ..paper import paper
 from ..scoring import Rule, scored_fit
@@ -41,13 +41,18 @@ def rule(kind: str) -> Rule:
 QUICK_HOVER = (f"run.end_time={QUICK_END_TIME!r}", f"sweep.plant.parameters.z0={QUICK_HEIGHTS}")
 
 
-def published_run(ctx: Context, name: str, scenario: str, *, quick=QUICK_HOVER) -> dict:
+def flew(row) -> bool:
+    """A hover of the paper's setup reached its goal when it flew its whole length (it has no other stop)."""
+    return row.get("stop_reason") == "end_time"
+
+
+def published_run(ctx: Context, name: str, scenario: str, *, quick=QUICK_HOVER, ok=None) -> dict:
     """The sweep of ``scenarios/paper/<scenario>.toml`` into ``<out>/<name>`` (``quick``: its --quick
-    overrides): rows, time series, period."""
+    overrides; ``ok``: whether a run reached its goal, :meth:`Context.sweep`): rows, time series, period."""
     from ... import scenario as sc
 
     path = PAPER / f"{scenario}.toml"
-    res = ctx.sweep(name, path, quick_overrides=list(quick))
+    res = ctx.sweep(name, path, quick_overrides=list(quick), ok=ok)
     rows = res["rows"]
     series = [ctx.timeseries(name, r["run_id"], COLUMNS) for r in rows]
     scn = sc.load(path)
@@ -62,11 +67,12 @@ def published_fit(data: dict, kind: str) -> dict:
 def published_rows(fit: dict, paper_key: str, errors=("median_ae", "mae")) -> list[dict]:
     """The rows of the paper's setup: slope, intercept, and the errors the paper gives."""
     p = paper(paper_key)
+    from .robot import ERROR_NAMES
+
     rows = compare_fit(PAPER_SETUP, fit, p["fit"], "1")
-    names = {"median_ae": "median absolute error of the fit", "mae": "mean absolute error of the fit"}
     for e in errors:
-        if e in p:
-            rows.append(compare(f"{PAPER_SETUP}: {names[e]}", fit.get(e), p[e], "m"))
+        if e in p:  # the measure of the variants' rows of the same error: they share a line
+            rows.append(compare(f"{PAPER_SETUP}: {ERROR_NAMES[e]}", fit.get(e), p[e], "m", measure=ERROR_NAMES[e]))
     return rows
 
 
@@ -164,7 +170,7 @@ def published_hover_run(
     from .robot import variant_path
 
     path = variant_path(variant)
-    out = {"published": published_run(ctx, f"{scenario}_paper_setup", scenario), "kind": kind}
+    out = {"published": published_run(ctx, f"{scenario}_paper_setup", scenario, ok=flew), "kind": kind}
     heights = quick_heights if ctx.quick else None
     if converging is None:
         ov = [f"adaptive.i={r['i']!r}"] + ([f"sweep.plant.parameters.z0={heights}"] if heights else [])
@@ -230,7 +236,11 @@ def published_hover_numbers(data: dict, paper_key: str) -> dict:
     comps = published_rows(fit, paper_key)
     conv = converged_rows_fit(data["converging"])
     label = f"I = {r['i']:g}, the runs that converge (pyco's hold criterion)"
-    comps += compare_fit(label, conv, p["fit"], "1")
+    why = (
+        "the paper's I, but the fit over each run's converged (K, z) after pyco's hold criterion; the paper's over "
+        "every instant with |e_cov| < epsilon"
+    )
+    comps += compare_fit(label, conv, p["fit"], "1", **variant(f"I = {r['i']:g}, converged runs", why))
     fails = not_converged(data["converging"], f"the paper's I = {r['i']:g}, pyco's hold criterion")
     nums: dict = {
         "published": _public(fit),
@@ -346,9 +356,7 @@ def merge_paper_setup(rec: dict, data: dict, paper_key: str, name: str, i_varian
     from .robot_figures import margin_figure, scored_figure
 
     ps = published_hover_numbers(data, paper_key)
-    label = variant_label(i_variant)
-    for row in rec["comparisons"]:
-        row["quantity"] = f"{label}: {row['quantity']}"
+    label = variant_label(i_variant)  # the rows carry it as their setup (robot.setup)
     rec["comparisons"] = ps["comparisons"] + rec["comparisons"]
     rec["failed"] = ps["failed"] + rec["failed"]
     rec["fits"] = {**ps["fits"], **{f"{label}: {k}": v for k, v in rec["fits"].items()}}

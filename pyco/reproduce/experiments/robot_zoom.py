@@ -32,7 +32,9 @@ def run(ctx: Context) -> dict:
     from ... import scenario as sc
 
     scn = sc.load(SCENARIO)
-    res = ctx.sweep(NAME, SCENARIO)
+    from .robot_published import flew
+
+    res = ctx.sweep(NAME, SCENARIO, ok=flew)  # the hover has no stop: it reached its goal if it flew to the end
     (row,) = res["rows"]
     names = ("z", "theta_z", "theta_measured", "gain", "gain_state", "cov", "cov_ref")
     ts = ctx.timeseries(NAME, row["run_id"], names)
