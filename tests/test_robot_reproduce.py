@@ -54,7 +54,7 @@ def test_the_paper_setup_rows_are_the_fit_over_every_scored_instant(setup):
     (a, b), *_ = np.linalg.lstsq(np.column_stack([K, np.ones(len(K))]), Z, rcond=None)
     e = np.abs(Z - (a * K + b))
     rows = {r["quantity"]: r for r in res["comparisons"]}
-    lead = published.PAPER_SETUP
+    lead = published.SETUP_LABEL
     assert rows[f"{lead}: slope a"]["ours"] == pytest.approx(a, rel=1e-9)
     assert rows[f"{lead}: intercept b"]["ours"] == pytest.approx(b, rel=1e-9)
     assert rows[f"{lead}: median absolute error of the fit"]["ours"] == pytest.approx(statistics.median(e), rel=1e-9)

@@ -71,7 +71,7 @@ def numbers(data) -> dict:
         "section": paper("robot.section"),
         "comparisons": comps,
         "failed": fails,
-        "fits": {published.PAPER_SETUP: _public(pfit), "landing markers z = a K + b": fit},  # the latter: the variant's
+        "fits": {published.SETUP_LABEL: _public(pfit), "landing markers z = a K + b": fit},  # the latter: the variant's
         "settings": {**settings(PATH), "paper's setup": settings(ps["path"])["scenario"]},
         "notes": f"Markers: the landing phase where |e_cov| < {scn.supervisor.epsilon:g} (the paper's rule). "
         + robot.unknowns(PATH),
@@ -109,7 +109,7 @@ def _paper_setup_figure(pfit, paper_fit, vfit, label):
     from .robot_figures import scored_figure
 
     named = [
-        (published.PAPER_SETUP, pfit, "k"),
+        (published.SETUP_LABEL, pfit, "k"),
         ("paper", {"a": paper_fit[0], "b": paper_fit[1]}, "g"),
         (label, vfit, "r"),
     ]

@@ -21,7 +21,7 @@ COLUMNS = ("z", "gain", "cov", "cov_error", "phase")
 QUICK_HEIGHTS = [2.0, 5.0]
 QUICK_END_TIME = 200.0
 #: the setup's label in the rows
-PAPER_SETUP = "the paper's setup (I = 0.075, every scored instant)"
+SETUP_LABEL = f"the paper's setup (I = {paper('robot.i'):g}, every scored instant)"
 
 
 def rule(kind: str) -> Rule:
@@ -69,10 +69,10 @@ def published_rows(fit: dict, paper_key: str, errors=("median_ae", "mae")) -> li
     p = paper(paper_key)
     from .robot import ERROR_NAMES
 
-    rows = compare_fit(PAPER_SETUP, fit, p["fit"], "1")
+    rows = compare_fit(SETUP_LABEL, fit, p["fit"], "1")
     for e in errors:
         if e in p:  # the measure of the variants' rows of the same error: they share a line
-            rows.append(compare(f"{PAPER_SETUP}: {ERROR_NAMES[e]}", fit.get(e), p[e], "m", measure=ERROR_NAMES[e]))
+            rows.append(compare(f"{SETUP_LABEL}: {ERROR_NAMES[e]}", fit.get(e), p[e], "m", measure=ERROR_NAMES[e]))
     return rows
 
 
@@ -255,7 +255,7 @@ def published_hover_numbers(data: dict, paper_key: str) -> dict:
     return {
         "comparisons": comps,
         "failed": fails,
-        "fits": {PAPER_SETUP: nums["published"], label: conv},
+        "fits": {SETUP_LABEL: nums["published"], label: conv},
         "numbers": nums,
         "points": fit["_points"],
     }
@@ -364,7 +364,7 @@ def merge_paper_setup(rec: dict, data: dict, paper_key: str, name: str, i_varian
     rec["_variant_label"] = label
     n, p = ps["numbers"], paper(paper_key)
     lines = [
-        (PAPER_SETUP, n["published"], "k"),
+        (SETUP_LABEL, n["published"], "k"),
         ("paper", {"a": p["fit"][0], "b": p["fit"][1]}, "g"),
         ("I = 0.075, the converged runs", n["converging"], "r"),
     ]
