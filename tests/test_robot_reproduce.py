@@ -72,3 +72,48 @@ def test_the_hovers_that_do_not_converge_at_the_papers_i_are_failed_runs(setup):
     bad = [f for f in res["failed"] if "the paper's I = 0.075" in f["why"]]
     assert len(bad) == conv["runs"] - conv["converged"] > 0
     assert {f["values"]["z0"] for f in bad} <= {2.0, 4.5}
+
+
+def _csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def _samples(ts, rate=15.0):
+    k = ts["time"] * rate
+    return np.abs(k - np.round(k)) < 1e-6
+
+
+def test_the_fixed_gain_landings_mark_where_the_time_series_first_reaches_the_papers_covariance(tmp_path):
+    from pyco.reproduce.experiments import robot_fixed_gain_landing as m
+
+    ctx = Context(tmp_path, quick=True, jobs=1)
+    rec = m.numbers(m.run(ctx))
+    mark = paper("robot.fixed_gain_landing")["cov_mark"]
+    for g in rec["_numbers"]["per_gain"]:
+        (row,) = [r for r in ctx.sweeps[m.NAME][0] if float(r["controller.gain"]) == g["gain"]]
+        ts = _csv(ctx.sweep_dir(m.NAME) / "runs" / row["run_id"] / "timeseries.csv")
+        on = _samples(ts) & (ts["cov"] >= mark)
+        if on.any():
+            assert g["mark_height"] == pytest.approx(ts["z"][np.argmax(on)], abs=1e-12)
+        else:
+            assert g["mark_height"] is None and any(f["values"]["gain"] == g["gain"] for f in rec["failed"])
+    assert [g["gain"] for g in rec["_numbers"]["per_gain"]] == paper("robot.fixed_gain_landing")["gains"]
+
+
+def test_the_zoom_settles_where_its_time_series_says(tmp_path):
+    from pyco.reproduce.experiments import robot_zoom as m
+
+    ctx = Context(tmp_path, quick=True, jobs=1)
+    rec = m.numbers(m.run(ctx))
+    (row,) = ctx.sweeps[m.NAME][0]
+    ts = _csv(ctx.sweep_dir(m.NAME) / "runs" / row["run_id"] / "timeseries.csv")
+    on = _samples(ts)
+    t, g, cov = ts["time"][on], ts["gain_state"][on], ts["cov"][on]
+    n = rec["_numbers"]
+    assert n["settled"] == pytest.approx(statistics.median(g[t >= t[-1] / 2].tolist()), rel=1e-12)
+    assert n["t_set"] == pytest.approx(t[np.argmax(cov >= 0.05)], abs=1e-9)
+    assert n["start_gain"] == paper("robot.zoom")["start_gain"] and g[0] == pytest.approx(n["start_gain"])
+    rows = {r["quantity"]: r for r in rec["comparisons"]}
+    assert rows["settled gain K' (median over the second half)"]["paper"] == paper("robot.zoom")["settled_gain"]
