@@ -99,8 +99,10 @@ def test_the_count_of_a_quick_reproduction_is_recomputed_from_its_results_json(q
 
 
 def _goal(folder: str, row: dict) -> bool:
-    if folder.startswith("detection_"):
+    if folder.startswith("detection_") or folder == "robot_fixed_gain_landing":
         return row["detection_height"] not in ("", None)
+    if folder in ("robot_hover_paper_setup", "robot_outdoor_hover_paper_setup", "robot_zoom"):
+        return row["stop_reason"] == "end_time"  # the paper's robot hovers have no stop: they fly to the end
     return row["stop_reason"] in ("converged", "final_landing", "touchdown")
 
 
