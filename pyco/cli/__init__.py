@@ -377,6 +377,13 @@ def make_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="write into an --out that is not a reproduction (default: refuse it)",
     )
+    s.add_argument(
+        "--only",
+        metavar="NAMES",
+        type=lambda text: [n.strip() for n in text.split(",") if n.strip()],
+        default=None,
+        help="run only these experiments, comma-separated (default: all); the others --out holds are kept",
+    )
     s.set_defaults(func=_reproduce)
 
     s = sub.add_parser("bench", help="benchmarks: master overhead, recorder memory, optical-flow accuracy and speed")

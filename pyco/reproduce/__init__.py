@@ -155,8 +155,10 @@ def check_reproduction_folder(out, *, overwrite: bool = False, option: str = "--
 
 
 def _save(out: Path, quick: bool, records: dict, pending, reused, seconds: float, interrupted=False) -> None:
-    """Write ``results.json`` and ``report.md`` (atomically) as they stand."""
+    """Write ``results.json`` and ``report.md`` (atomically) as they stand, in the order of the paper."""
     from .._version import __version__
+
+    records = {name: records[name] for name, _ in EXPERIMENTS if name in records}
 
     state = {
         "quick": quick,
@@ -183,6 +185,19 @@ def _record(ctx: Context, name: str, module) -> dict:
     return jsonable({k: v for k, v in rec.items() if not k.startswith("_")})
 
 
+def check_only(only) -> None:
+    """Refuse (one line) a name of ``only`` that is not an experiment."""
+    from ..errors import PycoError, printable
+
+    names = [name for name, _ in EXPERIMENTS]
+    unknown = [n for n in (only or ()) if n not in names]
+    if unknown:
+        raise PycoError(
+            f"--only: {', '.join(printable(str(n)) for n in unknown)} is not an experiment, expected some of "
+            + ", ".join(names)
+        )
+
+
 def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False, progress=None) -> dict:
     """Run the experiments (all, or those in ``only``) into ``out``; returns their records.
 
@@ -194,13 +209,17 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     raised again.  ``progress`` is a meter factory (see :class:`Context`).
     """
     out = Path(out)
+    check_only(only)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out, quick, jobs, progress)
     chosen = [(name, m) for name, m in EXPERIMENTS if not only or name in only]
-    earlier = {} if fresh else _reusable(out, quick)
-    records: dict = {}
-    reused: list = []
-    pending = [name for name, _ in chosen]
+    kept = _reusable(out, quick)
+    earlier = {} if fresh else kept
+    # with ``only``: the other experiments this folder already holds stay as they are, the others
+    # are listed as not finished (the report says it is incomplete)
+    records: dict = {name: kept[name] for name, _ in EXPERIMENTS if only and name not in only and name in kept}
+    reused: list = list(records)
+    pending = [name for name, _ in EXPERIMENTS if (not only or name in only) or name not in kept]
     t_all = time.perf_counter()
     try:
         for k, (name, module) in enumerate(chosen):
@@ -218,5 +237,5 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     except KeyboardInterrupt:
         _save(out, quick, records, pending, reused, time.perf_counter() - t_all, interrupted=True)
         raise
-    _save(out, quick, records, [], reused, time.perf_counter() - t_all)
+    _save(out, quick, records, pending, reused, time.perf_counter() - t_all)
     return records
