@@ -148,11 +148,11 @@ def test_fmpy_with_libcosims_clock_equals_libcosim_over_the_whole_landing(tmp_pa
     """The mechanism of the differences above 1e-9 m between FMPy's simulate_ssp and libcosim given
     FMPy's start, fixed_gain_landing: FMPy's clock. The same FMPy loop with the clock k / N
     (libcosim's, pyco's) equals libcosim over the whole landing: the jacobi export at the 10 ms
-    tick up to pyco's Jacobi detection, and the default export (the pyco timing, base step 1 ms:
+    tick up to pyco's Jacobi detection, and the pyco timing at base step 1 ms (
     ten times the steps, so ten times the additions t += h) up to past FMPy's detection."""
     from fmpy.ssp.simulation import simulate_ssp
 
-    ssp = _export_here(tmp_path, "fixed_gain_landing", timing=timing)
+    ssp = _export_here(tmp_path, "fixed_gain_landing", timing=timing, base_step=None if timing == "jacobi" else 0.001)
     per_second = round(1.0 / _base_step(ssp))
     if timing == "jacobi":
         steps = int(round(_pyco_jacobi("fixed_gain_landing").time[-1] * per_second))

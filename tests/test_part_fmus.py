@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import re
+import sys
 import zipfile
 from pathlib import Path
 
@@ -61,7 +62,9 @@ def test_parameters_carry_the_unit_bounds_and_meaning_of_their_scenario_key():
             assert spec.doc in v.description
             if spec.kind == "float":
                 assert (v.unit or "") == (spec.unit if spec.unit != "1" else ""), v.name
-                assert float(v.min) == (spec.lo if spec.lo is not None else -S.MAX_MAGNITUDE), v.name
+                lo = spec.lo if spec.lo is not None else -S.MAX_MAGNITUDE
+                # an excluded minimum (> 0) declared as the smallest value the FMU accepts
+                assert float(v.min) == (sys.float_info.min if spec.lo_open and lo == 0 else lo), v.name
                 assert float(v.max) == (spec.hi if spec.hi is not None else S.MAX_MAGNITUDE), v.name
             elif spec.kind == "choice":
                 assert v.type == "Integer" and int(v.max) == len(spec.choices) - 1
@@ -268,7 +271,7 @@ def test_a_step_that_does_not_divide_the_period_is_refused():
     try:
         with pytest.raises(FMICallException):
             part.step(0.007, theta=0.0)
-        hint = "does not divide the period 0.03 s of DivergenceController: use the period divided"
+        hint = "does not divide the period 0.03 s of DivergenceController (within 1e-09 s per step): use a step"
         assert any(hint in m for m in part.log)
     finally:
         part.close()
@@ -284,7 +287,7 @@ def test_a_step_that_does_not_divide_the_period_is_refused():
     try:
         with pytest.raises(FMICallException):
             part.step(0.01, theta=0.0)
-        hint = "does not divide the offset 0.015 s of DivergenceController: use a step that divides the period"
+        hint = "does not divide the offset 0.015 s of DivergenceController (within 1e-09 s per step): use a step"
         assert any(hint in m for m in part.log)
     finally:
         part.close()
@@ -309,7 +312,7 @@ def test_a_delayed_input_is_the_value_of_that_many_steps_earlier():
     try:
         with pytest.raises(FMICallException):
             part.step(h, theta=0.0)
-        hint = "does not divide the delay theta_delay = 0.155 s of DivergenceController: use a step"
+        hint = "does not divide the delay theta_delay = 0.155 s of DivergenceController (within 1e-09 s per step)"
         assert any(hint in m for m in part.log)
     finally:
         part.close()

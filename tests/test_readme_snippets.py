@@ -8,7 +8,8 @@ The blocks are read from README.md (the ``sh`` block's ``pyco`` command, then th
 the FMPy ``python`` blocks), run in a fresh folder, and what they print is checked against
 ``pyco run`` of the same scenario: libcosim detects the oscillation within 2 % of the height
 pyco detects it at (a Jacobi master applies each thrust one base step later; the export's base
-step is 1 ms, ``tests/test_ssp_export.py`` measures the difference at 1 and 10 ms). FMPy starts
+step is ``pyco.export.ssp.PYCO_TIMING_MAX_STEP``, ``tests/test_ssp_export.py`` measures the
+difference at 1 and 10 ms). Each snippet prints less than 10 kB (no call trace). FMPy starts
 every input at 0 (docs/ssp.md), so it is compared with libcosim given that start: it detects at
 the same sample; its height differs by what FMPy's clock (``t += h``) adds in the growing
 oscillation (printed; docs/ssp.md).
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import run_pyco
-from test_ssp_export import _libcosim
+from test_ssp_export import _base_step, _libcosim
 
 from pyco import scenario
 from pyco.paths import scenario_path
@@ -63,12 +64,16 @@ def test_the_readme_snippets_run_and_detect_where_pyco_detects(tmp_path):
     for tool, code in (("libcosim", libcosim), ("FMPy", fmpy)):
         proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
+        printed = len(proc.stdout.encode()) + len(proc.stderr.encode())
+        print(f"the README's {tool} snippet printed {printed} bytes")
+        assert printed < 10_000  # the parts' call trace only when logCalls is asked for (issue 25)
         outputs[tool] = _height(proc.stdout, tool)
         if tool == "FMPy":
             fmpy_time = _height(proc.stdout, tool, "time", "s")
     pyco_height = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()["detection_height"]
     ssp = tmp_path / "exported" / "fixed_gain_landing.ssp"
-    rows = _libcosim(ssp, 30000, ["detector.detected", "detector.detection_height", "detector.detection_time"], True)
+    steps = int(round(30.0 / _base_step(ssp)))
+    rows = _libcosim(ssp, steps, ["detector.detected", "detector.detection_height", "detector.detection_time"], True)
     k = int(np.argmax(rows[:, 0] > 0.5))
     print(
         f"detection height: pyco run {pyco_height:.4f} m, "

@@ -29,7 +29,7 @@ from conftest import run_pyco
 
 from pyco import scenario
 from pyco.export.inspect import validate_fmus
-from pyco.export.ssp import NS, fmpy_parameters
+from pyco.export.ssp import NS, PYCO_TIMING_MAX_STEP, fmpy_parameters
 from pyco.paths import scenario_path
 
 XSD = Path(__file__).with_name("data") / "ssp-1.0.1"
@@ -127,14 +127,14 @@ def test_the_archive_names_components_connectors_and_values_as_pyco_does(exporte
     assert int(cov["window"]) == scn.covariance.window and cov["method"] == "0"  # aligned
     ctrl = _bindings(comps["controller"])
     # pyco timing: the delay less the one base step of a Jacobi importer; by default the base
-    # step is the tick (10 ms) divided until it is at most 1 ms
-    assert float(ctrl["theta_delay"]) == pytest.approx(scn.observer.delay - 0.001, abs=1e-15)
+    # step is the tick (10 ms) divided until it is at most PYCO_TIMING_MAX_STEP
+    assert float(ctrl["theta_delay"]) == pytest.approx(scn.observer.delay - PYCO_TIMING_MAX_STEP, abs=1e-15)
     if "adaptive" not in parts:
         assert float(ctrl["gain"]) == scn.controller.gain  # the unconnected input's value
     else:
         assert float(_bindings(comps["adaptive"])["gain0"]) == scn.controller.gain
     algo = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    assert system.ticks_per_second == 100 and float(algo.get("baseStepSize")) == 0.001
+    assert system.ticks_per_second == 100 and float(algo.get("baseStepSize")) == PYCO_TIMING_MAX_STEP
 
 
 def test_jacobi_timing_keeps_the_scenario_delays(tmp_path):
@@ -202,13 +202,13 @@ def _libcosim(ssp, steps, signals, zero_start=False):
 
 def test_libcosim_detects_the_oscillation_within_2_percent_of_pyco(exported):
     """The default export (the command, as a user runs it): libcosim at the SSD's base step (the
-    10 ms tick divided to 1 ms) detects within 2 % of pyco run. A Jacobi master applies each
+    10 ms tick divided to PYCO_TIMING_MAX_STEP) detects within 2 % of pyco run. A Jacobi master applies each
     thrust one base step after pyco does; at 10 ms that moves the detection height by 5 %
     (the next test)."""
     ssp = exported["fixed_gain_landing"]
     summary = scenario.run(scenario.load(scenario_path("fixed_gain_landing"))).summary()
     base = _base_step(ssp)
-    assert base == 0.001
+    assert base == PYCO_TIMING_MAX_STEP
     height = _libcosim_detection_height(ssp, base, summary["detection_time"] + 1.0)
     print(f"detection height: pyco {summary['detection_height']:.4f} m, libcosim {height:.4f} m")
     assert height == pytest.approx(summary["detection_height"], rel=0.02)

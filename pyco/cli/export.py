@@ -36,7 +36,8 @@ def add_parser(sub, scenario_help: str, set_help: str) -> None:
         metavar="SECONDS",
         help="the SSD's base step: the scenario's tick divided by a whole number (default: with --timing "
         f"jacobi the tick; with --timing pyco the tick divided until it is at most {PYCO_TIMING_MAX_STEP:g} s, so "
-        "the one base step a Jacobi importer adds to each link without delay stays small; docs/ssp.md)",
+        "the one base step a Jacobi importer adds to each link without delay stays small; either in whole "
+        "nanoseconds, as libcosim's clock counts; docs/ssp.md)",
     )
     s.set_defaults(func=_export)
 
@@ -75,5 +76,10 @@ def cmd_export(args) -> int:
     print(
         f"wrote {done.path}: {len(done.components)} components ({', '.join(done.components)}), "
         f"base step {done.base_step:g} s, {len(done.fmus)} FMUs"
+    )
+    print(
+        "timing: each part acts within "
+        + ", ".join(f"{err:.2g} s of its ticks in {tool}" for tool, err in done.timing_error.items())
+        + f" over the {scn.run.end_time:g} s run (the communication point nearest each tick; docs/ssp.md)"
     )
     return 0

@@ -17,7 +17,14 @@ from xml.sax.saxutils import quoteattr
 
 from .modelica import ExplicitModel, Variable
 
-__all__ = ["model_description", "build_description", "dependencies", "si_base_units", "LOG_CATEGORIES"]
+__all__ = [
+    "model_description",
+    "build_description",
+    "dependencies",
+    "si_base_units",
+    "unit_definitions",
+    "LOG_CATEGORIES",
+]
 
 #: log categories of the glue (pyco/export/c/instance.c)
 LOG_CATEGORIES = [
@@ -101,7 +108,12 @@ def dependencies(model: ExplicitModel) -> dict[str, list[str]]:
 
 
 def _units(model: ExplicitModel) -> list[str]:
-    names = sorted({v.unit for v in model.variables if v.unit} | {"s"})
+    return unit_definitions({v.unit for v in model.variables if v.unit} | {"s"})
+
+
+def unit_definitions(units) -> list[str]:
+    """``<UnitDefinitions>`` of a model description: each unit with its SI ``BaseUnit``."""
+    names = sorted(units)
     lines = ["  <UnitDefinitions>"]
     for name in names:
         exps, factor = si_base_units(name)

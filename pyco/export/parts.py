@@ -32,6 +32,7 @@ import importlib
 import math
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -78,6 +79,15 @@ class Param:
     lo: float | None = None
     hi: float | None = None
     lo_open: bool = False
+
+    @property
+    def declared_lo(self) -> float | None:
+        """The ``min`` the model description declares and the FMU accepts (``value >= min``): an
+        excluded minimum (``> 0``) as the next double the FMU takes, the smallest normal one above 0
+        (FMI 2 has no exclusive minimum)."""
+        if self.lo is None or not self.lo_open:
+            return self.lo
+        return sys.float_info.min if self.lo == 0 else math.nextafter(self.lo, math.inf)
 
 
 @dataclass(frozen=True)
@@ -145,8 +155,10 @@ class PartDef:
 
     def real_params(self) -> list[Param]:
         common = [
-            Param("period", "Real", 0.03, "sample period T: the part fires at offset + k T", "s", 1e-4, 10.0),
-            Param("offset", "Real", 0.0, "time of the first sample", "s", 0.0, S.MAX_END_TIME),
+            Param(
+                "period", "Real", 0.03, "sample period T: the part fires at startTime + offset + k T", "s", 1e-4, 10.0
+            ),
+            Param("offset", "Real", 0.0, "time of the first sample after the start time", "s", 0.0, S.MAX_END_TIME),
         ]
         own = [p for p in self.params if p.kind == "Real"]
         delays = [
@@ -213,6 +225,10 @@ def _params(*groups) -> tuple[Param, ...]:
 
 
 _C, _A, _SU = S.Controller, S.Adaptive, S.Supervisor
+_FIRST_SAMPLE = (
+    "the first sample takes {what} instead of its inputs (pyco export sets the plant's initial outputs: "
+    "an importer may leave every input at 0 before its first step, FMPy's simulate_ssp does)"
+)
 _LOOP = "(thrust loop; a velocity loop: m/s2)"
 
 OBSERVER = PartDef(
@@ -231,6 +247,10 @@ OBSERVER = PartDef(
             2.0**32 - 1,
         ),
         Param("planar", "Boolean", False, "also observe theta_x = vx / z (planar plant)"),
+        Param("z_start", "Real", 1.0, "z at the first sample (with has_start)", "m", -1e6, 1e6),
+        Param("vz_start", "Real", 0.0, "vz at the first sample (with has_start)", "m/s", -1e6, 1e6),
+        Param("vx_start", "Real", 0.0, "vx at the first sample (with has_start)", "m/s", -1e6, 1e6),
+        Param("has_start", "Boolean", False, _FIRST_SAMPLE.format(what="z_start, vz_start, vx_start")),
     ),
     component=("pyco.components.observer", "IdealObserver"),
     extra_sources=("rng.h", "ziggurat.h"),
@@ -409,6 +429,10 @@ ENVELOPE = PartDef(
         schema_param(S.Envelope, "drift_speed"),
         schema_param(S.Envelope, "negative_gain"),
         Param("watch_gain", "Boolean", True, "check the gain input (pyco: with [adaptive])"),
+        Param(
+            "z_start_value", "Real", 1.0, "z_start, the height of the first sample (with has_z_start)", "m", -1e6, 1e6
+        ),
+        Param("has_z_start", "Boolean", False, _FIRST_SAMPLE.format(what="z_start_value as its height z_start")),
     ),
     component=("pyco.components.envelope", "Envelope"),
     fmu_outputs=(
@@ -579,6 +603,10 @@ def _c_double(x: float) -> str:
     return repr(float(x))
 
 
+def _or(x: float | None, default: float) -> float:
+    return default if x is None else x
+
+
 def _c_list(values) -> str:
     return "{" + ", ".join(values) + "}" if values else "{0}"
 
@@ -607,9 +635,8 @@ def config_header(part: PartDef, token: str) -> str:
         "#define R_OFFSET 1",
         f"#define R_DELAY0 {nr - nu}",
         f"#define R_DEFAULTS {_c_list([_c_double(p.start) for p in reals])}",
-        f"#define R_MIN {_c_list([_c_double(p.lo if p.lo is not None else -math.inf) for p in reals])}",
+        f"#define R_MIN {_c_list([_c_double(_or(p.declared_lo, -math.inf)) for p in reals])}",
         f"#define R_MAX {_c_list([_c_double(p.hi if p.hi is not None else math.inf) for p in reals])}",
-        f"#define R_MIN_EXCLUDED {_c_list(['1' if p.lo_open else '0' for p in reals])}",
         "#define R_NAMES "
         + _c_list([_c_string(n) for n in [p.name for p in reals] + [s.name for s in part.inputs + part.outputs]]),
         f"#define U_DEFAULTS {_c_list([_c_double(s.start) for s in part.inputs])}",
@@ -652,10 +679,25 @@ def _fmt(x) -> str:
     return str(int(x)) if x.is_integer() and abs(x) < 1e15 else repr(x)
 
 
+#: the default experiment of a part FMU: its default period divided by this many steps ...
+DEFAULT_STEPS_PER_PERIOD = 3
+#: ... for this many periods
+DEFAULT_PERIODS = 100
+
+
+def default_experiment(part: PartDef) -> str:
+    """``<DefaultExperiment>`` of a part: a step the part accepts with its default parameters (its
+    default period divided by :data:`DEFAULT_STEPS_PER_PERIOD`) over :data:`DEFAULT_PERIODS` periods,
+    so that a tool run with its defaults (``fmusim simulate``) steps it."""
+    period = part.real_params()[0].start
+    step = period / DEFAULT_STEPS_PER_PERIOD
+    return f'  <DefaultExperiment startTime="0" stopTime="{_fmt(period * DEFAULT_PERIODS)}" stepSize="{_fmt(step)}"/>'
+
+
 def model_description(part: PartDef, token: str) -> str:
     """``modelDescription.xml`` (FMI 2.0 Co-Simulation) of a part."""
     from .. import __version__
-    from .description import LOG_CATEGORIES
+    from .description import LOG_CATEGORIES, unit_definitions
 
     reals, ints, bools = part.real_params(), part.int_params(), part.bool_params()
     units = sorted({u for u in [p.unit for p in reals] + [s.unit for s in part.inputs + part.outputs] if u})
@@ -678,12 +720,11 @@ def model_description(part: PartDef, token: str) -> str:
         "  </CoSimulation>",
     ]
     if units:
-        out.append("  <UnitDefinitions>")
-        out += [f"    <Unit name={quoteattr(u)}/>" for u in units]
-        out.append("  </UnitDefinitions>")
+        out += unit_definitions(units)
     out.append("  <LogCategories>")
     out += [f"    <Category name={quoteattr(n)} description={quoteattr(d)}/>" for n, d in LOG_CATEGORIES]
     out.append("  </LogCategories>")
+    out.append(default_experiment(part))
     out.append("  <ModelVariables>")
 
     def real_attrs(unit, lo=None, hi=None, start=None):
@@ -707,7 +748,7 @@ def model_description(part: PartDef, token: str) -> str:
     parameter = 'causality="parameter" variability="fixed" initial="exact"'
     n_in = len(reals) + len(part.inputs)  # the Real value references before the first output
     for vr, p in enumerate(reals):
-        variable(p.name, vr, parameter, p.doc, f"<Real{real_attrs(p.unit, p.lo, p.hi, p.start)}/>")
+        variable(p.name, vr, parameter, p.doc, f"<Real{real_attrs(p.unit, p.declared_lo, p.hi, p.start)}/>")
     for k, s in enumerate(part.inputs):
         kind = 'causality="input" variability="continuous"'
         variable(s.name, len(reals) + k, kind, s.doc, f"<Real{real_attrs(s.unit, start=s.start)}/>")

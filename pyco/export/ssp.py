@@ -66,6 +66,9 @@ __all__ = [
     "export_ssp",
     "write_ssp",
     "export_ticks",
+    "export_base_step",
+    "timing_error",
+    "FIT_TOL",
     "fmpy_parameters",
     "self_timed",
 ]
@@ -104,6 +107,9 @@ class ExportedSSP:
     components: tuple[str, ...]
     base_step: float
     fmus: tuple[str, ...]
+    #: the largest distance (s) between a part's tick and the communication point its FMU acts at,
+    #: per importer's clock (:func:`timing_error`)
+    timing_error: dict[str, float]
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -226,33 +232,105 @@ def _user_part(comp, where: str, base: float) -> _Embedded:
 #: the longest default base step of an export with the pyco timing (s): a Jacobi importer delivers
 #: each link without delay (controller -> plant, ...) one base step late, which lengthens the loop's
 #: delay by that step (docs/ssp.md measures its effect on the detection height)
-PYCO_TIMING_MAX_STEP = 0.001
+PYCO_TIMING_MAX_STEP = 0.0005
+
+
+#: what a part FMU accepts between a length (its period, offset, a delay) and a whole number j of
+#: communication steps h: ``|x - j h| <= j FIT_TOL`` (s); one nanosecond, the resolution of
+#: libcosim's clock (pyco/export/c/part/part_fmi2.c, ``FIT_TOL``)
+FIT_TOL = 1e-9
 
 
 def export_ticks(ticks_per_second: int, timing: str = "pyco", base_step: float | None = None) -> int:
-    """Communication points per second of an export: the system's ``ticks_per_second`` times a
-    whole number k, so every period, offset and delay stays a whole number of base steps.
+    """The whole number k of base steps in the system's tick (``1 / ticks_per_second``).
 
-    ``base_step`` (s), if given, must be the tick divided by a whole number.  By default the jacobi
-    timing keeps the tick (pyco's Jacobi exchange steps at it) and the pyco timing divides it by the
-    smallest k that makes it at most :data:`PYCO_TIMING_MAX_STEP`.
+    ``base_step`` (s), if given, must be the tick divided by a whole number k (within k
+    :data:`FIT_TOL`).  By default the jacobi timing keeps the tick (k = 1: pyco's Jacobi exchange
+    steps at it) and the pyco timing divides it by the k, from the smallest that makes it at most
+    :data:`PYCO_TIMING_MAX_STEP` to twice that (excluded), whose step in whole nanoseconds misses the
+    tick by the least (:func:`_tick_residual_ns`; 0 for a tick of whole nanoseconds, e.g. 10 ms: k = 20;
+    1/60 s is not: k = 36, 462963 ns, 4/3 ns per tick, against 8/3 ns at k = 34).
 
-    >>> export_ticks(100), export_ticks(100, "jacobi"), export_ticks(100, base_step=0.005), export_ticks(3000)
-    (1000, 100, 200, 3000)
+    >>> export_ticks(100), export_ticks(100, "jacobi"), export_ticks(100, base_step=0.005), export_ticks(60)
+    (20, 1, 2, 36)
     """
     n = int(ticks_per_second)
     if base_step is None:
-        return n if timing == "jacobi" else n * max(1, math.ceil(1.0 / (n * PYCO_TIMING_MAX_STEP) - 1e-9))
+        if timing == "jacobi":
+            return 1
+        k0 = max(1, math.ceil(1.0 / (n * PYCO_TIMING_MAX_STEP) - 1e-9))
+        return min(range(k0, 2 * k0), key=lambda k: (_tick_residual_ns(n, k), k))
     if not (isinstance(base_step, (int, float)) and math.isfinite(base_step) and base_step > 0):
         raise BaseStepError(f"got {base_step!r}, expected a positive number of seconds")
-    k = round(1.0 / (n * base_step))
-    if k < 1 or abs(1.0 / (n * k) - base_step) > 1e-9 * base_step:
+    k = round(1.0 / (n * base_step)) if base_step * n > 1e-12 else 0
+    if k < 1 or abs(1.0 / n - k * base_step) > k * FIT_TOL + 1e-15:
         raise BaseStepError(
             f"got {base_step:g} s, expected the scenario's tick 1/{n} s divided by a whole number "
             f"(e.g. {1.0 / n:g} s or {1.0 / (10 * n):g} s): every period, offset and delay must stay a whole "
             "number of base steps"
         )
-    return n * k
+    return k
+
+
+def _tick_residual_ns(ticks_per_second: int, k: int):
+    """How far k base steps of whole nanoseconds (the tick / k, rounded) miss the tick, in ns."""
+    from fractions import Fraction
+
+    tick = Fraction(10**9, ticks_per_second)
+    return abs(tick - k * round(tick / k))
+
+
+def export_base_step(ticks_per_second: int, timing: str = "pyco", base_step: float | None = None) -> float:
+    """The SSD's base step (s): ``base_step`` as given, else the tick divided by
+    :func:`export_ticks`, in whole nanoseconds -- the step libcosim's integer-nanosecond clock
+    represents exactly (it truncates any other to whole nanoseconds) and FMPy's ``t += h`` takes as
+    written, so both importers run on the same grid.
+
+    >>> export_base_step(100), export_base_step(60), export_base_step(60, "jacobi")
+    (0.0005, 0.000462963, 0.016666667)
+    """
+    k = export_ticks(ticks_per_second, timing, base_step)
+    if base_step is not None:
+        return float(base_step)
+    return round(1e9 / (int(ticks_per_second) * k)) / 1e9
+
+
+def _libcosim_clock(h: float, steps: int):
+    """libcosim's communication points: whole nanoseconds, ``n h_ns``, as seconds."""
+    import numpy as np
+
+    h_ns = int(h * 1e9 + 1e-6)  # libcosim truncates the base step to whole nanoseconds
+    return np.arange(steps + 1, dtype=np.int64) * h_ns / 1e9
+
+
+def _fmpy_clock(h: float, steps: int):
+    """FMPy's ``simulate_ssp`` communication points: ``t += h`` from 0 (numpy's accumulate adds in order)."""
+    import numpy as np
+
+    t = np.empty(steps + 1)
+    t[0] = 0.0
+    t[1:] = np.full(steps, h)
+    return np.add.accumulate(t)
+
+
+def timing_error(system, base: float, end_time: float) -> dict[str, float]:
+    """The largest distance (s) between a tick of a part (``offset + k period`` up to ``end_time``)
+    and the communication point at which its part FMU acts on it (the first at or after
+    ``tick - base / 2``, pyco/export/c/part/part_fmi2.c), on libcosim's clock and on FMPy's."""
+    import numpy as np
+
+    steps = int(math.ceil(end_time / base)) + 1
+    out = {}
+    for tool, clock in (("libcosim", _libcosim_clock), ("FMPy", _fmpy_clock)):
+        t = clock(base, steps)
+        worst = 0.0
+        for comp in system.components:
+            ticks = comp.offset + np.arange(int(end_time / comp.period) + 1) * comp.period
+            ticks = ticks[ticks <= end_time]
+            at = np.minimum(np.searchsorted(t, ticks - base / 2, "left"), len(t) - 1)
+            worst = max(worst, float(np.max(np.abs(t[at] - ticks))) if len(ticks) else 0.0)
+        out[tool] = worst
+    return out
 
 
 def _plan(scn, timing="pyco", base_step=None):
@@ -274,21 +352,53 @@ def _plan(scn, timing="pyco", base_step=None):
     plant_fmu = Path(plant.path)
     if scn.plant.fmi_version == "3" and plant_fmu.parent.name == "fmi3":
         plant_fmu = plant_fmu.parent.parent / "fmi2" / plant_fmu.name  # SSP importers take FMI 2
-    ticks = export_ticks(system.ticks_per_second, timing, base_step)
-    base = 1.0 / ticks
+    base = export_base_step(system.ticks_per_second, timing, base_step)
     parts = {}
     for comp in system.components:
         user = type(comp).__name__ == "FmuPart"
         parts[comp.name] = _user_part(comp, where, base) if user else _pyco_part(comp, where)
     for con in system.connections:
         _plan_connection(con, parts, where, base if timing == "pyco" else 0.0)
+    _first_samples(system, parts)
     for tgt, value in system.input_constants.items():
         comp, inp = tgt.split(".")
         connector = parts[comp].inputs.get(inp)
         if connector is not None:  # (a user's FMU without that input: mapped to "")
             parts[comp].values[connector] = value
             parts[comp].kinds[connector] = "Real"
-    return system, plant_fmu, parts, ticks
+    return system, plant_fmu, parts, base
+
+
+#: the parameters of a part FMU that give its first sample from the plant's initial outputs:
+#: model -> (flag, {parameter: plant output})
+_FIRST_SAMPLE = {
+    "IdealObserver": ("has_start", {"z_start": "z", "vz_start": "vz", "vx_start": "vx"}),
+    "Envelope": ("has_z_start", {"z_start_value": "z"}),
+}
+
+
+def _first_samples(system, parts) -> None:
+    """The first sample of the observer and of the envelope from the plant's initial outputs (what
+    pyco's parts sample at t = 0), not from inputs an importer may leave at 0 before its first step
+    (FMPy's ``simulate_ssp`` does): for each such pyco part whose first sample is at t = 0."""
+    wanted = {
+        c.name: _FIRST_SAMPLE[parts[c.name].path.stem]
+        for c in system.components
+        if type(c).__name__ != "FmuPart" and parts[c.name].path.stem in _FIRST_SAMPLE and c.offset == 0
+    }
+    if not wanted:
+        return
+    plant = system.plant
+    plant.start(0.0)
+    try:
+        initial = dict(zip(plant.outputs, plant.get_outputs(0.0), strict=True))
+    finally:
+        plant.close()
+    for cname, (flag, params) in wanted.items():
+        part = parts[cname]
+        for param, output in params.items():
+            part.values[param], part.kinds[param] = float(initial.get(output, 0.0)), "Real"
+        part.values[flag], part.kinds[flag] = True, "Boolean"
 
 
 def _plan_connection(con, parts, where: str, lag: float) -> None:
@@ -330,16 +440,13 @@ def _resource(resources: dict, path: Path, cname: str) -> str:
 
 def system_description(
     scn, timing: str = "pyco", base_step: float | None = None
-) -> tuple[bytes, dict[str, Path], float, tuple[str, ...]]:
+) -> tuple[bytes, dict[str, Path], float, tuple[str, ...], dict[str, float]]:
     """``SystemStructure.ssd`` of a scenario, the FMUs it names (resource -> file), its base step
-    (:func:`export_ticks`) and its component names."""
-    from fractions import Fraction
-
+    (:func:`export_base_step`), its component names and its :func:`timing_error` over the run."""
     from .. import __version__
 
-    system, plant_fmu, parts, ticks = _plan(scn, timing, base_step)
+    system, plant_fmu, parts, base = _plan(scn, timing, base_step)
     name = _scenario_name(scn)
-    base = Fraction(1, ticks)
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"name": name, "version": "1.0"})
     sys_el = ET.SubElement(
         root,
@@ -399,10 +506,10 @@ def system_description(
     ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"))
     ann.set("type", "com.opensimulationplatform")
     algo = ET.SubElement(ann, _q("osp", "Algorithm"))
-    ET.SubElement(algo, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(float(base))})
+    ET.SubElement(algo, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": _number(base)})
     ET.indent(root)
     xml = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    return xml, resources, float(base), ("plant", *parts)
+    return xml, resources, base, ("plant", *parts), timing_error(system, base, scn.run.end_time)
 
 
 def export_ssp(scn, out_dir, timing: str = "pyco", base_step: float | None = None) -> ExportedSSP:
@@ -419,7 +526,7 @@ def export_ssp(scn, out_dir, timing: str = "pyco", base_step: float | None = Non
 def write_ssp(scn, out_dir, description) -> ExportedSSP:
     """Write ``out_dir/<scenario>.ssp`` (atomically) from the scenario's :func:`system_description`
     (made first, so that every refusal comes before the output folder is touched)."""
-    xml, resources, base, components = description
+    xml, resources, base, components, errors = description
     out_dir = Path(out_dir)
     target = out_dir / f"{_scenario_name(scn)}.ssp"
     fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{target.name}.", suffix=".partial")
@@ -434,7 +541,7 @@ def write_ssp(scn, out_dir, description) -> ExportedSSP:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return ExportedSSP(target, components, base, tuple(sorted(resources)))
+    return ExportedSSP(target, components, base, tuple(sorted(resources)), errors)
 
 
 def fmpy_parameters(ssp):

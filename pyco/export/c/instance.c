@@ -32,7 +32,7 @@ static int instance_init(Instance *inst, const char *name, InterfaceType type, L
     inst->type = type;
     inst->log = log;
     inst->logging_on = logging_on;
-    inst->log_categories = LOG_ALL;
+    inst->log_categories = LOG_DEFAULT;
     inst->time_declared = time_declared;
     instance_reset(inst);
     return 0;
@@ -83,7 +83,7 @@ static Status instance_set_logging(Instance *inst, const char *function, int log
     unsigned enabled = 0;
     if (n == 0) {
         inst->logging_on = logging_on;
-        inst->log_categories = LOG_ALL;
+        inst->log_categories = LOG_DEFAULT;
         return STATUS_OK;
     }
     if (!categories) {

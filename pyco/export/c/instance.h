@@ -39,6 +39,9 @@ typedef enum {
 #define LOG_WARNING 2u
 #define LOG_CALLS 4u
 #define LOG_ALL (LOG_ERROR | LOG_WARNING | LOG_CALLS)
+/* what loggingOn alone (or fmi2SetDebugLogging with no category) enables: errors and warnings;
+   the trace of calls only when logCalls (or logAll) is named */
+#define LOG_DEFAULT (LOG_ERROR | LOG_WARNING)
 
 /* memory functions: calloc and free semantics */
 typedef struct {

@@ -4,7 +4,8 @@
  * cause = its code (1 height, 2 gain_sign, 3 gain; 0 inside), runaway_time = that sample's
  * time (0 before).  An importer reads the run as pyco's up to runaway_time and discards the
  * rest (docs/ssp.md).  The checks, in the order of the Python envelope:
- *   height     z > height_factor max(z0, 0) + height_margin (z0: z at the first sample)
+ *   height     z > height_factor max(z0, 0) + height_margin (z0: z at the first sample, or
+ *              z_start_value with has_z_start: the plant's z0, set by pyco export)
  *   gain_sign  (negative_gain, watch_gain) gain < 0
  *   gain       (watch_gain) gain <= gain_floor for at least gain_time (less 1e-9 s)
  *              while |vz| >= drift_speed
@@ -36,8 +37,8 @@ static int part_step(const PartParams *p, PartWork *work, double t, const double
     if (!s->stopped) {
         if (!s->started) {
             s->started = 1;
-            s->z_start = z;
-            s->limit = P_HEIGHT_FACTOR * (z > 0.0 ? z : 0.0) + P_HEIGHT_MARGIN;
+            s->z_start = B_HAS_Z_START ? P_Z_START_VALUE : z;
+            s->limit = P_HEIGHT_FACTOR * (s->z_start > 0.0 ? s->z_start : 0.0) + P_HEIGHT_MARGIN;
         }
         if (z > s->limit) {
             envelope_stop(s, t, ENVELOPE_HEIGHT);

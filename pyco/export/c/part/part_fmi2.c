@@ -16,6 +16,7 @@
  * One translation unit: it includes the part's algorithm (PART_SOURCE from config.h); every
  * other function is static, only the FMI functions are exported.
  */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -75,11 +76,12 @@ typedef enum {
 #define LOG_WARNING 2u
 #define LOG_CALLS 4u
 #define LOG_ALL (LOG_ERROR | LOG_WARNING | LOG_CALLS)
+/* what loggingOn alone enables: the trace of calls (logCalls) only when its category is named */
+#define LOG_DEFAULT (LOG_ERROR | LOG_WARNING)
 
 static const double r_defaults[PART_DIM(NR)] = R_DEFAULTS;
 static const double r_min[PART_DIM(NR)] = R_MIN;
 static const double r_max[PART_DIM(NR)] = R_MAX;
-static const int r_min_excluded[PART_DIM(NR)] = R_MIN_EXCLUDED;
 static const char *const r_names[PART_DIM(NR + NU + NY)] = R_NAMES;
 static const double u_defaults[PART_DIM(NU)] = U_DEFAULTS;
 #if NI > 0
@@ -108,7 +110,8 @@ typedef struct {
     /* the schedule, fixed at the first doStep */
     double h;
     long long n;               /* communication steps done */
-    long long period_steps, offset_steps;
+    double t_last;             /* the last communication point */
+    long long next_tick;       /* the next tick to fire */
     long long delay_steps[PART_DIM(NU)];
     size_t ring_offset[PART_DIM(NU)];
     double first[PART_DIM(NU)];
@@ -208,7 +211,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t
     CHECK(c, "fmi2SetDebugLogging", ST_ANY);
     if (nCategories == 0) {
         c->logging_on = loggingOn;
-        c->categories = LOG_ALL;
+        c->categories = LOG_DEFAULT;
         return fmi2OK;
     }
     if (!categories) {
@@ -285,7 +288,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     memcpy(c->name, instanceName, len);
     c->cb = *functions;
     c->logging_on = loggingOn;
-    c->categories = LOG_ALL;
+    c->categories = LOG_DEFAULT;
     set_defaults(c);
     log_call(c, "fmi2Instantiate(%s)", instanceName);
     return c;
@@ -424,11 +427,9 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             log_error(c, "fmi2SetReal: non-finite value for %s", r_names[v]);
             return fmi2Error;
         }
-        if (v < NR && (value[k] < r_min[v] || (r_min_excluded[v] && value[k] == r_min[v])
-                       || value[k] > r_max[v])) {
-            log_error(c, "fmi2SetReal: %s = %.17g is out of its range [%.17g, %.17g]%s",
-                      r_names[v], value[k], r_min[v], r_max[v],
-                      r_min_excluded[v] ? " (the minimum excluded)" : "");
+        if (v < NR && (value[k] < r_min[v] || value[k] > r_max[v])) {
+            log_error(c, "fmi2SetReal: %s = %.17g is out of its range [%.17g, %.17g] (the "
+                      "declared min and max)", r_names[v], value[k], r_min[v], r_max[v]);
             return fmi2Error;
         }
     }
@@ -521,45 +522,63 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 /* ---------------------------------------------------------------- the schedule */
-/* the whole number of steps h in x (s), or -1 if h does not divide x */
+/* The importer's clock.  A communication step h "fits" a length x (the period, the offset, a
+ * delay) when x is a whole number j of steps within FIT_TOL per step: |x - j h| <= j FIT_TOL +
+ * 4 eps x.  FIT_TOL is one nanosecond, the resolution of an integer-nanosecond clock
+ * (libcosim truncates the base step to whole nanoseconds: 1/1020 s becomes 980392 ns, 17 of
+ * which are 2.7 ns short of 1/60 s).  A step that fits nothing beyond that is refused. */
+#define FIT_TOL 1e-9
+/* the largest number of steps in a period, an offset or a delay (x / h is cast to an integer) */
+#define MAX_STEPS 1e12
+
+/* the whole number of steps h in x (s), or -1 if h does not fit x, -2 if x / h is too large */
 static long long steps_of(double x, double h) {
-    double r = x / h;
-    double k = floor(r + 0.5);
-    if (fabs(r - k) > 1e-9 * (k > 1.0 ? k : 1.0)) return -1;
+    const double r = x / h;
+    double k;
+    if (!(r <= MAX_STEPS)) return -2;
+    k = floor(r + 0.5);
+    if (fabs(x - k * h) > k * FIT_TOL + 4.0 * DBL_EPSILON * x) return -1;
     return (long long)k;
 }
 
-/* fix the schedule at the first communication step h; 0 or logs why not */
+/* TIME_TOL(t): how far a communication point may lie from the end of the previous step (the
+ * last communication point plus its step): a clock of whole nanoseconds converted to seconds
+ * and a clock that adds t += h in floating point both end each step within a few ulps of t;
+ * one nanosecond more for an importer that rounds its clock to nanoseconds. */
+#define TIME_TOL(t) (FIT_TOL + 8.0 * DBL_EPSILON * fabs(t))
+
+static int schedule_error(Part *c, double h, double x, long long steps, const char *what) {
+    if (steps == -2)
+        log_error(c, "fmi2DoStep: the communication step %.15g s is too small for the %s %.15g s of "
+                  "%s (more than %g steps)", h, what, x, PART_NAME, MAX_STEPS);
+    else
+        log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the %s %.15g s of "
+                  "%s (within %g s per step): use a step that divides the period, the offset and "
+                  "every delay", h, what, x, PART_NAME, FIT_TOL);
+    return -1;
+}
+
+/* fix the schedule at the first communication step h; 0 or logs why not (nothing allocated) */
 static int make_schedule(Part *c, double h) {
     unsigned k;
     size_t total = 0;
     const double period = c->p.r[R_PERIOD], offset = c->p.r[R_OFFSET];
-    c->period_steps = steps_of(period, h);
-    if (c->period_steps < 1) {
-        log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the period "
-                  "%.15g s of %s: use the period divided by a whole number", h, period,
-                  PART_NAME);
-        return -1;
-    }
-    c->offset_steps = steps_of(offset, h);
-    if (c->offset_steps < 0) {
-        log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the offset "
-                  "%.15g s of %s: use a step that divides the period, the offset and every "
-                  "delay", h, offset, PART_NAME);
-        return -1;
-    }
+    const long long period_steps = steps_of(period, h), offset_steps = steps_of(offset, h);
+    if (period_steps < 1) return schedule_error(c, h, period, period_steps, "period");
+    if (offset_steps < 0) return schedule_error(c, h, offset, offset_steps, "offset");
     for (k = 0; k < NU; k++) {
         const double d = c->p.r[R_DELAY0 + k];
         c->delay_steps[k] = steps_of(d, h);
         if (c->delay_steps[k] < 0) {
-            log_error(c, "fmi2DoStep: the communication step %.15g s does not divide the delay "
-                      "%s = %.15g s of %s: use a step that divides the period, the offset and "
-                      "every delay", h, r_names[R_DELAY0 + k], d, PART_NAME);
-            return -1;
+            char what[128];
+            snprintf(what, sizeof(what), "delay %s =", r_names[R_DELAY0 + k]);
+            return schedule_error(c, h, d, c->delay_steps[k], what);
         }
         c->ring_offset[k] = total;
         if (c->delay_steps[k] > 0) total += (size_t)c->delay_steps[k] + 1;
     }
+    if (c->ring) c->cb.freeMemory(c->ring);  /* a refused first step that is retried */
+    c->ring = NULL;
     if (total > 0) {
         c->ring = (double *)c->cb.allocateMemory(total, sizeof(double));
         if (!c->ring) {
@@ -568,41 +587,39 @@ static int make_schedule(Part *c, double h) {
         }
     }
     c->h = h;
+    c->next_tick = 0;
     return 0;
 }
 
-fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    Part *c = (Part *)comp;
-    const double h = communicationStepSize;
-    double expected, u[PART_DIM(NU)], y[PART_DIM(NY)];
-    char why[512];
-    unsigned k;
-    (void)noSetFMUStatePriorToCurrentPoint;
-    CHECK(c, "fmi2DoStep", ST_STEP);
-    if (!(h > 0.0) || !isfinite(h)) {
-        log_error(c, "fmi2DoStep: invalid communication step size %g", h);
-        return fmi2Error;
-    }
-    if (c->n == 0) {
-        if (make_schedule(c, h)) return fmi2Error;
-    } else if (fabs(h - c->h) > 1e-9 * c->h) {
+/* the time of tick k: startTime + offset + k period */
+static double tick_time(const Part *c, long long k) {
+    return c->start_time + c->p.r[R_OFFSET] + (double)k * c->p.r[R_PERIOD];
+}
+
+/* 0 if a doStep from t over h continues the run, else logs why */
+static int check_clock(Part *c, double t, double h) {
+    const double expected = c->n == 0 ? c->start_time : c->t_last + c->h;
+    if (c->n > 0 && fabs(h - c->h) > 1e-9 * c->h) {
         log_error(c, "fmi2DoStep: the communication step changed from %.15g s to %.15g s: a "
                   "self-timed part needs a fixed step", c->h, h);
-        return fmi2Error;
+        return -1;
     }
-    expected = c->start_time + (double)c->n * c->h;
-    if (!isfinite(currentCommunicationPoint)
-        || fabs(currentCommunicationPoint - expected) > 1e-9 * (fabs(expected) > 1.0 ? fabs(expected) : 1.0)) {
+    if (!isfinite(t) || fabs(t - expected) > TIME_TOL(expected)) {
         log_error(c, "fmi2DoStep: current communication point %.17g differs from the time of "
-                  "the FMU %.17g", currentCommunicationPoint, expected);
-        return fmi2Error;
+                  "the FMU %.17g (the last communication point plus its step)", t, expected);
+        return -1;
     }
-    if (c->stop_time_defined && expected + h > c->stop_time * (1.0 + 1e-12) + 1e-12) {
-        log_error(c, "fmi2DoStep: step to %.17g goes beyond the stop time %.17g", expected + h,
+    if (c->stop_time_defined && t + h > c->stop_time + TIME_TOL(c->stop_time)) {
+        log_error(c, "fmi2DoStep: step to %.17g goes beyond the stop time %.17g", t + h,
                   c->stop_time);
-        return fmi2Error;
+        return -1;
     }
+    return 0;
+}
+
+/* the inputs at this communication point: each delayed input as it was delay_steps points ago */
+static void sample_inputs(Part *c, double *u) {
+    unsigned k;
     for (k = 0; k < NU; k++) {
         const long long d = c->delay_steps[k];
         u[k] = c->u[k];
@@ -613,24 +630,56 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
             u[k] = c->n >= d ? ring[(c->n - d) % (d + 1)] : c->first[k];
         }
     }
-    if (c->n >= c->offset_steps && (c->n - c->offset_steps) % c->period_steps == 0) {
-        const long long fired = (c->n - c->offset_steps) / c->period_steps;
-        const double t = c->start_time + c->p.r[R_OFFSET] + (double)fired * c->p.r[R_PERIOD];
-        if (part_step(&c->p, &c->work, t, u, y, why, sizeof(why))) {
-            log_error(c, "fmi2DoStep at t = %.17g: %s", t, why);
+}
+
+/* fire the algorithm for tick `tick` at its time t; 0 or logs why (the part is then in error) */
+static int fire(Part *c, double t, const double *u) {
+    double y[PART_DIM(NY)];
+    char why[512];
+    unsigned k;
+    if (part_step(&c->p, &c->work, t, u, y, why, sizeof(why))) {
+        log_error(c, "fmi2DoStep at t = %.17g: %s", t, why);
+        return -1;
+    }
+    for (k = 0; k < NY; k++) {
+        if (!isfinite(y[k])) {
+            log_error(c, "fmi2DoStep at t = %.17g: output %s is not finite (%g)", t,
+                      r_names[NR + NU + k], y[k]);
+            return -1;
+        }
+    }
+    for (k = 0; k < NY; k++) c->y[k] = y[k];
+    return 0;
+}
+
+/* A doStep from the communication point t fires the next tick k when t >= tick_time(k) - h / 2:
+ * the part acts at the communication point nearest to each tick (the first one at or after it,
+ * or up to half a step before), read on the importer's clock.  Where the clock represents the
+ * tick (a step that divides the period exactly, in the clock's own arithmetic) that point is
+ * the tick up to the clock's rounding; where it cannot (1/60 s in whole nanoseconds) the part
+ * acts within h / 2 of each tick, and its outputs carry the tick's time as their stamp. */
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Part *c = (Part *)comp;
+    const double h = communicationStepSize, t = currentCommunicationPoint;
+    double u[PART_DIM(NU)];
+    (void)noSetFMUStatePriorToCurrentPoint;
+    CHECK(c, "fmi2DoStep", ST_STEP);
+    if (!(h > 0.0) || !isfinite(h)) {
+        log_error(c, "fmi2DoStep: invalid communication step size %g", h);
+        return fmi2Error;
+    }
+    if (c->n == 0 && make_schedule(c, h)) return fmi2Error;
+    if (check_clock(c, t, h)) return fmi2Error;
+    sample_inputs(c, u);
+    if (t >= tick_time(c, c->next_tick) - 0.5 * h) {
+        if (fire(c, tick_time(c, c->next_tick), u)) {
             c->state = ST_ERROR;
             return fmi2Error;
         }
-        for (k = 0; k < NY; k++) {
-            if (!isfinite(y[k])) {
-                log_error(c, "fmi2DoStep at t = %.17g: output %s is not finite (%g)", t,
-                          r_names[NR + NU + k], y[k]);
-                c->state = ST_ERROR;
-                return fmi2Error;
-            }
-        }
-        for (k = 0; k < NY; k++) c->y[k] = y[k];
+        c->next_tick++;
     }
+    c->t_last = t;
     c->n++;
     return fmi2OK;
 }
@@ -734,7 +783,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Rea
         return fmi2Error;
     }
     if (s == fmi2LastSuccessfulTime) {
-        *value = c->start_time + (double)c->n * c->h;
+        *value = c->n > 0 ? c->t_last + c->h : c->start_time;
         return fmi2OK;
     }
     log_error(c, "fmi2GetRealStatus: status kind %d is not provided", (int)s);
