@@ -365,7 +365,14 @@ SUPERVISOR = PartDef(
         schema_param(_SU, "theta_tolerance"),
     ),
     component=("pyco.components.supervisor", "Supervisor"),
-    fmu_outputs=(Signal("converged", "1 once the hover converged without a landing (pyco stops the run there)"),),
+    fmu_outputs=(
+        Signal("converged", "1 once the hover converged without a landing (pyco stops the run there)"),
+        Signal(
+            "final_landing",
+            "1 from the sample where the landing ends, phase 2 "
+            "(pyco stops the run there with stop reason final_landing)",
+        ),
+    ),
     units={"cov": "N/s", "gain": "m/s", "theta": "1/s", "z": "m"},
 )
 

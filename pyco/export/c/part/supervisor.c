@@ -126,6 +126,7 @@ static int part_step(const PartParams *p, PartWork *work, double t, const double
         s->phase = FINAL;
     }
     y[Y_CONVERGED] = s->converged ? 1.0 : 0.0;
+    y[Y_FINAL_LANDING] = s->phase == FINAL ? 1.0 : 0.0;  /* latched: phase 2 is never left */
     if (s->phase == HOVER) {
         hover_outputs(p, y);
         return 0;
