@@ -198,3 +198,56 @@ def test_a_step_that_fits_no_whole_number_beyond_a_nanosecond_per_step_is_refuse
         assert accepted == ok, (h_ns, part.log)
         if not ok:
             assert any("does not divide the period" in m for m in part.log)
+
+
+# ---------------------------------------------------------------------- units
+def _shipped_ideal_scenarios():
+    root = scenario_path("fixed_gain_landing").parent
+    names = sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.glob("**/*.toml"))
+    return [n for n in names if "calibrations" not in n and scenario.load(scenario_path(n)).observer.kind == "ideal"]
+
+
+def test_every_connection_of_every_exported_scenario_carries_one_unit(tmp_path):
+    """Every shipped scenario with the ideal observer: both connectors of each connection name the
+    same unit, each connector's unit is its FMU variable's (or that declares none: a part serving
+    both loops, whose unit is the loop's), and every unit named is defined in ssd:Units with its
+    SI base units (issue 25: controller.thrust [N] fed cov.thrust [no unit], cov.cov [no unit]
+    fed detector.cov [N/s], the robot's adaptive.gain [m/s] fed controller.gain [m])."""
+    import io
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from pyco.export.description import si_base_units
+    from pyco.export.ssp import NS
+
+    names = _shipped_ideal_scenarios()
+    assert {"robot_hover", "paper/horizontal_hover", "fixed_gain_landing"} <= set(names)
+    checked = 0
+    for name in names:
+        done = _export(tmp_path, name)
+        with zipfile.ZipFile(done.path) as z:
+            root = ET.fromstring(z.read("SystemStructure.ssd"))
+            connector, declared = {}, {}
+            for comp in root.iter(f"{{{NS['ssd']}}}Component"):
+                md = read_model_description(io.BytesIO(z.read(comp.get("source"))))
+                fmu_units = {v.name: v.unit or "" for v in md.modelVariables}
+                for c in comp.iter(f"{{{NS['ssd']}}}Connector"):
+                    key = (comp.get("name"), c.get("name"))
+                    connector[key] = c.find("ssc:Real", NS).get("unit", "")
+                    declared[key] = fmu_units[c.get("name")]
+            defined = {
+                u.get("name"): {k: int(v) for k, v in u.find("ssc:BaseUnit", NS).attrib.items()}
+                for u in root.iterfind("ssd:Units/ssc:Unit", NS)
+            }
+        for key, unit in connector.items():
+            assert declared[key] in ("", unit), (name, key, declared[key], unit)
+            if unit:
+                assert defined[unit] == si_base_units(unit)[0], (name, unit)
+        for c in root.iter(f"{{{NS['ssd']}}}Connection"):
+            a = connector[(c.get("startElement"), c.get("startConnector"))]
+            b = connector[(c.get("endElement"), c.get("endConnector"))]
+            assert a == b, (name, c.attrib, a, b)
+            checked += 1
+    assert checked > 150

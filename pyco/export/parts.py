@@ -225,6 +225,10 @@ def _params(*groups) -> tuple[Param, ...]:
 
 
 _C, _A, _SU = S.Controller, S.Adaptive, S.Supervisor
+#: the signals whose unit is the loop's (a thrust loop: thrust N, gain m/s, cov N/s, i s/N; a velocity
+#: loop: vz_cmd m/s, gain m, cov m/s2, i s2/m): declared without a unit by the parts that serve both;
+#: an exported SSD's connectors carry the loop's (pyco.export.ssp.LOOP_UNITS)
+_LOOP_UNITS = {s: "" for s in ("thrust", "gain", "gain_state", "cov", "cov_ref", "cov_error", "i")}
 _FIRST_SAMPLE = (
     "the first sample takes {what} instead of its inputs (pyco export sets the plant's initial outputs: "
     "an importer may leave every input at 0 before its first step, FMPy's simulate_ssp does)"
@@ -308,7 +312,7 @@ COVARIANCE = PartDef(
         schema_param(S.Covariance, "pairing_offset"),
     ),
     component=("pyco.components.covariance", "CovarianceMonitor"),
-    units={"thrust_stamp": "s", "theta": "1/s", "theta_stamp": "s", "cov": ""},
+    units={"thrust_stamp": "s", "theta": "1/s", "theta_stamp": "s", **_LOOP_UNITS},
 )
 
 ADAPTIVE = PartDef(
@@ -327,6 +331,7 @@ ADAPTIVE = PartDef(
         schema_param(_A, "feedforward"),
     ),
     component=("pyco.components.adaptive", "AdaptiveGain"),
+    units=_LOOP_UNITS,
     starts={"cov_ref": 0.05, "adapt": 1.0},
 )
 
@@ -336,9 +341,10 @@ DETECTOR = PartDef(
     "Oscillation detector: cov > cov_threshold and theta > theta_threshold",
     _params(schema_param(S.Detector, "cov_threshold"), schema_param(S.Detector, "theta_threshold")),
     component=("pyco.components.detector", "OscillationDetector"),
+    units=_LOOP_UNITS,
     fmu_outputs=(
         Signal("detection_height", "z at the detection (0 before)", "m"),
-        Signal("detection_gain", "gain at the detection (0 before)", "m/s"),
+        Signal("detection_gain", "gain at the detection (0 before)"),
         Signal("detection_time", "time of the detection (0 before)", "s"),
     ),
 )
@@ -373,7 +379,7 @@ SUPERVISOR = PartDef(
             "(pyco stops the run there with stop reason final_landing)",
         ),
     ),
-    units={"cov": "N/s", "gain": "m/s", "theta": "1/s", "z": "m"},
+    units={"theta": "1/s", "z": "m", **_LOOP_UNITS},
 )
 
 THRUST_ESTIMATOR = PartDef(
@@ -452,7 +458,7 @@ ENVELOPE = PartDef(
         Signal("z_start", "height at the first sample", "m"),
         Signal("height_limit", "height_factor max(z_start, 0) + height_margin", "m"),
     ),
-    units={"z": "m", "vz": "m/s", "gain": "m/s"},
+    units={"z": "m", "vz": "m/s", **_LOOP_UNITS},
     starts={"z": 1.0, "gain": 1.0},
 )
 

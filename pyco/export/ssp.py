@@ -428,6 +428,60 @@ def _plan_connection(con, parts, where: str, lag: float) -> None:
         receiver.kinds[receiver.delays[inp]] = "Real"
 
 
+#: the units of the signals whose unit is the loop's, by loop: the covariance monitor's thrust
+#: input, the gain, the covariance and its set point, the adaptive gain's integral gain i (the part
+#: FMUs that serve both loops declare them without a unit; the SSD's connectors carry these)
+LOOP_UNITS = {
+    "thrust": {"thrust": "N", "gain": "m/s", "cov": "N/s", "i": "s/N"},
+    "velocity": {"thrust": "m/s", "gain": "m", "cov": "m/s2", "i": "s2/m"},
+}
+_LOOP_KIND = {
+    "thrust": "thrust",
+    "gain": "gain",
+    "gain_state": "gain",
+    "detection_gain": "gain",
+    "cov": "cov",
+    "cov_ref": "cov",
+    "cov_error": "cov",
+    "i": "i",
+}
+
+
+def _loop(system) -> dict[str, str]:
+    """The units of the system's loop (:data:`LOOP_UNITS`): a velocity loop with the robot's velocity
+    controller, else a thrust loop."""
+    velocity = any(type(c).__name__ == "VelocityController" for c in system.components)
+    return LOOP_UNITS["velocity" if velocity else "thrust"]
+
+
+def _declared_units(path: Path) -> dict[str, str]:
+    """The unit each variable of an FMU declares ("" for none)."""
+    from fmpy import read_model_description
+
+    return {v.name: v.unit or "" for v in read_model_description(str(path)).modelVariables}
+
+
+def _connector_unit(declared: dict, connector: str, signal: str, loop: dict) -> str:
+    """A connector's unit: its FMU variable's, or where that declares none, the loop's for the signal."""
+    return declared.get(connector) or loop.get(_LOOP_KIND.get(signal, ""), "")
+
+
+def _units_element(root, units) -> None:
+    """``ssd:Units``: every unit a connector names, with its SI base units."""
+    from .description import si_base_units
+
+    if not units:
+        return
+    el = ET.SubElement(root, _q("ssd", "Units"))
+    for name in sorted(units):
+        exps, factor = si_base_units(name)
+        unit = ET.SubElement(el, _q("ssc", "Unit"), {"name": name})
+        attrs = {b: str(e) for b, e in exps.items()}
+        if factor != 1.0:
+            attrs["factor"] = repr(factor)
+        ET.SubElement(unit, _q("ssc", "BaseUnit"), attrs)
+
+
 def _resource(resources: dict, path: Path, cname: str) -> str:
     """The archive name of an FMU: ``resources/<file>``, or ``resources/<component>_<file>``
     when another FMU of that file name is already there."""
@@ -459,28 +513,33 @@ def system_description(
     elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
     resources = {f"resources/{plant_fmu.name}": plant_fmu}
     connected_inputs = {c.target for c in system.connections}
+    loop, used_units = _loop(system), set()
 
-    def component(cname, source, outputs, inputs):
+    def component(cname, source, path, outputs, inputs):
+        """``outputs``, ``inputs``: (connector, pyco signal) pairs."""
         el = ET.SubElement(
             elements,
             _q("ssd", "Component"),
             {"name": cname, "source": source, "type": "application/x-fmu-sharedlibrary"},
         )
         connectors = ET.SubElement(el, _q("ssd", "Connectors"))
-        for n in inputs:
-            c = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": n, "kind": "input"})
-            ET.SubElement(c, _q("ssc", "Real"))
-        for n in outputs:
-            c = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": n, "kind": "output"})
-            ET.SubElement(c, _q("ssc", "Real"))
+        declared = _declared_units(path)
+        for kind, pairs in (("input", inputs), ("output", outputs)):
+            for n, signal in pairs:
+                c = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": n, "kind": kind})
+                unit = _connector_unit(declared, n, signal, loop)
+                ET.SubElement(c, _q("ssc", "Real"), {"unit": unit} if unit else {})
+                if unit:
+                    used_units.add(unit)
         return el
 
     plant = system.plant
     el = component(
         "plant",
         f"resources/{plant_fmu.name}",
-        list(plant.outputs),
-        [i for i in plant.inputs if f"plant.{i}" in connected_inputs],
+        plant_fmu,
+        [(o, o) for o in plant.outputs],
+        [(i, i) for i in plant.inputs if f"plant.{i}" in connected_inputs],
     )
     plant_values = dict(scn.plant.parameters)
     _parameters(el, "plant", plant_values, dict.fromkeys(plant_values, "Real"))
@@ -488,8 +547,9 @@ def system_description(
         el = component(
             cname,
             _resource(resources, part.path, cname),
-            [c for c in part.outputs.values() if c is not None],
-            [c for i, c in part.inputs.items() if c is not None and f"{cname}.{i}" in connected_inputs],
+            part.path,
+            [(c, o) for o, c in part.outputs.items() if c is not None],
+            [(c, i) for i, c in part.inputs.items() if c is not None and f"{cname}.{i}" in connected_inputs],
         )
         _parameters(el, cname, part.values, part.kinds)
     conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
@@ -502,6 +562,7 @@ def system_description(
             _q("ssd", "Connection"),
             {"startElement": sc, "startConnector": so, "endElement": tc, "endConnector": ti},
         )
+    _units_element(root, used_units)
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": "0", "stopTime": _number(scn.run.end_time)})
     ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"))
     ann.set("type", "com.opensimulationplatform")
