@@ -163,3 +163,48 @@ def test_fmus_readme_lists_every_fmu_the_build_makes():
     names += [f"fmi{v}/{m}.fmu" for v in (2, 3) for m in plants]
     missing = [n for n in names if f"`{n}`" not in text]
     assert missing == []
+
+
+@pytest.mark.parametrize("model", ["CovarianceMonitor", "IdealObserver", "Supervisor"])
+def test_an_fmu_state_restores_the_run_and_travels_to_another_instance(model):
+    """Get a state after 40 steps, run 60 more; set the state and run the 60 again: the same
+    outputs to the bit; the serialized state deserialized in a second instance runs them too.
+    A state of another part is refused (its token)."""
+    md = read_model_description(str(part_fmu_path(model)))
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    params = {f"{inputs[0]}_delay": 0.06} if inputs else {}
+    if model == "IdealObserver":
+        params.update(noise_std=0.01, seed=7.0)
+
+    def run(part, n0, n):
+        rows = []
+        for k in range(n0, n0 + n):
+            values = {name: 1.0 + 0.1 * math.sin(0.3 * k + j) for j, name in enumerate(inputs)}
+            part.step(0.01, **values)
+            rows.append(part.get(outputs))
+        return rows
+
+    a = PartSlave(part_fmu_path(model), params)
+    b = PartSlave(part_fmu_path(model), params, name="second")
+    other = PartSlave(part_fmu_path("LowPassFilter"), {})
+    try:
+        run(a, 0, 40)
+        state = a.slave.getFMUstate()
+        first = run(a, 40, 60)
+        a.slave.setFMUstate(state)
+        a.n = 40
+        assert run(a, 40, 60) == first
+        data = a.slave.serializeFMUstate(state)
+        moved = b.slave.deSerializeFMUstate(data)
+        b.slave.setFMUstate(moved)
+        b.n = 40
+        assert run(b, 40, 60) == first
+        with pytest.raises(FMICallException):
+            other.slave.deSerializeFMUstate(data)
+        assert any("not one of this LowPassFilter binary" in m for m in other.log)
+        a.slave.freeFMUstate(state)
+        b.slave.freeFMUstate(moved)
+    finally:
+        for p in (a, b, other):
+            p.close()

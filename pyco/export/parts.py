@@ -726,7 +726,7 @@ def model_description(part: PartDef, token: str) -> str:
         '  numberOfEventIndicators="0">',
         f'  <CoSimulation modelIdentifier={quoteattr(part.model)} canHandleVariableCommunicationStepSize="false"',
         '    canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="false"',
-        '    canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false">',
+        '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false">',
         "    <SourceFiles>",
         '      <File name="part_fmi2.c"/>',
         "    </SourceFiles>",

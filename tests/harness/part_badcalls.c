@@ -147,6 +147,38 @@ static double start(fmi2Component c, double start_time) {
     return period / 3.0;
 }
 
+/* FMU states: a round trip, then refusals of foreign, corrupted and truncated ones */
+static void states(fmi2Component c, double h) {
+    fmi2FMUstate s = NULL, t = NULL;
+    size_t size = 0;
+    fmi2Byte *bytes;
+    ACCEPTED(fmi2GetFMUstate(c, &s));
+    ACCEPTED(fmi2GetFMUstate(c, &s)); /* overwritten */
+    ACCEPTED(fmi2SerializedFMUstateSize(c, s, &size));
+    bytes = (fmi2Byte *)calloc(size + 1, 1);
+    REFUSED(fmi2SerializeFMUstate(c, s, bytes, size - 1));
+    ACCEPTED(fmi2SerializeFMUstate(c, s, bytes, size));
+    REFUSED(fmi2DeSerializeFMUstate(c, bytes, size - 1, &t));
+    REFUSED(fmi2DeSerializeFMUstate(c, bytes, size + 1, &t));
+    REFUSED(fmi2DeSerializeFMUstate(c, bytes, 3, &t));
+    REFUSED(fmi2DeSerializeFMUstate(c, NULL, size, &t));
+    bytes[sizeof(unsigned) + 5] ^= 1u; /* a byte of the token */
+    REFUSED(fmi2DeSerializeFMUstate(c, bytes, size, &t));
+    bytes[sizeof(unsigned) + 5] ^= 1u;
+    bytes[0] ^= 1u; /* the magic number */
+    REFUSED(fmi2DeSerializeFMUstate(c, bytes, size, &t));
+    bytes[0] ^= 1u;
+    ACCEPTED(fmi2DeSerializeFMUstate(c, bytes, size, &t));
+    ACCEPTED(fmi2DoStep(c, h, h, 1));
+    ACCEPTED(fmi2SetFMUstate(c, t));
+    REFUSED(fmi2SetFMUstate(c, NULL));
+    ACCEPTED(fmi2FreeFMUstate(c, &t));
+    ACCEPTED(fmi2FreeFMUstate(c, &t)); /* NULL: nothing to free */
+    ACCEPTED(fmi2FreeFMUstate(c, &s));
+    REFUSED(fmi2FreeFMUstate(c, NULL));
+    free(bytes);
+}
+
 static void bad_steps(fmi2Component c, double h) {
     const double steps[] = {0.0, -1.0, 1e-300, 5e-324, NAN, INFINITY, 1e300, 0.007};
     fmi2ValueReference vr[1] = {0};
@@ -161,7 +193,8 @@ static void bad_steps(fmi2Component c, double h) {
     REFUSED(fmi2DoStep(c, 5.0, h, 1));
     REFUSED(fmi2DoStep(c, NAN, h, 1));
     REFUSED(fmi2SetReal(c, vr, 1, r)); /* a parameter after initialization */
-    REFUSED(fmi2GetFMUstate(c, &s));
+    states(c, h);
+    REFUSED(fmi2GetFMUstate(c, NULL));
     REFUSED(fmi2SerializedFMUstateSize(c, s, &size));
     REFUSED(fmi2GetStatus(c, fmi2DoStepStatus, NULL));
     ACCEPTED(fmi2GetStatus(c, fmi2DoStepStatus, &st));

@@ -691,50 +691,229 @@ fmi2Status fmi2CancelStep(fmi2Component comp) {
     return fmi2Error;
 }
 
+/* ---------------------------------------------------------------- FMU states
+ * A state is one block from the importer's allocateMemory, and its serialization the same bytes:
+ * a header (a magic number, this binary's instantiation token, the block's size, the sizes of the
+ * delay lines and of the algorithm's memory), the instance's values (parameters, inputs,
+ * outputs, clock, schedule; no pointer) and the delay lines and memory.  A state of another
+ * model, build or size is refused; so is one whose sizes do not add up. */
+#define STATE_MAGIC 0x50594350u /* "PYCP" */
+#define TOKEN_BYTES 64
+
+typedef struct {
+    unsigned magic;
+    char token[TOKEN_BYTES];
+    size_t bytes, ring_values, work_bytes;
+} StateHeader;
+
+typedef struct {
+    MachineState state;
+    PartParams p;
+    double u[PART_DIM(NU)], y[PART_DIM(NY)], first[PART_DIM(NU)];
+    double start_time, stop_time, h, t_last;
+    int stop_time_defined;
+    long long n, next_tick, delay_steps[PART_DIM(NU)];
+    size_t ring_offset[PART_DIM(NU)];
+} StateValues;
+
+static size_t ring_values(const Part *c) {
+    size_t total = 0;
+    unsigned k;
+    if (!c->ring) return 0;
+    for (k = 0; k < NU; k++)
+        if (c->delay_steps[k] > 0) total += (size_t)c->delay_steps[k] + 1;
+    return total;
+}
+
+static size_t state_bytes(size_t ring, size_t work) {
+    return sizeof(StateHeader) + sizeof(StateValues) + ring * sizeof(double) + work;
+}
+
+/* 0 if the block of `size` bytes is a state of this binary, else logs why */
+static int check_state(Part *c, const char *function, const void *block, size_t size) {
+    StateHeader h;
+    if (!block || size < sizeof(h)) {
+        log_error(c, "%s: not an FMU state of %s (NULL or %u bytes)", function, PART_NAME,
+                  (unsigned)size);
+        return -1;
+    }
+    memcpy(&h, block, sizeof(h));
+    if (h.magic != STATE_MAGIC || strncmp(h.token, INSTANTIATION_TOKEN, TOKEN_BYTES)) {
+        log_error(c, "%s: the FMU state is not one of this %s binary (" INSTANTIATION_TOKEN ")",
+                  function, PART_NAME);
+        return -1;
+    }
+    if (h.bytes != size || h.ring_values > ((size_t)-1) / 2 / sizeof(double)
+        || h.work_bytes > ((size_t)-1) / 2 || state_bytes(h.ring_values, h.work_bytes) != size) {
+        log_error(c, "%s: the FMU state's sizes do not add up (%u bytes)", function, (unsigned)size);
+        return -1;
+    }
+    return 0;
+}
+
+static void *new_state(Part *c, const char *function, size_t bytes) {
+    void *block = c->cb.allocateMemory(bytes, 1);
+    if (!block) log_error(c, "%s: out of memory (%u bytes)", function, (unsigned)bytes);
+    return block;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *s) {
+    Part *c = (Part *)comp;
+    StateHeader h;
+    StateValues v;
+    unsigned char *block;
+    CHECK(c, "fmi2GetFMUstate", ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP | ST_TERMINATED);
+    if (!s) {
+        log_error(c, "fmi2GetFMUstate: the state pointer must not be NULL");
+        return fmi2Error;
+    }
+    memset(&h, 0, sizeof(h));
+    memset(&v, 0, sizeof(v));
+    h.magic = STATE_MAGIC;
+    strncpy(h.token, INSTANTIATION_TOKEN, TOKEN_BYTES - 1);
+    h.ring_values = ring_values(c);
+    h.work_bytes = c->work.w ? c->work.bytes : 0;
+    h.bytes = state_bytes(h.ring_values, h.work_bytes);
+    block = (unsigned char *)new_state(c, "fmi2GetFMUstate", h.bytes);
+    if (!block) return fmi2Error;
+    v.state = c->state;
+    v.p = c->p;
+    memcpy(v.u, c->u, sizeof(v.u));
+    memcpy(v.y, c->y, sizeof(v.y));
+    memcpy(v.first, c->first, sizeof(v.first));
+    v.start_time = c->start_time;
+    v.stop_time = c->stop_time;
+    v.stop_time_defined = c->stop_time_defined;
+    v.h = c->h;
+    v.t_last = c->t_last;
+    v.n = c->n;
+    v.next_tick = c->next_tick;
+    memcpy(v.delay_steps, c->delay_steps, sizeof(v.delay_steps));
+    memcpy(v.ring_offset, c->ring_offset, sizeof(v.ring_offset));
+    memcpy(block, &h, sizeof(h));
+    memcpy(block + sizeof(h), &v, sizeof(v));
+    if (h.ring_values) memcpy(block + sizeof(h) + sizeof(v), c->ring, h.ring_values * sizeof(double));
+    if (h.work_bytes)
+        memcpy(block + sizeof(h) + sizeof(v) + h.ring_values * sizeof(double), c->work.w, h.work_bytes);
+    if (*s) c->cb.freeMemory(*s);  /* the importer's earlier state, overwritten */
+    *s = block;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate s) {
+    Part *c = (Part *)comp;
+    StateHeader h;
+    StateValues v;
+    const unsigned char *block = (const unsigned char *)s;
+    double *ring = NULL;
+    void *work = NULL;
+    CHECK(c, "fmi2SetFMUstate", ST_INSTANTIATED | ST_INITIALIZATION | ST_STEP | ST_TERMINATED
+          | ST_ERROR);
+    if (!block) {
+        log_error(c, "fmi2SetFMUstate: the state must not be NULL");
+        return fmi2Error;
+    }
+    memcpy(&h, block, sizeof(h));
+    if (check_state(c, "fmi2SetFMUstate", block, h.bytes)) return fmi2Error;
+    memcpy(&v, block + sizeof(h), sizeof(v));
+    if (h.ring_values && !(ring = (double *)new_state(c, "fmi2SetFMUstate", h.ring_values * sizeof(double))))
+        return fmi2Error;
+    if (h.work_bytes && !(work = new_state(c, "fmi2SetFMUstate", h.work_bytes))) {
+        if (ring) c->cb.freeMemory(ring);
+        return fmi2Error;
+    }
+    release_buffers(c);
+    if (ring) memcpy(ring, block + sizeof(h) + sizeof(v), h.ring_values * sizeof(double));
+    if (work) memcpy(work, block + sizeof(h) + sizeof(v) + h.ring_values * sizeof(double), h.work_bytes);
+    c->ring = ring;
+    c->work.w = work;
+    c->work.bytes = h.work_bytes;
+    c->state = v.state;
+    c->p = v.p;
+    memcpy(c->u, v.u, sizeof(v.u));
+    memcpy(c->y, v.y, sizeof(v.y));
+    memcpy(c->first, v.first, sizeof(v.first));
+    c->start_time = v.start_time;
+    c->stop_time = v.stop_time;
+    c->stop_time_defined = v.stop_time_defined;
+    c->h = v.h;
+    c->t_last = v.t_last;
+    c->n = v.n;
+    c->next_tick = v.next_tick;
+    memcpy(c->delay_steps, v.delay_steps, sizeof(v.delay_steps));
+    memcpy(c->ring_offset, v.ring_offset, sizeof(v.ring_offset));
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *s) {
+    Part *c = (Part *)comp;
+    CHECK(c, "fmi2FreeFMUstate", ST_ANY);
+    if (!s) {
+        log_error(c, "fmi2FreeFMUstate: the state pointer must not be NULL");
+        return fmi2Error;
+    }
+    if (*s) c->cb.freeMemory(*s);
+    *s = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate s, size_t *size) {
+    Part *c = (Part *)comp;
+    StateHeader h;
+    CHECK(c, "fmi2SerializedFMUstateSize", ST_ANY);
+    if (!s || !size) {
+        log_error(c, "fmi2SerializedFMUstateSize: the state and size must not be NULL");
+        return fmi2Error;
+    }
+    memcpy(&h, s, sizeof(h));
+    if (check_state(c, "fmi2SerializedFMUstateSize", s, h.bytes)) return fmi2Error;
+    *size = h.bytes;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate s, fmi2Byte b[], size_t size) {
+    Part *c = (Part *)comp;
+    StateHeader h;
+    CHECK(c, "fmi2SerializeFMUstate", ST_ANY);
+    if (!s || !b) {
+        log_error(c, "fmi2SerializeFMUstate: the state and buffer must not be NULL");
+        return fmi2Error;
+    }
+    memcpy(&h, s, sizeof(h));
+    if (check_state(c, "fmi2SerializeFMUstate", s, h.bytes)) return fmi2Error;
+    if (size < h.bytes) {
+        log_error(c, "fmi2SerializeFMUstate: the buffer has %u bytes, the state %u",
+                  (unsigned)size, (unsigned)h.bytes);
+        return fmi2Error;
+    }
+    memcpy(b, s, h.bytes);
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte b[], size_t size,
+                                   fmi2FMUstate *s) {
+    Part *c = (Part *)comp;
+    void *block;
+    CHECK(c, "fmi2DeSerializeFMUstate", ST_ANY);
+    if (!s) {
+        log_error(c, "fmi2DeSerializeFMUstate: the state pointer must not be NULL");
+        return fmi2Error;
+    }
+    if (check_state(c, "fmi2DeSerializeFMUstate", b, size)) return fmi2Error;
+    block = new_state(c, "fmi2DeSerializeFMUstate", size);
+    if (!block) return fmi2Error;
+    memcpy(block, b, size);
+    if (*s) c->cb.freeMemory(*s);
+    *s = block;
+    return fmi2OK;
+}
+
 /* ---------------------------------------------------------------- not provided */
 static fmi2Status not_provided(fmi2Component comp, const char *function, const char *why) {
     Part *c = (Part *)comp;
     CHECK(c, function, ST_ANY);
     log_error(c, "%s: %s", function, why);
     return fmi2Error;
-}
-
-#define NO_STATE "FMU states are not provided (canGetAndSetFMUstate=false)"
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)s;
-    return not_provided(c, "fmi2GetFMUstate", NO_STATE);
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
-    (void)s;
-    return not_provided(c, "fmi2SetFMUstate", NO_STATE);
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)s;
-    return not_provided(c, "fmi2FreeFMUstate", NO_STATE);
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
-    (void)s;
-    (void)size;
-    return not_provided(c, "fmi2SerializedFMUstateSize", NO_STATE);
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size) {
-    (void)s;
-    (void)b;
-    (void)size;
-    return not_provided(c, "fmi2SerializeFMUstate", NO_STATE);
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t size,
-                                   fmi2FMUstate *s) {
-    (void)s;
-    (void)b;
-    (void)size;
-    return not_provided(c, "fmi2DeSerializeFMUstate", NO_STATE);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
