@@ -208,3 +208,35 @@ def test_an_fmu_state_restores_the_run_and_travels_to_another_instance(model):
     finally:
         for p in (a, b, other):
             p.close()
+
+
+def test_a_plant_fmu_traces_calls_only_with_logcalls_too():
+    """The plants' glue (instance.c) follows the same rule: loggingOn at instantiation logs no call."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "fmus" / "fmi2" / "VerticalQuadrotor.fmu"
+    md = read_model_description(str(path))
+    unzipped = fmpy.extract(str(path))
+    log: list[str] = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: log.append(msg.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    slave = FMU2Slave(
+        guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant"
+    )
+    try:
+        slave.instantiate(loggingOn=True, callbacks=cb)
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        for n in range(10):
+            slave.doStep(currentCommunicationPoint=n * 0.01, communicationStepSize=0.01)
+        assert log == []
+        slave.setDebugLogging(True, ["logCalls"])
+        slave.doStep(currentCommunicationPoint=0.1, communicationStepSize=0.01)
+        assert any("fmi2DoStep" in m for m in log)
+        slave.terminate()
+        slave.freeInstance()
+    finally:
+        shutil.rmtree(unzipped, ignore_errors=True)
