@@ -240,3 +240,30 @@ def test_a_plant_fmu_traces_calls_only_with_logcalls_too():
         slave.freeInstance()
     finally:
         shutil.rmtree(unzipped, ignore_errors=True)
+
+
+def test_the_supervisor_latches_final_landing_where_the_python_supervisor_stops():
+    """The Supervisor FMU's final_landing is 0 in the hover and the landing, 1 from the sample where
+    the Python supervisor asks pyco to stop with final_landing (the detection in the landing), and
+    stays 1 (phase 2 is never left)."""
+    from pyco.components.supervisor import Supervisor
+
+    params = {"period": 0.03, "has_start_cov": True, "start_cov": 0.2, "landing": True, "min_hover_time": 0.0}
+    part = PartSlave(part_fmu_path("Supervisor"), params)
+    py = Supervisor("supervisor", 0.03, start_cov=0.2, landing=True, min_hover_time=0.0)
+    py.reset()
+    inputs = [(0.1, 0), (0.3, 0), (0.1, 0), (0.1, 1), (0.1, 0), (0.1, 0)]  # (cov, detected) per sample
+    flags, stop_at = [], None
+    try:
+        for k, (cov, detected) in enumerate(inputs):
+            u = {"cov": cov, "gain": 2.0, "theta": -0.1, "z": 1.0, "detected": float(detected)}
+            for _ in range(3):  # three steps of 0.01 s per period
+                part.step(0.01, **u)
+            flags.append(part.get(["final_landing"])[0])
+            py.step(k * 0.03, [u[n] for n in py.inputs])
+            if stop_at is None and getattr(py, "stop_request", None) == "final_landing":
+                stop_at = k
+    finally:
+        part.close()
+    assert stop_at == 3
+    assert flags == [0.0] * stop_at + [1.0] * (len(inputs) - stop_at)
