@@ -52,7 +52,7 @@ def _input():
 
 
 @pytest.mark.parametrize("version", [2, 3])
-@pytest.mark.parametrize("floor", [None, -1e9])
+@pytest.mark.parametrize("floor", [None, -100.0])
 def test_the_thrust_floor_clips_at_zero_by_default_and_not_when_lowered(version, floor):
     start = dict(PARAMS) if floor is None else dict(PARAMS, thrust_min=floor)
     res = fmpy.simulate_fmu(
@@ -70,4 +70,27 @@ def test_the_thrust_floor_clips_at_zero_by_default_and_not_when_lowered(version,
     expected = 0.0 if floor is None else -6.0
     assert np.allclose(res["thrust_effective"][pushing], expected, atol=1e-9)
     # the two references differ by metres: the floor is what the test sees
-    assert np.max(np.abs(_reference(res["time"], 0.0) - _reference(res["time"], -1e9))) > 1.0
+    assert np.max(np.abs(_reference(res["time"], 0.0) - _reference(res["time"], -100.0))) > 1.0
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_floor_that_never_acts_changes_nothing(version):
+    """With every commanded thrust above both floors, a floor of -1e6 N gives the run of the default
+    floor: the clip is max(thrust_available, floor), exact for any floor (no cancellation)."""
+    schedule = np.array(
+        [(0.0, 9.81), (2.0, 9.81), (2.0, 14.0), (STOP, 14.0)], dtype=[("time", float), ("thrust", float)]
+    )
+    runs = [
+        fmpy.simulate_fmu(
+            str(default_fmu_path("VerticalQuadrotor", version)),
+            fmi_type="CoSimulation",
+            stop_time=STOP,
+            output_interval=DT,
+            start_values=start,
+            input=schedule,
+            output=["z", "vz", "thrust_effective"],
+        )
+        for start in (dict(PARAMS), dict(PARAMS, thrust_min=-1e6))
+    ]
+    for name in ("z", "vz", "thrust_effective"):
+        assert np.array_equal(runs[0][name], runs[1][name]), name

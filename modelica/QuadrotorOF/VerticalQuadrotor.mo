@@ -10,7 +10,7 @@ model VerticalQuadrotor "Vertical quadrotor: point mass on the z axis with drag,
   parameter Real gust_frequency(unit="rad/s") = 1 "Angular frequency a of the vertical gust";
   parameter Real efficiency_slope(unit="s/m") = 0 "Propeller efficiency slope b";
   parameter Real efficiency_offset(unit="N.s/m") = 0 "Propeller efficiency offset c";
-  parameter Real thrust_min(unit="N") = 0 "Smallest thrust produced: 0 is the paper's max{..., 0} (the rotors do not reverse); -1e9 removes the clip";
+  parameter Real thrust_min(unit="N") = 0 "Smallest thrust produced: 0 is the paper's max{..., 0} (the rotors do not reverse); far below the commanded thrusts (e.g. -100) removes the clip";
   parameter Real z0(unit="m", min=1e-3) = 10 "Initial height (above the ground: there is no ground model, and theta = v/z needs z > 0)";
   parameter Real vz0(unit="m/s") = 0 "Initial vertical velocity";
   input Real thrust(unit="N") "Commanded upward thrust u_z' (the efference copy)";

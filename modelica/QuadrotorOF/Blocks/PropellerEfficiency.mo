@@ -7,11 +7,11 @@ block PropellerEfficiency "Thrust reduction of a propeller by the air flow throu
   input Real v_air(unit="m/s") "Velocity of the air relative to the body";
   output Real thrust_effective(unit="N") "Thrust actually produced";
   Real thrust_available(unit="N") "Thrust after the loss, before the clip at the floor";
-  Real thrust_margin(unit="N") "Thrust after the loss above the floor (the clip acts where it is negative)";
+  Real thrust_margin(unit="N") "Thrust after the loss above the floor (the clip acts where it is negative; the clip's event indicator)";
 equation
   thrust_available = thrust - slope*v_air*thrust - offset*v_air;
   thrust_margin = thrust_available - floor;
-  thrust_effective = floor + max(thrust_margin, 0);
+  thrust_effective = max(thrust_available, floor);
   annotation (Documentation(info="<html>
 <p><code>thrust_effective = max(thrust - b v_air thrust - c v_air, floor)</code>: with
 <code>floor = 0</code> the actuator-efficiency model of the paper (after Theys et al.), whose
