@@ -15,7 +15,7 @@ setup(
         "pyco.export": ["c/*.c", "c/*.h", "c/part/*.c", "c/part/*.h"],
         "pyco.reproduce": ["paper.toml"],
         "pyco.fmus": ["README.md", "fmi2/*.fmu", "fmi3/*.fmu", "parts/*.fmu"],
-        "pyco.scenarios": ["*.toml", "paper/*.toml", "calibrations/*.json"],
+        "pyco.scenarios": ["*.toml", "paper/*.toml", "paper/variants/*.toml", "calibrations/*.json"],
     },
     include_package_data=False,
 )

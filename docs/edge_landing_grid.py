@@ -1,6 +1,6 @@
 """Landing on the edge of oscillation from z0 = 5, 10, ..., 50 m: the full table.
 
-Runs ``scenarios/paper/edge_landing.toml`` (ideal observer) for every start
+Runs ``scenarios/paper/variants/edge_landing_safeguards.toml`` (ideal observer) for every start
 height with a chosen landing method and prints, per run, the stop reason and
 final height, and over all runs the fits ``z = a K + b`` of the (K, z) pairs of
 the landing phase where ``|e_cov| < epsilon``: below 15 m, above 15 m, and all.
@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 from pyco import scenario as sc  # noqa: E402
 
-SCENARIO = ROOT / "scenarios" / "paper" / "edge_landing.toml"
+SCENARIO = ROOT / "scenarios" / "paper" / "variants" / "edge_landing_safeguards.toml"
 HEIGHTS = tuple(float(z) for z in range(5, 55, 5))
 SPLIT = 15.0  # m
 

@@ -18,7 +18,9 @@ from pyco.plots import plot_result
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "scenarios" / "calibrations" / "hover_ideal.json"
-HOVER = ROOT / "scenarios" / "paper" / "hover_adaptive.toml"
+#: the hover the calibration is made from: pyco's variant of the paper's hover
+NAME = "paper/variants/hover_adaptive_hold"
+HOVER = ROOT / "scenarios" / f"{NAME}.toml"
 #: a reduced grid of the hover sweep: points of the full grid (so their runs are the same runs)
 REDUCED = ["sweep.plant.parameters.z0=[5.0, 20.0]", "sweep.plant.parameters.wind_mean=[-1.0, 0.0]"]
 
@@ -199,7 +201,7 @@ def test_every_shipped_gain_based_height_has_a_calibration_that_applies():
             using.append(p.relative_to(ROOT / "scenarios").as_posix())
         text = p.read_text()
         assert "gain_a" not in text and "the paper's fit z = 0.1 K" not in text, p.name
-    assert {"edge_landing.toml", "paper/edge_landing.toml"} <= set(using)
+    assert {"edge_landing.toml", "paper/variants/edge_landing_safeguards.toml"} <= set(using)
     command = json.loads(SHIPPED.read_text())["source"]["command"]
     for name in using:  # the comment names the command that made it, as the calibration records it
         assert f"calibration from `{command}`" in (ROOT / "scenarios" / name).read_text(), name
@@ -210,22 +212,22 @@ def test_a_sweep_without_the_converged_fit_or_over_a_loop_setting_is_refused():
     with pytest.raises(ScenarioError, match=r"\[sweep\] fit: got None, expected \{x = \"converged_gain\""):
         mk.plan_calibration("paper/edge_landing")
     with pytest.raises(ScenarioError, match=r"\[sweep\]: varies observer.delay; a calibration is for one loop"):
-        mk.plan_calibration("paper/hover_adaptive", ["sweep.observer.delay=[0.1, 0.15]"])
+        mk.plan_calibration(NAME, ["sweep.observer.delay=[0.1, 0.15]"])
 
 
 # --------------------------------------------------------------------------- the shipped calibration
 def test_the_shipped_calibration_is_made_by_pyco_calibrate_from_the_scenario_as_it_is(tmp_path):
     shipped = json.loads(SHIPPED.read_text())
     c = cal.from_dict(shipped, SHIPPED)
-    plan = mk.plan_calibration("paper/hover_adaptive", REDUCED)
+    plan = mk.plan_calibration(NAME, REDUCED)
     # the same command: the scenario, its text, the loop; only the grid may have been reduced
-    assert shipped["source"]["scenario"] == plan.source["scenario"] == "paper/hover_adaptive"
+    assert shipped["source"]["scenario"] == plan.source["scenario"] == NAME
     assert shipped["source"]["sha256"] == hashlib.sha256(HOVER.read_bytes()).hexdigest() == plan.source["sha256"], (
-        "scenarios/paper/hover_adaptive.toml changed: remake the calibration with " + shipped["source"]["command"]
+        f"{HOVER.relative_to(ROOT)} changed: remake the calibration with " + shipped["source"]["command"]
     )
     assert shipped["applies_to"] == plan.applies_to
     assert all(o.startswith("sweep.") for o in shipped["source"]["overrides"])
-    assert shipped["source"]["command"] == mk.command_text("paper/hover_adaptive", shipped["source"]["overrides"])
+    assert shipped["source"]["command"] == mk.command_text(NAME, shipped["source"]["overrides"])
     # its numbers are the fit of its own points
     k = np.array([p["gain"] for p in c.points])
     z = np.array([p["height"] for p in c.points])
@@ -249,7 +251,7 @@ def test_calibrate_end_to_end_on_a_tiny_grid(tmp_path):
     out = tmp_path / "cal"
     args = [
         "calibrate",
-        "paper/hover_adaptive",
+        NAME,
         "--out",
         str(out),
         "--jobs",

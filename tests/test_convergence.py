@@ -12,7 +12,9 @@ from pyco.components.supervisor import Supervisor
 from pyco.paths import scenario_dir
 
 T = 0.03
-HOVERS = ("hover_adaptive.toml", "camera_hover_adaptive.toml", "paper/hover_adaptive.toml")
+#: pyco's hover variant (the paper's own hover stops at the first instant, hold_time = 0)
+VARIANT = scenario_dir() / "paper" / "variants" / "hover_adaptive_hold.toml"
+HOVERS = ("hover_adaptive.toml", "camera_hover_adaptive.toml", "paper/variants/hover_adaptive_hold.toml")
 
 
 def _hover(**kw):
@@ -63,18 +65,18 @@ def test_a_hover_far_above_the_edge_is_not_called_converged():
     # at once, the robot climbs, and the covariance crosses its set point on the way
     # (the envelope off: with it, the run stops as runaway once the gain it uses turns negative)
     over = ["plant.parameters.z0=10.0", "controller.gain=300.0", "envelope.enabled=false"]
-    old = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over + ["supervisor.hold_time=0.0"]))
+    old = sc.run(sc.load(VARIANT, over + ["supervisor.hold_time=0.0"]))
     assert old.stop_reason == "converged" and old.summary()["converged_height"] > 20.0  # the old criterion
-    res = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over))
+    res = sc.run(sc.load(VARIANT, over))
     s = res.summary()
     assert res.stop_reason != "converged" and s["converged"] is False
     assert {"cov_error", "gain", "time"} <= set(s["not_converged"])
-    guarded = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", over[:2])).summary()
+    guarded = sc.run(sc.load(VARIANT, over[:2])).summary()
     assert guarded["stop_reason"] == "runaway" and guarded["runaway"]["gain"] < 0
 
 
 def test_a_converged_hover_is_a_hover():
-    res = sc.run(sc.load(scenario_dir() / "paper" / "hover_adaptive.toml", ["plant.parameters.z0=5.0"]))
+    res = sc.run(sc.load(VARIANT, ["plant.parameters.z0=5.0"]))
     s = res.summary()
     assert res.stop_reason == "converged" and s["converged"] is True
     hold = int(round(res.settings["hold_time"] / T))

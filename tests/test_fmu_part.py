@@ -339,7 +339,7 @@ RAMP = 1e-11
         ("fixed_gain_landing", ["estimators.thrust_"], ["estimators.thrust=true"], "detector", ["detection"], 1e-12),
         # the paper's hover from 45 m: the adaptive gain turns negative (cause gain_sign)
         (
-            "paper/hover_adaptive",
+            "paper/variants/hover_adaptive_hold",
             ["envelope"],
             ["plant.parameters.z0=45.0", "plant.parameters.wind_mean=0.0"],
             "runaway",

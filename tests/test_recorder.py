@@ -13,7 +13,7 @@ from pyco.results import Result
 
 def test_a_streamed_run_writes_the_files_of_the_in_memory_recorder(tmp_path):
     # delays, an actuator delay, a supervisor and derived signals; small blocks: many of them, and a partial last one
-    scn = sc.load(scenario_dir() / "paper" / "edge_landing.toml", ["run.end_time=20.0"])
+    scn = sc.load(scenario_dir() / "paper" / "variants" / "edge_landing_safeguards.toml", ["run.end_time=20.0"])
     mem = sc.run(scn)
     streamed = sc.run(scn, recorder=Recorder(block_rows=37, path=tmp_path / "rec.f64"))
     assert isinstance(streamed._store, FileStore) and len(streamed) == len(mem) > 600

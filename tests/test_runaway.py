@@ -112,14 +112,16 @@ def test_a_gain_stuck_at_zero_stops_only_while_the_vehicle_drifts():
 
 def test_envelope_keys_are_checked_and_named():
     with pytest.raises(ScenarioError, match=r"--set envelope\.height_factor: got 0\.5, expected a number >= 1"):
-        sc.load(PAPER / "hover_adaptive.toml", ["envelope.height_factor=0.5"])
+        sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", ["envelope.height_factor=0.5"])
     with pytest.raises(ScenarioError, match=r"--set envelope\.unknown_key: unknown key"):
-        sc.load(PAPER / "hover_adaptive.toml", ["envelope.unknown_key=1.0"])
+        sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", ["envelope.unknown_key=1.0"])
 
 
 def test_a_normal_hover_is_the_same_run_with_and_without_the_envelope():
-    on = sc.run(sc.load(PAPER / "hover_adaptive.toml", ["plant.parameters.z0=10.0"]))
-    off = sc.run(sc.load(PAPER / "hover_adaptive.toml", ["plant.parameters.z0=10.0", "envelope.enabled=false"]))
+    on = sc.run(sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", ["plant.parameters.z0=10.0"]))
+    off = sc.run(
+        sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", ["plant.parameters.z0=10.0", "envelope.enabled=false"])
+    )
     assert on.stop_reason == off.stop_reason == "converged"
     assert on.columns() == off.columns()
     for name in on.columns():
@@ -128,15 +130,15 @@ def test_a_normal_hover_is_the_same_run_with_and_without_the_envelope():
 
 def test_the_paper_hover_from_45_m_stops_at_the_flipped_gain_instead_of_flying_on():
     ov = ["plant.parameters.z0=45.0", "plant.parameters.wind_mean=0.0"]
-    s = sc.run(sc.load(PAPER / "hover_adaptive.toml", ov)).summary()
+    s = sc.run(sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", ov)).summary()
     assert s["stop_reason"] == "runaway" and s["runaway"]["cause"] == "gain_sign"
     assert s["runaway"]["gain"] < 0 < s["final_height"] <= 3 * 45.0 + 10.0
     # the gain used K'(1 + P e) turns negative exactly when e_cov < -1/P: cov > cov_ref + 1/P
     assert s["final_cov"] > 0.05 + 1 / 0.15
-    free = sc.run(sc.load(PAPER / "hover_adaptive.toml", [*ov, "envelope.enabled=false"])).summary()
+    free = sc.run(sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", [*ov, "envelope.enabled=false"])).summary()
     assert free["stop_reason"] == "end_time" and free["final_height"] > 3 * 45.0 + 10.0
     # the onboard clip |e_cov| <= cov_ref keeps K'(1 + P e) >= (1 - P cov_ref) K' > 0: it converges
-    clip = sc.run(sc.load(PAPER / "hover_adaptive.toml", [*ov, "adaptive.error_clip=0.05"])).summary()
+    clip = sc.run(sc.load(PAPER / "variants" / "hover_adaptive_hold.toml", [*ov, "adaptive.error_clip=0.05"])).summary()
     assert clip["stop_reason"] == "converged" and clip["final_gain"] > 0
 
 
@@ -161,11 +163,15 @@ def test_the_clip_describing_function_is_the_first_harmonic_of_a_clipped_sine(me
 def test_a_p_loop_under_a_steady_extra_force_holds_theta_star_plus_force_over_m_k():
     from pyco.reproduce.mechanisms import p_loop_offset
 
-    # gusts and downwind efficiency: K = 30 still descends; the measured mean theta is the run's own
+    # gusts, efficiency and the paper's drag in a -3 m/s wind: a mean extra force downward (the
+    # drag of the downward wind outweighs the efficiency's gain); K = 30 descends faster than c^2
+    # and detects; the measured mean theta is the run's own
     m = p_loop_offset(
-        PAPER / "detection_gusts.toml", ["controller.gain=30.0", "plant.parameters.wind_mean=-3.0"], window=(5.0, 60.0)
+        PAPER / "variants" / "detection_gusts_b005.toml",
+        ["controller.gain=30.0", "plant.parameters.wind_mean=-3.0"],
+        window=(5.0, 60.0),
     )
-    assert m["extra_force"] > 0
+    assert m["extra_force"] < 0
     assert m["measured_theta"] == pytest.approx(m["predicted_theta"], abs=2e-3)
     assert m["predicted_theta"] < 0 and m["stop_reason"] == "detector"
 
