@@ -8,8 +8,10 @@ from ...sweep import linear_fit
 from ..compare import compare, compare_fit, describe, describe_fit
 from ..context import column, failed
 from ..figures import scatter
+from ..hypotheses import residual_spread, wind_correlation
 from ..paper import paper
 from .common import WINDS_QUICK, key_label, settings
+from .setups import paper_rows, variant_failed, variant_rows
 
 KEYS = ["controller.gain", "plant.parameters.wind_mean"]
 
@@ -19,22 +21,29 @@ def sweep(ctx, name, path) -> dict:
     return ctx.sweep(name, path, quick_overrides=[f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"])
 
 
-def run(ctx, name, path) -> dict:
-    """The sweep, and each run that did not detect rerun for the P loop's offset (its mechanism)."""
+def run(ctx, name, path, variant=None, offsets=True) -> dict:
+    """The sweep of the paper's setup, each run that did not detect rerun for the P loop's offset
+    (its mechanism; not with ``offsets`` false), and the sweep of pyco's ``variant`` ``(name, path,
+    reason)`` beside it."""
     from .. import mechanisms as M
 
     res = sweep(ctx, name, path)
     rows = res["rows"]
     offsets = []
     for r in rows:
-        if r.get("detection_height") is not None or r["stop_reason"] == "error":
+        if not offsets or r.get("detection_height") is not None or r["stop_reason"] == "error":
             continue
         ov = [
             f"controller.gain={r['controller.gain']}",
             f"plant.parameters.wind_mean={r['plant.parameters.wind_mean']}",
         ]
         offsets.append({**M.p_loop_offset(path, ov, window=(5.0, 60.0)), "wind_mean": r["plant.parameters.wind_mean"]})
-    return {"name": name, "path": path, "rows": rows, "fit": res["fit"], "offsets": offsets, "quick": ctx.quick}
+    out = {"name": name, "path": path, "rows": rows, "fit": res["fit"], "offsets": offsets, "quick": ctx.quick}
+    if variant is not None:
+        vname, vpath, reason = variant
+        vres = sweep(ctx, f"{name}_{vname.replace(' ', '_').replace('=', '')}", vpath)
+        out["variant"] = {"name": vname, "path": vpath, "reason": reason, "rows": vres["rows"], "fit": vres["fit"]}
+    return out
 
 
 def spreads(rows) -> dict:
@@ -71,24 +80,37 @@ def numbers(data, title) -> dict:
             compare("largest spread of the detection height over the winds", worst, p["spread_over_winds"], "m")
         )
     scn = sc.load(path)
+    paper_rows(comps)
+    corr = wind_correlation(rows, "detection_height")
+    rec_variant = _variant_numbers(data.get("variant"), p)
+    comps += rec_variant["comparisons"]
+    n_failed = len(fails)  # the paper's setup's; the variant's are listed too
+    fails += rec_variant["failed"]
     return {
         "title": title,
         "section": p["section"],
         "comparisons": comps,
         "failed": fails,
         "fits": {"detection height = a K + b": fit},
-        "settings": {**settings(path), "spread_over_winds": spread},
+        "settings": {
+            **settings(path),
+            "spread_over_winds": spread,
+            "wind_correlation": corr,
+            **rec_variant["settings"],
+        },
         "notes": "",
         "_detection": {
             "fit": fit,
             "paper_fit": p.get("fit"),
             "quick": data["quick"],
             "rows": len(rows),
-            "failed": len(fails),
+            "failed": n_failed,
             "described": len(comps),
             "offsets": data["offsets"],
             "cov_threshold": scn.detector.cov_threshold,
             "forces": _forces(scn.plant.parameters),
+            "correlation": corr,
+            "variant": rec_variant["summary"],
         },
         "_data": {
             "rows": rows,
@@ -100,6 +122,30 @@ def numbers(data, title) -> dict:
             "colour_label": key_label(path, "plant.parameters.wind_mean"),
             "xlabel": "gain K [m/s]",
             "ylabel": "detection height z [m]",
+        },
+    }
+
+
+def _variant_numbers(v, p) -> dict:
+    """The variant's rows (its fit against the paper's), failed runs, settings and summary."""
+    if v is None:
+        return {"comparisons": [], "failed": [], "settings": {}, "summary": None}
+    rows = v["rows"]
+    fit = v["fit"] or linear_fit(column(rows, "detection_gain"), column(rows, "detection_height"))
+    fails = failed(rows, lambda r: r.get("detection_height") is not None, KEYS, lambda r: "no detection")
+    comps = variant_rows(compare_fit("detection height", fit, p.get("fit")), v["name"], v["reason"])
+    return {
+        "comparisons": comps,
+        "failed": variant_failed(fails, v["name"]),
+        "settings": {"variant": {"name": v["name"], "reason": v["reason"], **settings(v["path"])}},
+        "summary": {
+            "name": v["name"],
+            "reason": v["reason"],
+            "fit": fit,
+            "rows": len(rows),
+            "failed": len(fails),
+            "correlation": wind_correlation(rows, "detection_height"),
+            "spread": residual_spread(rows, "detection_gain", "detection_height"),
         },
     }
 
@@ -122,7 +168,27 @@ def prose(rec) -> list[str]:
         f"{d['rows'] - n_fail} of {d['rows']} runs detected the oscillation"
         + (f"; {n_fail} did not (listed below)." if n_fail else ".")
     )
-    return out + [_why_no_detection(m, d) for m in d["offsets"]]
+    out += [_why_no_detection(m, d) for m in d["offsets"]]
+    out.append(_correlation_sentence("the paper's setup", d["correlation"]))
+    v = d.get("variant")
+    if v:
+        out.append(
+            f"Variant ({v['name']}; {v['reason']}): {v['rows'] - v['failed']} of {v['rows']} runs detect; "
+            + describe_fit("its detection height against gain", v["fit"], d["paper_fit"], quick=d["quick"])
+        )
+        out.append(_correlation_sentence(f"the variant ({v['name']})", v["correlation"]))
+    return out
+
+
+def _correlation_sentence(which: str, c: dict) -> str:
+    """The relation of the wind and the detection height, as Pearson's r (computed, not judged by eye)."""
+    per = ", ".join(f"K = {k:g}: {'n/a' if r is None else f'{r:+.2f}'}" for k, r in c["per_gain"].items())
+    res = c["residual"]
+    return (
+        f"Wind and detection height in {which} ({c['n']} detecting runs): Pearson's r of the wind with the "
+        f"height within each gain {per}; with the residual of the fit on the gain "
+        + ("n/a." if res is None else f"{res:+.2f} (r^2 = {res * res:.2f}).")
+    )
 
 
 def _why_no_detection(m: dict, d: dict) -> str:

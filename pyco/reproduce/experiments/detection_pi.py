@@ -8,14 +8,21 @@ import numpy as np
 from ..compare import compare
 from ..context import PAPER, column
 from . import detection, detection_p
+from .setups import DRAG_REASON, VARIANTS
 
 NAME = "detection_pi"
 PATH = PAPER / "detection_pi.toml"
+#: pyco's variant beside the paper's setup: (name, scenario, reason)
+VARIANT = (
+    "drag 0.0376",
+    VARIANTS / "detection_pi_drag0376.toml",
+    DRAG_REASON,
+)
 TITLE = "Detection height versus gain, PI controller"
 
 
 def run(ctx) -> dict:
-    data = detection.run(ctx, NAME, PATH)
+    data = detection.run(ctx, NAME, PATH, VARIANT)
     data["p_rows"] = detection.sweep(ctx, detection_p.NAME, detection_p.PATH)["rows"]
     return data
 

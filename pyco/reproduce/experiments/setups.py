@@ -1,0 +1,42 @@
+"""The paper's setup first, pyco's variants beside it: the labels of comparison rows and failed runs.
+
+A row of the paper's setup (the shipped scenario under ``scenarios/paper/`` that runs what the
+paper states) carries ``setup = "the paper's setup"``; a variant's row (a scenario under
+``scenarios/paper/variants/``) carries the variant's name in ``setup`` and in its quantity, and
+the reason the variant exists in ``reason``.
+"""
+
+from __future__ import annotations
+
+from ..context import PAPER
+
+PAPER_SETUP = "the paper's setup"
+VARIANTS = PAPER / "variants"
+
+
+def paper_rows(rows: list[dict]) -> list[dict]:
+    """Label ``rows`` as the paper's setup."""
+    for r in rows:
+        r.setdefault("setup", PAPER_SETUP)
+    return rows
+
+
+def variant_rows(rows: list[dict], name: str, reason: str) -> list[dict]:
+    """Label ``rows`` as the variant ``name`` (its quantity says so too), with its reason."""
+    for r in rows:
+        r["quantity"] = f"variant ({name}): {r['quantity']}"
+        r["setup"] = f"variant: {name}"
+        r["reason"] = reason
+    return rows
+
+
+def variant_failed(fails: list[dict], name: str) -> list[dict]:
+    """The failed runs of a variant, their ``why`` naming it."""
+    return [{**f, "why": f"variant ({name}): {f['why']}"} for f in fails]
+
+
+#: why the drag variant exists (the paper states two drags: see the scenario files)
+DRAG_REASON = (
+    "the perfect-landing figure's drag (rho = 1.204, C_D = A = 0.25: 1/2 rho C_D A = 0.0376), which the "
+    "project used before; the simulation section states 1/2 rho C_D A = 0.5 for all its simulations"
+)
