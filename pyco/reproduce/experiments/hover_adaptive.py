@@ -1,5 +1,9 @@
-"""Hover with the adaptive gain: gain and height at convergence (the paper's figure of the hover sim),
-the mechanism of the intercept (the propellers' clip at 0 N, the drift in wind) and of the runaways."""
+"""Hover with the adaptive gain: gain and height at convergence (the paper's figure of the hover sim).
+
+The paper's setup first (:mod:`.hover_paper`: its sweep, amplitudes, winds and hypotheses), then
+pyco's variant (``scenarios/paper/variants/hover_adaptive_hold.toml``: the hold criterion, I = 0.02,
+the drag 0.0376) with the mechanism of its intercept (the propellers' clip at 0 N, the drift in
+wind) and of its runaways."""
 
 from __future__ import annotations
 
@@ -10,15 +14,25 @@ import numpy as np
 from ...plots import figure_rows, save_figure
 from ...sweep import linear_fit
 from ..compare import compare_fit, describe_fit, fit_line
-from ..context import PAPER, column, failed
+from ..context import column, failed
 from ..figures import scatter
 from ..paper import paper
+from . import hover_paper
 from .common import WINDS_QUICK, converged_fit, converged_numbers, converged_prose, swept_keys, thrust_loop_line
+from .setups import VARIANTS, variant_failed, variant_rows
 
 NAME = "hover_adaptive"
-PATH = PAPER / "hover_adaptive.toml"
+#: pyco's variant (its sweep folder, scenario and reason)
+VARIANT_SWEEP = "hover_adaptive_hold"
+PATH = VARIANTS / "hover_adaptive_hold.toml"
+VARIANT = "hold criterion, I = 0.02, drag 0.0376"
+REASON = (
+    "the paper's first instant |e_cov| < 0.005 can be a crossing inside a growing oscillation; the hold "
+    "criterion needs the covariance held for two periods with the gain settled; I = 0.02 reaches the edge "
+    "four times sooner; the perfect-landing figure's drag makes the hover drift 13 times less in wind"
+)
 QUICK = ["sweep.plant.parameters.z0=[5.0, 20.0, 50.0]", f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"]
-TITLE = "Hover with adaptive gain (the paper's law as published): gain and height at convergence"
+TITLE = "Hover with adaptive gain: gain and height at convergence (the paper's setup, and pyco's variant)"
 
 
 def _heights(quick) -> list[float]:
@@ -26,13 +40,19 @@ def _heights(quick) -> list[float]:
 
 
 def run(ctx) -> dict:
-    """The sweep, its still-air edges and runaways rerun, the sweep with the error clip, the analysis' lines."""
+    """The paper's setup, then the variant (:func:`run_variant`)."""
+    return {"paper": hover_paper.run(ctx), **run_variant(ctx)}
+
+
+def run_variant(ctx) -> dict:
+    """The variant's sweep, its still-air edges and runaways rerun, the sweep with the error clip, the
+    analysis' lines."""
     from ... import scenario as sc
     from .. import mechanisms as M
 
     heights = _heights(ctx.quick)
     pred = thrust_loop_line(PATH, heights)
-    rows = ctx.sweep(NAME, PATH, quick_overrides=QUICK)["rows"]
+    rows = ctx.sweep(VARIANT_SWEEP, PATH, quick_overrides=QUICK)["rows"]
     keys = swept_keys(rows)
     edges = M.hover_edges(PATH, heights)
     traces = [(r, M.hover_runaway(PATH, r, keys)) for r in rows if r.get("stop_reason") == "runaway"]
@@ -59,6 +79,33 @@ def run(ctx) -> dict:
 
 
 def numbers(data) -> dict:
+    """The paper's setup's rows first, then the variant's (labelled), its failed runs listed too."""
+    rec = numbers_variant(data)
+    variant_rows(rec["comparisons"], VARIANT, REASON)
+    rec["failed"] = variant_failed(rec["failed"], VARIANT)
+    pap = hover_paper.numbers(data["paper"])
+    rec["comparisons"] = pap["comparisons"] + rec["comparisons"]
+    rec["failed"] = pap["failed"] + rec["failed"]
+    rec["fits"] = {**pap["fits"], **{f"variant: {k}": v for k, v in rec["fits"].items()}}
+    rec["per_wind_paper_setup"] = pap["per_wind"]
+    rec["_paper_hover"] = pap["_paper_hover"]
+    variant_data = rec["_data"]
+    rec["_data"] = {
+        **variant_data,
+        "rows": pap["_paper_rows"],
+        "fit": pap["_paper_hover"]["fit"],
+        "predicted": None,
+        "extra": {
+            f"{NAME}_variant": lambda f: scatter(
+                f.parent, f.stem, {**variant_data, "extra": None}, f"variant: {VARIANT}"
+            ),
+            **variant_data["extra"],
+        },
+    }
+    return rec
+
+
+def numbers_variant(data) -> dict:
     from ... import scenario as sc
 
     p = paper(NAME)
@@ -153,6 +200,11 @@ def _clip_line(rows, ok) -> dict:
 
 
 def prose(rec) -> list[str]:
+    """The paper's setup's sentences, then the variant's."""
+    return hover_paper.prose(rec["_paper_hover"]) + [f"Variant ({VARIANT}; {REASON}):"] + prose_variant(rec)
+
+
+def prose_variant(rec) -> list[str]:
     h = rec["_hover"]
     out = converged_prose(rec)
     ok = [e for e in h["edges"] if e["stop_reason"] == "converged"]
@@ -161,7 +213,7 @@ def prose(rec) -> list[str]:
     out += [_runaway_sentence(r, m, h["keys"]) for r, m in h["runaways"]]
     out.append(_clip_sentence(h, rec["_quick"]))
     if "per_wind" in h:
-        out += _wind_sentences(h, rec["fits"]["converged height = a K + b"])
+        out += _wind_sentences(h, rec["_converged"]["fit"])
     return out
 
 
