@@ -1,4 +1,9 @@
-"""Landing on the edge of oscillation (the paper's figure of the landing on the edge): three laws."""
+"""Landing on the edge of oscillation (the paper's figure of the landing on the edge).
+
+The paper's setup first (``scenarios/paper/edge_landing.toml``, literally: the landing starts at the
+first hover covariance >= 0.2), the other readings of its start condition as tested hypotheses,
+then pyco's three variants (``scenarios/paper/variants/edge_landing_safeguards.toml``: the adaptive
+law with the landing I the descent needs, its feed-forward, the exponential gain)."""
 
 from __future__ import annotations
 
@@ -11,17 +16,42 @@ from ..context import PAPER, failed
 from ..figures import fit_line_plot, save
 from ..paper import paper
 from .common import ab, settings, thrust_loop_line
+from .setups import VARIANTS
 
 NAME = "edge_landing"
-PATH = PAPER / "edge_landing.toml"
+#: the paper's setup
+PAPER_PATH = PAPER / "edge_landing.toml"
+#: pyco's variants' scenario (the landing pyco flies)
+PATH = VARIANTS / "edge_landing_safeguards.toml"
+REASON = (
+    "with the paper's settings the landing does not start (a hover that regulates cov* = 0.05 does not "
+    "reach 0.2) or the gain flips sign; pyco starts at |e_cov| < 0.005, ramps the set point, clips a "
+    "negative covariance, and its drag is 0.0376"
+)
 QUICK = ["sweep.plant.parameters.z0=[5.0, 15.0, 30.0, 50.0]"]
+#: the readings' reduced grid (--quick): a height that lands and one that does not with the paper's setup
+QUICK_READINGS = ["sweep.plant.parameters.z0=[5.0, 30.0]"]
 #: the markers' fits are split at this height (the paper's two slopes)
 Z_SPLIT = 15.0
 LANDED = ("final_landing", "touchdown")
 
-#: the three landing laws: (sweep folder, overrides of scenarios/paper/edge_landing.toml)
+#: the paper's setup and the other readings of its start condition:
+#: (sweep folder, overrides of scenarios/paper/edge_landing.toml, setup label)
+READINGS = {
+    "the paper's setup": ("edge_landing_paper_setup", [], "the paper's setup"),
+    "reading: the hover regulates cov* = 0.2": ("edge_landing_hover_cov02", ["adaptive.cov_ref=0.2"], "hypothesis"),
+    "reading: the caption's start at cov >= 0.05": (
+        "edge_landing_start_005",
+        ["supervisor.start_cov=0.05"],
+        "hypothesis",
+    ),
+}
+#: pyco's three landing laws: (sweep folder, overrides of scenarios/paper/variants/edge_landing_safeguards.toml)
 LAWS = {
-    "paper's law": ("edge_landing_paper_law", ["adaptive.feedforward=false", "supervisor.landing_i=0.1"]),
+    "adaptive law, landing I = 0.1": (
+        "edge_landing_paper_law",
+        ["adaptive.feedforward=false", "supervisor.landing_i=0.1"],
+    ),
     "feed-forward": ("edge_landing", []),
     "exponential": ("edge_landing_exponential", ['supervisor.landing_method="exponential"']),
 }
@@ -50,10 +80,13 @@ def run(ctx) -> dict:
     scn = sc.load(PATH)
     eps = scn.supervisor.epsilon
     laws = {}
-    for law, (key, ov) in LAWS.items():
-        rows = ctx.sweep(key, PATH, quick_overrides=QUICK, overrides=ov)["rows"]
+    todo = [(law, key, PAPER_PATH, ov, setup) for law, (key, ov, setup) in READINGS.items()]
+    todo += [(law, key, PATH, ov, f"variant: {law}") for law, (key, ov) in LAWS.items()]
+    for law, key, path, ov, setup in todo:
+        quick = QUICK_READINGS if setup == "hypothesis" else QUICK
+        rows = ctx.sweep(key, path, quick_overrides=quick, overrides=ov)["rows"]
         K, Z, Z0, _ = landing_markers(ctx, key, rows, eps)
-        laws[law] = {"rows": rows, "K": K, "Z": Z, "Z0": Z0}
+        laws[law] = {"rows": rows, "K": K, "Z": Z, "Z0": Z0, "setup": setup, "hover": _hover_state(ctx, key, rows)}
     heights = [5.0, 15.0, 30.0, 50.0] if ctx.quick else [5.0 * k for k in range(1, 11)]
     return {
         "quick": ctx.quick,
@@ -62,6 +95,27 @@ def run(ctx) -> dict:
         "pred": thrust_loop_line(PATH, heights, theta_ref=scn.supervisor.landing_theta_ref),
         "pred_hover": thrust_loop_line(PATH, heights),
     }
+
+
+def _hover_state(ctx, key, rows) -> list[dict]:
+    """For each run that did not land: the largest covariance of its hover, its final height and gain."""
+    out = []
+    for r in rows:
+        if r.get("stop_reason") in LANDED:
+            continue
+        ts = ctx.timeseries(key, r["run_id"], ("cov", "phase"))
+        cov = ts["cov"][ts["phase"] == 0.0]
+        out.append(
+            {
+                "z0": r.get("plant.parameters.z0"),
+                "stop_reason": r.get("stop_reason"),
+                "final_height": r.get("final_height"),
+                "final_gain": r.get("final_gain"),
+                "landing_started": bool((ts["phase"] > 0).any()),
+                "max_hover_cov": float(np.max(cov)) if len(cov) else None,
+            }
+        )
+    return out
 
 
 def _law_numbers(law, d) -> tuple[dict, list[dict]]:
@@ -82,6 +136,8 @@ def _law_numbers(law, d) -> tuple[dict, list[dict]]:
         "K": K,
         "Z": Z,
         "Z0": d["Z0"],
+        "setup": d["setup"],
+        "not_landed": d["hover"],
     }
     return summary, fails
 
@@ -92,7 +148,13 @@ def numbers(data) -> dict:
     for law, d in data["laws"].items():
         laws[law], f = _law_numbers(law, d)
         fails += f
-        comps += compare_fit(law, laws[law]["whole"], p["fit"])
+        rows = compare_fit(law, laws[law]["whole"], p["fit"])
+        for row in rows:
+            row["setup"] = laws[law]["setup"]
+            if row["setup"].startswith("variant"):
+                row["quantity"] = f"variant ({law}): {row['quantity'].removeprefix(law + ': ')}"
+                row["reason"] = REASON
+        comps += rows
     pred = data["pred"]
     comps += compare_fit(
         "feed-forward against the landing loop's analysis",
@@ -100,15 +162,18 @@ def numbers(data) -> dict:
         [pred.slope, pred.intercept],
         what="analysis",
     )
+    comps[-2]["setup"] = comps[-1]["setup"] = "variant: feed-forward"
     summary = {law: {k: v for k, v in d.items() if k not in ("K", "Z", "Z0")} for law, d in laws.items()}
     return {
-        "title": "Landing on the edge of oscillation: the paper's law, its feed-forward, the exponential gain",
+        "title": "Landing on the edge of oscillation: the paper's setup, its readings, and pyco's three laws",
         "section": p["section"],
         "comparisons": comps,
         "failed": fails,
         "fits": summary,
-        "settings": settings(PATH),
-        "notes": f"Markers: the landing phase where |e_cov| < {data['eps']:g} (the paper's rule). 'paper's law' is "
+        "settings": {**settings(PAPER_PATH), "variants": settings(PATH)},
+        "notes": f"Markers: the landing phase where |e_cov| < {data['eps']:g} (the paper's rule). The paper's "
+        "setup and its readings run scenarios/paper/edge_landing.toml; the variants run "
+        "scenarios/paper/variants/edge_landing_safeguards.toml: 'adaptive law, landing I = 0.1' is "
         "the adaptive law alone with the landing I the descent needs; 'feed-forward' multiplies the "
         "gain state by exp(theta* T) each period; 'exponential' schedules K = K_h exp(theta* t) "
         "after the hover (Ho, de Croon et al.). The scenario file says why each setting is chosen.",
@@ -120,6 +185,8 @@ def numbers(data) -> dict:
 def prose(rec) -> list[str]:
     out = []
     for law, L in rec["fits"].items():
+        if L["not_landed"]:
+            out.append(_not_landed_sentence(law, L["not_landed"]))
         below, above, whole = L["below_15m"], L["above_15m"], L["whole"]
         ratio = above["a"] / below["a"] if above.get("a") and below.get("a") else None
         out.append(
@@ -137,6 +204,19 @@ def prose(rec) -> list[str]:
     )
     out.append(describe_fit("Feed-forward landing", ff, paper(NAME)["fit"], quick=e["quick"]))
     return out
+
+
+def _not_landed_sentence(law: str, runs: list[dict]) -> str:
+    """Why the runs of ``law`` did not land: the landing never started (the hover's largest covariance
+    against the start condition), or it started and the run ended otherwise."""
+    parts = []
+    for r in runs:
+        cov = f", largest hover covariance {r['max_hover_cov']:.3f} N/s" if r["max_hover_cov"] is not None else ""
+        parts.append(
+            f"z0 = {r['z0']:g} m: {'landing started' if r['landing_started'] else 'the landing never started'}"
+            f"{cov}, ended '{r['stop_reason']}' at z = {r['final_height']:.1f} m with K = {r['final_gain']:.4g}"
+        )
+    return f"{law}, runs that did not land: " + "; ".join(parts) + "."
 
 
 def figure(out, name, d, title) -> list[str]:
