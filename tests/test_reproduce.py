@@ -103,7 +103,7 @@ def test_the_paper_numbers_come_from_the_data_file(reproduction):
         == paper("detection_p.fit")[0]
     )
     assert (
-        _rows(exps["edge_landing"], "feed-forward: slope")["feed-forward: slope a"]["paper"]
+        _rows(exps["edge_landing"], "variant (feed-forward): slope")["variant (feed-forward): slope a"]["paper"]
         == paper("edge_landing.fit")[0]
     )
     for name, key in (
@@ -147,8 +147,9 @@ def test_detection_against_the_paper_and_the_physics(reproduction):
     # PI: the paper's claim, detection heights much closer together than with P at the same gains
     spread = [r for r in exps["detection_pi"]["comparisons"] if r.get("what") == "P controller"]
     assert spread and all(r["ours"] < r["paper"] for r in spread)
-    # gusts: still a positive linear relation
-    assert exps["detection_gusts"]["fits"]["detection height = a K + b"]["a"] > 0.02
+    # gusts: still a positive linear relation (pyco's variant b = c = 0.05: with the paper's b = c = 0.5
+    # the efficiency vanishes in the 4 m/s gust and hardly a run detects)
+    assert exps["detection_gusts"]["fits"]["variant (b = c = 0.05): detection height = a K + b"]["a"] > 0.02
     # the detector needs theta > threshold, a climbing robot: it fires after the oscillation's onset
     fg = _rows(exps["fixed_gain_landing"], "time")
     assert fg["time of our detection"]["ours"] >= fg["time of the onset (first climb)"]["ours"]
@@ -156,9 +157,13 @@ def test_detection_against_the_paper_and_the_physics(reproduction):
 
 def test_adaptive_gain_follows_the_loops_own_analysis(reproduction):
     exps = reproduction[1]
-    for name in ("hover_adaptive", "horizontal_hover", "robot_hover"):
-        rows = _rows(exps[name], "ours against the loop's analysis")
-        a = rows["ours against the loop's analysis: slope a"]
+    for name, prefix in (
+        ("hover_adaptive", "variant (hold criterion, I = 0.02, drag 0.0376): "),
+        ("horizontal_hover", ""),
+        ("robot_hover", ""),
+    ):
+        rows = _rows(exps[name], prefix + "ours against the loop's analysis")
+        a = rows[prefix + "ours against the loop's analysis: slope a"]
         if a["ours"] is not None:
             assert abs(a["rel_diff"]) < 0.4, (name, a)
 
@@ -166,7 +171,12 @@ def test_adaptive_gain_follows_the_loops_own_analysis(reproduction):
 def test_edge_landing_laws(reproduction):
     laws = reproduction[1]["edge_landing"]["fits"]
     for law, d in laws.items():
-        assert d["landed"] == d["runs"], law  # every run lands
+        if d["setup"].startswith("variant"):
+            assert d["landed"] == d["runs"], law  # every run of pyco's laws lands
+    # the paper's setup, literally: from 15 m up the hover never reaches cov = 0.2, the landing never starts
+    paper_setup = laws["the paper's setup"]
+    assert paper_setup["landed"] < paper_setup["runs"]
+    assert all(not r["landing_started"] for r in paper_setup["not_landed"])
     ff = laws["feed-forward"]
     # the gain follows the descent: the slopes below and above 15 m agree within 15 %
     assert ff["above_15m"]["a"] == pytest.approx(ff["below_15m"]["a"], rel=0.15)

@@ -92,7 +92,8 @@ def test_a_landing_that_ran_away_before_its_landing_phase_says_so():
     # the edge landing's hover from 5 m starting at K = 200, four times the loop's critical gain there
     # (z / K* = 0.105 s), with an envelope 0.3 m above z0: the first swings of the oscillation leave it
     ov = ["plant.parameters.z0=5.0", "controller.gain=200.0", "envelope.height_factor=1.0"]
-    scn = sc.load(scenario_dir() / "paper" / "edge_landing.toml", [*ov, "envelope.height_margin=0.3"])
+    path = scenario_dir() / "paper" / "variants" / "edge_landing_safeguards.toml"
+    scn = sc.load(path, [*ov, "envelope.height_margin=0.3"])
     r = sc.run(scn)
     L = landing_in_wind(r, scn)
     assert L["landed_phase"] is False and L["stop_reason"] == "runaway"

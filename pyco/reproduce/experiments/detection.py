@@ -91,7 +91,7 @@ def numbers(data, title) -> dict:
         "section": p["section"],
         "comparisons": comps,
         "failed": fails,
-        "fits": {"detection height = a K + b": fit},
+        "fits": {"detection height = a K + b": fit, **rec_variant["fits"]},
         "settings": {
             **settings(path),
             "spread_over_winds": spread,
@@ -112,24 +112,29 @@ def numbers(data, title) -> dict:
             "correlation": corr,
             "variant": rec_variant["summary"],
         },
-        "_data": {
-            "rows": rows,
-            "fit": fit,
-            "paper_fit": p.get("fit"),
-            "x": "detection_gain",
-            "y": "detection_height",
-            "colour": "plant.parameters.wind_mean",
-            "colour_label": key_label(path, "plant.parameters.wind_mean"),
-            "xlabel": "gain K [m/s]",
-            "ylabel": "detection height z [m]",
-        },
+        "_data": _figure_data(rows, fit, p, path),
+    }
+
+
+def _figure_data(rows, fit, p, path) -> dict:
+    """What the scatter draws: the paper's setup's runs, its fit and the paper's."""
+    return {
+        "rows": rows,
+        "fit": fit,
+        "paper_fit": p.get("fit"),
+        "x": "detection_gain",
+        "y": "detection_height",
+        "colour": "plant.parameters.wind_mean",
+        "colour_label": key_label(path, "plant.parameters.wind_mean"),
+        "xlabel": "gain K [m/s]",
+        "ylabel": "detection height z [m]",
     }
 
 
 def _variant_numbers(v, p) -> dict:
     """The variant's rows (its fit against the paper's), failed runs, settings and summary."""
     if v is None:
-        return {"comparisons": [], "failed": [], "settings": {}, "summary": None}
+        return {"comparisons": [], "failed": [], "settings": {}, "summary": None, "fits": {}}
     rows = v["rows"]
     fit = v["fit"] or linear_fit(column(rows, "detection_gain"), column(rows, "detection_height"))
     fails = failed(rows, lambda r: r.get("detection_height") is not None, KEYS, lambda r: "no detection")
@@ -138,6 +143,7 @@ def _variant_numbers(v, p) -> dict:
         "comparisons": comps,
         "failed": variant_failed(fails, v["name"]),
         "settings": {"variant": {"name": v["name"], "reason": v["reason"], **settings(v["path"])}},
+        "fits": {f"variant ({v['name']}): detection height = a K + b": fit},
         "summary": {
             "name": v["name"],
             "reason": v["reason"],

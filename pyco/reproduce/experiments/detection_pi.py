@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..compare import compare
-from ..context import PAPER, column
+from ..context import PAPER
 from . import detection, detection_p
 from .setups import DRAG_REASON, VARIANTS
 
@@ -27,23 +27,37 @@ def run(ctx) -> dict:
     return data
 
 
+def _heights(rows, k) -> dict:
+    """Wind -> detection height of the runs at gain ``k`` that detected."""
+    return {
+        r["plant.parameters.wind_mean"]: r["detection_height"]
+        for r in rows
+        if r["controller.gain"] == k and r.get("detection_height") is not None
+    }
+
+
 def numbers(data) -> dict:
     rec = detection.numbers(data, TITLE)
-    # the paper's claim: with the integrator the detection heights are much closer together than with P
-    for k, v in rec["settings"]["spread_over_winds"].items():
-        h = column([r for r in data["p_rows"] if r["controller.gain"] == k], "detection_height")
-        h = h[np.isfinite(h)]
-        if v is not None and len(h):
-            rec["comparisons"].append(
-                compare(
-                    f"K = {k:g}: spread over the winds, PI against P",
-                    v,
-                    float(np.ptp(h)),
-                    "m",
-                    what="P controller",
-                    claim="smaller",
-                )
+    # the paper's claim: with the integrator the detection heights are much closer together than with P;
+    # like with like: the spread over the winds at which both controllers detect (with the paper's drag
+    # the P loop does not detect in the upward winds, which would shrink its spread by leaving them out)
+    common = {}
+    for k in rec["settings"]["spread_over_winds"]:
+        pi, pp = _heights(data["rows"], k), _heights(data["p_rows"], k)
+        winds = sorted(set(pi) & set(pp))
+        common[k] = len(winds)
+        if len(winds) >= 2:
+            row = compare(
+                f"K = {k:g}: spread over the {len(winds)} winds both detect in, PI against P",
+                float(np.ptp([pi[w] for w in winds])),
+                float(np.ptp([pp[w] for w in winds])),
+                "m",
+                what="P controller",
+                claim="smaller",
             )
+            row["setup"] = "the paper's setup"
+            rec["comparisons"].append(row)
+    rec["settings"]["winds_both_detect"] = common
     return rec
 
 

@@ -39,32 +39,9 @@ def numbers(data) -> dict:
         compare("time of the onset (first climb)", onset_t, None, "s"),
         compare("time of our detection", s.get("detection_time"), None, "s"),
     ]
-    h = data["hypotheses"]
-    crit = h["critical"]
-    for key, what in (
-        ("sampled_delayed", "the sampled-and-delayed loop (the runs' loop)"),
-        ("pade_instability", "the continuous loop with a Pade delay, instability"),
-    ):
-        if crit[key]:
-            rows.append(
-                compare(f"critical height of {what}", crit[key]["height"], p["onset_height"], "m", what="analysis")
-            )
     paper_rows(rows)
-    hyp = []
-    for c in h["cases"]:
-        climb = c["first_climb"]
-        hyp.append(
-            compare(
-                f"hypothesis {c['detail']} = {c['value']}: onset (first climb)",
-                climb["height"] if climb else None,
-                p["onset_height"],
-                "m",
-                what=f"hypothesis: {c['detail']}",
-            )
-        )
-    for row in hyp:
-        row["setup"] = "hypothesis"
-    rows += hyp
+    h = data["hypotheses"]
+    rows += _analysis_rows(h, p["onset_height"])
     fails = (
         []
         if s.get("detection_height") is not None
@@ -96,6 +73,31 @@ def numbers(data) -> dict:
             "extra": {"fixed_gain_reconciliation": lambda f: reconciliation_figure(f, h, p["onset_height"])},
         },
     }
+
+
+def _analysis_rows(h: dict, onset_height: float) -> list[dict]:
+    """The critical heights (listed, not compared: they are no onset) and the hypotheses' first climbs
+    against the paper's onset."""
+    rows = []
+    for key, what in (
+        ("sampled_delayed", "the sampled-and-delayed loop (the runs' loop)"),
+        ("pade_instability", "the continuous loop with a Pade delay, instability"),
+    ):
+        if h["critical"][key]:
+            rows.append(compare(f"critical height of {what}", h["critical"][key]["height"], None, "m"))
+    paper_rows(rows)
+    for c in h["cases"]:
+        climb = c["first_climb"]
+        row = compare(
+            f"hypothesis {c['detail']} = {c['value']}: onset (first climb)",
+            climb["height"] if climb else None,
+            onset_height,
+            "m",
+            what=f"hypothesis: {c['detail']}",
+        )
+        row["setup"] = "hypothesis"
+        rows.append(row)
+    return rows
 
 
 def prose(rec) -> list[str]:

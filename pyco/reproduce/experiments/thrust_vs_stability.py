@@ -23,6 +23,9 @@ from ..paper import paper
 from .common import settings, thrust_loop_line
 from .edge_landing import LAWS, PATH
 
+#: pyco's variant of the adaptive law alone (no feed-forward, the landing I the descent needs)
+ADAPTIVE_LAW = "adaptive law, landing I = 0.1"
+
 WINDOW = (2.0, 15.0)
 Z0 = 20.0
 #: a 1 s average of the thrust estimate (it is noisy sample to sample)
@@ -53,11 +56,11 @@ def _landing(wind, seed) -> dict:
 
 
 def _paper_law_in_wind(wind) -> dict:
-    """The same landing with the paper's law (no feed-forward, the landing I the descent needs)."""
+    """The same landing with the adaptive law alone (no feed-forward, the landing I the descent needs)."""
     from ... import scenario as sc
     from .. import mechanisms as M
 
-    ov = LAWS["paper's law"][1]
+    ov = LAWS[ADAPTIVE_LAW][1]
     scn = sc.load(PATH, [f"plant.parameters.z0={Z0}", f"plant.parameters.wind_mean={wind}", "run.seed=2", *ov])
     return M.landing_in_wind(sc.run(scn), scn)
 
@@ -149,6 +152,14 @@ def numbers(data) -> dict:
                     "m",
                 )
             )
+        comps.append(
+            compare(
+                f"wind {w:+g} m/s: mean absolute error of the gain-based estimate (all samples)",
+                e["gain_based_all_samples"],
+                None,
+                "m",
+            )
+        )
     base = sc.load(PATH)
     return {
         "title": "Thrust-based versus stability-based height estimates under wind",
@@ -207,10 +218,11 @@ def _estimate_sentences(good, still, eps) -> list[str]:
     windy = [w for w in good if w != 0.0]
     grown = [w for w in windy if good[w]["thrust_based"] > still["thrust_based"]]
     second = (
-        f"holds here: the gain-based error stays within {bound:.2f} m in every wind. "
+        f"holds on the edge samples: the gain-based error stays within {bound:.2f} m in every wind. "
         if gain_ok
-        else f"does not hold here: the gain-based error exceeds {bound:.2f} m in some wind. "
+        else f"does not hold on the edge samples: the gain-based error exceeds {bound:.2f} m in some wind. "
     )
+    second += _all_samples_sentence(good, bound)
     first = (
         f"Its first half cannot be separated here: on the edge the thrust-based estimate errs "
         f"{still['thrust_based']:.2f} m already in still air (the thrust oscillates by design), and in "
@@ -221,6 +233,24 @@ def _estimate_sentences(good, still, eps) -> list[str]:
     )
     out.append(f"The paper says: {paper('thrust_vs_stability.claim')}. Its second half " + second + first)
     return out
+
+
+def _all_samples_sentence(good, bound) -> str:
+    """The claim's second half over every sample of the window, not only those on the edge."""
+    every = {w: e["gain_based_all_samples"] for w, e in good.items() if e["gain_based_all_samples"] is not None}
+    if not every:
+        return ""
+    over = [w for w, v in every.items() if v > bound]
+    return (
+        f"Over all samples of the window (not only those on the edge) the gain-based error is "
+        f"{min(every.values()):.2f} - {max(every.values()):.2f} m: "
+        + (
+            f"within {bound:.2f} m in every wind, so it holds there too. "
+            if not over
+            else f"above {bound:.2f} m in {len(over)} of {len(every)} winds "
+            f"({', '.join(f'{w:+g}' for w in over)} m/s), so over all samples it does not hold. "
+        )
+    )
 
 
 def _analysis_sentences(good) -> list[str]:
@@ -270,9 +300,9 @@ def _landing_sentences(w, e, tvs) -> list[str]:
     P = tvs["paper_law"][w]
     if P.get("landed_phase"):
         z_min = (e["analysis_z_over_k"] or 0.0) * L["gain_to_descend"]
-        ov = ", ".join(LAWS["paper's law"][1])
+        ov = ", ".join(LAWS[ADAPTIVE_LAW][1])
         out.append(
-            f"Wind {w:+g} m/s, the same landing with the paper's law ({ov}): the gain "
+            f"Wind {w:+g} m/s, the same landing with the adaptive law alone ({ov}): the gain "
             f"follows the covariance, not an assumed descent; the vehicle gets down to {P['lowest_height']:.2f} m and "
             f"stays on its edge (mean covariance {P['cov_after']:.3g} N/s from there on, highest "
             f"{P['highest_after']:.2f} m after it; the run ends with {P['stop_reason']} at "
