@@ -23,15 +23,16 @@ HYPOTHESES = {
     "I = 0.5": ["adaptive.i=0.5"],
     "the caption's stop rule: the first cov >= 0.05": ["supervisor.start_cov=0.05"],
     "measurement noise 0.02 1/s": ["observer.noise_std=0.02"],
+    "the thrust clip at 0 N": ["plant.parameters.thrust_min=0.0"],
 }
-HYPOTHESES_QUICK = ("I = 0.1", "the caption's stop rule: the first cov >= 0.05")
+HYPOTHESES_QUICK = ("I = 0.1", "the caption's stop rule: the first cov >= 0.05", "the thrust clip at 0 N")
 
 
 def run(ctx) -> dict:
     """The sweep, the amplitudes at the paper's two heights, the hypotheses' still-air runs."""
     rows = ctx.sweep(f"{NAME}_paper", PATH, quick_overrides=QUICK)["rows"]
     heights = [z for z, _ in paper(NAME)["amplitude"]]
-    hyp_heights = [10.0] if ctx.quick else [10.0, 30.0]
+    hyp_heights = [10.0, 50.0] if ctx.quick else [10.0, 30.0, 50.0]
     names = HYPOTHESES_QUICK if ctx.quick else tuple(HYPOTHESES)
     return {
         "rows": rows,
