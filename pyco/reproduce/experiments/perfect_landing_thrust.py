@@ -71,6 +71,8 @@ def numbers(data) -> dict:
         compare("vacuum: slope of thrust against height (analytic m c^4)", fit["a"], m * c2**2, "N/m", what="analytic"),
         compare("vacuum: thrust at 0 m (analytic m g)", fit["b"], m * p["g"], "N", what="analytic"),
     ]
+    plus_row, plus_one = _plus_one(zs, curves)
+    rows.append(plus_row)
     return {
         "title": "Thrust versus height in a perfect constant-divergence landing",
         "section": p["section"],
@@ -80,12 +82,41 @@ def numbers(data) -> dict:
         "settings": {"c2": c2, **{k: p[k] for k in ("m", "rho", "C_D", "A")}},
         "notes": "The paper does not state c^2 for this figure; we use 0.1 (the reading depends on it). "
         "The thrusts are solved from the plant FMU's right-hand side (Model Exchange).",
+        "_plus_one": plus_one,
         "_data": {"zs": zs, "curves": curves, "target": target, "reading": reading, "c2": c2},
     }
 
 
+def _plus_one(zs, curves) -> tuple[dict, dict]:
+    """The paper: "the curve for a wind of 1 m/s does not even match that in a wind-still environment":
+    the share of the +1 m/s curve's heights whose thrust no still-air height of the figure's range gives."""
+    plus, still = curves["wind +1 m/s"], curves["still air"]
+    outside = (plus < still.min()) | (plus > still.max())
+    row = compare(
+        "+1 m/s wind: share of heights 0 - 10 m whose thrust no still-air height gives",
+        float(np.mean(outside)),
+        None,
+        "1",
+    )
+    info = {
+        "still": (float(still.min()), float(still.max())),
+        "plus": (float(plus.min()), float(plus.max())),
+        "zmax": float(zs[-1]),
+        "share": row["ours"],
+    }
+    return row, info
+
+
 def prose(rec) -> list[str]:
-    return [describe(r) for r in rec["comparisons"]]
+    out = [describe(r) for r in rec["comparisons"][:-1]]
+    r = rec["_plus_one"]
+    (s0, s1), (p0, p1) = r["still"], r["plus"]
+    out.append(
+        f"The +1 m/s curve (the paper: it 'does not even match' the still-air one) spans {p0:.2f} - {p1:.2f} N "
+        f"over 0 - {r['zmax']:g} m, the still-air curve {s0:.2f} - {s1:.2f} N: at {r['share']:.0%} of the heights "
+        "no still-air height within the figure gives the +1 m/s thrust."
+    )
+    return out
 
 
 def figure(out, name, d, title) -> list[str]:
