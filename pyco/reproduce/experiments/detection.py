@@ -41,7 +41,7 @@ def run(ctx, name, path, variant=None, offsets=True) -> dict:
     out = {"name": name, "path": path, "rows": rows, "fit": res["fit"], "offsets": offsets, "quick": ctx.quick}
     if variant is not None:
         vname, vpath, reason = variant
-        vres = sweep(ctx, f"{name}_{vname.replace(' ', '_').replace('=', '')}", vpath)
+        vres = sweep(ctx, f"{name}_{vpath.stem}", vpath)
         out["variant"] = {"name": vname, "path": vpath, "reason": reason, "rows": vres["rows"], "fit": vres["fit"]}
     return out
 

@@ -81,7 +81,11 @@ def numbers(data) -> dict:
         "fits": {"vacuum thrust = a z + b": fit},
         "settings": {"c2": c2, **{k: p[k] for k in ("m", "rho", "C_D", "A")}},
         "notes": "The paper does not state c^2 for this figure; we use 0.1 (the reading depends on it). "
-        "The thrusts are solved from the plant FMU's right-hand side (Model Exchange).",
+        "The thrusts are solved from the plant FMU's right-hand side (Model Exchange). The paper states two "
+        f"drags: this figure's rho = {p['rho']:g}, C_D = {p['C_D']:g}, A = {p['A']:g} (1/2 rho C_D A = "
+        f"{0.5 * p['rho'] * p['C_D'] * p['A']:.4f}), used here, and its section 'Simulation''s 1/2 rho C_D A = 0.5 "
+        "for all its simulations, used by the simulation experiments (fixed_gain_landing, the detection "
+        "sweeps, the hover and the edge landing; the old drag is their variant where it was used before).",
         "_plus_one": plus_one,
         "_data": {"zs": zs, "curves": curves, "target": target, "reading": reading, "c2": c2},
     }
