@@ -31,6 +31,8 @@ REASON = (
 QUICK = ["sweep.plant.parameters.z0=[5.0, 15.0, 30.0, 50.0]"]
 #: the readings' reduced grid (--quick): a height that lands and one that does not with the paper's setup
 QUICK_READINGS = ["sweep.plant.parameters.z0=[5.0, 30.0]"]
+#: the readings --quick runs (the other readings only in the full reproduction, for its time)
+READINGS_QUICK = ("the paper's setup", "reading: the hover regulates cov* = 0.2")
 #: the markers' fits are split at this height (the paper's two slopes)
 Z_SPLIT = 15.0
 LANDED = ("final_landing", "touchdown")
@@ -80,7 +82,11 @@ def run(ctx) -> dict:
     scn = sc.load(PATH)
     eps = scn.supervisor.epsilon
     laws = {}
-    todo = [(law, key, PAPER_PATH, ov, setup) for law, (key, ov, setup) in READINGS.items()]
+    todo = [
+        (law, key, PAPER_PATH, ov, setup)
+        for law, (key, ov, setup) in READINGS.items()
+        if not ctx.quick or law in READINGS_QUICK
+    ]
     todo += [(law, key, PATH, ov, f"variant: {law}") for law, (key, ov) in LAWS.items()]
     for law, key, path, ov, setup in todo:
         quick = QUICK_READINGS if setup == "hypothesis" else QUICK
