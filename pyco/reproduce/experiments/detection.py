@@ -11,7 +11,7 @@ from ..figures import scatter
 from ..hypotheses import residual_spread, wind_correlation
 from ..paper import paper
 from .common import WINDS_QUICK, key_label, settings
-from .setups import paper_rows, variant_failed, variant_rows
+from .setups import open_parameters, paper_rows, variant_failed, variant_rows
 
 KEYS = ["controller.gain", "plant.parameters.wind_mean"]
 
@@ -98,7 +98,7 @@ def numbers(data, title) -> dict:
             "wind_correlation": corr,
             **rec_variant["settings"],
         },
-        "notes": "",
+        "notes": open_parameters(path),
         "_detection": {
             "fit": fit,
             "paper_fit": p.get("fit"),

@@ -16,7 +16,7 @@ from ..context import PAPER, failed
 from ..figures import fit_line_plot, save
 from ..paper import paper
 from .common import ab, settings, thrust_loop_line
-from .setups import VARIANTS
+from .setups import VARIANTS, open_parameters
 
 NAME = "edge_landing"
 #: the paper's setup
@@ -182,7 +182,8 @@ def numbers(data) -> dict:
         "scenarios/paper/variants/edge_landing_safeguards.toml: 'adaptive law, landing I = 0.1' is "
         "the adaptive law alone with the landing I the descent needs; 'feed-forward' multiplies the "
         "gain state by exp(theta* T) each period; 'exponential' schedules K = K_h exp(theta* t) "
-        "after the hover (Ho, de Croon et al.). The scenario file says why each setting is chosen.",
+        "after the hover (Ho, de Croon et al.). The scenario file says why each setting is chosen. "
+        f"The paper's setup: {open_parameters(PAPER_PATH)}",
         "_edge": {"pred": pred, "pred_hover": data["pred_hover"], "quick": data["quick"]},
         "_data": {"laws": laws, "paper_fit": p["fit"], "predicted": ab(pred)},
     }

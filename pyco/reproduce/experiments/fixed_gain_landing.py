@@ -9,7 +9,7 @@ from ..compare import CLOSE, compare, describe
 from ..context import SCENARIOS
 from ..paper import paper
 from .common import settings
-from .setups import paper_rows
+from .setups import open_parameters, paper_rows
 
 PATH = SCENARIOS / "fixed_gain_landing.toml"
 
@@ -62,7 +62,7 @@ def numbers(data) -> dict:
         "failed": fails,
         "fits": {},
         "settings": settings(PATH),
-        "notes": "",
+        "notes": open_parameters(PATH),
         "_detection": (s.get("detection_time"), s.get("detection_height")),
         "_hypotheses": h,
         "_paper_onset": p["onset_height"],

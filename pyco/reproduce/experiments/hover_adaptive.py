@@ -19,7 +19,7 @@ from ..figures import scatter
 from ..paper import paper
 from . import hover_paper
 from .common import WINDS_QUICK, converged_fit, converged_numbers, converged_prose, swept_keys, thrust_loop_line
-from .setups import VARIANTS, variant_failed, variant_rows
+from .setups import VARIANTS, open_parameters, variant_failed, variant_rows
 
 NAME = "hover_adaptive"
 #: pyco's variant (its sweep folder, scenario and reason)
@@ -89,6 +89,7 @@ def numbers(data) -> dict:
     rec["fits"] = {**pap["fits"], **{f"variant: {k}": v for k, v in rec["fits"].items()}}
     rec["per_wind_paper_setup"] = pap["per_wind"]
     rec["_paper_hover"] = pap["_paper_hover"]
+    rec["notes"] = f"The paper's setup (scenarios/paper/hover_adaptive.toml): {open_parameters(hover_paper.PATH)}"
     variant_data = rec["_data"]
     rec["_data"] = {
         **variant_data,

@@ -8,6 +8,8 @@ the reason the variant exists in ``reason``.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..context import PAPER
 
 PAPER_SETUP = "the paper's setup"
@@ -40,3 +42,17 @@ DRAG_REASON = (
     "the perfect-landing figure's drag (rho = 1.204, C_D = A = 0.25: 1/2 rho C_D A = 0.0376), which the "
     "project used before; the simulation section states 1/2 rho C_D A = 0.5 for all its simulations"
 )
+
+
+def open_parameters(path) -> str:
+    """The scenario file's own list of what the paper leaves open (its comment block "Left open by
+    the paper ..."), as one paragraph for the report: the file is the one source of the choices."""
+    out, inside = [], False
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if "Left open by the paper" in line:
+            inside = True
+        elif inside and (not line.startswith("#") or line.startswith("# pyco's variant")):
+            break
+        if inside:
+            out.append(line.lstrip("#").strip())
+    return " ".join(x for x in out if x)
