@@ -82,12 +82,29 @@ def numbers(data) -> dict:
             "still": converged_fit(still),
             "per_wind": per,
             "amplitudes": data["amplitudes"],
+            "paper_amplitude": p["amplitude"],
             "base": base,
             "hypotheses": {n: _z_over_k(r) for n, r in data["hypotheses"].items()},
             "quick": data["quick"],
         },
         "_paper_rows": [r for r in rows if r.get("stop_reason") == "converged"],
     }
+
+
+def _amplitude_scaling(amps, paper_amp) -> str:
+    """The mechanism of the amplitudes: on the edge the covariance is held at cov* and the oscillation's
+    frequency and phase are set by T and the delay, so sigma_theta^2 ~ cov* / (m K) ~ 1/z (K ~ z) and the
+    height swings by theta z / omega ~ sqrt(z): the ratio of two heights' amplitudes is sqrt(z1 / z0)."""
+    if len(amps) < 2 or not amps[0]["amplitude"]:
+        return ""
+    lo, hi = amps[0], amps[-1]
+    ref = dict(paper_amp)
+    return (
+        f"The amplitude grows from {lo['z0']:g} to {hi['z0']:g} m by {hi['amplitude'] / lo['amplitude']:.2f} times; "
+        f"with the covariance held at cov* and the oscillation's frequency set by T and the delay, "
+        f"sigma_theta^2 ~ cov*/(m K) ~ 1/z and the height swings as sqrt(z): sqrt({hi['z0']:g}/{lo['z0']:g}) = "
+        f"{(hi['z0'] / lo['z0']) ** 0.5:.2f}; the paper's amplitudes grow by {ref[hi['z0']] / ref[lo['z0']]:.2f} times."
+    )
 
 
 def prose(d: dict) -> list[str]:
@@ -101,6 +118,7 @@ def prose(d: dict) -> list[str]:
         for a in d["amplitudes"]
     )
     out.append(f"The oscillation on the edge (half the range of z over the last two periods before the stop): {amp}.")
+    out.append(_amplitude_scaling(d["amplitudes"], d["paper_amplitude"]))
     per = d["per_wind"]
     fits = [
         f"{w:+g} m/s: {v['converged']}/{v['runs']}"
