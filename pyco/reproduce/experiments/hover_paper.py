@@ -8,7 +8,7 @@ import numpy as np
 
 from ..compare import compare, compare_fit, describe_fit, fit_line
 from ..context import PAPER, failed
-from ..hypotheses import hover_amplitudes, hover_rule_runs, per_wind_fits
+from ..hypotheses import hover_amplitudes, hover_rule_runs, line, per_wind_fits
 from ..paper import paper
 from .common import WINDS_QUICK, converged_fit, swept_keys
 from .setups import paper_rows
@@ -48,6 +48,12 @@ def _z_over_k(runs) -> float | None:
     return float(np.mean(v)) if v else None
 
 
+def _line(runs) -> dict:
+    """z = a K + b through the still-air stops of a hypothesis (its slope and intercept)."""
+    ok = [r for r in runs if r["gain"]]
+    return line([r["gain"] for r in ok], [r["height"] for r in ok])
+
+
 def numbers(data) -> dict:
     """Rows (the paper's setup), failed runs, fits and the numbers the prose needs."""
     p = paper(NAME)
@@ -85,6 +91,8 @@ def numbers(data) -> dict:
             "paper_amplitude": p["amplitude"],
             "base": base,
             "hypotheses": {n: _z_over_k(r) for n, r in data["hypotheses"].items()},
+            "hypothesis_lines": {"the paper's setup": _line(data["base"])}
+            | {n: _line(r) for n, r in data["hypotheses"].items()},
             "quick": data["quick"],
         },
         "_paper_rows": [r for r in rows if r.get("stop_reason") == "converged"],
@@ -142,4 +150,8 @@ def prose(d: dict) -> list[str]:
             f"Hypotheses on the slope (still air, z/K at the stop; the paper's slope {d['paper_fit'][0]:g} s, the "
             f"paper's setup {d['base']:.4f} s): {moved} (tested, none adopted)."
         )
+        lines = "; ".join(
+            f"{n}: z = {v['a']:.3f} K {v['b']:+.2f}" for n, v in d["hypothesis_lines"].items() if v["a"] is not None
+        )
+        out.append(f"The same still-air stops as lines (slope and intercept; the paper's z = 0.06 K - 0.2): {lines}.")
     return out
