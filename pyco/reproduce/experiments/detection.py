@@ -21,9 +21,9 @@ def sweep(ctx, name, path) -> dict:
     return ctx.sweep(name, path, quick_overrides=[f"sweep.plant.parameters.wind_mean={WINDS_QUICK}"])
 
 
-def run(ctx, name, path, variant=None, offsets=True) -> dict:
+def run(ctx, name, path, variant=None, explain=True) -> dict:
     """The sweep of the paper's setup, each run that did not detect rerun for the P loop's offset
-    (its mechanism; not with ``offsets`` false), and the sweep of pyco's ``variant`` ``(name, path,
+    (its mechanism; not with ``explain`` false), and the sweep of pyco's ``variant`` ``(name, path,
     reason)`` beside it."""
     from .. import mechanisms as M
 
@@ -31,7 +31,7 @@ def run(ctx, name, path, variant=None, offsets=True) -> dict:
     rows = res["rows"]
     offsets = []
     for r in rows:
-        if not offsets or r.get("detection_height") is not None or r["stop_reason"] == "error":
+        if not explain or r.get("detection_height") is not None or r["stop_reason"] == "error":
             continue
         ov = [
             f"controller.gain={r['controller.gain']}",

@@ -34,7 +34,7 @@ def _title() -> str:
 
 def run(ctx) -> dict:
     """The paper's setup (its runs lose their thrust: no offsets rerun), the variant, the P sweep."""
-    data = detection.run(ctx, NAME, PATH, VARIANT, offsets=False)
+    data = detection.run(ctx, NAME, PATH, VARIANT, explain=False)
     data["p_rows"] = detection.sweep(ctx, detection_p.NAME, detection_p.PATH)["rows"]
     return data
 
