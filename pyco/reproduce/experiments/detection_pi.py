@@ -54,8 +54,8 @@ def numbers(data) -> dict:
                 "m",
                 what="P controller",
                 claim="smaller",
+                **rec["_setup"],
             )
-            row["setup"] = "the paper's setup"
             rec["comparisons"].append(row)
     rec["settings"]["winds_both_detect"] = common
     return rec

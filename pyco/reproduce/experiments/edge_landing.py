@@ -11,18 +11,19 @@ import numpy as np
 
 from ...plots import figure_rows
 from ...sweep import linear_fit
-from ..compare import compare_fit, describe_fit, fit_line
+from ..compare import compare_fit, describe_fit, fit_line, variant
 from ..context import PAPER, failed
 from ..figures import fit_line_plot, save
 from ..paper import paper
 from .common import ab, settings, thrust_loop_line
-from .setups import VARIANTS, open_parameters
+from .setups import VARIANTS as VARIANT_DIR
+from .setups import hypothesis, open_parameters
 
 NAME = "edge_landing"
 #: the paper's setup
 PAPER_PATH = PAPER / "edge_landing.toml"
 #: pyco's variants' scenario (the landing pyco flies)
-PATH = VARIANTS / "edge_landing_safeguards.toml"
+PATH = VARIANT_DIR / "edge_landing_safeguards.toml"
 REASON = (
     "with the paper's settings the landing does not start (a hover that regulates cov* = 0.05 does not "
     "reach 0.2) or the gain flips sign; pyco starts at |e_cov| < 0.005, ramps the set point, clips a "
@@ -40,7 +41,7 @@ LANDED = ("final_landing", "touchdown")
 #: the paper's setup and the other readings of its start condition:
 #: (sweep folder, overrides of scenarios/paper/edge_landing.toml, setup label)
 READINGS = {
-    "the paper's setup": ("edge_landing_paper_setup", [], "the paper's setup"),
+    "the paper's setup": ("edge_landing", [], "the paper's setup"),
     "reading: the hover regulates cov* = 0.2": ("edge_landing_hover_cov02", ["adaptive.cov_ref=0.2"], "hypothesis"),
     "reading: the caption's start at cov >= 0.05": (
         "edge_landing_start_005",
@@ -54,8 +55,21 @@ LAWS = {
         "edge_landing_paper_law",
         ["adaptive.feedforward=false", "supervisor.landing_i=0.1"],
     ),
-    "feed-forward": ("edge_landing", []),
+    "feed-forward": ("edge_landing_feed_forward", []),
     "exponential": ("edge_landing_exponential", ['supervisor.landing_method="exponential"']),
+}
+#: each law as a variant of the paper's setup (none of them runs the paper's literal settings): its name, why
+VARIANTS = {
+    "adaptive law, landing I = 0.1": "the paper's law, landing I = 0.1",
+    "feed-forward": "feed-forward",
+    "exponential": "exponential gain",
+}
+REASONS = {
+    "adaptive law, landing I = 0.1": "the paper's adaptive law alone, but with the landing I raised to what the "
+    "descent needs (supervisor.landing_i = 0.1) and pyco's start, ramp, clip and drag (" + REASON + ")",
+    "feed-forward": "pyco's feed-forward of the descent (adaptive.feedforward), which the paper's law does not "
+    "have (" + REASON + ")",
+    "exponential": "the exponential gain schedule of Ho, de Croon et al., not this paper's law (" + REASON + ")",
 }
 
 
@@ -154,21 +168,21 @@ def numbers(data) -> dict:
     for law, d in data["laws"].items():
         laws[law], f = _law_numbers(law, d)
         fails += f
-        rows = compare_fit(law, laws[law]["whole"], p["fit"])
-        for row in rows:
-            row["setup"] = laws[law]["setup"]
-            if row["setup"].startswith("variant"):
-                row["quantity"] = f"variant ({law}): {row['quantity'].removeprefix(law + ': ')}"
-                row["reason"] = REASON
-        comps += rows
+        if law in VARIANTS:
+            setup = variant(VARIANTS[law], REASONS[law])
+        elif laws[law]["setup"] == "hypothesis":
+            setup = hypothesis(law)
+        else:
+            setup = {}
+        comps += compare_fit(law, laws[law]["whole"], p["fit"], **setup)
     pred = data["pred"]
     comps += compare_fit(
         "feed-forward against the landing loop's analysis",
         laws["feed-forward"]["whole"],
         [pred.slope, pred.intercept],
         what="analysis",
+        **variant(VARIANTS["feed-forward"], REASONS["feed-forward"]),
     )
-    comps[-2]["setup"] = comps[-1]["setup"] = "variant: feed-forward"
     summary = {law: {k: v for k, v in d.items() if k not in ("K", "Z", "Z0")} for law, d in laws.items()}
     return {
         "title": "Landing on the edge of oscillation: the paper's setup, its readings, and pyco's three laws",
@@ -232,8 +246,7 @@ def figure(out, name, d, title) -> list[str]:
     for ax, (law, L) in zip(axes, laws.items(), strict=True):
         K, Z = np.asarray(L["K"]), np.asarray(L["Z"])
         if len(K):
-            step = max(1, len(K) // 4000)
-            sc = ax.scatter(K[::step], Z[::step], c=np.asarray(L["Z0"])[::step], cmap="viridis", s=3)
+            sc = ax.scatter(K, Z, c=np.asarray(L["Z0"]), cmap="viridis", s=3, rasterized=True)
             fig.colorbar(sc, ax=ax, label="z0 [m]")
         xs = np.linspace(0.0, (K.max() if len(K) else 1.0) * 1.05, 50)
         fit_line_plot(ax, xs, L["whole"], "k--", "ours")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...plots import save_figure
 from ..compare import CLOSE, compare, describe
 from ..context import SCENARIOS
+from ..figures import save_as
 from ..paper import paper
-from .common import settings
-from .setups import open_parameters, paper_rows
+from .common import drag_setup, settings
+from .setups import hypothesis, open_parameters, paper_rows
 
 PATH = SCENARIOS / "fixed_gain_landing.toml"
 
@@ -32,7 +32,7 @@ def numbers(data) -> dict:
     onset = float(r["z"][up[0]]) if len(up) else None
     onset_t = float(r.time[up[0]]) if len(up) else None
     rows = [
-        compare("height at the onset of oscillation (first climb)", onset, p["onset_height"], "m"),
+        compare("height at the onset of oscillation (first climb)", onset, p["onset_height"], "m", **drag_setup(PATH)),
         compare(
             "height at our detection (cov > threshold and theta > threshold)", s.get("detection_height"), None, "m"
         ),
@@ -93,9 +93,8 @@ def _analysis_rows(h: dict, onset_height: float) -> list[dict]:
             climb["height"] if climb else None,
             onset_height,
             "m",
-            what=f"hypothesis: {c['detail']}",
+            **hypothesis(f"{c['detail']} = {c['value']}"),
         )
-        row["setup"] = "hypothesis"
         rows.append(row)
     return rows
 
@@ -191,7 +190,7 @@ def reconciliation_figure(path, h: dict, paper_onset: float) -> list[str]:
     ax.set_xscale("log")
     ax.set_title(f"Fixed-gain landing K = {h['gain']:g}: onset, detection and critical heights", fontsize=8)
     fig.subplots_adjust(left=0.34, bottom=0.16, right=0.97)
-    save_figure(fig, path)
+    save_as(fig, path)
     return [path.name]
 
 
@@ -211,5 +210,5 @@ def figure(out, name, d, title) -> list[str]:
             va="top",
             ha="right",
         )
-    save_figure(fig, out / f"{name}.png")
+    save_as(fig, out / f"{name}.png")
     return [f"{name}.png"]

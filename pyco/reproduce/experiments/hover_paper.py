@@ -11,7 +11,7 @@ from ..context import PAPER, failed
 from ..hypotheses import hover_amplitudes, hover_rule_runs, line, per_wind_fits
 from ..paper import paper
 from .common import WINDS_QUICK, converged_fit, swept_keys
-from .setups import paper_rows
+from .setups import hypothesis, paper_rows
 
 NAME = "hover_adaptive"
 PATH = PAPER / "hover_adaptive.toml"
@@ -30,7 +30,7 @@ HYPOTHESES_QUICK = ("I = 0.1", "the caption's stop rule: the first cov >= 0.05",
 
 def run(ctx) -> dict:
     """The sweep, the amplitudes at the paper's two heights, the hypotheses' still-air runs."""
-    rows = ctx.sweep(f"{NAME}_paper", PATH, quick_overrides=QUICK)["rows"]
+    rows = ctx.sweep(NAME, PATH, quick_overrides=QUICK)["rows"]
     heights = [z for z, _ in paper(NAME)["amplitude"]]
     hyp_heights = [10.0, 50.0] if ctx.quick else [10.0, 30.0, 50.0]
     names = HYPOTHESES_QUICK if ctx.quick else tuple(HYPOTHESES)
@@ -67,11 +67,16 @@ def numbers(data) -> dict:
     base = _z_over_k(data["base"])
     hyp = []
     for n, runs in data["hypotheses"].items():
-        row = compare(
-            f"hypothesis {n}: z/K at the stop (still air)", _z_over_k(runs), p["fit"][0], "s", what=f"hypothesis: {n}"
+        hyp.append(
+            compare(
+                f"hypothesis {n}: z/K at the stop (still air)",
+                _z_over_k(runs),
+                p["fit"][0],
+                "s",
+                measure="slope a",
+                **hypothesis(n),
+            )
         )
-        row["setup"] = "hypothesis"
-        hyp.append(row)
     still = [r for r in rows if r.get("plant.parameters.wind_mean") == 0.0]
     fails = failed(rows, lambda r: r.get("stop_reason") == "converged", swept_keys(rows), lambda r: "did not converge")
     per = per_wind_fits(rows)

@@ -10,25 +10,34 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..compare import PAPER_SETUP, kind, variant
 from ..context import PAPER
 
-PAPER_SETUP = "the paper's setup"
 VARIANTS = PAPER / "variants"
+#: the reason of a row that tests an unstated detail (what="hypothesis: ..."; counted as "other")
+HYPOTHESIS_REASON = "a tested hypothesis of what the paper must have done (one unstated detail changed; not adopted)"
+
+
+def hypothesis(detail: str) -> dict:
+    """The keywords of :func:`pyco.reproduce.compare.compare` for a row that tests ``detail``."""
+    return {"what": f"hypothesis: {detail}", **variant(f"hypothesis: {detail}", HYPOTHESIS_REASON)}
 
 
 def paper_rows(rows: list[dict]) -> list[dict]:
-    """Label ``rows`` as the paper's setup."""
-    for r in rows:
-        r.setdefault("setup", PAPER_SETUP)
+    """The rows of the paper's setup (``compare``'s default setup): checked, returned as they are."""
+    assert all(r.get("setup", PAPER_SETUP) == PAPER_SETUP for r in rows), [r["quantity"] for r in rows]
     return rows
 
 
 def variant_rows(rows: list[dict], name: str, reason: str) -> list[dict]:
-    """Label ``rows`` as the variant ``name`` (its quantity says so too), with its reason."""
+    """Label ``rows`` as the variant ``name`` (its quantity says so too), with its reason; a row already
+    labelled as another variant keeps its label.  The kind follows the setup."""
     for r in rows:
         r["quantity"] = f"variant ({name}): {r['quantity']}"
-        r["setup"] = f"variant: {name}"
-        r["reason"] = reason
+        if r.get("setup", PAPER_SETUP) == PAPER_SETUP:
+            r["setup"], r["reason"] = name, reason
+            r.pop("kind", None)
+            r["kind"] = kind(r)
     return rows
 
 
