@@ -64,15 +64,7 @@ def numbers(data, title) -> dict:
     # the sweep's own fit (with its columns and units), else one over the detected runs
     fit = data["fit"] or linear_fit(column(rows, "detection_gain"), column(rows, "detection_height"))
     spread = spreads(rows)
-    fails = failed(
-        rows,
-        detected,
-        KEYS,
-        lambda r: "no detection" if r["stop_reason"] != "error" else "the run failed",
-    )
-    for f in fails:
-        if f["stop_reason"] == "runaway" and f["values"].keys() >= {"gain", "wind_mean"}:
-            f["why"] = "ran away: climbs instead of landing"
+    fails = _failed(rows)
     setup = drag_setup(path)
     comps = compare_fit("detection height", fit, p.get("fit"), **setup)
     if "spread_over_winds" in p:
@@ -118,6 +110,15 @@ def numbers(data, title) -> dict:
         },
         "_data": _figure_data(rows, fit, p, path),
     }
+
+
+def _failed(rows) -> list[dict]:
+    """The runs that did not detect, a climb named as such."""
+    fails = failed(rows, detected, KEYS, lambda r: "no detection" if r["stop_reason"] != "error" else "the run failed")
+    for f in fails:
+        if f["stop_reason"] == "runaway" and f["values"].keys() >= {"gain", "wind_mean"}:
+            f["why"] = "ran away: climbs instead of landing"
+    return fails
 
 
 def _figure_data(rows, fit, p, path) -> dict:
