@@ -32,8 +32,8 @@ REASON = (
 QUICK = ["sweep.plant.parameters.z0=[5.0, 15.0, 30.0, 50.0]"]
 #: the readings' reduced grid (--quick): a height that lands and one that does not with the paper's setup
 QUICK_READINGS = ["sweep.plant.parameters.z0=[5.0, 30.0]"]
-#: the readings --quick runs (the other readings only in the full reproduction, for its time)
-READINGS_QUICK = ("the paper's setup", "reading: the hover regulates cov* = 0.2")
+#: the readings --quick runs (the other readings only in the full reproduction, for its time), on QUICK_READINGS
+READINGS_QUICK = ("the paper's setup",)
 #: the markers' fits are split at this height (the paper's two slopes)
 Z_SPLIT = 15.0
 LANDED = ("final_landing", "touchdown")
@@ -103,7 +103,7 @@ def run(ctx) -> dict:
     ]
     todo += [(law, key, PATH, ov, f"variant: {law}") for law, (key, ov) in LAWS.items()]
     for law, key, path, ov, setup in todo:
-        quick = QUICK_READINGS if setup == "hypothesis" else QUICK
+        quick = QUICK if setup.startswith("variant") else QUICK_READINGS
         rows = ctx.sweep(key, path, quick_overrides=quick, overrides=ov)["rows"]
         K, Z, Z0, _ = landing_markers(ctx, key, rows, eps)
         laws[law] = {"rows": rows, "K": K, "Z": Z, "Z0": Z0, "setup": setup, "hover": _hover_state(ctx, key, rows)}

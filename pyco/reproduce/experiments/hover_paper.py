@@ -32,7 +32,7 @@ def run(ctx) -> dict:
     """The sweep, the amplitudes at the paper's two heights, the hypotheses' still-air runs."""
     rows = ctx.sweep(NAME, PATH, quick_overrides=QUICK)["rows"]
     heights = [z for z, _ in paper(NAME)["amplitude"]]
-    hyp_heights = [10.0, 50.0] if ctx.quick else [10.0, 30.0, 50.0]
+    hyp_heights = [10.0] if ctx.quick else [10.0, 30.0, 50.0]
     names = HYPOTHESES_QUICK if ctx.quick else tuple(HYPOTHESES)
     return {
         "rows": rows,
