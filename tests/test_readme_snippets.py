@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_pyco
 from test_ssp_export import _base_step, _libcosim
 
 from pyco import scenario
