@@ -13,11 +13,17 @@ from pyco.reproduce import EXPERIMENTS
 NAMES = [name for name, _ in EXPERIMENTS]
 
 
+#: the experiments the interrupted reproduction runs (``--only``): quick ones, so the process is cheap
+INTERRUPTED = ["perfect_landing_thrust", "root_locus", "fixed_gain_landing", "horizontal_hover"]
+
+
 @pytest.fixture(scope="module")
 def interrupted_then_resumed(tmp_path_factory):
-    """`pyco reproduce --quick` sent SIGINT after two experiments, then run again on the same folder."""
+    """`pyco reproduce --quick --only ...` sent SIGINT after two experiments, then run again on the same
+    folder (a real process: the signal is the point)."""
     out = tmp_path_factory.mktemp("reproduce")
-    cmd = [sys.executable, "-m", "pyco", "reproduce", "--quick", "--out", str(out), "--jobs", "2"]
+    only = ",".join(INTERRUPTED)
+    cmd = [sys.executable, "-m", "pyco", "reproduce", "--quick", "--only", only, "--out", str(out), "--jobs", "2"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline:
@@ -41,8 +47,9 @@ def interrupted_then_resumed(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def reproduction(interrupted_then_resumed):
-    out = interrupted_then_resumed[0]
+def reproduction(quick_reproduction):
+    """The whole `pyco reproduce --quick` (run once per session, in process: tests/conftest.py)."""
+    out = quick_reproduction["out"]
     return out, json.loads((out / "results.json").read_text())["experiments"]
 
 
@@ -50,17 +57,28 @@ def test_an_interrupted_reproduction_says_so_at_the_top_and_resumes(interrupted_
     out, first, resumed = interrupted_then_resumed
     assert first["rc"] == 130, first["stderr"]
     assert "Traceback" not in first["stderr"] and "resumes" in first["stderr"]
+    assert "--only " + ",".join(INTERRUPTED) in first["stderr"]  # the command that resumes it
     head = first["report"].splitlines()[:8]
     assert head[2].startswith("**INCOMPLETE (interrupted)**")
     finished, missing = first["results"]["finished"], first["results"]["not_finished"]
-    assert len(finished) >= 2 and missing and finished + missing == NAMES
+    assert len(finished) >= 2 and missing and sorted(finished + missing) == sorted(NAMES)
+    assert finished == INTERRUPTED[: len(finished)]
     assert first["results"]["complete"] is False
     assert f"- finished: {', '.join(finished)}" in head and f"- not finished: {', '.join(missing)}" in head
     for name in finished:  # the rerun reuses what finished
         assert f"{name}: reused from" in resumed
+    after = json.loads((out / "results.json").read_text())
+    assert after["finished"] == INTERRUPTED
+    assert after["not_finished"] == [n for n in NAMES if n not in INTERRUPTED]  # never asked for: still listed
     report = (out / "report.md").read_text()
-    assert "INCOMPLETE" not in report and f"({len(finished)} of them reused" in report
-    assert json.loads((out / "results.json").read_text())["complete"] is True
+    assert report.splitlines()[2].startswith("**INCOMPLETE (the others not asked for: --only)**")
+    assert f"({len(finished)} of them reused" in report
+
+
+def test_the_whole_quick_reproduction_is_complete(quick_reproduction):
+    results = json.loads((quick_reproduction["out"] / "results.json").read_text())
+    assert results["complete"] is True and results["finished"] == NAMES and results["not_finished"] == []
+    assert "INCOMPLETE" not in (quick_reproduction["out"] / "report.md").read_text()
 
 
 def _rows(exp, prefix):

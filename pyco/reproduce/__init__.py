@@ -154,7 +154,9 @@ def check_reproduction_folder(out, *, overwrite: bool = False, option: str = "--
         raise refuse("its results.json is not a reproduction's")
 
 
-def _save(out: Path, quick: bool, records: dict, pending, reused, seconds: float, interrupted=False) -> None:
+def _save(
+    out: Path, quick: bool, records: dict, pending, reused, seconds: float, interrupted=False, ended=False
+) -> None:
     """Write ``results.json`` and ``report.md`` (atomically) as they stand, in the order of the paper."""
     from .._version import __version__
 
@@ -172,7 +174,7 @@ def _save(out: Path, quick: bool, records: dict, pending, reused, seconds: float
         "experiments": records,
     }
     write_atomic(out / "results.json", json.dumps(state, indent=2) + "\n")
-    write_report(out, records, quick, seconds, pending=pending, interrupted=interrupted, reused=reused)
+    write_report(out, records, quick, seconds, pending=pending, interrupted=interrupted, reused=reused, ended=ended)
 
 
 def _record(ctx: Context, name: str, module) -> dict:
@@ -237,5 +239,5 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     except KeyboardInterrupt:
         _save(out, quick, records, pending, reused, time.perf_counter() - t_all, interrupted=True)
         raise
-    _save(out, quick, records, pending, reused, time.perf_counter() - t_all)
+    _save(out, quick, records, pending, reused, time.perf_counter() - t_all, ended=True)
     return records

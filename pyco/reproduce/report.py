@@ -260,12 +260,13 @@ def _settings(s: dict) -> str:
     return "; ".join(parts)
 
 
-def _head(out, records, quick, total, pending, interrupted, reused) -> list[str]:
-    """The report's top: whether it is complete, what ran, and the runs that failed."""
+def _head(out, records, quick, total, pending, how, reused) -> list[str]:
+    """The report's top: whether it is complete, what ran, and the runs that failed (``how``:
+    "interrupted", True when the command ended with only some experiments asked for, else False)."""
     command = f"pyco reproduce{' --quick' if quick else ''} --out {out}"
     lines = ["# Reproduction of the paper's simulation results", ""]
     if pending:
-        state = "interrupted" if interrupted else "in progress"
+        state = how if how == "interrupted" else ("the others not asked for: --only" if how else "in progress")
         lines += [
             f"**INCOMPLETE ({state})**: {len(records)} of {len(records) + len(pending)} experiments finished.",
             "",
@@ -307,10 +308,11 @@ def _section(name, rec) -> list[str]:
 
 
 def write_report(
-    out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False, reused=()
+    out: Path, records: dict, quick: bool, total: float, *, pending=(), interrupted=False, reused=(), ended=False
 ) -> None:
-    """Write ``report.md``; at its top, whether the reproduction is complete."""
-    lines = _head(out, records, quick, total, pending, interrupted, reused)
+    """Write ``report.md``; at its top, whether the reproduction is complete (``ended``: the command
+    finished, and what is pending was not asked for by ``--only``)."""
+    lines = _head(out, records, quick, total, pending, "interrupted" if interrupted else ended, reused)
     lines += _ablation_count(records)
     lines += _paper_table(records)
     lines += _kind_summary(records)
