@@ -357,8 +357,9 @@ def test_validate_prints_every_problem_and_exits_1(tmp_path, cli):
     assert proc.returncode == 1  # problems found (not their number: 2 is a usage error)
     assert 'The variable name "v_air"' in proc.stdout and "has no start value" in proc.stdout
     assert "PlanarQuadrotor.fmu: OK" in proc.stdout
-    missing = cli("validate", tmp_path / "missing.fmu")
-    assert missing.returncode == 1 and "no such file" in missing.stdout
+    missing = cli("validate", tmp_path / "missing.fmu")  # an FMU that is not there: an input error, as in pyco info
+    assert missing.returncode == 2 and missing.stderr.startswith("pyco: error: no such FMU: ")
+    assert len(missing.stderr.splitlines()) == 1
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -131,14 +131,16 @@ def test_copy_writes_the_scenario_with_its_calibration_and_the_copy_runs(tmp_pat
 
 
 def test_copy_rewrites_a_reference_that_leaves_the_scenarios_folder(tmp_path, capsys):
-    """``paper/edge_landing`` names ``../calibrations/hover_ideal.json``; its copy names the copy beside it."""
-    rc, _, err = pyco_main("scenarios", "--copy", "paper/edge_landing", tmp_path, capsys=capsys)
+    """``paper/variants/edge_landing_safeguards`` names ``../../calibrations/hover_ideal.json``; its copy
+    names the copy beside it."""
+    name = "paper/variants/edge_landing_safeguards"
+    rc, _, err = pyco_main("scenarios", "--copy", name, tmp_path, capsys=capsys)
     assert rc == 0, err
-    text = (tmp_path / "edge_landing.toml").read_text()
+    text = (tmp_path / "edge_landing_safeguards.toml").read_text()
     assert 'calibration = "calibrations/hover_ideal.json"' in text and "../calibrations" not in text
-    original = scenario_path("paper/edge_landing").read_text()
-    assert text == original.replace('"../calibrations/hover_ideal.json"', '"calibrations/hover_ideal.json"')
-    assert scenario.load(tmp_path / "edge_landing.toml").estimators.calibration == str(
+    original = scenario_path(name).read_text()
+    assert text == original.replace('"../../calibrations/hover_ideal.json"', '"calibrations/hover_ideal.json"')
+    assert scenario.load(tmp_path / "edge_landing_safeguards.toml").estimators.calibration == str(
         tmp_path / "calibrations" / "hover_ideal.json"
     )
 

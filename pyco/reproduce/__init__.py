@@ -200,6 +200,15 @@ def check_only(only) -> None:
         )
 
 
+def _kept_apart(kept: dict, only) -> tuple[dict, list]:
+    """With ``only``: the records of the other experiments this folder holds (kept as they are), and
+    the experiments still to finish (those asked for, and the others the folder does not hold)."""
+    if not only:
+        return {}, [name for name, _ in EXPERIMENTS]
+    records = {name: kept[name] for name, _ in EXPERIMENTS if name not in only and name in kept}
+    return records, [name for name, _ in EXPERIMENTS if name not in records]
+
+
 def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False, progress=None) -> dict:
     """Run the experiments (all, or those in ``only``) into ``out``; returns their records.
 
@@ -217,11 +226,8 @@ def reproduce(out, quick=False, jobs=None, only=None, log=print, *, fresh=False,
     chosen = [(name, m) for name, m in EXPERIMENTS if not only or name in only]
     kept = _reusable(out, quick)
     earlier = {} if fresh else kept
-    # with ``only``: the other experiments this folder already holds stay as they are, the others
-    # are listed as not finished (the report says it is incomplete)
-    records: dict = {name: kept[name] for name, _ in EXPERIMENTS if only and name not in only and name in kept}
+    records, pending = _kept_apart(kept, only)
     reused: list = list(records)
-    pending = [name for name, _ in EXPERIMENTS if (not only or name in only) or name not in kept]
     t_all = time.perf_counter()
     try:
         for k, (name, module) in enumerate(chosen):
