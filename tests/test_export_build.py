@@ -83,7 +83,7 @@ def test_build_writes_every_fmu_and_reports_the_time(rebuilt):
         assert f"wrote {out / rel}" in stdout
     assert f"built {len(CONTRACT)} FMUs ({', '.join(sorted(EXPORTED_MODELS))}) in" in stdout
     print(f"pyco build of all models (CLI, incl. interpreter start): {elapsed:.2f} s")
-    assert elapsed < 60
+    assert elapsed < 300  # a hang, not a speed (the time is printed; the machines are shared and noisy)
 
 
 def test_committed_fmus_are_exactly_the_contract():

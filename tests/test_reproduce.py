@@ -10,6 +10,9 @@ import pytest
 
 from pyco.reproduce import EXPERIMENTS
 
+#: the tests of the session's quick reproduction run in one worker (it is made once per worker)
+pytestmark = pytest.mark.xdist_group("quick_reproduction")
+
 NAMES = [name for name, _ in EXPERIMENTS]
 
 

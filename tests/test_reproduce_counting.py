@@ -10,6 +10,9 @@ import pytest
 from pyco.reproduce.compare import CLOSE, INTERCEPT_TOLERANCE, PAPER_SETUP, compare, compare_fit, variant
 from pyco.reproduce.report import write_report
 
+#: the tests of the session's quick reproduction run in one worker (it is made once per worker)
+pytestmark = pytest.mark.xdist_group("quick_reproduction")
+
 HEAD = re.compile(r"On the paper's own setups: (\d+) of (\d+) numbers agree")
 FAILED = re.compile(r"Runs that did not detect, converge or land: (\d+)")
 

@@ -6,8 +6,12 @@ import math
 import re
 
 import numpy as np
+import pytest
 
 from pyco.reproduce.figures import number, save, scatter
+
+#: the tests of the session's quick reproduction run in one worker (it is made once per worker)
+pytestmark = pytest.mark.xdist_group("quick_reproduction")
 
 #: the sweeps whose figure is the scatter of the runs that reached their goal: (sweep folder, goal)
 SWEEP_FIGURES = {
