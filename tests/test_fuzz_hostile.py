@@ -12,11 +12,11 @@ from __future__ import annotations
 import os
 import random
 import tempfile
-import threading
 import unicodedata
 
 import pytest
 from harness.fuzz_hostile import CLASSES, hostile_cases
+from test_fuzz_cli import _call  # pyco's main in a thread, bounded (one definition)
 
 CASES = 40  # about 10 s on an idle 2-core machine
 PREFIXES = ("pyco: error: ", "pyco: warning: ", "pyco: note: ")
@@ -38,27 +38,6 @@ def _raw(text: str) -> list[str]:
             if c != "\n" and (unicodedata.category(c) in ("Cc", "Zl", "Zp") or unicodedata.bidirectional(c) in _BIDI)
         }
     )
-
-
-def _call(argv, capsys):
-    from pyco.cli import main
-
-    box: dict = {}
-
-    def target():
-        try:
-            box["rc"] = main(argv)
-        except SystemExit as exc:
-            box["rc"] = exc.code if isinstance(exc.code, int) else 2
-        except BaseException as exc:  # a traceback the user would see
-            box["exc"] = exc
-
-    capsys.readouterr()
-    t = threading.Thread(target=target, daemon=True)
-    t.start()
-    t.join(60)
-    out, err = capsys.readouterr()
-    return (None if t.is_alive() else box.get("rc")), box.get("exc"), out, err
 
 
 def _problems(case, folder, temp, capsys, monkeypatch) -> tuple[int | None, list[str]]:
