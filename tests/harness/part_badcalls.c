@@ -152,6 +152,7 @@ static void states(fmi2Component c, double h) {
     fmi2FMUstate s = NULL, t = NULL;
     size_t size = 0;
     fmi2Byte *bytes;
+    int k;
     ACCEPTED(fmi2GetFMUstate(c, &s));
     ACCEPTED(fmi2GetFMUstate(c, &s)); /* overwritten */
     ACCEPTED(fmi2SerializedFMUstateSize(c, s, &size));
@@ -171,6 +172,9 @@ static void states(fmi2Component c, double h) {
     ACCEPTED(fmi2DeSerializeFMUstate(c, bytes, size, &t));
     ACCEPTED(fmi2DoStep(c, h, h, 1));
     ACCEPTED(fmi2SetFMUstate(c, t));
+    /* steps after a set state fire the part on the restored memory; then back to s */
+    for (k = 1; k <= 4; k++) ACCEPTED(fmi2DoStep(c, k * h, h, 1));
+    ACCEPTED(fmi2SetFMUstate(c, s));
     REFUSED(fmi2SetFMUstate(c, NULL));
     ACCEPTED(fmi2FreeFMUstate(c, &t));
     ACCEPTED(fmi2FreeFMUstate(c, &t)); /* NULL: nothing to free */

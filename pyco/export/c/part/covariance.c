@@ -69,6 +69,9 @@ static size_t layout(const PartParams *p, CovState *s) {
 #define PART_WORK_SIZE
 static size_t part_work_size(const PartParams *p) { return layout(p, NULL); }
 
+#define PART_RELOCATE
+static void part_relocate(const PartParams *p, PartWork *work) { layout(p, (CovState *)work->w); }
+
 #define PART_RESET
 static void part_reset(const PartParams *p, PartWork *work) {
     CovState *s = (CovState *)work->w;

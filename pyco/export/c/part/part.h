@@ -40,7 +40,7 @@ typedef struct {
 } PartWork;
 
 /* The algorithm defines part_step and whichever of the other four it needs, announcing each
- * with a macro before it: PART_CHECK, PART_WORK_SIZE, PART_RESET, PART_INITIAL_OUTPUTS.  The
+ * with a macro before it: PART_CHECK, PART_WORK_SIZE, PART_RESET, PART_RELOCATE, PART_INITIAL_OUTPUTS.  The
  * glue supplies the rest: no check, the state `PART_STATE` (a struct type the algorithm may
  * #define: its size, zeroed by the reset) or none, and every output 0 before the first firing. */
 
@@ -50,6 +50,9 @@ static int part_check(const PartParams *p, char *why, size_t len);
 static size_t part_work_size(const PartParams *p);
 /* the initial internal state (called once when initialization ends) */
 static void part_reset(const PartParams *p, PartWork *work);
+/* point the state memory's own pointers into the block `work` holds now (after an FMU state was set:
+ * the block is a copy; announced with PART_RELOCATE; none by default) */
+static void part_relocate(const PartParams *p, PartWork *work);
 /* outputs seen by other parts before this one first fires */
 static void part_initial_outputs(const PartParams *p, double *y);
 /* fire at time t with inputs u; write the outputs y; 0 on success, else writes why */

@@ -36,6 +36,13 @@ static int part_check(const PartParams *p, char *why, size_t len) {
 }
 #endif
 
+#ifndef PART_RELOCATE
+static void part_relocate(const PartParams *p, PartWork *work) {
+    (void)p;
+    (void)work;
+}
+#endif
+
 #ifndef PART_WORK_SIZE
 static size_t part_work_size(const PartParams *p) {
     (void)p;
@@ -842,6 +849,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate s) {
     c->next_tick = v.next_tick;
     memcpy(c->delay_steps, v.delay_steps, sizeof(v.delay_steps));
     memcpy(c->ring_offset, v.ring_offset, sizeof(v.ring_offset));
+    if (c->work.w) part_relocate(&c->p, &c->work); /* the copy's own pointers, into this block */
     return fmi2OK;
 }
 

@@ -37,14 +37,20 @@ static size_t part_work_size(const PartParams *p) {
     return sizeof(SupervisorState) + 3 * hold_samples(p) * sizeof(double);
 }
 
-#define PART_RESET
-static void part_reset(const PartParams *p, PartWork *work) {
+#define PART_RELOCATE
+static void part_relocate(const PartParams *p, PartWork *work) {
     SupervisorState *s = (SupervisorState *)work->w;
-    memset(s, 0, sizeof(*s));
     s->hold = hold_samples(p);
     s->e = (double *)(s + 1);
     s->gain = s->e + s->hold;
     s->theta = s->gain + s->hold;
+}
+
+#define PART_RESET
+static void part_reset(const PartParams *p, PartWork *work) {
+    SupervisorState *s = (SupervisorState *)work->w;
+    memset(s, 0, sizeof(*s));
+    part_relocate(p, work);
 }
 
 static void hover_outputs(const PartParams *p, double *y) {
