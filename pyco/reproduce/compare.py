@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from ..fitting import MIN_FIT_POINTS  # a fit needs at least this many points to be reported
+
 
 def _f(x) -> float | None:
     try:
@@ -221,10 +223,6 @@ def fit_line(fit) -> str:
     if not fit or fit.get("a") is None:
         return "no fit"
     return f"z = {fit['a']:.3f} K {fit['b']:+.2f}"
-
-
-#: a fit needs at least this many points to be reported
-MIN_FIT_POINTS = 3
 
 
 def enough(fit: dict) -> dict:

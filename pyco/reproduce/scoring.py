@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sweep import linear_fit
+from ..fitting import linear_fit
 from .compare import enough
 
 __all__ = ["Rule", "sample_mask", "scored_fit", "scored_instants"]

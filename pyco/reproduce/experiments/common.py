@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ...sweep import linear_fit
+from ...fitting import linear_fit
 from ..compare import compare_fit, describe_fit, enough, fit_line, variant
 from ..context import SCENARIOS, column, failed
 from ..paper import paper

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...sweep import linear_fit
+from ...fitting import linear_fit
 from ..compare import compare, compare_fit, describe, describe_fit
 from ..context import column, detected, failed
 from ..figures import scatter

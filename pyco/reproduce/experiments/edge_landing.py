@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...fitting import linear_fit
 from ...plots import figure_rows
-from ...sweep import linear_fit
 from ..compare import compare_fit, describe_fit, fit_line, variant
 from ..context import PAPER, failed
 from ..figures import fit_line_plot, save

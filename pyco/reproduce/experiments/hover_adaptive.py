@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...fitting import linear_fit
 from ...plots import figure_rows
-from ...sweep import linear_fit
 from ..compare import compare_fit, describe_fit, fit_line, variant
 from ..context import column, failed
 from ..figures import save_as, scatter

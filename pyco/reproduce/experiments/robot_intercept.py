@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...fitting import linear_fit
 from ...plots import figure_rows
-from ...sweep import linear_fit
 from ..compare import INTERCEPT_TOLERANCE as NEAR
 from ..compare import compare, enough, fit_line, variant
 from ..figures import save

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...sweep import linear_fit
+from ...fitting import linear_fit
 from ..compare import compare, compare_fit, describe_fit, enough, fit_line, variant
 from ..context import failed
 from ..paper import paper

@@ -138,7 +138,7 @@ def window_hypotheses(ctx: Context, path, i: float, p_paper: float, curves: dict
 
 def converged_rows_fit(rows) -> dict:
     """pyco's fit over the runs that converged (one (K, z) per run)."""
-    from ...sweep import linear_fit
+    from ...fitting import linear_fit
     from ..compare import enough
     from ..context import column
 

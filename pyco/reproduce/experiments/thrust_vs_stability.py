@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...fitting import linear_fit
 from ...plots import figure_rows
-from ...sweep import linear_fit
 from ..compare import compare
 from ..figures import save
 from ..paper import paper
